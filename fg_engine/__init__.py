@@ -1,0 +1,1 @@
+"""fg_engine package."""

@@ -1,0 +1,72 @@
+"""Unit-quaternion helpers, w-x-y-z order as MuJoCo.
+
+Every function takes arrays of shape (..., 4) (and (..., 3) for vectors) and broadcasts, so the
+same code serves one link or a whole chain at once.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
+
+
+def multiply(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Hamilton product p * q, shapes (..., 4)."""
+    pw, px, py, pz = np.moveaxis(np.asarray(p, float), -1, 0)
+    qw, qx, qy, qz = np.moveaxis(np.asarray(q, float), -1, 0)
+    return np.stack(
+        [
+            pw * qw - px * qx - py * qy - pz * qz,
+            pw * qx + px * qw + py * qz - pz * qy,
+            pw * qy - px * qz + py * qw + pz * qx,
+            pw * qz + px * qy - py * qx + pz * qw,
+        ],
+        axis=-1,
+    )
+
+
+def conjugate(q: np.ndarray) -> np.ndarray:
+    """Conjugate [w, -x, -y, -z], shape (..., 4)."""
+    q = np.asarray(q, float)
+    return q * np.array([1.0, -1.0, -1.0, -1.0])
+
+
+def rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Im(q * [0, v] * conj(q)) for a unit q, shapes (..., 4) and (..., 3) -> (..., 3)."""
+    q = np.asarray(q, float)
+    v = np.asarray(v, float)
+    w, u = q[..., :1], q[..., 1:]
+    # v + 2 w (u x v) + 2 u x (u x v): the expanded sandwich product, without building [0, v].
+    uv = np.cross(u, v)
+    return v + 2.0 * (w * uv + np.cross(u, uv))
+
+
+def from_axis_angle(axis: np.ndarray, angle: np.ndarray | float) -> np.ndarray:
+    """Rotation by `angle` (radians, shape (...)) about the unit `axis` (shape (..., 3))."""
+    half = 0.5 * np.asarray(angle, float)[..., None]
+    return np.concatenate([np.cos(half), np.sin(half) * np.asarray(axis, float)], axis=-1)
+
+
+def normalize(q: np.ndarray) -> np.ndarray:
+    """Scale to unit norm, shape (..., 4)."""
+    q = np.asarray(q, float)
+    return q / np.linalg.norm(q, axis=-1, keepdims=True)
+
+
+def to_matrix(q: np.ndarray) -> np.ndarray:
+    """Rotation matrix of a unit quaternion, (..., 4) -> (..., 3, 3)."""
+    w, x, y, z = np.moveaxis(np.asarray(q, float), -1, 0)
+    return np.stack(
+        [
+            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+            np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+            np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
+        ],
+        axis=-2,
+    )
+
+
+def angle_between(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Rotation angle (radians, in [0, pi]) taking p to q; q and -q count as the same rotation."""
+    dot = np.abs(np.sum(normalize(p) * normalize(q), axis=-1))
+    return 2.0 * np.arccos(np.clip(dot, 0.0, 1.0))

@@ -1,0 +1,153 @@
+"""The graph: one container for every variable, factor, level and link of the generative model.
+
+Underneath is a networkx bipartite graph (variables on one side, factors on the other), which the
+exporters draw and the scheduler uses for neighbourhoods.
+"""
+from __future__ import annotations
+
+from collections import defaultdict
+from typing import Any, Iterable
+
+import networkx as nx
+
+from fg_engine.clocks import Clock, EveryStep
+from fg_engine.errors import CyclicHierarchyError, DuplicateNameError, ModelError, UnknownNameError
+from fg_engine.factor import Factor
+from fg_engine.level import Level
+from fg_engine.links import Link
+from fg_engine.observation import Observed
+from fg_engine.variables import Variable
+
+
+class Graph:
+    """Keyed variables and factors, grouped into levels, joined by links."""
+
+    def __init__(self, name: str = "model") -> None:
+        self.name = name
+        self.variables: dict[str, Variable] = {}
+        self.factors: dict[str, Factor] = {}
+        self.levels: dict[str, Level] = {}
+        self.links: list[Link] = []
+        self._neighbours: dict[str, list[Factor]] = defaultdict(list)
+        self._ports: dict[str, list[Factor]] = defaultdict(list)
+
+    # --- declaration -------------------------------------------------------------------------
+    def add_level(self, name: str, clock: Clock | None = None, parent: str | None = None) -> Level:
+        if name in self.levels:
+            raise DuplicateNameError(f"level {name!r} is declared twice")
+        if parent is not None and parent not in self.levels:
+            raise UnknownNameError(f"level {name!r} names parent {parent!r}, which is not a declared level")
+        level = Level(name, clock or EveryStep(), parent)
+        self.levels[name] = level
+        return level
+
+    def level(self, name: str) -> Level:
+        try:
+            return self.levels[name]
+        except KeyError:
+            raise UnknownNameError(f"no level named {name!r}; levels are {sorted(self.levels)}") from None
+
+    def add_variable(self, variable: Variable) -> Variable:
+        self._check_new_name(variable.name, "variable")
+        self.level(variable.level)
+        self.variables[variable.name] = variable
+        return variable
+
+    def add_factor(self, factor: Factor) -> Factor:
+        self._check_new_name(factor.name, "factor")
+        self.level(factor.level)
+        for variable in factor.variables:
+            if self.variables.get(variable.name) is not variable:
+                raise UnknownNameError(f"factor {factor.name!r} refers to variable {variable.name!r}, "
+                                       "which is not declared in this graph")
+        self.factors[factor.name] = factor
+        for variable in dict.fromkeys(factor.variables):
+            self._neighbours[variable.name].append(factor)
+        if isinstance(factor, Observed):
+            self._ports[factor.port].append(factor)
+        return factor
+
+    def add_link(self, link: Link) -> Link:
+        for end in (link.source, link.target):
+            self.level(end)
+        if any(existing.name == link.name for existing in self.links):
+            raise DuplicateNameError(f"link {link.name!r} is declared twice")
+        hierarchy = self.hierarchy()
+        hierarchy.add_edge(link.source, link.target)
+        if link.source == link.target or not nx.is_directed_acyclic_graph(hierarchy):
+            raise CyclicHierarchyError(f"link {link.name!r} from {link.source!r} to {link.target!r} "
+                                       "would make the level hierarchy cyclic")
+        self.links.append(link)
+        return link
+
+    def _check_new_name(self, name: str, what: str) -> None:
+        if not isinstance(name, str) or not name:
+            raise ModelError(f"a {what} needs a non-empty string name, got {name!r}")
+        if name in self.variables or name in self.factors:
+            raise DuplicateNameError(f"{what} name {name!r} is already used in graph {self.name!r}")
+
+    # --- queries -----------------------------------------------------------------------------
+    def variable(self, name: str) -> Variable:
+        try:
+            return self.variables[name]
+        except KeyError:
+            raise UnknownNameError(f"no variable named {name!r} in graph {self.name!r}") from None
+
+    def neighbours(self, variable: Variable) -> list[Factor]:
+        """Factors that touch `variable`, in declaration order."""
+        return self._neighbours[variable.name]
+
+    def level_variables(self, level: str) -> list[Variable]:
+        return [v for v in self.variables.values() if v.level == level]
+
+    def level_factors(self, level: str) -> list[Factor]:
+        return [f for f in self.factors.values() if f.level == level]
+
+    def hierarchy(self) -> nx.DiGraph:
+        """Levels as nodes; an edge from each upper level to each level it parents or links down to."""
+        hierarchy = nx.DiGraph()
+        hierarchy.add_nodes_from(self.levels)
+        for level in self.levels.values():
+            if level.parent is not None:
+                hierarchy.add_edge(level.parent, level.name)
+        for link in self.links:
+            hierarchy.add_edge(link.source, link.target)
+        return hierarchy
+
+    def levels_top_down(self) -> list[Level]:
+        """Levels in topological order, upper levels first (declaration order breaks ties)."""
+        order = list(nx.lexicographical_topological_sort(self.hierarchy(), key=list(self.levels).index))
+        return [self.levels[name] for name in order]
+
+    def ports(self) -> list[str]:
+        return list(self._ports)
+
+    # --- data and free energy ----------------------------------------------------------------
+    def observe(self, port: str, value: Any) -> None:
+        """Feed a datum to every observation factor bound to `port`."""
+        if port not in self._ports:
+            raise UnknownNameError(f"no observation port {port!r} in graph {self.name!r}; "
+                                   f"ports are {sorted(self._ports)}")
+        for factor in self._ports[port]:
+            factor.observe(value)
+
+    def port_level(self, port: str) -> str:
+        return self._ports[port][0].level if port in self._ports else ""
+
+    def free_energy(self, level: str | None = None) -> float:
+        """F = sum of factor energies + sum of variable negative entropies (one level or all)."""
+        factors: Iterable[Factor] = self.factors.values() if level is None else self.level_factors(level)
+        variables: Iterable[Variable] = self.variables.values() if level is None else self.level_variables(level)
+        return float(sum(f.energy() for f in factors) + sum(v.neg_entropy() for v in variables))
+
+    def to_networkx(self) -> nx.Graph:
+        """Bipartite graph: variable nodes (bipartite=0) and factor nodes (bipartite=1), with their
+        level, type and kind as attributes."""
+        g = nx.Graph(name=self.name)
+        for v in self.variables.values():
+            g.add_node(v.name, bipartite=0, level=v.level, type=type(v).__name__, kind="variable")
+        for f in self.factors.values():
+            g.add_node(f.name, bipartite=1, level=f.level, type=type(f).__name__, kind=f.kind)
+            for v in dict.fromkeys(f.variables):
+                g.add_edge(f.name, v.name)
+        return g

@@ -1,0 +1,24 @@
+"""Links between levels: a level's beliefs become priors (or goals) of another level.
+
+A link reads its `source` level and writes its `target` level; the scheduler calls `propagate`
+each time the source level has run. Links point down the hierarchy, so they may not form a cycle.
+"""
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from fg_engine.graph import Graph
+
+
+class Link(ABC):
+    def __init__(self, name: str, source: str, target: str) -> None:
+        self.name, self.source, self.target = name, source, target
+
+    @abstractmethod
+    def propagate(self, graph: "Graph") -> None:
+        """Write the target level's prior from the source level's current beliefs."""
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.name!r}: {self.source} -> {self.target})"

@@ -1,0 +1,123 @@
+"""The scheduler: runs each due level's updates, propagates links down and events up.
+
+It dispatches by variable type through a registry of update rules (the discrete half registers
+message passing for categorical variables and planning for controls; the continuous half
+registers gradient flow for Gaussians). It knows nothing about individual factors.
+"""
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections import defaultdict
+from typing import Iterable
+
+import numpy as np
+
+from fg_engine.errors import ModelError
+from fg_engine.events import Event
+from fg_engine.graph import Graph
+from fg_engine.level import Level
+from fg_engine.variables import Variable
+
+
+class UpdateRule(ABC):
+    """How one family of variables on a level is updated in one tick."""
+
+    @abstractmethod
+    def sweep(self, graph: Graph, level: Level, variables: list[Variable]) -> None:
+        """Update `variables` (all of this rule's family on `level`) in place."""
+
+
+class RuleRegistry:
+    """Variable type -> update rule. Families run in registration order within a level tick."""
+
+    def __init__(self) -> None:
+        self._rules: dict[type, UpdateRule] = {}
+
+    def register(self, variable_type: type, rule: UpdateRule) -> None:
+        self._rules[variable_type] = rule
+
+    def family(self, variable: Variable, overrides: dict[type, UpdateRule]) -> type | None:
+        """The most specific registered (or overridden) type in the variable's MRO."""
+        for cls in type(variable).__mro__:
+            if cls in overrides or cls in self._rules:
+                return cls
+        return None
+
+    def rule(self, family: type, overrides: dict[type, UpdateRule]) -> UpdateRule:
+        return overrides.get(family) or self._rules[family]
+
+    def order(self) -> list[type]:
+        return list(self._rules)
+
+
+#: the registry every scheduler uses unless given another; fg_engine's halves populate it on import
+DEFAULT_RULES = RuleRegistry()
+
+
+class Scheduler:
+    """Ticks a graph's levels: top-down on their clocks, then the levels woken by events."""
+
+    def __init__(self, graph: Graph, rules: RuleRegistry | None = None) -> None:
+        self.graph = graph
+        self.rules = rules or DEFAULT_RULES
+        self.step_count = 0
+        #: level name -> list of (step, free energy after that level ran)
+        self.free_energy_history: dict[str, list[tuple[int, float]]] = defaultdict(list)
+        self._pending: dict[str, list[Event]] = defaultdict(list)
+
+    def deliver(self, event: Event) -> None:
+        """Feed an event to its modality's port and wake that port's level."""
+        self.graph.observe(event.modality, event.observation)
+        self._pending[self.graph.port_level(event.modality)].append(event)
+
+    def step(self, events: Iterable[Event] = ()) -> list[Event]:
+        """One control tick. Returns the events emitted this tick (all of them, in order)."""
+        for event in events:
+            self.deliver(event)
+        emitted: list[Event] = []
+        ran: set[str] = set()
+        for level in self.graph.levels_top_down():
+            if level.clock.due(self.step_count, bool(self._pending.get(level.name))):
+                emitted += self._run(level)
+                ran.add(level.name)
+        # Levels woken by this tick's events run now, so their new priors are ready next tick.
+        for _ in range(len(self.graph.levels)):
+            woken = [lv for lv in self.graph.levels_top_down()
+                     if self._pending.get(lv.name) and lv.clock.due(self.step_count, True)]
+            if not woken:
+                break
+            for level in woken:
+                emitted += self._run(level)
+        self.step_count += 1
+        return emitted
+
+    def run_level(self, name: str) -> list[Event]:
+        """Run one level now, whatever its clock says (tests, interactive use)."""
+        return self._run(self.graph.level(name))
+
+    def _run(self, level: Level) -> list[Event]:
+        self._pending.pop(level.name, None)
+        groups: dict[type, list[Variable]] = defaultdict(list)
+        for variable in self.graph.level_variables(level.name):
+            family = self.rules.family(variable, level.rules)
+            if family is None:
+                raise ModelError(f"no update rule for variable {variable.name!r} of type "
+                                 f"{type(variable).__name__} on level {level.name!r}")
+            groups[family].append(variable)
+        order = self.rules.order() + [t for t in level.rules if t not in self.rules.order()]
+        for family in order:
+            if family in groups:
+                self.rules.rule(family, level.rules).sweep(self.graph, level, groups[family])
+        self.free_energy_history[level.name].append((self.step_count, self.graph.free_energy(level.name)))
+        for link in self.graph.links:
+            if link.source == level.name:
+                link.propagate(self.graph)
+        emitted = [event for source in level.event_sources for event in source.poll(self.graph)]
+        for event in emitted:
+            if event.modality in self.graph.ports():
+                self.deliver(event)
+        return emitted
+
+    def free_energy_trace(self, level: str) -> np.ndarray:
+        """(n, 2) array of (step, F) for one level."""
+        return np.array(self.free_energy_history.get(level, []), dtype=float).reshape(-1, 2)

@@ -1,0 +1,26 @@
+import numpy as np
+import pytest
+
+from models.occupancy import GridError, OccupancyGrid
+
+
+def test_cell_and_world_round_trip_and_free_queries():
+    occupied = np.zeros((4, 6), dtype=bool)
+    occupied[2, 3] = True
+    grid = OccupancyGrid(origin=(-1.0, 2.0), resolution=0.5, occupied=occupied)
+    # centre of cell (iy=2, ix=3): x = -1 + 3.5 * 0.5, y = 2 + 2.5 * 0.5
+    centre = grid.to_world(np.array([2, 3]))
+    np.testing.assert_allclose(centre, [0.75, 3.25])
+    np.testing.assert_array_equal(grid.to_cell(centre), [2, 3])
+    free = grid.is_free(np.array([[0.75, 3.25], [0.2, 2.2], [-1.1, 2.1], [5.0, 2.1]]))
+    np.testing.assert_array_equal(free, [False, True, False, False])  # occupied, free, outside, outside
+
+
+def test_grid_is_read_only_and_validated():
+    grid = OccupancyGrid((0, 0), 0.05, np.zeros((2, 2), dtype=bool))
+    with pytest.raises(ValueError):
+        grid.occupied[0, 0] = True
+    with pytest.raises(GridError, match="bool"):
+        OccupancyGrid((0, 0), 0.05, np.zeros((2, 2)))
+    with pytest.raises(GridError, match="resolution"):
+        OccupancyGrid((0, 0), 0.0, np.zeros((2, 2), dtype=bool))

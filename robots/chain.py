@@ -20,14 +20,23 @@ def _compose(pos_a, quat_a, pos_b, quat_b):
     return pos_a + quat.rotate(quat_a, pos_b), quat.multiply(quat_a, quat_b)
 
 
+def _is_velocity_servo(model: mujoco.MjModel, a: int) -> bool:
+    """A velocity servo (ctrl is a joint velocity): plain (gain kv, bias -kv qdot) or integrated
+    (activation integrates ctrl, position servo to it: gain kp, bias -kp q - kv qdot)."""
+    if model.actuator_biastype[a] != mujoco.mjtBias.mjBIAS_AFFINE or model.actuator_gainprm[a, 0] <= 0:
+        return False
+    gain, bias = model.actuator_gainprm[a], model.actuator_biasprm[a]
+    plain = model.actuator_dyntype[a] == mujoco.mjtDyn.mjDYN_NONE and bias[1] == 0 and bias[2] < 0
+    integrated = model.actuator_dyntype[a] == mujoco.mjtDyn.mjDYN_INTEGRATOR and bias[1] == -gain[0]
+    return bool(plain or integrated)
+
+
 def _velocity_limits(model: mujoco.MjModel) -> np.ndarray:
-    """Per joint: the largest |ctrl| of a limited velocity actuator driving it, else inf."""
+    """Per joint: the largest |ctrl| of a limited velocity servo driving it, else inf."""
     limits = np.full(model.njnt, np.inf)
     for a in range(model.nu):
         is_joint = model.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT
-        is_velocity = model.actuator_biastype[a] == mujoco.mjtBias.mjBIAS_AFFINE and model.actuator_gainprm[a, 0] > 0 \
-            and model.actuator_biasprm[a, 1] == 0 and model.actuator_biasprm[a, 2] < 0
-        if is_joint and is_velocity and model.actuator_ctrllimited[a]:
+        if is_joint and _is_velocity_servo(model, a) and model.actuator_ctrllimited[a]:
             joint = model.actuator_trnid[a, 0]
             limits[joint] = min(limits[joint], float(np.max(np.abs(model.actuator_ctrlrange[a]))))
     return limits

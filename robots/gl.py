@@ -1,0 +1,96 @@
+"""Choose MuJoCo's offscreen GL backend before mujoco is first imported.
+
+MuJoCo reads MUJOCO_GL once, at import. `choose_backend()` (run by `robots/__init__.py`) keeps a
+value the user set, else probes EGL (headless, default) and then OSMesa with ctypes, without
+importing mujoco, and sets MUJOCO_GL (and PyOpenGL's PYOPENGL_PLATFORM) accordingly. When neither
+works, MUJOCO_GL is set to "disable" so physics still runs, and any render raises
+RenderBackendError naming both backends and why each failed.
+"""
+from __future__ import annotations
+
+import ctypes
+import ctypes.util
+import os
+import sys
+
+_EGL_PLATFORM_DEVICE_EXT = 0x313F
+
+
+class RenderBackendError(RuntimeError):
+    """No offscreen OpenGL backend (EGL or OSMesa) is usable."""
+
+
+BACKEND: str | None = None           # "egl", "osmesa", a user-set value, or "disable"
+PROBE_ERRORS: dict[str, str] = {}
+
+
+def _egl_works() -> str | None:
+    """None if an EGL display initialises (device platform first, then the default display), else why not."""
+    try:
+        egl = ctypes.CDLL("libEGL.so.1")
+    except OSError as err:
+        return f"libEGL.so.1 not loadable ({err})"
+    egl.eglGetProcAddress.restype = ctypes.c_void_p
+    egl.eglGetProcAddress.argtypes = [ctypes.c_char_p]
+    egl.eglGetDisplay.restype = ctypes.c_void_p
+    egl.eglGetDisplay.argtypes = [ctypes.c_void_p]
+    egl.eglInitialize.argtypes = [ctypes.c_void_p, ctypes.POINTER(ctypes.c_int), ctypes.POINTER(ctypes.c_int)]
+    egl.eglTerminate.argtypes = [ctypes.c_void_p]
+    displays = []
+    query_address = egl.eglGetProcAddress(b"eglQueryDevicesEXT")
+    platform_address = egl.eglGetProcAddress(b"eglGetPlatformDisplayEXT")
+    if query_address and platform_address:
+        query = ctypes.CFUNCTYPE(ctypes.c_uint, ctypes.c_int, ctypes.POINTER(ctypes.c_void_p),
+                                 ctypes.POINTER(ctypes.c_int))(query_address)
+        get_platform_display = ctypes.CFUNCTYPE(ctypes.c_void_p, ctypes.c_uint, ctypes.c_void_p,
+                                                ctypes.c_void_p)(platform_address)
+        devices, count = (ctypes.c_void_p * 8)(), ctypes.c_int(0)
+        if query(8, devices, ctypes.byref(count)):
+            displays += [get_platform_display(_EGL_PLATFORM_DEVICE_EXT, devices[i], None) for i in range(count.value)]
+    displays.append(egl.eglGetDisplay(None))
+    for display in displays:
+        major, minor = ctypes.c_int(0), ctypes.c_int(0)
+        if display and egl.eglInitialize(display, ctypes.byref(major), ctypes.byref(minor)):
+            egl.eglTerminate(display)
+            return None
+    return "no EGL display could be initialised"
+
+
+def _osmesa_works() -> str | None:
+    """None if libOSMesa loads and exports OSMesaCreateContextExt, else why not."""
+    name = ctypes.util.find_library("OSMesa") or "libOSMesa.so.8"
+    try:
+        osmesa = ctypes.CDLL(name)
+    except OSError as err:
+        return f"{name} not loadable ({err}); install it with `apt-get install libosmesa6`"
+    return None if hasattr(osmesa, "OSMesaCreateContextExt") else f"{name} lacks OSMesaCreateContextExt"
+
+
+def choose_backend(environ=os.environ) -> str:
+    """Decide MUJOCO_GL (see module docstring); returns the backend in effect."""
+    global BACKEND
+    if BACKEND is not None:
+        return BACKEND
+    chosen = environ.get("MUJOCO_GL", "").strip().lower()
+    if chosen or "mujoco" in sys.modules:
+        BACKEND = chosen or "default"          # the user's choice, or too late to choose
+        return BACKEND
+    for backend, probe in (("egl", _egl_works), ("osmesa", _osmesa_works)):
+        reason = probe()
+        if reason is None:
+            environ["MUJOCO_GL"] = backend
+            environ.setdefault("PYOPENGL_PLATFORM", backend)
+            BACKEND = backend
+            return backend
+        PROBE_ERRORS[backend] = reason
+    environ["MUJOCO_GL"] = "disable"
+    BACKEND = "disable"
+    return BACKEND
+
+
+def require_rendering() -> None:
+    """Raise RenderBackendError when the probe found neither EGL nor OSMesa usable."""
+    if BACKEND == "disable":
+        details = "; ".join(f"{name}: {why}" for name, why in PROBE_ERRORS.items()) or "MUJOCO_GL=disable was set"
+        raise RenderBackendError(f"offscreen rendering needs EGL or OSMesa and neither works ({details}); "
+                                 "install libegl1 (EGL) or libosmesa6 (OSMesa), or set MUJOCO_GL")

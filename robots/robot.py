@@ -1,0 +1,175 @@
+"""FetchRobot: the benchmark's interface to a Fetch inside any MuJoCo scene built with add_fetch.
+
+One control step (30 Hz): clip the 10-D action, write the base and arm servo controls, apply the
+gripper command (magic grasp), run 8 physics substeps of 1/240 s in C, roll the wheels by the
+base's actual motion, refresh kinematics so observations match the state. All ids and addresses
+are looked up once, at construction.
+"""
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from models.kinematics import KinematicChain
+from robots.action import ARM_SLICE, GRIPPER_INDEX, clip_action
+from robots.base_drive import wheel_increments, wrap_angle
+from robots.cameras import RGBDCameras
+from robots.chain import extract_chain
+from robots.fetch import (ARM_ACTUATORS, ARM_JOINTS, BASE_ACTUATORS, BASE_JOINTS, GRASP_EQUALITY, SUBSTEPS,
+                          TIMESTEP, WHEEL_JOINTS)
+from robots.grasp import MagicGrasp
+
+
+class RobotError(ValueError):
+    """A model without the Fetch's named parts, or a bad argument to the robot."""
+
+
+def _ids(model: mujoco.MjModel, kind: mujoco.mjtObj, names, what: str) -> np.ndarray:
+    ids = []
+    for name in names:
+        index = mujoco.mj_name2id(model, kind, name)
+        if index < 0:
+            raise RobotError(f"the model has no {what} named {name!r} (was it built with robots.fetch.add_fetch?)")
+        ids.append(index)
+    return np.array(ids, dtype=int)
+
+
+class FetchRobot:
+    """The Fetch in `model`/`data`: step(action), observe(), teleports, cameras, arm chain.
+
+    graspable: names of free bodies the magic grasp may attach; handles: sites `handle_<link>`.
+    """
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, graspable=(), handles=(), image_size: int = 128):
+        if not math.isclose(model.opt.timestep, TIMESTEP, rel_tol=1e-9):
+            raise RobotError(f"model timestep is {model.opt.timestep} s; the Fetch runs at {TIMESTEP} s "
+                             "(8 substeps per 30 Hz control step); build the scene with add_fetch")
+        self.model, self.data = model, data
+        base_joints = _ids(model, mujoco.mjtObj.mjOBJ_JOINT, BASE_JOINTS, "joint")
+        self._base_qpos = model.jnt_qposadr[base_joints]
+        self._base_dof = model.jnt_dofadr[base_joints]
+        wheel_joints = _ids(model, mujoco.mjtObj.mjOBJ_JOINT, WHEEL_JOINTS, "joint")
+        self._wheel_qpos, self._wheel_dof = model.jnt_qposadr[wheel_joints], model.jnt_dofadr[wheel_joints]
+        arm_joints = _ids(model, mujoco.mjtObj.mjOBJ_JOINT, ARM_JOINTS, "joint")
+        self._arm_qpos, self._arm_dof = model.jnt_qposadr[arm_joints], model.jnt_dofadr[arm_joints]
+        base_actuators = _ids(model, mujoco.mjtObj.mjOBJ_ACTUATOR, BASE_ACTUATORS, "actuator")
+        arm_actuators = _ids(model, mujoco.mjtObj.mjOBJ_ACTUATOR, ARM_ACTUATORS, "actuator")
+        self._arm_act = model.actuator_actadr[arm_actuators]
+        # ctrl[self._ctrl_ids] = action[:9]: forward, yaw rate, 7 arm velocities (lateral stays 0).
+        self._ctrl_ids = np.concatenate([base_actuators[[0, 2]], arm_actuators])
+        self._lateral_ctrl = int(base_actuators[1])
+        self._ee_site = int(_ids(model, mujoco.mjtObj.mjOBJ_SITE, ["ee"], "site")[0])
+        self._grasp = MagicGrasp(model, data, graspable, handles, equality=GRASP_EQUALITY)
+        self._cameras = RGBDCameras(model, data, size=image_size)
+        self._control_dt = SUBSTEPS * TIMESTEP
+        self._sync_arm_servos()
+        mujoco.mj_forward(model, data)
+        self._last_base = self._base_pose_tuple()
+
+    # --- state ---------------------------------------------------------------------------------
+    def _base_pose_tuple(self) -> tuple[float, float, float]:
+        qpos = self.data.qpos
+        return float(qpos[self._base_qpos[0]]), float(qpos[self._base_qpos[1]]), float(qpos[self._base_qpos[2]])
+
+    def _sync_arm_servos(self) -> None:
+        """Integrated-velocity servos hold their activation: set it to the current arm angles."""
+        self.data.act[self._arm_act] = self.data.qpos[self._arm_qpos]
+
+    @property
+    def held(self) -> str | None:
+        """Name of the held body (object or handle's link), None when the hand is empty."""
+        return self._grasp.held
+
+    # --- teleports -----------------------------------------------------------------------------
+    def set_base_pose(self, x: float, y: float, yaw: float) -> None:
+        """Teleport the base (privileged, for resets); a held object comes along, a held handle is let go."""
+        pose = np.array([x, y, yaw], dtype=float)
+        if pose.shape != (3,) or not np.all(np.isfinite(pose)):
+            raise RobotError(f"base pose must be three finite numbers, got {(x, y, yaw)}")
+        self.data.qpos[self._base_qpos] = pose
+        self.data.qvel[self._base_dof] = 0.0
+        self._after_teleport()
+        self._last_base = self._base_pose_tuple()
+
+    def set_arm(self, q7) -> None:
+        """Teleport the arm to the 7 joint angles `q7` (radians) at rest, servos holding them."""
+        q7 = np.asarray(q7, dtype=float)
+        if q7.shape != (7,) or not np.all(np.isfinite(q7)):
+            raise RobotError(f"arm configuration must be 7 finite angles, got shape {q7.shape}")
+        self.data.qpos[self._arm_qpos] = q7
+        self.data.qvel[self._arm_dof] = 0.0
+        self._sync_arm_servos()
+        self._after_teleport()
+
+    def _after_teleport(self) -> None:
+        mujoco.mj_kinematics(self.model, self.data)
+        if self._grasp.holding_object():
+            self._grasp.snap_held()
+        elif self._grasp.held is not None:
+            self._grasp.release()
+        mujoco.mj_forward(self.model, self.data)
+
+    # --- control -------------------------------------------------------------------------------
+    def step(self, action) -> None:
+        """One 30 Hz control step with the (10,) action [V, omega, 7 arm velocities, gripper]."""
+        action = clip_action(action)
+        data = self.data
+        data.ctrl[self._ctrl_ids] = action[:GRIPPER_INDEX]
+        data.ctrl[self._lateral_ctrl] = 0.0
+        self._grasp.command(action[GRIPPER_INDEX])
+        mujoco.mj_step(self.model, data, nstep=SUBSTEPS)
+        self._roll_wheels()
+        mujoco.mj_kinematics(self.model, data)
+
+    def _roll_wheels(self) -> None:
+        pose = self._base_pose_tuple()
+        right, left = wheel_increments(*self._last_base, *pose)
+        qpos = self.data.qpos
+        qpos[self._wheel_qpos[0]] += right
+        qpos[self._wheel_qpos[1]] += left
+        self.data.qvel[self._wheel_dof] = 0.0      # the wheels are kinematic: rolled here, not by physics
+        self._last_base = pose
+
+    # --- sensors -------------------------------------------------------------------------------
+    def observe(self) -> dict:
+        """Proprioception (world frame): joint (7, wrapped to (-pi, pi]), joint_vel (7), wheel_pos (2)
+        [right, left], base_pose (3) x, y, yaw, ee_pos (3), ee_quat (4) w-x-y-z, is_holding (1,), held."""
+        data = self.data
+        joint = data.qpos[self._arm_qpos]
+        ee_quat = np.empty(4)
+        mujoco.mju_mat2Quat(ee_quat, data.site_xmat[self._ee_site])
+        x, y, yaw = self._base_pose_tuple()
+        return {
+            "joint": np.pi - np.mod(np.pi - joint, 2.0 * np.pi),
+            "joint_vel": data.qvel[self._arm_dof],
+            "wheel_pos": data.qpos[self._wheel_qpos],
+            "base_pose": np.array([x, y, wrap_angle(yaw)]),
+            "ee_pos": data.site_xpos[self._ee_site].copy(),
+            "ee_quat": ee_quat,
+            "is_holding": np.array([0.0 if self._grasp.held is None else 1.0]),
+            "held": self._grasp.held,
+        }
+
+    def rgbd(self, camera: str) -> tuple[np.ndarray, np.ndarray]:
+        """(rgb uint8 (128, 128, 3), depth float32 (128, 128) metres) from `camera`; renders now."""
+        return self._cameras.rgbd(camera)
+
+    def point_cloud(self, camera: str) -> np.ndarray:
+        """World-frame coloured points (n, 6) from `camera`'s depth image: xyz, rgb in [0, 1]."""
+        return self._cameras.point_cloud(camera)
+
+    def arm_chain(self) -> KinematicChain:
+        """The arm's hinge chain from torso_lift_link to the `ee` site, at the current base pose."""
+        return extract_chain(self.model, "ee", root="torso_lift_link", data=self.data)
+
+    def close(self) -> None:
+        """Free the rendering context (if one was opened)."""
+        self._cameras.close()
+
+    def __enter__(self) -> "FetchRobot":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

@@ -7,11 +7,11 @@ import numpy as np
 from models import quaternion as quat
 from models.kinematics import ChainError, KinematicChain
 
-_JOINT_TYPE_NAMES = {
-    mujoco.mjtJoint.mjJNT_FREE: "free",
-    mujoco.mjtJoint.mjJNT_BALL: "ball",
-    mujoco.mjtJoint.mjJNT_SLIDE: "slide",
-    mujoco.mjtJoint.mjJNT_HINGE: "hinge",
+_JOINT_TYPE_NAMES = {          # keyed by int: model.jnt_type holds numpy integers, not enum members
+    int(mujoco.mjtJoint.mjJNT_FREE): "free",
+    int(mujoco.mjtJoint.mjJNT_BALL): "ball",
+    int(mujoco.mjtJoint.mjJNT_SLIDE): "slide",
+    int(mujoco.mjtJoint.mjJNT_HINGE): "hinge",
 }
 
 
@@ -80,7 +80,7 @@ def extract_chain(model: mujoco.MjModel, ee: str, root: str | None = None,
             joint_name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, joint) or f"joint#{joint}"
             kind = model.jnt_type[joint]
             if kind != mujoco.mjtJoint.mjJNT_HINGE:
-                raise ChainError(f"joint {joint_name!r} on the chain to {ee!r} is a {_JOINT_TYPE_NAMES[kind]} joint; "
+                raise ChainError(f"joint {joint_name!r} on the chain to {ee!r} is a {_JOINT_TYPE_NAMES[int(kind)]} joint; "
                                  "only hinge joints are supported")
             anchor = model.jnt_pos[joint]
             joint_pos, joint_quat = _compose(pending_pos, pending_quat, anchor, quat.IDENTITY)

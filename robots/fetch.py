@@ -105,7 +105,10 @@ def _add_torso_and_head(base):
     head_tilt = head_pan.add_body(name="head_tilt_link", pos=list(HEAD_TILT_ORIGIN), quat=tilt_quat)
     _geom(head_tilt, collide=False, type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.03, 0.1, 0.025], pos=[-0.02, 0, 0.02],
           mass=0.9321, rgba=_DARK_RGBA)
-    head_tilt.add_camera(name="head_camera", pos=list(HEAD_CAMERA_OFFSET), fovy=CAMERA_FOVY_DEG,
+    # HEAD_CAMERA_OFFSET is measured in the untilted head frame; express it in the tilted one.
+    c, s = np.cos(HEAD_TILT), np.sin(HEAD_TILT)
+    untilt = np.array([[c, 0, -s], [0, 1, 0], [s, 0, c]])                 # R_y(tilt) transposed
+    head_tilt.add_camera(name="head_camera", pos=list(untilt @ np.array(HEAD_CAMERA_OFFSET)), fovy=CAMERA_FOVY_DEG,
                          quat=_camera_quat(np.array([1.0, 0, 0]), np.array([0, 0, 1.0])))
     return torso
 

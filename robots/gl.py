@@ -66,13 +66,13 @@ def _osmesa_works() -> str | None:
     return None if hasattr(osmesa, "OSMesaCreateContextExt") else f"{name} lacks OSMesaCreateContextExt"
 
 
-def choose_backend(environ=os.environ) -> str:
-    """Decide MUJOCO_GL (see module docstring); returns the backend in effect."""
+def choose_backend(environ=os.environ, modules=sys.modules) -> str:
+    """Decide MUJOCO_GL (see module docstring); returns the backend in effect (decided once)."""
     global BACKEND
     if BACKEND is not None:
         return BACKEND
     chosen = environ.get("MUJOCO_GL", "").strip().lower()
-    if chosen or "mujoco" in sys.modules:
+    if chosen or "mujoco" in modules:
         BACKEND = chosen or "default"          # the user's choice, or too late to choose
         return BACKEND
     for backend, probe in (("egl", _egl_works), ("osmesa", _osmesa_works)):

@@ -48,6 +48,7 @@ GRASP_EQUALITY = "grasp"
 # Collision filtering: robot geoms (contype 2, conaffinity 1) meet world geoms (1, 1) but not each other.
 _ROBOT_CONTYPE, _ROBOT_CONAFFINITY = 2, 1
 _BASE_KV, _BASE_FORCE = 1.0e4, 4000.0           # N s/m, N: ~10 ms velocity time constant for ~100 kg
+_LATERAL_KV = 1.0e5                             # N s/m: the centripetal force M V omega costs < 1 mm/s of slip
 _YAW_KV, _YAW_TORQUE = 4000.0, 800.0            # N m s/rad, N m: stiff, so the COM offset barely slows turning
 _ARM_KP = (400.0, 800.0, 300.0, 300.0, 150.0, 150.0, 40.0)   # N m/rad of the integrated-velocity servos
 _ARM_ARMATURE = 0.05
@@ -140,9 +141,9 @@ def _add_arm(torso, angle_scale: float):
 
 
 def _add_actuators(spec: mujoco.MjSpec) -> None:
-    for name, gear in (("base_forward", [1, 0, 0, 0, 0, 0]), ("base_lateral", [0, 1, 0, 0, 0, 0])):
+    for name, gear, kv in (("base_forward", [1, 0, 0, 0, 0, 0], _BASE_KV), ("base_lateral", [0, 1, 0, 0, 0, 0], _LATERAL_KV)):
         actuator = spec.add_actuator(name=name, target="base_drive", trntype=mujoco.mjtTrn.mjTRN_SITE, gear=gear)
-        actuator.set_to_velocity(kv=_BASE_KV)
+        actuator.set_to_velocity(kv=kv)
         actuator.forcelimited, actuator.forcerange = mujoco.mjtLimited.mjLIMITED_TRUE, [-_BASE_FORCE, _BASE_FORCE]
     yaw = spec.add_actuator(name="base_yaw", target="base_yaw_joint", trntype=mujoco.mjtTrn.mjTRN_JOINT)
     yaw.set_to_velocity(kv=_YAW_KV)

@@ -1,0 +1,93 @@
+"""The differential-drive base: unicycle integration, wheel rotations, walls."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from robot_scenes import add_box, build
+from robots.action import make_action
+from robots.base_drive import unicycle_from_wheels, wheel_increments
+from robots.fetch import WHEEL_RADIUS, WHEEL_SEPARATION
+
+CONTROL_DT = 1.0 / 30.0
+
+
+def unicycle(v, omega, t, x0=0.0, y0=0.0, yaw0=0.0):
+    """Closed-form pose after t seconds of constant V and omega."""
+    if abs(omega) < 1e-12:
+        return x0 + v * t * np.cos(yaw0), y0 + v * t * np.sin(yaw0), yaw0
+    yaw = yaw0 + omega * t
+    return x0 + v / omega * (np.sin(yaw) - np.sin(yaw0)), y0 - v / omega * (np.cos(yaw) - np.cos(yaw0)), yaw
+
+
+@pytest.mark.parametrize("v, omega", [(0.6, 0.4), (-0.4, -0.9), (0.8, 0.0), (0.0, 1.2)])
+def test_base_follows_the_unicycle_model_on_open_floor(v, omega):
+    _, _, robot = build()
+    start = (0.5, -1.0, 0.3)
+    robot.set_base_pose(*start)
+    steps = 300                                               # 10 s at 30 Hz
+    path, heading = 0.0, 0.0
+    previous = robot.observe()["base_pose"]
+    wheels0 = robot.observe()["wheel_pos"].copy()
+    for _ in range(steps):
+        robot.step(make_action(v, omega))
+        pose = robot.observe()["base_pose"]
+        path += np.hypot(*(pose[:2] - previous[:2]))
+        heading += (pose[2] - previous[2] + np.pi) % (2 * np.pi) - np.pi
+        previous = pose
+    distance, turn = abs(v) * 10.0, omega * 10.0
+    assert path == pytest.approx(distance, rel=0.01, abs=0.01)   # abs: 1 cm of drift when only turning
+    assert heading == pytest.approx(turn, rel=0.01, abs=1e-3)
+    x, y, yaw = unicycle(v, omega, 10.0, *start)
+    assert np.hypot(previous[0] - x, previous[1] - y) <= 0.01 * max(distance, 0.1)
+    # Wheels: total rotation = (V +- omega l / 2) T / r.
+    wheels = robot.observe()["wheel_pos"] - wheels0
+    expected = np.array([v + omega * WHEEL_SEPARATION / 2, v - omega * WHEEL_SEPARATION / 2]) * 10.0 / WHEEL_RADIUS
+    np.testing.assert_allclose(wheels, expected, rtol=0.01, atol=0.05)
+
+
+def test_wheel_rates_give_back_the_commanded_velocities_each_step():
+    _, _, robot = build()
+    for _ in range(30):                                       # settle the servos
+        robot.step(make_action(0.5, -0.7))
+    for _ in range(10):
+        before = robot.observe()["wheel_pos"].copy()
+        robot.step(make_action(0.5, -0.7))
+        d_right, d_left = robot.observe()["wheel_pos"] - before
+        v, omega = unicycle_from_wheels(d_right, d_left, CONTROL_DT)
+        assert v == pytest.approx(0.5, rel=0.01)
+        assert omega == pytest.approx(-0.7, rel=0.01)
+
+
+def test_wheel_increments_invert_the_differential_drive_equations():
+    for v, omega in [(0.3, 0.0), (0.5, 1.0), (-0.2, -1.5), (0.0, 0.8)]:
+        x, y, yaw = unicycle(v, omega, CONTROL_DT, 1.0, 2.0, 0.4)
+        d_right, d_left = wheel_increments(1.0, 2.0, 0.4, x, y, yaw)
+        np.testing.assert_allclose(unicycle_from_wheels(d_right, d_left, CONTROL_DT), (v, omega), atol=1e-9)
+
+
+def test_base_does_not_slide_sideways():
+    model, data, robot = build()
+    for step in range(60):
+        robot.step(make_action(0.8, 1.0))
+        if step < 3:
+            continue                                          # the first 0.1 s: servos accelerating from rest
+        x_dot, y_dot = data.qvel[model.joint("base_x_joint").dofadr[0]], data.qvel[model.joint("base_y_joint").dofadr[0]]
+        yaw = robot.observe()["base_pose"][2]
+        # < 1 % of V: what remains (~4 mm/s here) is the time discretisation, about V omega dt.
+        assert abs(-np.sin(yaw) * x_dot + np.cos(yaw) * y_dot) < 0.01 * 0.8
+
+
+def test_driven_into_a_wall_the_base_stops_against_it():
+    wall_face = 2.0
+    _, _, robot = build(lambda spec: add_box(spec, "wall", (wall_face + 0.1, 0, 0.5), (0.1, 3.0, 0.5)))
+    for _ in range(150):                                      # 5 s at full speed: 5 m of command
+        robot.step(make_action(1.0, 0.0))
+    x = robot.observe()["base_pose"][0]
+    base_radius = 0.28                                        # the base cylinder
+    assert wall_face - base_radius - 0.05 < x < wall_face - base_radius + 0.02
+    wheels = robot.observe()["wheel_pos"].copy()
+    for _ in range(30):
+        robot.step(make_action(1.0, 0.0))
+    assert robot.observe()["base_pose"][0] == pytest.approx(x, abs=5e-3)   # pinned, not creeping through
+    np.testing.assert_allclose(robot.observe()["wheel_pos"], wheels, atol=0.1)   # and the wheels stop with it

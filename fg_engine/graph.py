@@ -30,6 +30,10 @@ class Graph:
         self.links: list[Link] = []
         self._neighbours: dict[str, list[Factor]] = defaultdict(list)
         self._ports: dict[str, list[Factor]] = defaultdict(list)
+        #: bumped by every declaration; structural queries are cached against it (a tick must not
+        #: rebuild the hierarchy or rescan every node)
+        self.version = 0
+        self._cache: dict[tuple, Any] = {}
 
     # --- declaration -------------------------------------------------------------------------
     def add_level(self, name: str, clock: Clock | None = None, parent: str | None = None) -> Level:
@@ -39,6 +43,7 @@ class Graph:
             raise UnknownNameError(f"level {name!r} names parent {parent!r}, which is not a declared level")
         level = Level(name, clock or EveryStep(), parent)
         self.levels[name] = level
+        self.version += 1
         return level
 
     def level(self, name: str) -> Level:
@@ -51,6 +56,7 @@ class Graph:
         self._check_new_name(variable.name, "variable")
         self.level(variable.level)
         self.variables[variable.name] = variable
+        self.version += 1
         return variable
 
     def add_factor(self, factor: Factor) -> Factor:
@@ -65,6 +71,7 @@ class Graph:
             self._neighbours[variable.name].append(factor)
         if isinstance(factor, Observed):
             self._ports[factor.port].append(factor)
+        self.version += 1
         return factor
 
     def add_link(self, link: Link) -> Link:
@@ -78,6 +85,7 @@ class Graph:
             raise CyclicHierarchyError(f"link {link.name!r} from {link.source!r} to {link.target!r} "
                                        "would make the level hierarchy cyclic")
         self.links.append(link)
+        self.version += 1
         return link
 
     def _check_new_name(self, name: str, what: str) -> None:
@@ -97,11 +105,21 @@ class Graph:
         """Factors that touch `variable`, in declaration order."""
         return self._neighbours[variable.name]
 
+    def cached(self, key: tuple, build: Any) -> Any:
+        """`build()` memoised until the next declaration (for rules and exporters that scan the graph)."""
+        entry = self._cache.get(key)
+        if entry is None or entry[0] != self.version:
+            entry = (self.version, build())
+            self._cache[key] = entry
+        return entry[1]
+
     def level_variables(self, level: str) -> list[Variable]:
-        return [v for v in self.variables.values() if v.level == level]
+        return self.cached(("level_variables", level),
+                           lambda: [v for v in self.variables.values() if v.level == level])
 
     def level_factors(self, level: str) -> list[Factor]:
-        return [f for f in self.factors.values() if f.level == level]
+        return self.cached(("level_factors", level),
+                           lambda: [f for f in self.factors.values() if f.level == level])
 
     def hierarchy(self) -> nx.DiGraph:
         """Levels as nodes; an edge from each upper level to each level it parents or links down to."""
@@ -116,8 +134,10 @@ class Graph:
 
     def levels_top_down(self) -> list[Level]:
         """Levels in topological order, upper levels first (declaration order breaks ties)."""
-        order = list(nx.lexicographical_topological_sort(self.hierarchy(), key=list(self.levels).index))
-        return [self.levels[name] for name in order]
+        def build() -> list[Level]:
+            order = nx.lexicographical_topological_sort(self.hierarchy(), key=list(self.levels).index)
+            return [self.levels[name] for name in order]
+        return self.cached(("levels_top_down",), build)
 
     def ports(self) -> list[str]:
         return list(self._ports)

@@ -57,9 +57,12 @@ DEFAULT_RULES = RuleRegistry()
 class Scheduler:
     """Ticks a graph's levels: top-down on their clocks, then the levels woken by events."""
 
-    def __init__(self, graph: Graph, rules: RuleRegistry | None = None) -> None:
+    def __init__(self, graph: Graph, rules: RuleRegistry | None = None, *,
+                 record_free_energy: bool = True) -> None:
         self.graph = graph
         self.rules = rules or DEFAULT_RULES
+        #: False skips the per-run free-energy evaluation (a pymdp-style loop that never reads it)
+        self.record_free_energy = record_free_energy
         self.step_count = 0
         #: level name -> list of (step, free energy after that level ran)
         self.free_energy_history: dict[str, list[tuple[int, float]]] = defaultdict(list)
@@ -95,8 +98,8 @@ class Scheduler:
         """Run one level now, whatever its clock says (tests, interactive use)."""
         return self._run(self.graph.level(name))
 
-    def _run(self, level: Level) -> list[Event]:
-        self._pending.pop(level.name, None)
+    def _families(self, level: Level) -> list[tuple[type, list[Variable]]]:
+        """(family, its variables on `level`) in the order the families run."""
         groups: dict[type, list[Variable]] = defaultdict(list)
         for variable in self.graph.level_variables(level.name):
             family = self.rules.family(variable, level.rules)
@@ -105,10 +108,17 @@ class Scheduler:
                                  f"{type(variable).__name__} on level {level.name!r}")
             groups[family].append(variable)
         order = self.rules.order() + [t for t in level.rules if t not in self.rules.order()]
-        for family in order:
-            if family in groups:
-                self.rules.rule(family, level.rules).sweep(self.graph, level, groups[family])
-        self.free_energy_history[level.name].append((self.step_count, self.graph.free_energy(level.name)))
+        return [(family, groups[family]) for family in order if family in groups]
+
+    def _run(self, level: Level) -> list[Event]:
+        self._pending.pop(level.name, None)
+        # Rules can be swapped on a level at any time (e.g. compiled), so the key includes them.
+        key = ("families", level.name, id(self.rules), tuple(self.rules.order()),
+               tuple((t, id(r)) for t, r in level.rules.items()))
+        for family, variables in self.graph.cached(key, lambda: self._families(level)):
+            self.rules.rule(family, level.rules).sweep(self.graph, level, variables)
+        if self.record_free_energy:
+            self.free_energy_history[level.name].append((self.step_count, self.graph.free_energy(level.name)))
         for link in self.graph.links:
             if link.source == level.name:
                 link.propagate(self.graph)

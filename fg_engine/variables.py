@@ -70,7 +70,13 @@ class Categorical(Variable):
 
 @dataclass(eq=False)
 class Control(Categorical):
-    """A categorical variable the agent chooses: its belief is the action posterior q(u)."""
+    """A categorical variable the agent chooses: its belief is the action posterior q(u).
+
+    value: the index of the action actually taken (set by action selection, or by whoever executed
+    something else), None until one is taken. Time advances through transitions with this value.
+    """
+
+    value: int | None = None
 
 
 @dataclass(eq=False)

@@ -1,0 +1,39 @@
+"""The update rule for controls: plan with the level's planner, then (optionally) act."""
+from __future__ import annotations
+
+from fg_engine.errors import ModelError
+from fg_engine.graph import Graph
+from fg_engine.level import Level
+from fg_engine.scheduler import UpdateRule
+from fg_engine.discrete.planner import PolicyPlanner
+from fg_engine.discrete.selection import ActionSelection, MostProbablePolicy
+from fg_engine.variables import Variable
+
+
+def level_planners(graph: Graph, level: Level) -> list[PolicyPlanner]:
+    return graph.cached(("planners", level.name),
+                        lambda: [f for f in graph.level_factors(level.name) if isinstance(f, PolicyPlanner)])
+
+
+class PlanActions(UpdateRule):
+    """q(pi) from expected free energy for every planner on the level; with a `selection`, the
+    chosen first-step actions become the controls' values (the actions taken), which the next
+    time advance uses. `selection=None` only plans (the caller acts)."""
+
+    def __init__(self, selection: ActionSelection | None = MostProbablePolicy()) -> None:
+        self.selection = selection
+
+    def sweep(self, graph: Graph, level: Level, variables: list[Variable]) -> None:
+        planners = level_planners(graph, level)
+        if not planners:
+            raise ModelError(f"level {level.name!r} has controls {[v.name for v in variables]} but no planner")
+        for planner in planners:
+            planner.plan()
+            self.act(planner)
+
+    def act(self, planner: PolicyPlanner) -> None:
+        if self.selection is None:
+            return
+        chosen = self.selection.select(planner)
+        for control in planner.controls:
+            control.value = chosen[control.name]

@@ -1,0 +1,81 @@
+"""The privileged floor map: rasterise the scene's walls, furniture and articulated parts onto a
+models.occupancy.OccupancyGrid (not inflated)."""
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from models.occupancy import OccupancyGrid
+from tasks.style import ARTICULATED, STATIC
+
+RESOLUTION = 0.05
+Z_BAND = (0.02, 1.5)       # heights a Fetch base, torso and tucked arm occupy
+
+
+def obstacle_geoms(model: mujoco.MjModel) -> np.ndarray:
+    """Ids of the geoms that are walls, furniture or articulated parts (not the floor plane, the
+    robot or objects): they are recognised by their collision group."""
+    kinds = np.isin(model.geom_contype, [STATIC.contype, ARTICULATED.contype])
+    return np.flatnonzero(kinds & (model.geom_type != mujoco.mjtGeom.mjGEOM_PLANE))
+
+
+def _hull(points: np.ndarray) -> np.ndarray:
+    """Counter-clockwise convex hull (k, 2) of points (n, 2) (monotone chain)."""
+    pts = sorted(set(map(tuple, np.round(points, 9))))
+    if len(pts) <= 2:
+        return np.array(pts)
+
+    def half(seq):
+        out = []
+        for p in seq:
+            while len(out) >= 2 and ((out[-1][0] - out[-2][0]) * (p[1] - out[-2][1])
+                                     - (out[-1][1] - out[-2][1]) * (p[0] - out[-2][0])) <= 0:
+                out.pop()
+            out.append(p)
+        return out
+
+    lower, upper = half(pts), half(reversed(pts))
+    return np.array(lower[:-1] + upper[:-1])
+
+
+def _mark_polygon(occupied: np.ndarray, origin: np.ndarray, res: float, hull: np.ndarray) -> None:
+    """Mark every cell the polygon touches (cell centres within half a cell diagonal of it)."""
+    pad = res * np.sqrt(0.5)
+    ny, nx = occupied.shape
+    lo = np.floor((hull.min(axis=0) - pad - origin) / res).astype(int)
+    hi = np.ceil((hull.max(axis=0) + pad - origin) / res).astype(int)
+    ix0, iy0 = max(lo[0], 0), max(lo[1], 0)
+    ix1, iy1 = min(hi[0], nx), min(hi[1], ny)
+    if ix0 >= ix1 or iy0 >= iy1:
+        return
+    xs = origin[0] + (np.arange(ix0, ix1) + 0.5) * res
+    ys = origin[1] + (np.arange(iy0, iy1) + 0.5) * res
+    px, py = np.meshgrid(xs, ys)
+    if len(hull) < 3:                      # degenerate: a segment or a point, use its box
+        inside = (px >= hull[:, 0].min() - pad) & (px <= hull[:, 0].max() + pad) \
+            & (py >= hull[:, 1].min() - pad) & (py <= hull[:, 1].max() + pad)
+    else:
+        edges = np.roll(hull, -1, axis=0) - hull
+        normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1) / np.linalg.norm(edges, axis=1, keepdims=True)
+        offsets = (px[..., None] - hull[:, 0]) * normals[:, 0] + (py[..., None] - hull[:, 1]) * normals[:, 1]
+        inside = offsets.max(axis=-1) <= pad
+    occupied[iy0:iy1, ix0:ix1] |= inside
+
+
+def floor_grid(model: mujoco.MjModel, data: mujoco.MjData, bounds: tuple[float, float, float, float],
+               resolution: float = RESOLUTION) -> OccupancyGrid:
+    """Occupancy of the rectangle bounds = (x0, y0, x1, y1) by obstacle geoms in their current pose
+    (data must have run mj_kinematics) that reach into the Z_BAND heights."""
+    x0, y0, x1, y1 = bounds
+    nx, ny = int(np.ceil((x1 - x0) / resolution)), int(np.ceil((y1 - y0) / resolution))
+    occupied = np.zeros((ny, nx), dtype=bool)
+    origin = np.array([x0, y0])
+    signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
+    for g in obstacle_geoms(model):
+        centre, half = model.geom_aabb[g, :3], model.geom_aabb[g, 3:]
+        rot = data.geom_xmat[g].reshape(3, 3)
+        corners = data.geom_xpos[g] + (centre + signs * half) @ rot.T
+        if corners[:, 2].max() < Z_BAND[0] or corners[:, 2].min() > Z_BAND[1]:
+            continue
+        _mark_polygon(occupied, origin, resolution, _hull(corners[:, :2]))
+    return OccupancyGrid(origin=(x0, y0), resolution=resolution, occupied=occupied)

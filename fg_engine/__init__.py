@@ -16,8 +16,12 @@ from fg_engine.observation import Observed
 from fg_engine.scheduler import DEFAULT_RULES, RuleRegistry, Scheduler, UpdateRule
 from fg_engine.variables import Categorical, Control, Gaussian, Variable
 
+# The discrete half registers its default rules on import; the DSL builds on it.
+import fg_engine.discrete  # noqa: E402,F401
+from fg_engine.dsl import Model  # noqa: E402
+
 __all__ = [
     "Categorical", "Clock", "Control", "DEFAULT_RULES", "Event", "EventSource", "EveryN", "EveryStep",
-    "Factor", "Gaussian", "GradientFactor", "Graph", "Level", "Link", "MessageFactor", "ModelError",
+    "Factor", "Gaussian", "GradientFactor", "Graph", "Level", "Link", "MessageFactor", "Model", "ModelError",
     "Observed", "OnEvent", "RuleRegistry", "Scheduler", "UpdateRule", "Variable",
 ]

@@ -94,9 +94,13 @@ class Scheduler:
         self.step_count += 1
         return emitted
 
-    def run_level(self, name: str) -> list[Event]:
-        """Run one level now, whatever its clock says (tests, interactive use)."""
-        return self._run(self.graph.level(name))
+    def run_level(self, name: str, only: type | None = None) -> list[Event]:
+        """Run one level now, whatever its clock says (tests, interactive use).
+
+        only: run just the family registered for this variable type (e.g. `Categorical` to infer
+        states without planning, as the pymdp facade's `infer_states` does).
+        """
+        return self._run(self.graph.level(name), only)
 
     def _families(self, level: Level) -> list[tuple[type, list[Variable]]]:
         """(family, its variables on `level`) in the order the families run."""
@@ -110,12 +114,14 @@ class Scheduler:
         order = self.rules.order() + [t for t in level.rules if t not in self.rules.order()]
         return [(family, groups[family]) for family in order if family in groups]
 
-    def _run(self, level: Level) -> list[Event]:
+    def _run(self, level: Level, only: type | None = None) -> list[Event]:
         self._pending.pop(level.name, None)
         # Rules can be swapped on a level at any time (e.g. compiled), so the key includes them.
         key = ("families", level.name, id(self.rules), tuple(self.rules.order()),
                tuple((t, id(r)) for t, r in level.rules.items()))
         for family, variables in self.graph.cached(key, lambda: self._families(level)):
+            if only is not None and family is not only:
+                continue
             self.rules.rule(family, level.rules).sweep(self.graph, level, variables)
         if self.record_free_energy:
             self.free_energy_history[level.name].append((self.step_count, self.graph.free_energy(level.name)))

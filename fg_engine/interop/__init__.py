@@ -1,0 +1,1 @@
+"""Adapters that declare models given in other libraries' layouts through the DSL."""

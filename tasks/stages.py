@@ -1,6 +1,8 @@
 """Stages of a task: each knows its predicate and the target it points the agent at.
 
-A stage reads the world through `WorldState` (the environment's simulator adapter implements it).
+A stage reads the world through `WorldState` (tasks.world.SimWorld implements it over MuJoCo).
+`done(state)` is the stage's success predicate; `target(state)` -> (start (3,), goal (3,)) is what the
+agent is pointed at while the stage is current (the environment's `obj_start` / `obj_goal`).
 """
 from __future__ import annotations
 
@@ -30,6 +32,8 @@ class WorldState(Protocol):
 
 @dataclass(frozen=True)
 class Pick:
+    """Pick `object` (body name); start and goal are the episode's centres (3,) of the object."""
+
     name: str
     object: str
     start: tuple[float, float, float]
@@ -39,11 +43,14 @@ class Pick:
         return predicates.picked(state.held, self.object)
 
     def target(self, state: WorldState) -> tuple[np.ndarray, np.ndarray]:
-        return np.array(self.start), np.array(self.goal)
+        """(the object's centre now, its goal centre)."""
+        return state.position(self.object), np.array(self.goal)
 
 
 @dataclass(frozen=True)
 class Place:
+    """Place `object` within predicates.PLACE_RADIUS of `goal` (3,) and let go of it."""
+
     name: str
     object: str
     start: tuple[float, float, float]
@@ -53,7 +60,8 @@ class Place:
         return predicates.placed(state.position(self.object), np.array(self.goal), state.held, self.object)
 
     def target(self, state: WorldState) -> tuple[np.ndarray, np.ndarray]:
-        return np.array(self.start), np.array(self.goal)
+        """(the object's centre now, its goal centre)."""
+        return state.position(self.object), np.array(self.goal)
 
 
 @dataclass(frozen=True)
@@ -74,6 +82,8 @@ class Open:
 
 @dataclass(frozen=True)
 class Close:
+    """Close the drawer or door `articulation`: its handle now -> its handle when closed (q = 0)."""
+
     name: str
     articulation: Articulation
 
@@ -86,3 +96,4 @@ class Close:
 
 
 Stage = Pick | Place | Open | Close
+FINAL = (Place, Close)      # stage kinds whose predicates must still hold when the task ends

@@ -1,0 +1,180 @@
+"""Gymnasium environments of the three tasks: `TaskEnv` and one subclass per task.
+
+    env = gymnasium.make("aif/SetTable-v0", split="val", index=3)       # after `import tasks`
+    obs, info = env.reset(seed=0)                 # the seed picks the robot's start pose
+    obs, reward, terminated, truncated, info = env.step(action)          # action: (10,)
+
+Observation (DESIGN.md section 9, world frame): joint (7, wrapped to (-pi, pi]), joint_vel (7),
+wheel_pos (2, right, left), base_pose (3: x, y, yaw), ee_pos (3), is_holding (1), obj_start (3),
+obj_goal (3) of the current stage (Pick / Place: the object's centre now and its goal; Open /
+Close: the handle now and where it is when open / closed); with cameras=True also head_rgb,
+arm_rgb (128, 128, 3) uint8 and head_depth, arm_depth (128, 128) float32 metres.
+Reward: the number of stages completed on this step (the return is the stage progress).
+terminated: task success (every stage in order, goals still holding, tasks.metrics);
+truncated: the task's max steps reached. Privileged access: `env.unwrapped.privileged` (read)
+and `env.unwrapped.control` (teleports).
+"""
+from __future__ import annotations
+
+import robots  # noqa: F401  (chooses the GL backend before mujoco is imported)
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+from gymnasium import spaces
+
+from robots.action import ACTION_HIGH, ACTION_LOW, make_action
+from robots.fetch import ARM_REST, add_fetch
+from robots.robot import FetchRobot
+from tasks.env_teleport import PrivilegedControl
+from tasks.episode import Episode, EpisodeError
+from tasks.episodes import make_episode, robot_start
+from tasks.metrics import StageTracker
+from tasks.privileged import PrivilegedInfo
+from tasks.scene import initial_state, scene_apartment
+from tasks.world import SimWorld
+
+SETTLE_STEPS = 15            # control steps (0.5 s) of stillness after a reset, objects settle
+IMAGE_SIZE = 128
+MAX_DEPTH = 10.0
+CAMERAS = ("head", "arm")
+_PROPRIOCEPTION = ("joint", "joint_vel", "wheel_pos", "base_pose", "ee_pos", "is_holding")
+
+
+def _box(shape, low=-np.inf, high=np.inf) -> spaces.Box:
+    return spaces.Box(low=low, high=high, shape=shape, dtype=np.float64)
+
+
+def observation_space(cameras: bool) -> spaces.Dict:
+    """The Dict space of the observation (see the module docstring)."""
+    parts = {
+        "joint": _box((7,), -np.pi, np.pi), "joint_vel": _box((7,)), "wheel_pos": _box((2,)),
+        "base_pose": spaces.Box(np.array([-np.inf, -np.inf, -np.pi]), np.array([np.inf, np.inf, np.pi]),
+                                dtype=np.float64),
+        "ee_pos": _box((3,)), "is_holding": _box((1,), 0.0, 1.0), "obj_start": _box((3,)), "obj_goal": _box((3,)),
+    }
+    if cameras:
+        for camera in CAMERAS:
+            parts[f"{camera}_rgb"] = spaces.Box(0, 255, (IMAGE_SIZE, IMAGE_SIZE, 3), dtype=np.uint8)
+            parts[f"{camera}_depth"] = spaces.Box(0.0, MAX_DEPTH, (IMAGE_SIZE, IMAGE_SIZE), dtype=np.float32)
+    return spaces.Dict(parts)
+
+
+class TaskEnv(gym.Env):
+    """One task's episodes of `split`; `index` picks the episode (reset's options={"index": i} too)."""
+
+    task: str = ""
+    metadata = {"render_modes": [], "render_fps": 30}
+
+    def __init__(self, split: str = "train", index: int = 0, cameras: bool = False) -> None:
+        if not self.task:
+            raise EpisodeError("TaskEnv is abstract: use TidyHouseEnv, PrepareGroceriesEnv or SetTableEnv")
+        self.split, self.cameras = split, bool(cameras)
+        self.action_space = spaces.Box(ACTION_LOW.copy(), ACTION_HIGH.copy(), dtype=np.float64)
+        self.observation_space = observation_space(self.cameras)
+        self.episode: Episode = make_episode(self.task, split, index)      # validates split and index
+        self.model: mujoco.MjModel | None = None
+        self.robot: FetchRobot | None = None
+
+    # --- building ------------------------------------------------------------------------------
+    def _compile(self) -> None:
+        apartment = scene_apartment(self.episode)
+        add_fetch(apartment.spec)
+        self.model = apartment.spec.compile()
+        self.data = mujoco.MjData(self.model)
+        self._handles = tuple(art.handle for art in apartment.articulations)
+        self._built_for = self.episode
+
+    def _fresh_robot(self) -> FetchRobot:
+        if self.robot is not None:
+            self.robot.close()
+        graspable = [spec.name for spec in self.episode.objects]
+        return FetchRobot(self.model, self.data, graspable=graspable, handles=self._handles, image_size=IMAGE_SIZE)
+
+    # --- gymnasium API -------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        if options and "index" in options:
+            self.episode = make_episode(self.task, self.split, options["index"])
+        if self.model is None or self._built_for != self.episode:
+            self._compile()
+        initial_state(self.model, self.data, self.episode)
+        self.robot = self._fresh_robot()
+        start_seed = seed if seed is not None else int(self.np_random.integers(2 ** 32))
+        self.start_pose = robot_start(self.episode, start_seed)
+        self.robot.set_base_pose(*self.start_pose)
+        self.robot.set_arm(ARM_REST)
+        rest = make_action()
+        for _ in range(SETTLE_STEPS):
+            self.robot.step(rest)
+        self.world = SimWorld(self.model, self.data, lambda: self.robot.held)
+        self.privileged = PrivilegedInfo(self.model, self.data, self.episode)
+        self.control = PrivilegedControl(self.model, self.data, self.robot, [s.name for s in self.episode.objects])
+        self.tracker = StageTracker(self.episode.stages)
+        self.steps = 0
+        self._last_target = self.tracker.current.target(self.world)
+        return self._observe(), self._info(False)
+
+    def step(self, action):
+        if self.robot is None:
+            raise EpisodeError("call reset() before step()")
+        self.robot.step(action)
+        self.steps += 1
+        reward = float(self.tracker.update(self.world))
+        terminated = self.tracker.task_success(self.world)
+        truncated = not terminated and self.steps >= self.episode.max_steps
+        return self._observe(), reward, terminated, truncated, self._info(terminated)
+
+    def close(self) -> None:
+        if self.robot is not None:
+            self.robot.close()
+            self.robot = None
+
+    # --- observation and info ------------------------------------------------------------------
+    @property
+    def current_stage(self):
+        """The first stage not yet completed (None once all are)."""
+        return self.tracker.current
+
+    def _observe(self) -> dict:
+        raw = self.robot.observe()
+        obs = {key: np.array(raw[key], dtype=np.float64) for key in _PROPRIOCEPTION}
+        if self.tracker.current is not None:
+            self._last_target = self.tracker.current.target(self.world)
+        obs["obj_start"], obs["obj_goal"] = (np.array(v, dtype=np.float64) for v in self._last_target)
+        if self.cameras:
+            for camera in CAMERAS:
+                rgb, depth = self.robot.rgbd(f"{camera}_camera")
+                obs[f"{camera}_rgb"], obs[f"{camera}_depth"] = rgb, np.clip(depth, 0.0, MAX_DEPTH)
+        return obs
+
+    def _info(self, success: bool) -> dict:
+        current = self.tracker.current
+        return {
+            "stages": self.tracker.flags(),
+            "stages_completed": self.tracker.completed,
+            "stage": None if current is None else current.name,
+            "progress": self.tracker.completed / len(self.tracker.stages),
+            "success": bool(success),
+            "held": self.robot.held,
+            "steps": self.steps,
+            "episode": (self.episode.task, self.episode.split, self.episode.index),
+        }
+
+
+class TidyHouseEnv(TaskEnv):
+    """TidyHouse: 5 objects between open surfaces; 10 stages; 5000 steps."""
+
+    task = "TidyHouse"
+
+
+class PrepareGroceriesEnv(TaskEnv):
+    """PrepareGroceries: fridge open; 2 objects fridge -> counter, 1 counter -> fridge; 4000 steps."""
+
+    task = "PrepareGroceries"
+
+
+class SetTableEnv(TaskEnv):
+    """SetTable: bowl from a drawer, apple from the fridge, to a table, closing both; 4500 steps."""
+
+    task = "SetTable"

@@ -166,7 +166,7 @@ class Model:
         """Top-down: p(state) = sum_k q(control=k) priors[:, k] each time the control's level runs."""
         if self._current is not None:
             raise ModelError(f"link from {control!r} to {state!r} must be declared outside level blocks")
-        u = self._control(control, "link")
+        u = self._control(control, f"link to {state if isinstance(state, str) else state.name!r}")
         s = self._resolve(state, f"link from {u.name!r}")
         if isinstance(s, Control):
             raise ModelError(f"link from {u.name!r} targets control {s.name!r}; it must target a state")

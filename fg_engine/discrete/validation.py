@@ -41,7 +41,8 @@ def check_probabilities(array: np.ndarray, what: str) -> None:
     if bad.any():
         where = tuple(int(i) for i in np.argwhere(bad)[0]) if sums.ndim else ()
         value = float(sums[where]) if sums.ndim else float(sums)
-        raise NormalisationError(f"{what}: distribution over axis 0 at column {where} sums to {value:.6g}, not 1")
+        place = f"column {where} of axis 0" if where else "the vector"
+        raise NormalisationError(f"{what}: {place} sums to {value:.6g}, not 1")
 
 
 def probability_table(table: object, expected: Sequence[int], what: str, axes: str) -> np.ndarray:

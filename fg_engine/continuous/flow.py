@@ -1,0 +1,102 @@
+"""Update rules for Gaussian variables: gradient flow on the free energy, and the action flow.
+
+GradientFlow, per gradient step of size dt on every Gaussian of the level (generalised
+coordinates, D the shift operator that moves each row up by one):
+
+    mu <- mu + dt (D mu - dF/dmu)      (order 1: mu <- mu - dt dF/dmu)
+
+then each `Constrained` belief is projected (unit quaternions, wrapped angles). It runs
+`iterations` steps per tick, after calling every neighbouring factor's `refresh`.
+ActionFlow, on `Action` variables only: a <- a - gain dF/da, where only the factors that touch
+the action contribute (by construction the proprioceptive ones), then a is clipped to its bounds.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from fg_engine.errors import ModelError
+from fg_engine.factor import GradientFactor
+from fg_engine.graph import Graph
+from fg_engine.level import Level
+from fg_engine.scheduler import DEFAULT_RULES, UpdateRule
+from fg_engine.variables import Gaussian, Variable
+from fg_engine.continuous.factors import ContinuousFactor
+from fg_engine.continuous.variables import Action, Constrained
+
+
+def _neighbour_factors(graph: Graph, variables: list[Variable]) -> list[GradientFactor]:
+    seen: dict[int, GradientFactor] = {}
+    for variable in variables:
+        for factor in graph.neighbours(variable):
+            if isinstance(factor, GradientFactor):
+                seen.setdefault(id(factor), factor)
+    return list(seen.values())
+
+
+def accumulate(factors: list[GradientFactor], variables: list[Variable]) -> dict[int, np.ndarray]:
+    """dF/d mean of every variable in `variables` (keyed by id), summed over `factors`."""
+    grads = {id(v): np.zeros_like(v.mean) for v in variables}
+    for factor in factors:
+        if isinstance(factor, ContinuousFactor):
+            pairs = zip(factor.variables, factor.gradients())
+        else:
+            pairs = ((v, factor.gradient(v)) for v in dict.fromkeys(factor.variables))
+        for variable, grad in pairs:
+            slot = grads.get(id(variable))
+            if slot is not None:
+                slot += grad
+    return grads
+
+
+class GradientFlow(UpdateRule):
+    """`iterations` explicit Euler steps of size `dt` of the predictive-coding flow."""
+
+    def __init__(self, dt: float = 0.01, iterations: int = 1) -> None:
+        if dt <= 0 or iterations < 1:
+            raise ModelError(f"GradientFlow needs dt > 0 and iterations >= 1, got {dt}, {iterations}")
+        self.dt, self.iterations = float(dt), int(iterations)
+
+    def sweep(self, graph: Graph, level: Level, variables: list[Variable]) -> None:
+        key = ("gradient_flow_factors", level.name, tuple(id(v) for v in variables))
+        factors = graph.cached(key, lambda: _neighbour_factors(graph, variables))
+        for factor in factors:
+            if isinstance(factor, ContinuousFactor):
+                factor.refresh()
+        for _ in range(self.iterations):
+            self.step(factors, variables)
+
+    def step(self, factors: list[GradientFactor], variables: list[Variable]) -> None:
+        grads = accumulate(factors, variables)
+        for variable in variables:
+            mean, grad = variable.mean, grads[id(variable)]
+            if variable.order > 1:
+                mean[:-1] += self.dt * (mean[1:] - grad[:-1])
+                mean[-1] -= self.dt * grad[-1]
+            else:
+                mean -= self.dt * grad
+            if isinstance(variable, Constrained):
+                variable.project()
+
+
+class ActionFlow(UpdateRule):
+    """`iterations` steps a <- a - gain dF/da on Action variables, then clipping to the bounds."""
+
+    def __init__(self, gain: float = 1.0, iterations: int = 1) -> None:
+        if gain <= 0 or iterations < 1:
+            raise ModelError(f"ActionFlow needs gain > 0 and iterations >= 1, got {gain}, {iterations}")
+        self.gain, self.iterations = float(gain), int(iterations)
+
+    def sweep(self, graph: Graph, level: Level, variables: list[Variable]) -> None:
+        key = ("action_flow_factors", level.name, tuple(id(v) for v in variables))
+        factors = graph.cached(key, lambda: _neighbour_factors(graph, variables))
+        for _ in range(self.iterations):
+            grads = accumulate(factors, variables)
+            for variable in variables:
+                variable.mean -= self.gain * grads[id(variable)]
+                variable.project()
+
+
+def register(registry=DEFAULT_RULES) -> None:
+    """Gradient flow for Gaussians, the action flow for Actions (more specific, so it wins)."""
+    registry.register(Gaussian, GradientFlow())
+    registry.register(Action, ActionFlow())

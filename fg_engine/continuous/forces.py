@@ -1,0 +1,88 @@
+"""Attractors and repulsors: the forces that make up a dynamics factor's f.
+
+Attractor: f_a = k (mu* - x) with mu* = N [x; s_1; ...] + n* (N ties x to itself or to other
+variables, n* a fixed set-point). Components where N keeps x as it is feel no pull.
+LimitRepulsor: per component, f = k zeta (1/gamma - 1/|e|) when |e| < gamma, e = limit - x,
+zeta = -1 at a lower and +1 at an upper limit (so the force points away from the limit).
+"""
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from fg_engine.errors import ModelError, ShapeError
+from fg_engine.continuous.dynamics import Force
+
+
+class Attractor(Force):
+    """f = gain (N z + setpoint - x), z = concat(x, sources); N (dim, sum of input dims).
+
+    `gain` and `setpoint` may be changed between ticks (goals switch, links write mu*).
+    Default N = 0 (a fixed set-point). `mask` (dim,) restricts the pull to some components
+    (the others get N = identity and no set-point, i.e. no pull).
+    """
+
+    def __init__(self, dim: int, gain: float, setpoint: np.ndarray | None = None,
+                 coupling: np.ndarray | None = None, source_dims: Sequence[int] = (),
+                 mask: np.ndarray | None = None) -> None:
+        self.input_dims = (dim, *source_dims)
+        self.output_dim = dim
+        total = sum(self.input_dims)
+        self.gain = float(gain)
+        self.setpoint = np.zeros(dim) if setpoint is None else np.asarray(setpoint, float).reshape(-1).copy()
+        coupling = np.zeros((dim, total)) if coupling is None else np.asarray(coupling, float)
+        if coupling.shape != (dim, total) or self.setpoint.shape != (dim,):
+            raise ShapeError(f"Attractor: N must be ({dim}, {total}) and n* ({dim},)")
+        self.mask = np.ones(dim, bool) if mask is None else np.asarray(mask, bool)
+        if self.mask.shape != (dim,):
+            raise ShapeError(f"Attractor: mask must have shape ({dim},)")
+        # Unpulled components: N picks x itself, so mu* - x = 0 there.
+        coupling = coupling.copy()
+        coupling[~self.mask] = 0.0
+        coupling[~self.mask, np.flatnonzero(~self.mask)] = 1.0
+        self.coupling = coupling
+        self._splits = np.cumsum(self.input_dims)[:-1]
+
+    def goal(self, *inputs: np.ndarray) -> np.ndarray:
+        """mu* = N z + n* (n* only on the pulled components)."""
+        return self.coupling @ np.concatenate(inputs) + np.where(self.mask, self.setpoint, 0.0)
+
+    def __call__(self, *inputs: np.ndarray) -> np.ndarray:
+        return self.gain * (self.goal(*inputs) - inputs[0])
+
+    def jacobians(self, *inputs: np.ndarray) -> list[np.ndarray]:
+        blocks = np.split(self.gain * self.coupling, self._splits, axis=1)
+        blocks[0] = blocks[0] - self.gain * np.eye(self.output_dim)
+        return blocks
+
+
+class LimitRepulsor(Force):
+    """Pushes each component of x away from its bounds `lower`, `upper` (dim,) within `gamma`."""
+
+    def __init__(self, lower: np.ndarray, upper: np.ndarray, gain: float, gamma: float) -> None:
+        self.lower, self.upper = np.asarray(lower, float), np.asarray(upper, float)
+        if self.lower.shape != self.upper.shape or self.lower.ndim != 1:
+            raise ShapeError("LimitRepulsor: lower and upper must be 1-D of one shape")
+        if gamma <= 0:
+            raise ModelError(f"LimitRepulsor: gamma must be > 0, got {gamma}")
+        self.gain, self.gamma = float(gain), float(gamma)
+        self.input_dims, self.output_dim = (self.lower.size,), self.lower.size
+
+    def evaluate(self, x: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]]:
+        value = np.zeros_like(x)
+        slope = np.zeros_like(x)
+        for limit, zeta in ((self.lower, -1.0), (self.upper, 1.0)):
+            distance = np.abs(limit - x)
+            near = np.isfinite(limit) & (distance < self.gamma)
+            d = np.maximum(distance[near], 1e-9)
+            value[near] += self.gain * zeta * (1.0 / self.gamma - 1.0 / d)
+            # d|e|/dx = -sign(limit - x); d(-1/|e|)/dx = (1/|e|^2) d|e|/dx
+            slope[near] += self.gain * zeta * (-np.sign(limit[near] - x[near])) / d ** 2
+        return value, [np.diag(slope)]
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        return self.evaluate(x)[0]
+
+    def jacobians(self, x: np.ndarray) -> list[np.ndarray]:
+        return self.evaluate(x)[1]

@@ -1,0 +1,102 @@
+"""The proprioceptive factor: sensed positions and velocities against the beliefs, and the action.
+
+s_p ~ N(g_p(mu), 1/pi_p) with g_p(mu) = [mu (value rows); mu' (velocity rows)] of the belief
+variables (concatenated, n components). The sensation depends on the action through the world:
+linearised about the action that produced the datum, s_p(a) = s_obs + S (a - a_applied), with the
+sensitivity S (2n, n_a). For velocity control S = [dt I; I] (the next position moves by dt a,
+the velocity is a): that is the choice made here by default. Energy
+F_p = 0.5 sum pi_q eps_q^2 + 0.5 sum pi_v eps_v^2, eps = s_p(a) - g_p(mu); dF_p/da = S^T Pi eps,
+which the `ActionFlow` rule descends.
+"""
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from fg_engine.errors import ModelError, ObservationError
+from fg_engine.observation import Observed
+from fg_engine.variables import Gaussian
+from fg_engine.continuous.factors import ContinuousFactor
+from fg_engine.continuous.variables import Action, wrap
+
+
+class Proprioception(Observed, ContinuousFactor):
+    """Observed joint positions and velocities of `beliefs` (order >= 2), acted on by `action`.
+
+    datum: (positions (n,), velocities (n,)) through the port. periodic: (n,) mask of components
+    whose position error is wrapped to (-pi, pi]. sensitivity: (2n, action.dim), default
+    [dt I; I] (velocity control, needs action.dim == n).
+    """
+
+    kind = "observation"
+
+    def __init__(self, name: str, port: str, beliefs: Sequence[Gaussian], action: Action, *,
+                 position_precision, velocity_precision, dt: float | None = None,
+                 sensitivity: np.ndarray | None = None, periodic: np.ndarray | None = None,
+                 level: str = "") -> None:
+        beliefs = tuple(beliefs)
+        super().__init__(name, beliefs + (action,), level)
+        self.port, self.beliefs, self.action = port, beliefs, action
+        self.n = sum(b.dim for b in beliefs)
+        if any(b.order < 2 for b in beliefs):
+            raise ModelError(f"proprioception {name!r}: beliefs need order >= 2 (value and velocity)")
+        if sensitivity is None:
+            if dt is None or action.dim != self.n:
+                raise ModelError(f"proprioception {name!r}: give dt for velocity control (action dim == {self.n}) "
+                                 "or an explicit sensitivity")
+            sensitivity = np.vstack([dt * np.eye(self.n), np.eye(self.n)])
+        self.sensitivity = np.asarray(sensitivity, float)
+        if self.sensitivity.shape != (2 * self.n, action.dim):
+            raise ModelError(f"proprioception {name!r}: sensitivity must be ({2 * self.n}, {action.dim})")
+        self.pi = np.concatenate([np.broadcast_to(np.asarray(position_precision, float), (self.n,)),
+                                  np.broadcast_to(np.asarray(velocity_precision, float), (self.n,))])
+        self.periodic = np.zeros(self.n, bool) if periodic is None else np.asarray(periodic, bool)
+        self._splits = np.cumsum([b.dim for b in beliefs])[:-1]
+        self.sensed: np.ndarray | None = None
+        self.applied = np.zeros(action.dim)
+
+    def observe(self, value) -> None:
+        try:
+            positions, velocities = value
+            sensed = np.concatenate([np.asarray(positions, float).reshape(-1), np.asarray(velocities, float).reshape(-1)])
+        except (TypeError, ValueError):
+            raise ObservationError(f"port {self.port!r}: expected (positions, velocities)") from None
+        if sensed.shape != (2 * self.n,) or not np.isfinite(sensed).all():
+            raise ObservationError(f"port {self.port!r}: expected {self.n} finite positions and velocities")
+        self.sensed = sensed
+        self.applied = self.action.mean[0].copy()
+
+    @property
+    def has_datum(self) -> bool:
+        return self.sensed is not None
+
+    def error(self) -> np.ndarray:
+        """eps = s_p(a) - g_p(mu), shape (2n,): position errors then velocity errors."""
+        predicted = np.concatenate([np.concatenate([b.mean[0] for b in self.beliefs]),
+                                    np.concatenate([b.mean[1] for b in self.beliefs])])
+        eps = self.sensed + self.sensitivity @ (self.action.mean[0] - self.applied) - predicted
+        if self.periodic.any():
+            eps[:self.n][self.periodic] = wrap(eps[:self.n][self.periodic])
+        return eps
+
+    def energy(self) -> float:
+        if self.sensed is None:
+            return 0.0
+        eps = self.error()
+        return 0.5 * float(eps @ (self.pi * eps))
+
+    def gradients(self) -> list[np.ndarray]:
+        grads = [np.zeros_like(v.mean) for v in self.variables]
+        if self.sensed is None:
+            return grads
+        weighted = self.pi * self.error()
+        for grad, q_part, v_part in zip(grads, np.split(-weighted[:self.n], self._splits),
+                                        np.split(-weighted[self.n:], self._splits)):
+            grad[0], grad[1] = q_part, v_part
+        grads[-1][0] = self.sensitivity.T @ weighted
+        return grads
+
+    def action_curvature(self) -> np.ndarray:
+        """d^2 F_p / da^2 = S^T Pi S (action.dim, action.dim): the natural step scale of the action flow."""
+        return self.sensitivity.T @ (self.pi[:, None] * self.sensitivity)

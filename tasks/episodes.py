@@ -8,8 +8,10 @@ import numpy as np
 from tasks.context import layout_context
 from tasks.definitions import TASKS, Draft
 from tasks.episode import SPLITS, Episode, EpisodeError, layout_of
+from tasks.start_pose import pose_is_clear
 
 MIN_OBJECTS, MAX_OBJECTS = 25, 30
+START_TRIES = 1000
 
 
 def task_definition(task: str):
@@ -33,11 +35,18 @@ def make_episode(task: str, split: str, index: int) -> Episode:
 
 
 def robot_start(episode: Episode, seed: int | None) -> tuple[float, float, float]:
-    """The base pose (x, y, yaw) the seed picks: a drivable cell of the floor's main region (every
-    target's pick and place regions lie in it), a uniform heading."""
+    """The base pose (x, y, yaw) the seed picks for `episode`: uniform over the cells of the floor's
+    main drivable region (every target's pick and place regions lie in it) and headings, redrawn
+    until the Fetch with its arm at rest is clear of every obstacle (tasks.start_pose).
+    seed None draws a fresh start each call; an int gives the same start every time."""
     context = layout_context(episode.macro, episode.micro, episode.articulation)
-    rng = np.random.default_rng(seed)
+    key = [sorted(TASKS).index(episode.task), sorted(SPLITS).index(episode.split), episode.index]
+    rng = np.random.default_rng(None if seed is None else [int(seed), *key, 9173])
     cells = np.argwhere(context.reach.main)
-    cell = cells[int(rng.integers(len(cells)))]
-    x, y = context.grid.to_world(cell)
-    return float(x), float(y), float(rng.uniform(-np.pi, np.pi))
+    for _ in range(START_TRIES):
+        x, y = context.grid.to_world(cells[int(rng.integers(len(cells)))])
+        yaw = float(rng.uniform(-np.pi, np.pi))
+        if pose_is_clear(context.reach, float(x), float(y), yaw):
+            return float(x), float(y), yaw
+    raise EpisodeError(f"no clear start pose for {episode.task} {episode.split} #{episode.index} "
+                       f"in {START_TRIES} draws (seed {seed})")

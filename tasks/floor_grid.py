@@ -10,6 +10,7 @@ from tasks.style import ARTICULATED, STATIC
 
 RESOLUTION = 0.05
 Z_BAND = (0.02, 1.5)       # heights a Fetch base, torso and tucked arm occupy
+_SIGNS = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
 
 
 def obstacle_geoms(model: mujoco.MjModel) -> np.ndarray:
@@ -62,6 +63,15 @@ def _mark_polygon(occupied: np.ndarray, origin: np.ndarray, res: float, hull: np
     occupied[iy0:iy1, ix0:ix1] |= inside
 
 
+def footprint_polygon(model: mujoco.MjModel, data: mujoco.MjData, geom: int) -> tuple[np.ndarray, tuple[float, float]]:
+    """The floor shadow of geom `geom` in its current pose: the convex hull (k, 2) of its bounding
+    box's corners projected on the floor, and the box's (lowest, highest) world height."""
+    centre, half = model.geom_aabb[geom, :3], model.geom_aabb[geom, 3:]
+    rot = data.geom_xmat[geom].reshape(3, 3)
+    corners = data.geom_xpos[geom] + (centre + _SIGNS * half) @ rot.T
+    return _hull(corners[:, :2]), (float(corners[:, 2].min()), float(corners[:, 2].max()))
+
+
 def floor_grid(model: mujoco.MjModel, data: mujoco.MjData, bounds: tuple[float, float, float, float],
                resolution: float = RESOLUTION) -> OccupancyGrid:
     """Occupancy of the rectangle bounds = (x0, y0, x1, y1) by obstacle geoms in their current pose
@@ -70,12 +80,9 @@ def floor_grid(model: mujoco.MjModel, data: mujoco.MjData, bounds: tuple[float, 
     nx, ny = int(np.ceil((x1 - x0) / resolution)), int(np.ceil((y1 - y0) / resolution))
     occupied = np.zeros((ny, nx), dtype=bool)
     origin = np.array([x0, y0])
-    signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
     for g in obstacle_geoms(model):
-        centre, half = model.geom_aabb[g, :3], model.geom_aabb[g, 3:]
-        rot = data.geom_xmat[g].reshape(3, 3)
-        corners = data.geom_xpos[g] + (centre + signs * half) @ rot.T
-        if corners[:, 2].max() < Z_BAND[0] or corners[:, 2].min() > Z_BAND[1]:
+        hull, (low, high) = footprint_polygon(model, data, int(g))
+        if high < Z_BAND[0] or low > Z_BAND[1]:
             continue
-        _mark_polygon(occupied, origin, resolution, _hull(corners[:, :2]))
+        _mark_polygon(occupied, origin, resolution, hull)
     return OccupancyGrid(origin=(x0, y0), resolution=resolution, occupied=occupied)

@@ -19,13 +19,15 @@ _MOVES = ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1))
 
 class Reachability:
     """Traversable cells of `grid` for a base of radius `footprint`, their largest connected
-    component (`main`), and the distance from any cell to the nearest `main` cell."""
+    component (`main`), the distance from any cell to the nearest `main` cell, and `clearance`
+    (ny, nx): the distance (m) from each cell centre to the nearest occupied cell centre."""
 
     def __init__(self, grid: OccupancyGrid, footprint: float = FOOTPRINT) -> None:
         self.grid = grid
         res = grid.resolution
         padded = np.pad(~grid.occupied, 1, constant_values=False)      # outside the grid is a wall
         clearance = ndimage.distance_transform_edt(padded)[1:-1, 1:-1] * res
+        self.clearance = clearance
         self.traversable = clearance > footprint + res
         labels, count = ndimage.label(self.traversable, structure=np.ones((3, 3)))
         sizes = np.bincount(labels.ravel(), minlength=count + 1)
@@ -46,6 +48,14 @@ class Reachability:
         iy = np.clip(cells[..., 0], 0, self.grid.shape[0] - 1)
         ix = np.clip(cells[..., 1], 0, self.grid.shape[1] - 1)
         return np.where(inside, self._to_main[iy, ix], np.inf)
+
+    def clearance_at(self, xy: np.ndarray) -> np.ndarray:
+        """Clearance (...,) at world points (..., 2); 0 outside the grid."""
+        cells = self.grid.to_cell(np.asarray(xy, float))
+        inside = self.grid.contains(cells)
+        iy = np.clip(cells[..., 0], 0, self.grid.shape[0] - 1)
+        ix = np.clip(cells[..., 1], 0, self.grid.shape[1] - 1)
+        return np.where(inside, self.clearance[iy, ix], 0.0)
 
     def region(self, xy: np.ndarray, reach: float = REACH) -> np.ndarray:
         """Mask of traversable cells whose centres lie within `reach` of the point xy (2,)."""

@@ -1,4 +1,6 @@
-"""An episode's scene: the apartment spec with the episode's objects (the robot is added by the caller)."""
+"""An episode's scene: the apartment spec with the episode's objects (the robot is added by the
+caller, e.g. robots.fetch.add_fetch), its initial state, and the names the robot's magic grasp
+registers: the objects (free bodies) and the handles (sites `handle_<link>`)."""
 from __future__ import annotations
 
 import mujoco
@@ -23,3 +25,13 @@ def initial_state(model: mujoco.MjModel, data: mujoco.MjData, episode: Episode) 
     mujoco.mj_resetData(model, data)
     set_articulation(model, data, episode.articulation)
     mujoco.mj_kinematics(model, data)
+
+
+def graspable_names(episode: Episode) -> list[str]:
+    """Bodies the magic grasp may attach: every object of the episode (free bodies)."""
+    return [spec.name for spec in episode.objects]
+
+
+def handle_names(apartment: Apartment) -> list[str]:
+    """Handle sites (`handle_<link>`) of every drawer and of the fridge door."""
+    return [articulation.handle for articulation in apartment.articulations]

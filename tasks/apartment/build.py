@@ -77,9 +77,11 @@ def _add_walls(spec: mujoco.MjSpec, plan: FloorPlan) -> None:
 
 
 def build_apartment(layout: Layout) -> Apartment:
-    """A new MjSpec of the apartment (no objects, no robot): timestep 1/240 s, fast visuals."""
+    """A new MjSpec of the apartment (no objects, no robot): angles in radians, timestep 1/240 s,
+    fast visuals."""
     spec = mujoco.MjSpec()
     spec.modelname = f"apartment_{layout.macro}_{layout.micro}"
+    spec.compiler.degree = False                     # hinge ranges in radians (the fridge door)
     spec.compiler.degree = False        # joint ranges (the fridge hinge's 0 .. 2.36) are in radians
     spec.option.timestep = TIMESTEP
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST

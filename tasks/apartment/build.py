@@ -82,7 +82,6 @@ def build_apartment(layout: Layout) -> Apartment:
     spec = mujoco.MjSpec()
     spec.modelname = f"apartment_{layout.macro}_{layout.micro}"
     spec.compiler.degree = False                     # hinge ranges in radians (the fridge door)
-    spec.compiler.degree = False        # joint ranges (the fridge hinge's 0 .. 2.36) are in radians
     spec.option.timestep = TIMESTEP
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC

@@ -49,8 +49,14 @@ GRASP_EQUALITY = "grasp"
 _ROBOT_CONTYPE, _ROBOT_CONAFFINITY = 2, 1
 _BASE_KV, _BASE_FORCE = 1.0e4, 4000.0           # N s/m, N: ~10 ms velocity time constant for ~100 kg
 _LATERAL_KV = 1.0e5                             # N s/m: the centripetal force M V omega costs < 1 mm/s of slip
-_YAW_KV, _YAW_TORQUE = 4000.0, 800.0            # N m s/rad, N m: stiff, so the COM offset barely slows turning
-_ARM_KP = (400.0, 800.0, 300.0, 300.0, 150.0, 150.0, 40.0)   # N m/rad of the integrated-velocity servos
+# Yaw: stiff (the lateral servo's centripetal force acts off the centre of mass and loads the yaw
+# servo), and its torque limit above kv * 3 rad/s, the largest command step, so it never saturates
+# in free motion: a saturated velocity servo this stiff chatters under implicitfast (kv dt / I > 1).
+_YAW_KV, _YAW_TORQUE = 4000.0, 15000.0          # N m s/rad, N m
+# N m/rad of the integrated-velocity servos, damping ratio 1.5 (at the compile configuration): from
+# rest, a velocity command is tracked within ~3 % after 5 control steps (0.17 s), overshooting < 11 %.
+_ARM_KP = (3200.0, 3200.0, 1200.0, 1200.0, 600.0, 600.0, 160.0)
+_ARM_DAMPRATIO = 1.5
 _ARM_ARMATURE = 0.05
 _BODY_RGBA = (0.85, 0.85, 0.85, 1.0)
 _DARK_RGBA = (0.25, 0.3, 0.35, 1.0)
@@ -151,7 +157,7 @@ def _add_actuators(spec: mujoco.MjSpec) -> None:
     for joint_row, kp in zip(ARM_TABLE, _ARM_KP):
         actuator = spec.add_actuator(name=f"{joint_row.joint}_vel", target=joint_row.joint,
                                      trntype=mujoco.mjtTrn.mjTRN_JOINT)
-        actuator.set_to_intvelocity(kp=kp, dampratio=1.0)
+        actuator.set_to_intvelocity(kp=kp, dampratio=_ARM_DAMPRATIO)
         if not joint_row.continuous:
             actuator.actlimited, actuator.actrange = mujoco.mjtLimited.mjLIMITED_TRUE, [joint_row.lower, joint_row.upper]
         actuator.forcelimited, actuator.forcerange = mujoco.mjtLimited.mjLIMITED_TRUE, [-joint_row.effort, joint_row.effort]

@@ -91,3 +91,18 @@ def test_driven_into_a_wall_the_base_stops_against_it():
         robot.step(make_action(1.0, 0.0))
     assert robot.observe()["base_pose"][0] == pytest.approx(x, abs=5e-3)   # pinned, not creeping through
     np.testing.assert_allclose(robot.observe()["wheel_pos"], wheels, atol=0.1)   # and the wheels stop with it
+
+
+@pytest.mark.parametrize("arm", [np.zeros(7), np.array([1.2, -0.3, 0.0, 0.2, 0.0, 0.3, 0.0])])
+@pytest.mark.parametrize("v, omega", [(0.6, 0.4), (1.0, -1.5)])
+def test_heading_follows_omega_whatever_the_arm_pose(arm, v, omega):
+    """Moving the centre of mass (arm out, arm to the side) loads the yaw servo; starting from rest
+    with both commands at once must not make it saturate and chatter (it once lost 35 % here)."""
+    _, _, robot = build(arm=arm)
+    headings = [robot.observe()["base_pose"][2]]
+    for _ in range(90):                                       # 3 s
+        robot.step(make_action(v, omega))
+        headings.append(robot.observe()["base_pose"][2])
+    turned = np.unwrap(headings)
+    assert turned[-1] - turned[0] == pytest.approx(3.0 * omega, rel=0.01)
+    np.testing.assert_allclose(np.diff(turned[15:]) * 30.0, omega, rtol=0.01)   # steady, every step

@@ -31,7 +31,7 @@ from tasks.episode import Episode, EpisodeError
 from tasks.episodes import make_episode, robot_start
 from tasks.metrics import StageTracker
 from tasks.privileged import PrivilegedInfo
-from tasks.scene import initial_state, scene_apartment
+from tasks.scene import graspable_names, handle_names, initial_state, scene_apartment
 from tasks.world import SimWorld
 
 SETTLE_STEPS = 15            # control steps (0.5 s) of stillness after a reset, objects settle
@@ -82,14 +82,14 @@ class TaskEnv(gym.Env):
         add_fetch(apartment.spec)
         self.model = apartment.spec.compile()
         self.data = mujoco.MjData(self.model)
-        self._handles = tuple(art.handle for art in apartment.articulations)
+        self._handles = tuple(handle_names(apartment))
         self._built_for = self.episode
 
     def _fresh_robot(self) -> FetchRobot:
         if self.robot is not None:
             self.robot.close()
-        graspable = [spec.name for spec in self.episode.objects]
-        return FetchRobot(self.model, self.data, graspable=graspable, handles=self._handles, image_size=IMAGE_SIZE)
+        return FetchRobot(self.model, self.data, graspable=graspable_names(self.episode), handles=self._handles,
+                          image_size=IMAGE_SIZE)
 
     # --- gymnasium API -------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -109,7 +109,7 @@ class TaskEnv(gym.Env):
             self.robot.step(rest)
         self.world = SimWorld(self.model, self.data, lambda: self.robot.held)
         self.privileged = PrivilegedInfo(self.model, self.data, self.episode)
-        self.control = PrivilegedControl(self.model, self.data, self.robot, [s.name for s in self.episode.objects])
+        self.control = PrivilegedControl(self.model, self.data, self.robot, graspable_names(self.episode))
         self.tracker = StageTracker(self.episode.stages)
         self.steps = 0
         self._last_target = self.tracker.current.target(self.world)

@@ -76,19 +76,30 @@ class PrivilegedControl:
             self.teleport_object(name, pos + delta * axis)
         mujoco.mj_forward(self.model, self.data)
 
-    def robot_collisions(self) -> list[tuple[str, str]]:
-        """(robot body, other body) pairs in contact deeper than PENETRATION (after mj_forward)."""
+    def collisions(self, bodies=()) -> list[tuple[str, str]]:
+        """(body, other body) pairs in contact deeper than PENETRATION (after mj_forward) between the
+        robot together with `bodies` (e.g. what it holds) and anything else."""
+        group = set(self._robot_geoms)
+        for name in bodies:
+            body = self.model.body(name).id
+            group.update(np.flatnonzero(self.model.geom_bodyid == body).tolist())
         out = []
         for contact in self.data.contact[:self.data.ncon]:
             g1, g2 = int(contact.geom[0]), int(contact.geom[1])
-            if contact.dist > -PENETRATION or (g1 in self._robot_geoms) == (g2 in self._robot_geoms):
+            if contact.dist > -PENETRATION or (g1 in group) == (g2 in group):
                 continue
-            mine, other = (g1, g2) if g1 in self._robot_geoms else (g2, g1)
+            mine, other = (g1, g2) if g1 in group else (g2, g1)
             out.append((self.model.body(self.model.geom_bodyid[mine]).name,
                         self.model.body(self.model.geom_bodyid[other]).name))
         return out
 
+    def robot_collisions(self) -> list[tuple[str, str]]:
+        """Contacts of the robot (and whatever it holds) with anything else."""
+        held = self.robot.held
+        return self.collisions(() if held is None or held not in self.objects else (held,))
+
     def place_base(self, x: float, y: float, yaw: float) -> bool:
-        """Teleport the base (a held object comes along); True when the robot then collides with nothing."""
+        """Teleport the base (a held object comes along); True when the robot and what it holds then
+        collide with nothing."""
         self.robot.set_base_pose(x, y, yaw)
         return not self.robot_collisions()

@@ -81,17 +81,28 @@ class ScriptedOracle:
 
     # --- the stages ----------------------------------------------------------------------------
     def _pick(self, stage: Pick) -> None:
-        control = self.env.control
-        self._stand_near(self.env.world.position(stage.object))
-        control.teleport_object(stage.object, self.env.robot.observe()["ee_pos"])
+        control, world = self.env.control, self.env.world
+        pos, quat = world.position(stage.object), self.env.data.xquat[self.env.model.body(stage.object).id].copy()
+
+        def clear_in_hand() -> bool:
+            control.teleport_object(stage.object, self.env.robot.observe()["ee_pos"])
+            clear = not control.collisions((stage.object,))
+            if not clear:
+                control.teleport_object(stage.object, pos, quat)
+            return clear
+
+        if not self._stand_near(pos, clear_in_hand):
+            control.teleport_object(stage.object, self.env.robot.observe()["ee_pos"])
         self._step(gripper=1.0)
 
     def _place(self, stage: Place) -> None:
-        goal = np.array(stage.goal)
+        goal, control = np.array(stage.goal), self.env.control
         self._stand_near(goal)
         self._step(gripper=-1.0)
         yaw = self.env.episode.object(stage.object).yaw
-        self.env.control.teleport_object(stage.object, goal, [np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
+        control.teleport_object(stage.object, goal, [np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
+        if control.collisions((stage.object,)):       # the arm is in the way: step back
+            self._stand_near(goal, lambda: not control.collisions((stage.object,)))
         self._step()
 
     def _articulate(self, stage: Open | Close) -> None:

@@ -25,6 +25,7 @@ FURNITURE_FILL = {"wall": "#3b3b3b", "counter": "#8d8d94", "drawer": "#c9b48f", 
                   "table": "#c89b6a", "tv_stand": "#7a5a3c", "sofa": "#5d7fa3", "chair": "#a0744a"}
 TARGET_COLOURS = ("#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e")
 ROBOT_COLOUR = "#111111"
+ROBOT_FILL = "#ffd54f"
 
 
 def _furniture_of(model: mujoco.MjModel, geom: int) -> tuple[str, str]:
@@ -88,7 +89,7 @@ def _draw_objects(ax, episode: Episode) -> None:
 
 def _draw_robot(ax, pose: tuple[float, float, float], radius: float) -> None:
     x, y, yaw = pose
-    ax.add_patch(Circle((x, y), radius, facecolor="#ffd54f", edgecolor=ROBOT_COLOUR, linewidth=1.5, zorder=11))
+    ax.add_patch(Circle((x, y), radius, facecolor=ROBOT_FILL, edgecolor=ROBOT_COLOUR, linewidth=1.5, zorder=11))
     ax.add_patch(FancyArrowPatch((x, y), (x + 0.45 * np.cos(yaw), y + 0.45 * np.sin(yaw)), arrowstyle="-|>",
                                  mutation_scale=12, color=ROBOT_COLOUR, linewidth=1.5, zorder=12))
     ax.text(x, y - radius - 0.12, "robot", fontsize=8, ha="center", va="top", weight="bold", zorder=12)
@@ -123,7 +124,7 @@ def draw_episode(episode: Episode, robot_pose: tuple[float, float, float], out: 
     handles = [Line2D([], [], marker="o", linestyle="", color="#555555", markerfacecolor="#bbbbbb", label="other object"),
                Line2D([], [], marker="o", linestyle="", color=TARGET_COLOURS[0], label="target start (n)"),
                Line2D([], [], marker="*", linestyle="", markersize=11, color=TARGET_COLOURS[0], label="target goal (n)"),
-               Line2D([], [], marker="o", linestyle="", markersize=10, color=ROBOT_COLOUR, markerfacecolor="#ffd54f",
+               Line2D([], [], marker="o", linestyle="", markersize=10, color=ROBOT_COLOUR, markerfacecolor=ROBOT_FILL,
                       label="robot start, heading")]
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(0.0, -0.04), fontsize=7, ncol=2, frameon=False)
     fig.text(0.52, 0.165, "\n".join(_legend_lines(episode)), fontsize=7, va="top", family="monospace")

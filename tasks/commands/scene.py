@@ -14,10 +14,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import sys
+
+    from tasks.episode import EpisodeError
     from tasks.episodes import make_episode, robot_start
     from tasks.render_map import draw_episode
 
-    episode = make_episode(args.task, args.split, args.index)
+    try:
+        episode = make_episode(args.task, args.split, args.index)
+    except EpisodeError as error:
+        print(f"aif scene: {error}", file=sys.stderr)
+        return 2
     pose = robot_start(episode, args.seed)
     out = draw_episode(episode, pose, args.out)
     print(f"wrote {out}: {episode.task} {episode.split} #{episode.index}, floor plan {episode.macro} "

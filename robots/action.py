@@ -31,7 +31,7 @@ def clip_action(action) -> np.ndarray:
     array = np.asarray(action, dtype=float)
     if array.shape != (ACTION_DIM,):
         raise ActionError(f"action must have shape ({ACTION_DIM},), got {array.shape}")
-    if not np.all(np.isfinite(array)):
+    if not np.isfinite(array).all():
         raise ActionError(f"action has non-finite entries at indices {np.flatnonzero(~np.isfinite(array)).tolist()}")
     return np.minimum(np.maximum(array, ACTION_LOW), ACTION_HIGH)
 

@@ -26,6 +26,14 @@ class RobotError(ValueError):
     """A model without the Fetch's named parts, or a bad argument to the robot."""
 
 
+def _index(addresses) -> slice | np.ndarray:
+    """A slice when the addresses are consecutive (cheaper to read and write each step), else them."""
+    addresses = np.asarray(addresses, dtype=int)
+    if addresses.size and np.array_equal(addresses, np.arange(addresses[0], addresses[0] + addresses.size)):
+        return slice(int(addresses[0]), int(addresses[0]) + addresses.size)
+    return addresses
+
+
 def _ids(model: mujoco.MjModel, kind: mujoco.mjtObj, names, what: str) -> np.ndarray:
     ids = []
     for name in names:
@@ -48,12 +56,13 @@ class FetchRobot:
                              "(8 substeps per 30 Hz control step); build the scene with add_fetch")
         self.model, self.data = model, data
         base_joints = _ids(model, mujoco.mjtObj.mjOBJ_JOINT, BASE_JOINTS, "joint")
-        self._base_qpos = model.jnt_qposadr[base_joints]
-        self._base_dof = model.jnt_dofadr[base_joints]
+        self._base_qpos = _index(model.jnt_qposadr[base_joints])
+        self._base_dof = _index(model.jnt_dofadr[base_joints])
         wheel_joints = _ids(model, mujoco.mjtObj.mjOBJ_JOINT, WHEEL_JOINTS, "joint")
-        self._wheel_qpos, self._wheel_dof = model.jnt_qposadr[wheel_joints], model.jnt_dofadr[wheel_joints]
+        self._wheel_qpos, self._wheel_dof = _index(model.jnt_qposadr[wheel_joints]), _index(model.jnt_dofadr[wheel_joints])
+        self._right_wheel, self._left_wheel = (int(a) for a in model.jnt_qposadr[wheel_joints])
         arm_joints = _ids(model, mujoco.mjtObj.mjOBJ_JOINT, ARM_JOINTS, "joint")
-        self._arm_qpos, self._arm_dof = model.jnt_qposadr[arm_joints], model.jnt_dofadr[arm_joints]
+        self._arm_qpos, self._arm_dof = _index(model.jnt_qposadr[arm_joints]), _index(model.jnt_dofadr[arm_joints])
         base_actuators = _ids(model, mujoco.mjtObj.mjOBJ_ACTUATOR, BASE_ACTUATORS, "actuator")
         arm_actuators = _ids(model, mujoco.mjtObj.mjOBJ_ACTUATOR, ARM_ACTUATORS, "actuator")
         self._arm_act = model.actuator_actadr[arm_actuators]
@@ -70,8 +79,8 @@ class FetchRobot:
 
     # --- state ---------------------------------------------------------------------------------
     def _base_pose_tuple(self) -> tuple[float, float, float]:
-        qpos = self.data.qpos
-        return float(qpos[self._base_qpos[0]]), float(qpos[self._base_qpos[1]]), float(qpos[self._base_qpos[2]])
+        x, y, yaw = self.data.qpos[self._base_qpos].tolist()
+        return x, y, yaw
 
     def _sync_arm_servos(self) -> None:
         """Integrated-velocity servos hold their activation: set it to the current arm angles."""
@@ -127,8 +136,8 @@ class FetchRobot:
         pose = self._base_pose_tuple()
         right, left = wheel_increments(*self._last_base, *pose)
         qpos = self.data.qpos
-        qpos[self._wheel_qpos[0]] += right
-        qpos[self._wheel_qpos[1]] += left
+        qpos[self._right_wheel] += right
+        qpos[self._left_wheel] += left
         self.data.qvel[self._wheel_dof] = 0.0      # the wheels are kinematic: rolled here, not by physics
         self._last_base = pose
 
@@ -143,8 +152,8 @@ class FetchRobot:
         x, y, yaw = self._base_pose_tuple()
         return {
             "joint": np.pi - np.mod(np.pi - joint, 2.0 * np.pi),
-            "joint_vel": data.qvel[self._arm_dof],
-            "wheel_pos": data.qpos[self._wheel_qpos],
+            "joint_vel": data.qvel[self._arm_dof].copy(),
+            "wheel_pos": data.qpos[self._wheel_qpos].copy(),
             "base_pose": np.array([x, y, wrap_angle(yaw)]),
             "ee_pos": data.site_xpos[self._ee_site].copy(),
             "ee_quat": ee_quat,

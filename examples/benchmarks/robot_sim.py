@@ -1,17 +1,19 @@
 """Benchmark: the Fetch's control and RGB-D rates against bare MuJoCo, in one run.
 
 Prints one JSON line:
-  control_steps_per_s       30 Hz control steps (8 substeps, action applied, observe() read)
-                            through FetchRobot, no rendering, robot in an empty walled room
-  raw_control_steps_per_s   the same number of bare mj_step substeps on the same model, per
-                            control step (8 substeps), measured in the same run
+  control_steps_per_s       30 Hz control steps through FetchRobot (step(action) with its 8
+                            substeps, then observe()), no rendering, robot in an empty walled room
+  raw_control_steps_per_s   the same number of bare mj_step substeps on the same model doing the
+                            same motion (the robot's ctrl replayed, mj_step(nstep=8) per control
+                            step), measured in the same run
   rgbd_pairs_per_s          head-camera RGB-D pairs (128 x 128) through FetchRobot.rgbd
   raw_rgbd_pairs_per_s      bare mujoco.Renderer pairs (one RGB render + one depth render) of the
                             same camera and scene, shadows and reflections off as in the robot
-plus the ratios. Each rate is the best of `--repeats` interleaved trials (the machine is shared).
-Targets (issue 3): >= 2000 control steps/s and >= 0.67 of raw; >= 200 pairs/s and >= 0.75 of raw.
+plus the two ratios and the GL backend. The machine is shared, so the robot and the bare loop run
+in alternating chunks of `--chunk` steps (or frames), and each rate comes from the median chunk. Targets (issue 3): >= 2000 control steps/s and >= 0.67 of raw; >= 200 pairs/s
+and >= 0.75 of raw.
 
-Run: python examples/benchmarks/robot_sim.py [--steps 3000] [--frames 300] [--repeats 5]
+Run: python examples/benchmarks/robot_sim.py [--steps 1500] [--frames 300] [--repeats 5] [--chunk 50]
 """
 from __future__ import annotations
 
@@ -27,9 +29,12 @@ from robots.action import make_action
 from robots.fetch import ARM_REST, SUBSTEPS, add_fetch
 from robots.robot import FetchRobot
 
-ROOM_HALF = 4.0          # m: a 8 m x 8 m room with 2.5 m walls
+ROOM_HALF = 4.0          # m: an 8 m x 8 m room with 2.5 m walls
 CAMERA = "head_camera"
 SIZE = 128
+ARM_SWING = np.array([0.3, -0.2, 0.4, 0.3, -0.4, 0.5, 0.6])
+#: one 2 s cycle of actions: drive in a 0.6 m circle, the arm swinging back and forth
+ACTIONS = [make_action(0.3, 0.5, ARM_SWING * (1 if (k // 30) % 2 else -1)) for k in range(60)]
 
 
 def empty_room() -> mujoco.MjSpec:
@@ -55,85 +60,99 @@ def make_robot():
     return model, data, robot
 
 
-def time_robot_steps(robot: FetchRobot, steps: int) -> float:
-    """Control steps/s: drive in a 0.6 m circle with the arm swinging, reading observe() each step."""
-    arm = np.array([0.3, -0.2, 0.4, 0.3, -0.4, 0.5, 0.6])
-    actions = [make_action(0.3, 0.5, arm * (1 if (k // 30) % 2 else -1)) for k in range(60)]
+def actuator_controls(robot: FetchRobot) -> list[np.ndarray]:
+    """The data.ctrl vector the robot writes for each action of the cycle (for the bare loop)."""
+    controls = []
+    for action in ACTIONS:
+        robot.step(action)
+        controls.append(robot.data.ctrl.copy())
+    return controls
+
+
+def robot_steps(robot: FetchRobot, first: int, count: int) -> float:
+    """Seconds for `count` control steps through the interface: step(action), then observe()."""
     start = time.perf_counter()
-    for k in range(steps):
-        robot.step(actions[k % 60])
+    for k in range(first, first + count):
+        robot.step(ACTIONS[k % 60])
         robot.observe()
-    return steps / (time.perf_counter() - start)
+    return time.perf_counter() - start
 
 
-def time_raw_steps(model: mujoco.MjModel, data: mujoco.MjData, steps: int) -> float:
-    """Control steps/s of bare physics: mj_step with nstep=SUBSTEPS, nothing else."""
+def raw_steps(model: mujoco.MjModel, data: mujoco.MjData, controls, first: int, count: int) -> float:
+    """Seconds for `count` control steps of bare physics: write ctrl, mj_step with nstep=SUBSTEPS."""
     start = time.perf_counter()
-    for _ in range(steps):
+    for k in range(first, first + count):
+        data.ctrl[:] = controls[k % 60]
         mujoco.mj_step(model, data, nstep=SUBSTEPS)
-    return steps / (time.perf_counter() - start)
+    return time.perf_counter() - start
 
 
-def time_robot_rgbd(robot: FetchRobot, frames: int) -> float:
-    robot.rgbd(CAMERA)                                   # opens the context (not timed)
+def robot_pairs(robot: FetchRobot, count: int) -> float:
     start = time.perf_counter()
-    for _ in range(frames):
+    for _ in range(count):
         robot.rgbd(CAMERA)
-    return frames / (time.perf_counter() - start)
+    return time.perf_counter() - start
 
 
-def time_raw_rgbd(renderer: mujoco.Renderer, data: mujoco.MjData, frames: int) -> float:
-    """Bare mujoco.Renderer: an RGB render and a depth render of the same camera per pair."""
+def raw_pairs(renderer: mujoco.Renderer, data: mujoco.MjData, count: int) -> float:
+    """Seconds for `count` bare mujoco.Renderer pairs: an RGB render and a depth render of the camera."""
     start = time.perf_counter()
-    for _ in range(frames):
+    for _ in range(count):
         renderer.disable_depth_rendering()
         renderer.update_scene(data, camera=CAMERA)
         renderer.render()
         renderer.enable_depth_rendering()
         renderer.update_scene(data, camera=CAMERA)
         renderer.render()
-    return frames / (time.perf_counter() - start)
+    return time.perf_counter() - start
 
 
-def configure_raw_renderer(renderer: mujoco.Renderer) -> None:
-    scene = renderer.scene
-    scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
-    scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
+def chunked_rates(total: int, chunk: int, repeats: int, ours, theirs) -> tuple[float, float]:
+    """Alternate chunks of `chunk` items: ours(first, n), then theirs(first, n) (each returns
+    seconds), `repeats` times over `total` items; each rate is chunk / the median chunk time, which
+    discounts chunks in which another process took the core."""
+    seconds_ours, seconds_theirs = [], []
+    for _ in range(repeats):
+        for first in range(0, total - chunk + 1, chunk):
+            seconds_ours.append(ours(first, chunk))
+            seconds_theirs.append(theirs(first, chunk))
+    return chunk / float(np.median(seconds_ours)), chunk / float(np.median(seconds_theirs))
 
 
 def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps", type=int, default=3000, help="control steps per trial")
+    parser.add_argument("--steps", type=int, default=1500, help="control steps per trial")
     parser.add_argument("--frames", type=int, default=300, help="RGB-D pairs per trial")
-    parser.add_argument("--repeats", type=int, default=5, help="interleaved trials; the best of each is kept")
+    parser.add_argument("--repeats", type=int, default=5, help="passes over --steps and --frames")
+    parser.add_argument("--chunk", type=int, default=50, help="steps or pairs per alternating chunk")
     args = parser.parse_args(argv)
 
-    model, data, robot = make_robot()
-    raw_model, raw_data, _ = make_robot()             # same model, its own state
-    control, raw_control = [], []
-    for _ in range(args.repeats):
-        control.append(time_robot_steps(robot, args.steps))
-        raw_control.append(time_raw_steps(raw_model, raw_data, args.steps))
+    _, _, robot = make_robot()
+    raw_model, raw_data, raw_robot = make_robot()     # same model, its own state
+    controls = actuator_controls(raw_robot)           # the robot's ctrl per action, replayed bare
+    control, raw_control = chunked_rates(
+        args.steps, args.chunk, args.repeats, lambda first, n: robot_steps(robot, first, n),
+        lambda first, n: raw_steps(raw_model, raw_data, controls, first, n))
 
-    pairs, raw_pairs = [], []
     with mujoco.Renderer(raw_model, SIZE, SIZE) as renderer:
-        configure_raw_renderer(renderer)
+        renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
+        renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
         mujoco.mj_forward(raw_model, raw_data)
-        time_raw_rgbd(renderer, raw_data, 5)             # warm-up
-        for _ in range(args.repeats):
-            pairs.append(time_robot_rgbd(robot, args.frames))
-            raw_pairs.append(time_raw_rgbd(renderer, raw_data, args.frames))
+        robot_pairs(robot, 5)                             # open the robot's context (warm-up)
+        raw_pairs(renderer, raw_data, 5)
+        pairs, bare_pairs = chunked_rates(args.frames, args.chunk, args.repeats, lambda _, n: robot_pairs(robot, n),
+                                       lambda _, n: raw_pairs(renderer, raw_data, n))
     robot.close()
 
     result = {
-        "control_steps_per_s": round(max(control), 1),
-        "raw_control_steps_per_s": round(max(raw_control), 1),
-        "rgbd_pairs_per_s": round(max(pairs), 1),
-        "raw_rgbd_pairs_per_s": round(max(raw_pairs), 1),
+        "control_steps_per_s": round(control, 1),
+        "raw_control_steps_per_s": round(raw_control, 1),
+        "rgbd_pairs_per_s": round(pairs, 1),
+        "raw_rgbd_pairs_per_s": round(bare_pairs, 1),
+        "control_ratio": round(control / raw_control, 3),
+        "rgbd_ratio": round(pairs / bare_pairs, 3),
+        "gl_backend": robots.gl.BACKEND,
     }
-    result["control_ratio"] = round(result["control_steps_per_s"] / result["raw_control_steps_per_s"], 3)
-    result["rgbd_ratio"] = round(result["rgbd_pairs_per_s"] / result["raw_rgbd_pairs_per_s"], 3)
-    result["gl_backend"] = robots.gl.BACKEND
     print(json.dumps(result))
     return result
 

@@ -68,7 +68,7 @@ class PymdpFacade:
     def __init__(self, model: Model, num_iter: int = 16) -> None:
         if isinstance(num_iter, bool) or not isinstance(num_iter, (int, np.integer)) or num_iter < 1:
             raise ModelError(f"pymdp facade: num_iter must be a positive integer, got {num_iter!r}")
-        self.model = model
+        self.model, self.num_iter = model, int(num_iter)
         self.graph: Graph = model.build()
         level = self.graph.level(LEVEL)
         level.rules[Categorical] = ParallelFixedPoint(int(num_iter), time=None)
@@ -82,6 +82,13 @@ class PymdpFacade:
         self.priors: list[StatePrior] = [factors[f"D[{s.name}]"] for s in self.states]
         self.transitions: list[Transition] = [factors[f"B[{s.name}]"] for s in self.states]
         self.planner: PolicyPlanner = factors[f"planner[{LEVEL}]"]
+
+    def compile(self) -> "PymdpFacade":
+        """Swap the level's rules for the fused plan of the same schedule (numba kernels)."""
+        from fg_engine.discrete.compiled import compile_level
+
+        compile_level(self.graph, LEVEL, schedule="parallel", num_iter=self.num_iter, time=None, selection=None)
+        return self
 
     @property
     def policies(self) -> np.ndarray:

@@ -1,0 +1,230 @@
+"""A discrete level's schedule compiled into a fused plan (numba kernels over packed tables).
+
+`compile_level(graph, level)` reads the level's priors, likelihoods, transitions and planner once,
+packs their tables into flat arrays (`PackedLevel`) and installs two update rules on the level:
+`FusedInference` (categorical states) and `FusedPlanning` (controls). They compute exactly what the
+general rules compute (same messages, same expected free energy, same schedule) without a Python
+call per factor and message. Tables are re-read only when a factor's `version` changes (a new
+datum, a new prior). The general path stays the reference; tests compare the two.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from fg_engine.errors import ModelError
+from fg_engine.graph import Graph
+from fg_engine.level import Level
+from fg_engine.scheduler import UpdateRule
+from fg_engine.discrete.factors import StatePrior
+from fg_engine.discrete.likelihood import Likelihood
+from fg_engine.discrete.planner import PolicyPlanner
+from fg_engine.discrete.planning import PlanActions
+from fg_engine.discrete.selection import ActionSelection, MostProbablePolicy
+from fg_engine.discrete.tensors import entropy_rows
+from fg_engine.discrete.time_advance import TimeAdvance
+from fg_engine.discrete.transition import Transition
+from fg_engine.factor import MessageFactor
+from fg_engine.variables import Categorical, Control
+
+INT = np.int64
+
+
+def _configurations(sizes: list[int], starts: list[int]) -> np.ndarray:
+    """(prod sizes, len sizes): global belief positions of every joint configuration, C order."""
+    if not sizes:
+        return np.zeros((1, 0), dtype=INT)
+    grid = np.indices(sizes).reshape(len(sizes), -1).T
+    return (grid + np.asarray(starts, dtype=INT)).astype(INT)
+
+
+def _stack(tables: list[np.ndarray], width: int) -> np.ndarray:
+    out = np.zeros((sum(len(t) for t in tables), max(width, 1)), dtype=INT)
+    row = 0
+    for t in tables:
+        out[row:row + len(t), :t.shape[1]] = t
+        row += len(t)
+    return out
+
+
+class PackedLevel:
+    """The level's states, likelihoods and planner in flat arrays (see fused_kernels.py)."""
+
+    def __init__(self, graph: Graph, level: Level) -> None:
+        variables = graph.level_variables(level.name)
+        self.states = [v for v in variables if isinstance(v, Categorical) and not isinstance(v, Control)]
+        if len(self.states) + sum(isinstance(v, Control) for v in variables) != len(variables):
+            raise ModelError(f"level {level.name!r} has non-categorical variables; only discrete levels compile")
+        factors = graph.level_factors(level.name)
+        allowed = (StatePrior, Likelihood)
+        for f in factors:
+            if isinstance(f, MessageFactor) and not isinstance(f, allowed):
+                raise ModelError(f"level {level.name!r}: factor {f.name!r} ({type(f).__name__}) has no fused form")
+        position = {id(s): i for i, s in enumerate(self.states)}
+        sizes = [s.size for s in self.states]
+        self.f_start = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(INT)
+        self.f_size = np.asarray(sizes, dtype=INT)
+        self.factor_of = np.repeat(np.arange(len(sizes), dtype=INT), sizes)
+        self.priors = [next(f for f in factors if isinstance(f, StatePrior) and f.variable is s) for s in self.states]
+        self.likelihoods = [f for f in factors if isinstance(f, Likelihood)]
+        starts = lambda vs: [int(self.f_start[position[id(v)]]) for v in vs]  # noqa: E731
+        idx = [_configurations([v.size for v in lk.variables], starts(lk.variables)) for lk in self.likelihoods]
+        self.mod_len = np.asarray([len(t) for t in idx], dtype=INT)
+        self.mod_start = np.concatenate([[0], np.cumsum(self.mod_len)[:-1]]).astype(INT)
+        self.mod_ndeps = np.asarray([len(lk.variables) for lk in self.likelihoods], dtype=INT)
+        self.idx = _stack(idx, max([t.shape[1] for t in idx], default=1))
+        self.ll = np.zeros(int(self.mod_len.sum()))
+        self.active = np.zeros(len(self.likelihoods), dtype=bool)
+        self.log_prior = np.zeros(int(self.f_size.sum()))
+        self._seen: dict[int, int] = {}
+        self.position = position
+
+    def refresh(self) -> None:
+        """Copy each prior's and datum's log-table into the packed buffers if it changed."""
+        for f, prior in enumerate(self.priors):
+            if self._seen.get(id(prior)) != prior.version:
+                start = self.f_start[f]
+                self.log_prior[start:start + self.f_size[f]] = prior.log_table()
+                self._seen[id(prior)] = prior.version
+        for m, lk in enumerate(self.likelihoods):
+            if self._seen.get(id(lk)) != lk.version:
+                table = lk.log_table()
+                start, n = self.mod_start[m], self.mod_len[m]
+                self.ll[start:start + n] = 0.0 if table is None else table.ravel()
+                self.active[m] = table is not None
+                self._seen[id(lk)] = lk.version
+
+    def beliefs(self) -> np.ndarray:
+        return np.concatenate([s.probs for s in self.states])
+
+    def write(self, q: np.ndarray) -> None:
+        for f, s in enumerate(self.states):
+            s.probs = q[self.f_start[f]:self.f_start[f] + self.f_size[f]].copy()
+
+
+class FusedInference(UpdateRule):
+    """`ParallelFixedPoint` (schedule="parallel") or `CoordinateAscent` (schedule="sequential"),
+    fused. time: the time advance run around it, as in the general rules (None: the caller's)."""
+
+    def __init__(self, packed: PackedLevel, schedule: str = "sequential", num_iter: int = 16,
+                 max_sweeps: int = 64, tol: float = 1e-10, time: TimeAdvance | None = TimeAdvance()) -> None:
+        if schedule not in ("parallel", "sequential"):
+            raise ModelError(f"unknown fused schedule {schedule!r}: use 'parallel' or 'sequential'")
+        from fg_engine.discrete import fused_kernels
+
+        self.kernels = fused_kernels
+        self.packed, self.schedule, self.time = packed, schedule, time
+        self.num_iter, self.max_sweeps, self.tol = int(num_iter), int(max_sweeps), float(tol)
+
+    def sweep(self, graph: Graph, level: Level, variables: list) -> None:
+        if self.time is not None:
+            self.time.begin(graph, level)
+        p = self.packed
+        p.refresh()
+        k = self.kernels
+        mod_len = np.where(p.active, p.mod_len, 0)
+        if self.schedule == "parallel":
+            q = np.empty_like(p.log_prior)
+            k.parallel_fixed_point(p.log_prior, p.ll, p.mod_start, mod_len, p.mod_ndeps, p.idx,
+                                   p.f_start, p.f_size, p.factor_of, self.num_iter, q)
+        else:
+            q = p.beliefs()
+            k.coordinate_ascent(p.log_prior, p.ll, p.mod_start, mod_len, p.mod_ndeps, p.idx,
+                                p.f_start, p.f_size, p.factor_of, self.max_sweeps, self.tol, q)
+        p.write(q)
+        if self.time is not None:
+            self.time.end(graph, level)
+
+
+class PackedPlanner:
+    """A planner's transitions, likelihoods, preferences and policies in flat arrays."""
+
+    def __init__(self, planner: PolicyPlanner, packed: PackedLevel) -> None:
+        self.planner, self.packed = planner, packed
+        states = list(planner.states)
+        if [id(s) for s in states] != [id(s) for s in packed.states]:
+            raise ModelError(f"planner {planner.name!r} reads other states than its level holds")
+        pos = packed.position
+        start = lambda v: int(packed.f_start[pos[id(v)]])  # noqa: E731
+        transitions = list(planner.transitions)
+        covered = {id(t.target) for t in transitions}
+        # a state without transition keeps its belief: an identity transition over itself
+        for s in states:
+            if id(s) not in covered:
+                transitions.append(Transition(f"identity[{s.name}]", s, (s,), (), np.eye(s.size)))
+        column = {id(c): i for i, c in enumerate(planner.controls)}
+        P, T = planner.policies.shape[:2]
+        self.policy_cols = np.zeros((P, T, len(transitions)), dtype=INT)
+        pidx, b_parts = [], []
+        self.t_target_start = np.asarray([start(t.target) for t in transitions], dtype=INT)
+        self.t_target_size = np.asarray([t.target.size for t in transitions], dtype=INT)
+        for r, t in enumerate(transitions):
+            pidx.append(_configurations([p.size for p in t.parents], [start(p) for p in t.parents]))
+            csizes = [c.size for c in t.controls]
+            if t.controls:
+                cols = [planner.policies[:, :, column[id(c)]] for c in t.controls]
+                self.policy_cols[:, :, r] = np.ravel_multi_index(cols, csizes)
+            table = t.table.reshape(t.target.size, len(pidx[-1]), int(np.prod(csizes, dtype=INT)))
+            b_parts.append(np.transpose(table, (2, 0, 1)).ravel())
+        self.t_par_len = np.asarray([len(t) for t in pidx], dtype=INT)
+        self.t_par_start = np.concatenate([[0], np.cumsum(self.t_par_len)[:-1]]).astype(INT)
+        self.t_npar = np.asarray([len(t.parents) for t in transitions], dtype=INT)
+        self.t_pidx = _stack(pidx, max(int(self.t_npar.max(initial=1)), 1))
+        self.b_flat = np.concatenate(b_parts)
+        self.t_b_start = np.concatenate([[0], np.cumsum([len(b) for b in b_parts])[:-1]]).astype(INT)
+        outcomes = planner.evaluator.outcomes
+        likelihoods = list(planner.likelihoods)
+        aidx = [_configurations([v.size for v in lk.variables], [start(v) for v in lk.variables]) for lk in likelihoods]
+        self.a_len = np.asarray([len(t) for t in aidx], dtype=INT)
+        self.a_idx_start = np.concatenate([[0], np.cumsum(self.a_len)[:-1]]).astype(INT)
+        self.a_idx = _stack(aidx, max([t.shape[1] for t in aidx], default=1))
+        self.a_ndeps = np.asarray([len(lk.variables) for lk in likelihoods], dtype=INT)
+        self.a_nobs = np.asarray([lk.num_outcomes for lk in likelihoods], dtype=INT)
+        a_parts = [lk.table.reshape(lk.num_outcomes, -1).ravel() for lk in likelihoods]
+        self.a_flat = np.concatenate(a_parts) if a_parts else np.zeros(0)
+        self.a_start = np.concatenate([[0], np.cumsum([len(a) for a in a_parts])[:-1]]).astype(INT)
+        self.h_flat = np.concatenate([entropy_rows(lk.table).ravel() for lk in likelihoods]) if likelihoods else np.zeros(0)
+        self.h_start = self.a_idx_start.copy()
+        c_parts = [np.zeros((T, lk.num_outcomes)) if o.preference is None else np.asarray(o.preference, dtype=float)
+                   for lk, o in zip(likelihoods, outcomes)]
+        self.c_flat = np.concatenate([c[:T].ravel() for c in c_parts]) if c_parts else np.zeros(0)
+        self.c_start = np.concatenate([[0], np.cumsum([c[:T].size for c in c_parts])[:-1]]).astype(INT)
+        self.out = np.zeros(P)
+
+    def neg_efe(self, kernels) -> np.ndarray:
+        p = self
+        kernels.neg_efe(self.packed.beliefs(), p.policy_cols, p.t_target_start, p.t_target_size, p.t_par_start,
+                        p.t_par_len, p.t_npar, p.t_pidx, p.t_b_start, p.b_flat, p.a_start, p.a_nobs, p.a_len,
+                        p.a_ndeps, p.a_idx_start, p.a_idx, p.h_start, p.h_flat, p.a_flat, p.c_flat, p.c_start,
+                        self.planner.use_utility, self.planner.use_states_info_gain, p.out)
+        return p.out.copy()
+
+
+class FusedPlanning(PlanActions):
+    """`PlanActions` with the expected free energy of every policy from the fused kernel."""
+
+    def __init__(self, planners: list[PackedPlanner], selection: ActionSelection | None = MostProbablePolicy()) -> None:
+        super().__init__(selection)
+        from fg_engine.discrete import fused_kernels
+
+        self.kernels = fused_kernels
+        self.planners = planners
+
+    def sweep(self, graph: Graph, level: Level, variables: list) -> None:
+        for packed in self.planners:
+            packed.planner.set_policy_posterior(packed.neg_efe(self.kernels))
+            self.act(packed.planner)
+
+
+def compile_level(graph: Graph, level: str, *, schedule: str = "sequential", num_iter: int = 16,
+                  time: TimeAdvance | None = TimeAdvance(),
+                  selection: ActionSelection | None = MostProbablePolicy()) -> tuple[FusedInference, FusedPlanning]:
+    """Install fused rules for a discrete level's states and controls (see the module docstring)."""
+    lv = graph.level(level)
+    packed = PackedLevel(graph, lv)
+    inference = FusedInference(packed, schedule, num_iter, time=time)
+    planners = [PackedPlanner(f, packed) for f in graph.level_factors(level) if isinstance(f, PolicyPlanner)]
+    planning = FusedPlanning(planners, selection)
+    lv.rules[Categorical] = inference
+    if planners:
+        lv.rules[Control] = planning
+    return inference, planning

@@ -1,0 +1,149 @@
+"""numba kernels of a compiled discrete level (see `compiled.py` for the packed layout).
+
+Beliefs of all state factors live in one vector `q` (factor f at [start[f], start[f] + size[f])).
+A likelihood m over d factors is a flat table over its joint configurations j, with `idx[j, a]` the
+position in `q` of dependency a's state in configuration j. Transitions are packed the same way
+over their parents. The kernels are generic (compiled once per dtype signature, cached on disk).
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+MINVAL = float(np.finfo(float).eps)
+
+
+@njit(cache=True)
+def add_messages(q, ll, mod_start, mod_len, mod_ndeps, idx, out, target, factor_of):
+    """out[i] += sum over likelihoods of E_{q(other deps)}[ln A(o, .)] at each belief entry i.
+    target >= 0 restricts to the entries of that factor."""
+    for m in range(mod_start.shape[0]):
+        nd = mod_ndeps[m]
+        for j in range(mod_start[m], mod_start[m] + mod_len[m]):
+            value = ll[j]
+            for a in range(nd):
+                ia = idx[j, a]
+                if target >= 0 and factor_of[ia] != target:
+                    continue
+                w = value
+                for b in range(nd):
+                    if b != a:
+                        w *= q[idx[j, b]]
+                out[ia] += w
+
+
+@njit(cache=True)
+def softmax_block(x, q, start, size):
+    top = x[start]
+    for i in range(start, start + size):
+        top = max(top, x[i])
+    total = 0.0
+    for i in range(start, start + size):
+        q[i] = np.exp(x[i] - top)
+        total += q[i]
+    for i in range(start, start + size):
+        q[i] /= total
+
+
+@njit(cache=True)
+def parallel_fixed_point(log_prior, ll, mod_start, mod_len, mod_ndeps, idx, f_start, f_size, factor_of,
+                         num_iter, q):
+    """pymdp's schedule: q uniform, then num_iter simultaneous updates q = softmax(ln D + messages)."""
+    for f in range(f_start.shape[0]):
+        for i in range(f_start[f], f_start[f] + f_size[f]):
+            q[i] = 1.0 / f_size[f]
+    msg = np.empty_like(q)
+    for _ in range(num_iter):
+        msg[:] = log_prior
+        add_messages(q, ll, mod_start, mod_len, mod_ndeps, idx, msg, -1, factor_of)
+        for f in range(f_start.shape[0]):
+            softmax_block(msg, q, f_start[f], f_size[f])
+
+
+@njit(cache=True)
+def coordinate_ascent(log_prior, ll, mod_start, mod_len, mod_ndeps, idx, f_start, f_size, factor_of,
+                      max_sweeps, tol, q):
+    """Sequential mean-field updates from the current q until the largest change is below tol.
+    Returns the number of sweeps run."""
+    msg = np.empty_like(q)
+    old = np.empty_like(q)
+    for sweep in range(max_sweeps):
+        old[:] = q
+        for f in range(f_start.shape[0]):
+            msg[:] = log_prior
+            add_messages(q, ll, mod_start, mod_len, mod_ndeps, idx, msg, f, factor_of)
+            softmax_block(msg, q, f_start[f], f_size[f])
+        if np.max(np.abs(q - old)) < tol:
+            return sweep + 1
+    return max_sweeps
+
+
+@njit(cache=True)
+def neg_efe(q0, policy_cols, t_target_start, t_target_size, t_par_start, t_par_len, t_npar, t_pidx,
+            t_b_start, b_flat, a_start, a_nobs, a_len, a_ndeps, a_idx_start, a_idx, h_start, h_flat,
+            a_flat, c_flat, c_start, use_utility, use_info, out):
+    """neg_efe per policy (pymdp's form): roll every transition forward under the policy's
+    actions (mean-field over its parents), predict each modality's outcomes, and sum
+    qo . C[t] (utility) and H[qo] - E_q[H[A]] (state information gain) over steps and modalities.
+
+    policy_cols: (P, T, R) flat control index of each transition at each policy step.
+    b_flat[t_b_start[r] + (c * n_target + s) * n_par_configs + j]: B of transition r.
+    a_flat[a_start[m] + o * a_len[m] + j]: A of modality m; h_flat its column entropies;
+    c_flat[c_start[m] + t * a_nobs[m] + o]: its preferences at step t.
+    """
+    num_policies, horizon, num_trans = policy_cols.shape
+    q = np.empty_like(q0)
+    qn = np.empty_like(q0)
+    max_len = 1
+    max_obs = 1
+    for m in range(a_start.shape[0]):
+        max_len = max(max_len, a_len[m])
+        max_obs = max(max_obs, a_nobs[m])
+    for r in range(num_trans):
+        max_len = max(max_len, t_par_len[r])
+    w = np.empty(max_len)
+    qo = np.empty(max_obs)
+    for p in range(num_policies):
+        q[:] = q0
+        total = 0.0
+        for t in range(horizon):
+            qn[:] = q
+            for r in range(num_trans):
+                n_par, jp0, jpn = t_npar[r], t_par_start[r], t_par_len[r]
+                for j in range(jpn):
+                    v = 1.0
+                    for b in range(n_par):
+                        v *= q[t_pidx[jp0 + j, b]]
+                    w[j] = v
+                base = t_b_start[r] + policy_cols[p, t, r] * t_target_size[r] * jpn
+                for s in range(t_target_size[r]):
+                    acc = 0.0
+                    row = base + s * jpn
+                    for j in range(jpn):
+                        acc += b_flat[row + j] * w[j]
+                    qn[t_target_start[r] + s] = acc
+            q[:] = qn
+            for m in range(a_start.shape[0]):
+                nd, j0, jn, no = a_ndeps[m], a_idx_start[m], a_len[m], a_nobs[m]
+                expected_h = 0.0
+                for j in range(jn):
+                    v = 1.0
+                    for b in range(nd):
+                        v *= q[a_idx[j0 + j, b]]
+                    w[j] = v
+                    expected_h += h_flat[h_start[m] + j] * v
+                entropy = 0.0
+                utility = 0.0
+                for o in range(no):
+                    acc = 0.0
+                    row = a_start[m] + o * jn
+                    for j in range(jn):
+                        acc += a_flat[row + j] * w[j]
+                    qo[o] = acc
+                    entropy -= acc * np.log(max(acc, MINVAL))
+                    utility += acc * c_flat[c_start[m] + t * no + o]
+                if use_info:
+                    total += entropy - expected_h
+                if use_utility:
+                    total += utility
+        out[p] = total

@@ -50,7 +50,7 @@ def _draw_structure(ax, context: LayoutContext) -> None:
                                facecolor=ROOM_FILL[room_name], edgecolor="none", zorder=0))
         ax.text(room.x0 + 0.15, room.y1 - 0.2, room_name, fontsize=9, color="#777777", va="top", zorder=1,
                 style="italic")
-    centres: dict[str, list[np.ndarray]] = {}
+    boxes: dict[str, tuple[np.ndarray, np.ndarray]] = {}
     geoms = obstacle_geoms(model)
     tops = [footprint_polygon(model, data, int(g))[1][1] for g in geoms]
     for g, top in sorted(zip(geoms, tops), key=lambda pair: pair[1]):       # higher parts drawn on top
@@ -61,11 +61,29 @@ def _draw_structure(ax, context: LayoutContext) -> None:
         ax.add_patch(Polygon(hull, closed=True, facecolor=FURNITURE_FILL[category], edgecolor="#222222",
                              linewidth=0.3, zorder=2 + min(top, 2.0)))
         if category != "wall":
-            centres.setdefault(owner, []).append(hull.mean(axis=0))
-    for owner, points in centres.items():
-        x, y = np.mean(points, axis=0)
-        ax.text(x, y, owner.replace("_", " "), fontsize=7, ha="center", va="center", zorder=6,
-                bbox={"boxstyle": "round,pad=0.15", "facecolor": "white", "alpha": 0.7, "edgecolor": "none"})
+            low, high = boxes.get(owner, (hull.min(axis=0), hull.max(axis=0)))
+            boxes[owner] = (np.minimum(low, hull.min(axis=0)), np.maximum(high, hull.max(axis=0)))
+    _outline_drawers(ax, model, data, geoms)
+    plan_height = context.layout.plan.size[1]
+    for owner, (low, high) in boxes.items():
+        above = high[1] + 0.14 < plan_height - 0.1
+        ax.text((low[0] + high[0]) / 2, high[1] + 0.06 if above else low[1] - 0.06, owner.replace("_", " "),
+                fontsize=7, ha="center", va="bottom" if above else "top", zorder=13,
+                bbox={"boxstyle": "round,pad=0.15", "facecolor": "white", "alpha": 0.8, "edgecolor": "none"})
+
+
+def _outline_drawers(ax, model: mujoco.MjModel, data: mujoco.MjData, geoms: np.ndarray) -> None:
+    """Dashed outlines of the drawers (hidden under the counter top) with their numbers."""
+    for body in range(model.nbody):
+        name = model.body(body).name
+        if not name.startswith("drawer_"):
+            continue
+        points = np.vstack([footprint_polygon(model, data, int(g))[0] for g in geoms if model.geom_bodyid[g] == body])
+        low, high = points.min(axis=0), points.max(axis=0)
+        ax.add_patch(Rectangle(low, *(high - low), facecolor="none", edgecolor="#6b4f1d", linewidth=0.8,
+                               linestyle="--", zorder=5))
+        ax.text(*(low + high) / 2, name.split("_")[1], fontsize=6, color="#6b4f1d", ha="center", va="center",
+                zorder=5.5)
 
 
 def _draw_objects(ax, episode: Episode) -> None:
@@ -109,9 +127,11 @@ def draw_episode(episode: Episode, robot_pose: tuple[float, float, float], out: 
     (any format matplotlib writes, e.g. .png). Returns the path."""
     context = layout_context(episode.macro, episode.micro, episode.articulation)
     width, height = context.layout.plan.size
-    fig = Figure(figsize=(1.0 + width * 0.9, 2.2 + height * 0.9))
+    scale, left, right, top, bottom = 0.9, 0.5, 0.3, 0.45, 1.1           # inches
+    fig_w, fig_h = left + right + (width + 0.6) * scale, top + bottom + (height + 0.6) * scale
+    fig = Figure(figsize=(fig_w, fig_h))
     FigureCanvasAgg(fig)
-    ax = fig.add_axes((0.04, 0.2, 0.92, 0.72))
+    ax = fig.add_axes((left / fig_w, bottom / fig_h, 1 - (left + right) / fig_w, 1 - (top + bottom) / fig_h))
     _draw_structure(ax, context)
     _draw_objects(ax, episode)
     _draw_robot(ax, robot_pose, robot_radius)
@@ -126,8 +146,11 @@ def draw_episode(episode: Episode, robot_pose: tuple[float, float, float], out: 
                Line2D([], [], marker="*", linestyle="", markersize=11, color=TARGET_COLOURS[0], label="target goal (n)"),
                Line2D([], [], marker="o", linestyle="", markersize=10, color=ROBOT_COLOUR, markerfacecolor=ROBOT_FILL,
                       label="robot start, heading")]
-    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(0.0, -0.04), fontsize=7, ncol=2, frameon=False)
-    fig.text(0.52, 0.165, "\n".join(_legend_lines(episode)), fontsize=7, va="top", family="monospace")
+    handles.append(Rectangle((0, 0), 1, 1, facecolor="none", edgecolor="#6b4f1d", linestyle="--",
+                             label="drawer n (under the counter top)"))
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(0.0, -0.35 / (height + 0.6)), fontsize=7, ncol=2,
+              frameon=False)
+    fig.text(0.5, (bottom - 0.25) / fig_h, "\n".join(_legend_lines(episode)), fontsize=7, va="top", family="monospace")
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=dpi)

@@ -23,7 +23,10 @@ class Layout:
     placements: tuple[Placement, ...]
 
     def placement(self, name: str) -> Placement:
-        return next(p for p in self.placements if p.name == name)
+        for placement in self.placements:
+            if placement.name == name:
+                return placement
+        raise KeyError(f"layout ({self.macro}, {self.micro}) has no piece named {name!r}")
 
 
 @dataclass

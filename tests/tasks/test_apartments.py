@@ -192,3 +192,12 @@ def test_floor_grid_agrees_with_mujoco_geometry(macro, micro):
         assert not _touches(model, data, "small", grid.to_world(cell)), grid.to_world(cell)
     for cell in occupied[rng.choice(len(occupied), 250, replace=False)]:
         assert _touches(model, data, "large", grid.to_world(cell)), grid.to_world(cell)
+
+
+def test_visual_options_suit_fast_cpu_rendering(layouts):
+    """No shadow maps, no multisampling, no reflective geoms, no shadow-casting lights."""
+    model, _ = _compiled(build_apartment(layouts[17]))
+    assert model.vis.quality.shadowsize == 0 and model.vis.quality.offsamples == 0
+    assert model.nlight >= 1 and not model.light_castshadow.any()
+    assert not (model.mat_reflectance > 0).any() and model.nmat == 0
+    assert np.all(model.geom_matid == -1)

@@ -1,7 +1,8 @@
 """RGB-D cameras of a robot: one cached offscreen context, one render pass per RGB-D pair.
 
 Renders only when asked. RGB and depth are read from the same pass (mjr_readPixels fills both),
-with shadows and reflections off, so a pair costs about one RGB render. Depth is metric
+with shadows and reflections off, so a pair costs about one RGB render. Sites (markers such as
+the end-effector point) are not drawn. Depth is metric
 (distance along the optical axis), clipped to `max_depth`; point clouds are world frame.
 """
 from __future__ import annotations
@@ -43,10 +44,8 @@ class RGBDCameras:
         return camera
 
     def _open(self) -> None:
-        gl.require_rendering()
         size = self._size
-        self._gl = mujoco.GLContext(size, size)
-        self._gl.make_current()
+        self._gl = gl.gl_context(size, size)
         self._context = mujoco.MjrContext(self._model, mujoco.mjtFontScale.mjFONTSCALE_100)
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._context)
         self._context.readDepthMap = mujoco.mjtDepthMap.mjDEPTH_ZEROFAR     # reversed Z: far reads 0
@@ -57,6 +56,7 @@ class RGBDCameras:
         self._scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
         self._scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
         self._option = mujoco.MjvOption()
+        self._option.sitegroup[:] = 0                  # sites are markers (the ee point), not seen by a camera
         self._camera = mujoco.MjvCamera()
         self._camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
         self._rect = mujoco.MjrRect(0, 0, size, size)

@@ -2,14 +2,16 @@
 
 MuJoCo reads MUJOCO_GL once, at import. `choose_backend()` (run by `robots/__init__.py`) keeps a
 value the user set, else probes EGL (headless, default) and then OSMesa with ctypes, without
-importing mujoco, and sets MUJOCO_GL (and PyOpenGL's PYOPENGL_PLATFORM) accordingly. When neither
-works, MUJOCO_GL is set to "disable" so physics still runs, and any render raises
-RenderBackendError naming both backends and why each failed.
+importing mujoco, and sets MUJOCO_GL (and PyOpenGL's PYOPENGL_PLATFORM) accordingly. If mujoco
+was imported first, MUJOCO_GL is left alone and `gl_context` still opens the probed backend
+directly. When neither works, MUJOCO_GL is set to "disable" so physics still runs, and any render
+raises RenderBackendError naming both backends and why each failed.
 """
 from __future__ import annotations
 
 import ctypes
 import ctypes.util
+import importlib
 import os
 import sys
 
@@ -67,23 +69,26 @@ def _osmesa_works() -> str | None:
 
 
 def choose_backend(environ=os.environ, modules=sys.modules) -> str:
-    """Decide MUJOCO_GL (see module docstring); returns the backend in effect (decided once)."""
+    """Decide the backend (see module docstring); returns it (decided once per process)."""
     global BACKEND
     if BACKEND is not None:
         return BACKEND
     chosen = environ.get("MUJOCO_GL", "").strip().lower()
-    if chosen or "mujoco" in modules:
-        BACKEND = chosen or "default"          # the user's choice, or too late to choose
+    if chosen:
+        BACKEND = chosen                       # the user's choice
         return BACKEND
+    too_late = "mujoco" in modules             # mujoco read MUJOCO_GL already; gl_context still uses ours
     for backend, probe in (("egl", _egl_works), ("osmesa", _osmesa_works)):
         reason = probe()
         if reason is None:
-            environ["MUJOCO_GL"] = backend
+            if not too_late:
+                environ["MUJOCO_GL"] = backend
             environ.setdefault("PYOPENGL_PLATFORM", backend)
             BACKEND = backend
             return backend
         PROBE_ERRORS[backend] = reason
-    environ["MUJOCO_GL"] = "disable"
+    if not too_late:
+        environ["MUJOCO_GL"] = "disable"
     BACKEND = "disable"
     return BACKEND
 
@@ -94,3 +99,17 @@ def require_rendering() -> None:
         details = "; ".join(f"{name}: {why}" for name, why in PROBE_ERRORS.items()) or "MUJOCO_GL=disable was set"
         raise RenderBackendError(f"offscreen rendering needs EGL or OSMesa and neither works ({details}); "
                                  "install libegl1 (EGL) or libosmesa6 (OSMesa), or set MUJOCO_GL")
+
+
+def gl_context(width: int, height: int):
+    """An offscreen GL context of the chosen backend, made current. EGL and OSMesa contexts come from
+    mujoco.egl / mujoco.osmesa directly, so they work even when mujoco was imported before robots
+    (and took its own default); any other user-set MUJOCO_GL uses mujoco.GLContext."""
+    require_rendering()
+    if BACKEND in ("egl", "osmesa"):
+        context_class = importlib.import_module(f"mujoco.{BACKEND}").GLContext
+    else:
+        context_class = importlib.import_module("mujoco").GLContext
+    context = context_class(width, height)
+    context.make_current()
+    return context

@@ -67,3 +67,11 @@ def test_backend_probe_prefers_egl_then_osmesa_and_keeps_a_user_choice(monkeypat
         assert environ["MUJOCO_GL"] == expected
     monkeypatch.setattr(gl, "BACKEND", None)
     assert gl.choose_backend(environ={"MUJOCO_GL": "osmesa"}, modules={}) == "osmesa"
+
+
+def test_mujoco_imported_first_still_probes_and_leaves_mujoco_gl_alone(monkeypatch):
+    monkeypatch.setattr(gl, "BACKEND", None)
+    monkeypatch.setattr(gl, "_egl_works", lambda: None)
+    environ = {}
+    assert gl.choose_backend(environ=environ, modules={"mujoco": object()}) == "egl"
+    assert "MUJOCO_GL" not in environ and environ["PYOPENGL_PLATFORM"] == "egl"

@@ -1,6 +1,8 @@
 """Cameras: depth of a box at a known pose, back-projected, lands on its face."""
 from __future__ import annotations
 
+import robots  # noqa: F401  (GL backend before mujoco, for mujoco.Renderer here)
+import mujoco
 import numpy as np
 import pytest
 
@@ -72,3 +74,34 @@ def test_arm_camera_renders_and_unknown_cameras_are_named_errors(scene):
     assert rgb.shape == (128, 128, 3) and np.all(depth > 0)
     with pytest.raises(CameraError, match="'no_such_camera'"):
         robot.rgbd("no_such_camera")
+
+
+@pytest.mark.parametrize("camera", ["head_camera", "arm_camera"])
+def test_frames_equal_mujocos_own_renderer(scene, camera):
+    """Oracle: mujoco.Renderer (one RGB pass, one depth pass) with the same scene options."""
+    model, data, robot = scene
+    rgb, depth = robot.rgbd(camera)
+    with mujoco.Renderer(model, 128, 128) as renderer:
+        renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
+        renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
+        option = mujoco.MjvOption()
+        option.sitegroup[:] = 0
+        renderer.update_scene(data, camera=camera, scene_option=option)
+        expected_rgb = renderer.render().copy()
+        renderer.enable_depth_rendering()
+        renderer.update_scene(data, camera=camera, scene_option=option)
+        expected_depth = np.minimum(renderer.render(), 10.0)
+    np.testing.assert_array_equal(rgb, expected_rgb)
+    np.testing.assert_allclose(depth, expected_depth, rtol=1e-5)
+
+
+def test_the_end_effector_marker_is_not_in_the_images(scene):
+    model, data, robot = scene
+    site, cam = model.site("ee").id, model.camera("arm_camera").id
+    assert model.site_rgba[site, 3] > 0                       # visible in a viewer
+    # Project the ee point into the arm camera (pinhole, as analytic_face_depth) and read its pixel.
+    local = data.cam_xmat[cam].reshape(3, 3).T @ (data.site_xpos[site] - data.cam_xpos[cam])
+    focal = 64 / np.tan(np.deg2rad(model.cam_fovy[cam]) / 2)
+    col, row = int(64 + focal * local[0] / -local[2]), int(64 - focal * local[1] / -local[2])
+    _, depth = robot.rgbd("arm_camera")
+    assert -local[2] < 0.1 and depth[row - 2:row + 3, col - 2:col + 3].min() > 0.3   # sees past it

@@ -78,7 +78,7 @@ def coordinate_ascent(log_prior, ll, mod_start, mod_len, mod_ndeps, idx, f_start
     return max_sweeps
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=True)
 def neg_efe(q0, policy_cols, t_target_start, t_target_size, t_par_start, t_par_len, t_npar, t_pidx,
             t_b_start, b_flat, a_start, a_nobs, a_len, a_ndeps, a_idx_start, a_idx, h_start, h_flat,
             a_flat, c_flat, c_start, use_utility, use_info, out):
@@ -103,10 +103,32 @@ def neg_efe(q0, policy_cols, t_target_start, t_target_size, t_par_start, t_par_l
         max_len = max(max_len, t_par_len[r])
     w = np.empty(max_len)
     qo = np.empty(max_obs)
+    # Policies that share their first k steps share those steps' predictions: keep the state and
+    # the running sum after each step and restart each policy where it departs from the last one.
+    q_after = np.empty((horizon, q0.shape[0]))
+    g_after = np.zeros(horizon)
     for p in range(num_policies):
-        q[:] = q0
-        total = 0.0
-        for t in range(horizon):
+        t0 = 0
+        if p > 0:
+            while t0 < horizon:
+                same = True
+                for r in range(num_trans):
+                    if policy_cols[p, t0, r] != policy_cols[p - 1, t0, r]:
+                        same = False
+                        break
+                if not same:
+                    break
+                t0 += 1
+        if t0 == horizon:
+            out[p] = g_after[horizon - 1]
+            continue
+        if t0 == 0:
+            q[:] = q0
+            total = 0.0
+        else:
+            q[:] = q_after[t0 - 1]
+            total = g_after[t0 - 1]
+        for t in range(t0, horizon):
             qn[:] = q
             for r in range(num_trans):
                 n_par, jp0, jpn = t_npar[r], t_par_start[r], t_par_len[r]
@@ -146,4 +168,6 @@ def neg_efe(q0, policy_cols, t_target_start, t_target_size, t_par_start, t_par_l
                     total += entropy - expected_h
                 if use_utility:
                     total += utility
+            q_after[t] = q
+            g_after[t] = total
         out[p] = total

@@ -35,7 +35,7 @@ LEVEL = "agent"
 
 def declare(A: Sequence[np.ndarray], B: Sequence[np.ndarray], C=None, D=None, E=None, *,
             A_dependencies=None, B_dependencies=None, num_controls=None, policy_len: int = 1,
-            gamma: float = 1.0) -> Model:
+            gamma: float = 1.0, use_utility: bool = True, use_states_info_gain: bool = True) -> Model:
     """The DSL model for pymdp-layout arrays (see the module docstring for the layout)."""
     A, B = [np.asarray(a, dtype=float) for a in A], [np.asarray(b, dtype=float) for b in B]
     num_factors = len(B)
@@ -57,7 +57,8 @@ def declare(A: Sequence[np.ndarray], B: Sequence[np.ndarray], C=None, D=None, E=
         for i, a in enumerate(A):
             m.likelihood(f"o{i}", of=[s[d] for d in A_dependencies[i]], table=a)
             m.preference(f"o{i}", log_c=C[i])
-        m.planner(policy_len=policy_len, gamma=gamma, policy_prior=E)
+        m.planner(policy_len=policy_len, gamma=gamma, policy_prior=E, use_utility=use_utility,
+                  use_states_info_gain=use_states_info_gain)
     return m
 
 
@@ -130,8 +131,11 @@ class PymdpFacade:
 
 
 def from_arrays(A, B, C=None, D=None, E=None, *, A_dependencies=None, B_dependencies=None,
-                num_controls=None, policy_len: int = 1, gamma: float = 1.0, num_iter: int = 16) -> PymdpFacade:
-    """A facade over the DSL model of pymdp-layout arrays (see the module docstring)."""
+                num_controls=None, policy_len: int = 1, gamma: float = 1.0, num_iter: int = 16,
+                use_utility: bool = True, use_states_info_gain: bool = True) -> PymdpFacade:
+    """A facade over the DSL model of pymdp-layout arrays (see the module docstring); the two
+    switches are pymdp's Agent options of the same names."""
     model = declare(A, B, C, D, E, A_dependencies=A_dependencies, B_dependencies=B_dependencies,
-                    num_controls=num_controls, policy_len=policy_len, gamma=gamma)
+                    num_controls=num_controls, policy_len=policy_len, gamma=gamma, use_utility=use_utility,
+                    use_states_info_gain=use_states_info_gain)
     return PymdpFacade(model, num_iter)

@@ -19,13 +19,14 @@ from pymdp.agent import Agent  # noqa: E402
 from fg_engine.interop.random_models import RandomPomdp  # noqa: E402
 
 
-def make_agent(model: RandomPomdp, num_iter: int = 16) -> Agent:
+def make_agent(model: RandomPomdp, num_iter: int = 16, **options) -> Agent:
+    """pymdp's Agent for the model (batch axis added); options: further Agent arguments."""
     s = model.structure
     batch = lambda xs: [jnp.asarray(x)[None] for x in xs]  # noqa: E731
     return Agent(A=batch(model.A), B=batch(model.B), C=batch(model.C), D=batch(model.D),
                  E=jnp.asarray(model.E)[None], A_dependencies=[list(d) for d in s.A_dependencies],
                  B_dependencies=[list(d) for d in s.B_dependencies], num_controls=list(s.num_controls),
-                 policy_len=s.policy_len, gamma=model.gamma, num_iter=num_iter)
+                 policy_len=s.policy_len, gamma=model.gamma, num_iter=num_iter, **options)
 
 
 def observation(obs: list[int]) -> list:
@@ -41,9 +42,9 @@ def cycle(agent: Agent, obs: list, prior: list) -> tuple:
     return qs, q_pi, neg_efe, action, agent.update_empirical_prior(action, qs)
 
 
-def run(model: RandomPomdp, num_iter: int = 16) -> list[dict]:
+def run(model: RandomPomdp, num_iter: int = 16, **options) -> list[dict]:
     """Per step of model.observations: qs (per factor), q_pi, neg_efe, action, as numpy."""
-    agent = make_agent(model, num_iter)
+    agent = make_agent(model, num_iter, **options)
     prior = agent.D
     out = []
     for obs in model.observations:

@@ -55,3 +55,29 @@ def test_policy_order_is_construct_policies() -> None:
     theirs = np.asarray(construct_policies(list(structure.num_states), list(structure.num_controls),
                                            structure.policy_len))
     np.testing.assert_array_equal(agent.policies, theirs)
+
+
+@pytest.mark.parametrize("switches", [dict(use_utility=False), dict(use_states_info_gain=False)])
+def test_efe_switches_match_pymdp(switches: dict) -> None:
+    for model in models(STRUCTURES[1], seed=7)[:3]:
+        theirs = reference.run(model, **switches)
+        agent = from_arrays(**model.arrays(), **switches)
+        for obs, ref in zip(model.observations, theirs, strict=True):
+            qs = agent.infer_states(obs)
+            q_pi, neg_efe = agent.infer_policies()
+            assert_step_agrees(dict(qs=qs, q_pi=q_pi, neg_efe=neg_efe), ref)
+            agent.update_empirical_prior(agent.sample_action())
+
+
+def test_action_marginals_match_pymdp_get_marginals() -> None:
+    import jax.numpy as jnp
+    from pymdp.control import get_marginals
+
+    structure = STRUCTURES[4]
+    model = models(structure, seed=3)[0]
+    agent = from_arrays(**model.arrays())
+    agent.infer_states(model.observations[0])
+    q_pi, _ = agent.infer_policies()
+    theirs = get_marginals(jnp.asarray(q_pi), jnp.asarray(agent.policies), list(structure.num_controls))
+    for control, marginal in zip(agent.controls, theirs, strict=True):
+        np.testing.assert_allclose(control.probs, np.asarray(marginal), rtol=0, atol=1e-12)

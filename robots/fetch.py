@@ -5,7 +5,8 @@ alone on a floor. What is modelled, and why:
 
 - base: planar joints `base_x_joint`, `base_y_joint` (world slides) and `base_yaw_joint` (hinge z).
   Velocity servos act in the base frame through the site `base_drive`: one drives forward speed V,
-  one holds the lateral speed at zero (the non-holonomic constraint), one drives the yaw rate.
+  one holds the lateral speed at zero (the non-holonomic constraint), and a PI pair (`base_yaw`,
+  `base_yaw_hold`) drives the yaw rate.
   Contacts with walls and furniture push back against the (force-limited) servos. The base never
   touches the floor (there is no vertical degree of freedom), so there is no floor friction to fight.
 - wheels `r_wheel_joint`, `l_wheel_joint`: hinges about y, rotated by FetchRobot from the base's
@@ -34,7 +35,7 @@ from robots.fetch_urdf import (
 __all__ = [
     "add_fetch", "fetch_spec", "ARM_JOINTS", "ARM_LINKS", "ARM_REST", "FOOTPRINT_RADIUS", "BASE_JOINTS",
     "WHEEL_JOINTS", "ARM_ACTUATORS", "BASE_ACTUATORS", "TIMESTEP", "SUBSTEPS", "GRASP_EQUALITY",
-    "WHEEL_RADIUS", "WHEEL_SEPARATION", "TORSO_HEIGHT", "EE_OFFSET",
+    "WHEEL_RADIUS", "WHEEL_SEPARATION", "TORSO_HEIGHT", "EE_OFFSET", "YAW_HOLD_ACTUATOR", "YAW_WINDUP",
 ]
 
 TIMESTEP = 1.0 / 240.0
@@ -49,10 +50,15 @@ GRASP_EQUALITY = "grasp"
 _ROBOT_CONTYPE, _ROBOT_CONAFFINITY = 2, 1
 _BASE_KV, _BASE_FORCE = 1.0e4, 4000.0           # N s/m, N: ~10 ms velocity time constant for ~100 kg
 _LATERAL_KV = 1.0e5                             # N s/m: the centripetal force M V omega costs < 1 mm/s of slip
-# Yaw: stiff (the lateral servo's centripetal force acts off the centre of mass and loads the yaw
-# servo), and its torque limit above kv * 3 rad/s, the largest command step, so it never saturates
-# in free motion: a saturated velocity servo this stiff chatters under implicitfast (kv dt / I > 1).
-_YAW_KV, _YAW_TORQUE = 4000.0, 15000.0          # N m s/rad, N m
+# Yaw: a PI velocity servo, two actuators on base_yaw_joint fed the same yaw-rate command:
+# `base_yaw`, kv (omega* - yaw rate), and `base_yaw_hold`, kp (integral of omega* - yaw), each
+# torque-limited. The integral term cancels the steady load of the centripetal force acting off
+# the centre of mass, so the gains can stay low enough to be stable explicitly (kv dt / I < 1 for
+# the ~6 kg m^2 yaw inertia): a stiffer velocity servo saturated, chattered under implicitfast and
+# lost up to 35 % of a turn. FetchRobot bounds the integral's wind-up (YAW_WINDUP).
+_YAW_KV, _YAW_KP, _YAW_TORQUE = 600.0, 8000.0, 400.0     # N m s/rad, N m/rad, N m (each; 800 N m together)
+YAW_WINDUP = _YAW_TORQUE / _YAW_KP                        # rad: beyond this the hold term saturates anyway
+YAW_HOLD_ACTUATOR = "base_yaw_hold"
 # N m/rad of the integrated-velocity servos, damping ratio 1.5 (at the compile configuration): from
 # rest, a velocity command is tracked within ~3 % after 5 control steps (0.17 s), overshooting < 11 %.
 _ARM_KP = (3200.0, 3200.0, 1200.0, 1200.0, 600.0, 600.0, 160.0)
@@ -153,7 +159,11 @@ def _add_actuators(spec: mujoco.MjSpec) -> None:
         actuator.forcelimited, actuator.forcerange = mujoco.mjtLimited.mjLIMITED_TRUE, [-_BASE_FORCE, _BASE_FORCE]
     yaw = spec.add_actuator(name="base_yaw", target="base_yaw_joint", trntype=mujoco.mjtTrn.mjTRN_JOINT)
     yaw.set_to_velocity(kv=_YAW_KV)
-    yaw.forcelimited, yaw.forcerange = mujoco.mjtLimited.mjLIMITED_TRUE, [-_YAW_TORQUE, _YAW_TORQUE]
+    hold = spec.add_actuator(name=YAW_HOLD_ACTUATOR, target="base_yaw_joint", trntype=mujoco.mjtTrn.mjTRN_JOINT)
+    hold.set_to_intvelocity(kp=_YAW_KP, kv=0.0)
+    for actuator in (yaw, hold):
+        actuator.forcelimited, actuator.forcerange = mujoco.mjtLimited.mjLIMITED_TRUE, [-_YAW_TORQUE, _YAW_TORQUE]
+        actuator.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
     for joint_row, kp in zip(ARM_TABLE, _ARM_KP):
         actuator = spec.add_actuator(name=f"{joint_row.joint}_vel", target=joint_row.joint,
                                      trntype=mujoco.mjtTrn.mjTRN_JOINT)

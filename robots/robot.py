@@ -18,7 +18,7 @@ from robots.base_drive import wheel_increments, wrap_angle
 from robots.cameras import RGBDCameras
 from robots.chain import extract_chain
 from robots.fetch import (ARM_ACTUATORS, ARM_JOINTS, BASE_ACTUATORS, BASE_JOINTS, GRASP_EQUALITY, SUBSTEPS,
-                          TIMESTEP, WHEEL_JOINTS)
+                          TIMESTEP, WHEEL_JOINTS, YAW_HOLD_ACTUATOR, YAW_WINDUP)
 from robots.grasp import MagicGrasp
 
 
@@ -69,11 +69,14 @@ class FetchRobot:
         # ctrl[self._ctrl_ids] = action[:9]: forward, yaw rate, 7 arm velocities (lateral stays 0).
         self._ctrl_ids = np.concatenate([base_actuators[[0, 2]], arm_actuators])
         self._lateral_ctrl = int(base_actuators[1])
+        yaw_hold = int(_ids(model, mujoco.mjtObj.mjOBJ_ACTUATOR, [YAW_HOLD_ACTUATOR], "actuator")[0])
+        self._yaw_hold_ctrl, self._yaw_hold_act = yaw_hold, int(model.actuator_actadr[yaw_hold])
+        self._yaw_qpos = int(model.jnt_qposadr[base_joints[2]])
         self._ee_site = int(_ids(model, mujoco.mjtObj.mjOBJ_SITE, ["ee"], "site")[0])
         self._grasp = MagicGrasp(model, data, graspable, handles, equality=GRASP_EQUALITY)
         self._cameras = RGBDCameras(model, data, size=image_size)
         self._control_dt = SUBSTEPS * TIMESTEP
-        self._sync_arm_servos()
+        self._sync_servos()
         mujoco.mj_forward(model, data)
         self._last_base = self._base_pose_tuple()
 
@@ -82,9 +85,10 @@ class FetchRobot:
         x, y, yaw = self.data.qpos[self._base_qpos].tolist()
         return x, y, yaw
 
-    def _sync_arm_servos(self) -> None:
-        """Integrated-velocity servos hold their activation: set it to the current arm angles."""
+    def _sync_servos(self) -> None:
+        """Integrated-velocity servos hold their activation: set it to the current arm angles and yaw."""
         self.data.act[self._arm_act] = self.data.qpos[self._arm_qpos]
+        self.data.act[self._yaw_hold_act] = self.data.qpos[self._yaw_qpos]
 
     @property
     def held(self) -> str | None:
@@ -99,6 +103,7 @@ class FetchRobot:
             raise RobotError(f"base pose must be three finite numbers, got {(x, y, yaw)}")
         self.data.qpos[self._base_qpos] = pose
         self.data.qvel[self._base_dof] = 0.0
+        self.data.act[self._yaw_hold_act] = pose[2]
         self._after_teleport()
         self._last_base = self._base_pose_tuple()
 
@@ -109,7 +114,7 @@ class FetchRobot:
             raise RobotError(f"arm configuration must be 7 finite angles, got shape {q7.shape}")
         self.data.qpos[self._arm_qpos] = q7
         self.data.qvel[self._arm_dof] = 0.0
-        self._sync_arm_servos()
+        self.data.act[self._arm_act] = q7
         self._after_teleport()
 
     def _after_teleport(self) -> None:
@@ -127,6 +132,11 @@ class FetchRobot:
         data = self.data
         data.ctrl[self._ctrl_ids] = action[:GRIPPER_INDEX]
         data.ctrl[self._lateral_ctrl] = 0.0
+        data.ctrl[self._yaw_hold_ctrl] = action[1]
+        # Anti-wind-up: the yaw integral stays within YAW_WINDUP of the actual heading (when the base
+        # is blocked, it does not store a turn to release later).
+        yaw = data.qpos[self._yaw_qpos]
+        data.act[self._yaw_hold_act] = yaw + min(max(data.act[self._yaw_hold_act] - yaw, -YAW_WINDUP), YAW_WINDUP)
         self._grasp.command(action[GRIPPER_INDEX])
         mujoco.mj_step(self.model, data, nstep=SUBSTEPS)
         self._roll_wheels()

@@ -7,7 +7,7 @@ import pytest
 from robot_scenes import add_box, build
 from robots.action import make_action
 from robots.base_drive import unicycle_from_wheels, wheel_increments
-from robots.fetch import WHEEL_RADIUS, WHEEL_SEPARATION
+from robots.fetch import ARM_REST, WHEEL_RADIUS, WHEEL_SEPARATION, YAW_WINDUP
 
 CONTROL_DT = 1.0 / 30.0
 
@@ -93,11 +93,14 @@ def test_driven_into_a_wall_the_base_stops_against_it():
     np.testing.assert_allclose(robot.observe()["wheel_pos"], wheels, atol=0.1)   # and the wheels stop with it
 
 
-@pytest.mark.parametrize("arm", [np.zeros(7), np.array([1.2, -0.3, 0.0, 0.2, 0.0, 0.3, 0.0])])
+@pytest.mark.parametrize("arm, settled", [(ARM_REST, 15), (np.zeros(7), 45),
+                                          (np.array([1.2, -0.3, 0.0, 0.2, 0.0, 0.3, 0.0]), 45)])
 @pytest.mark.parametrize("v, omega", [(0.6, 0.4), (1.0, -1.5)])
-def test_heading_follows_omega_whatever_the_arm_pose(arm, v, omega):
-    """Moving the centre of mass (arm out, arm to the side) loads the yaw servo; starting from rest
-    with both commands at once must not make it saturate and chatter (it once lost 35 % here)."""
+def test_heading_follows_omega_whatever_the_arm_pose(arm, settled, v, omega):
+    """Moving the centre of mass (arm stretched out, arm to the side) loads the yaw servo; starting
+    from rest with both commands at once must not make it saturate and chatter (a stiffer pure
+    velocity servo once lost 35 % of the turn here). A stretched-out arm lags the turn at first
+    (the shoulder pan's 33.8 N m effort limit) and swings back, so its rate is checked once settled."""
     _, _, robot = build(arm=arm)
     headings = [robot.observe()["base_pose"][2]]
     for _ in range(90):                                       # 3 s
@@ -105,4 +108,25 @@ def test_heading_follows_omega_whatever_the_arm_pose(arm, v, omega):
         headings.append(robot.observe()["base_pose"][2])
     turned = np.unwrap(headings)
     assert turned[-1] - turned[0] == pytest.approx(3.0 * omega, rel=0.01)
-    np.testing.assert_allclose(np.diff(turned[15:]) * 30.0, omega, rtol=0.01)   # steady, every step
+    np.testing.assert_allclose(np.diff(turned[settled:]) * 30.0, omega, rtol=0.01)   # steady, every step
+
+
+def test_turning_the_arm_into_a_wall_stops_the_turn_without_wind_up():
+    """Arm stretched to the left, base turning right: the arm meets a wall at x = 0.55 and the turn
+    stops there; commanded back, the base turns away at once (no stored turn holds it at the wall)."""
+    wall_face = 0.55
+    model, data, robot = build(lambda spec: add_box(spec, "wall", (wall_face + 0.05, 0, 0.5), (0.05, 3.0, 0.5)),
+                               arm=np.array([1.5, 0, 0, 0, 0, 0, 0]))
+    wrist = model.body("wrist_roll_link").id
+    deepest = -np.inf
+    for _ in range(90):                                       # 3 s of a 1.5 rad/s command: 4.5 rad
+        robot.step(make_action(0.0, -1.5))
+        deepest = max(deepest, data.xpos[wrist][0])
+    blocked = robot.observe()["base_pose"].copy()
+    assert blocked[2] > -np.pi / 2                            # the turn stopped short of a quarter turn
+    assert deepest < wall_face                                # the arm stayed on its side of the wall
+    for _ in range(30):                                       # 1 s at +0.5 rad/s
+        robot.step(make_action(0.0, 0.5))
+    after = robot.observe()["base_pose"]
+    # It turns back by the command, less at most the heading lag that the wind-up bound allows.
+    assert 0.5 - 2 * YAW_WINDUP < after[2] - blocked[2] < 0.5 + 0.01

@@ -73,6 +73,10 @@ class FetchRobot:
         self._yaw_hold_ctrl, self._yaw_hold_act = yaw_hold, int(model.actuator_actadr[yaw_hold])
         self._yaw_qpos = int(model.jnt_qposadr[base_joints[2]])
         self._ee_site = int(_ids(model, mujoco.mjtObj.mjOBJ_SITE, ["ee"], "site")[0])
+        # The ee frame's orientation is its body's when the site is not rotated (cheaper to read).
+        self._ee_body = int(model.site_bodyid[self._ee_site]) if np.array_equal(model.site_quat[self._ee_site], [1, 0, 0, 0]) else -1
+        # Arm joints without limits are the continuous ones, wrapped in observe().
+        self._continuous = tuple(int(k) for k in np.flatnonzero(model.jnt_limited[arm_joints] == 0))
         self._grasp = MagicGrasp(model, data, graspable, handles, equality=GRASP_EQUALITY)
         self._cameras = RGBDCameras(model, data, size=image_size)
         self._control_dt = SUBSTEPS * TIMESTEP
@@ -156,15 +160,23 @@ class FetchRobot:
         """Proprioception (world frame): joint (7, wrapped to (-pi, pi]), joint_vel (7), wheel_pos (2)
         [right, left], base_pose (3) x, y, yaw, ee_pos (3), ee_quat (4) w-x-y-z, is_holding (1,), held."""
         data = self.data
-        joint = data.qpos[self._arm_qpos]
-        ee_quat = np.empty(4)
-        mujoco.mju_mat2Quat(ee_quat, data.site_xmat[self._ee_site])
-        x, y, yaw = self._base_pose_tuple()
+        joint = data.qpos[self._arm_qpos].copy()
+        for k in self._continuous:
+            angle = joint[k]
+            if not -math.pi < angle <= math.pi:
+                joint[k] = wrap_angle(angle)
+        if self._ee_body >= 0:
+            ee_quat = data.xquat[self._ee_body].copy()
+        else:
+            ee_quat = np.empty(4)
+            mujoco.mju_mat2Quat(ee_quat, data.site_xmat[self._ee_site])
+        base_pose = data.qpos[self._base_qpos].copy()
+        base_pose[2] = wrap_angle(base_pose[2])
         return {
-            "joint": np.pi - np.mod(np.pi - joint, 2.0 * np.pi),
+            "joint": joint,
             "joint_vel": data.qvel[self._arm_dof].copy(),
             "wheel_pos": data.qpos[self._wheel_qpos].copy(),
-            "base_pose": np.array([x, y, wrap_angle(yaw)]),
+            "base_pose": base_pose,
             "ee_pos": data.site_xpos[self._ee_site].copy(),
             "ee_quat": ee_quat,
             "is_holding": np.array([0.0 if self._grasp.held is None else 1.0]),

@@ -211,3 +211,24 @@ def test_unicycle_base_variables_pass_through():
     graph.add_variable(Gaussian("grip", dim=1, level="c", mean=np.array([-0.7])))
     action = ActionReader(graph, ActionVariables(base="base", gripper="grip")).read()
     np.testing.assert_array_equal(action, [0.4, -0.2, 0, 0, 0, 0, 0, 0, 0, -0.7])
+
+
+def test_the_engines_own_continuous_observation_factors_take_the_readings():
+    """fg_engine.continuous's GaussianObservation (y ~ N(x, 1/pi)) and Clamp, fed by the binding."""
+    from fg_engine.continuous.factors import Clamp, GaussianObservation
+    from fg_engine.continuous.functions import Linear
+    from fg_engine.continuous.variables import Clamped
+
+    model, data, robot = build()
+    robot.set_base_pose(0.4, -0.3, 0.2)
+    graph = Graph("fetch")
+    graph.add_level("robot")
+    q = graph.add_variable(Gaussian("q", dim=7, level="robot"))
+    pose = graph.add_variable(Clamped("base", dim=3, level="robot"))
+    sensor = graph.add_factor(GaussianObservation("joint_sensor", "joint", [q], Linear([np.eye(7)]), 10.0, level="robot"))
+    graph.add_factor(Clamp("pose_clamp", "base_pose", pose, level="robot"))
+    ObservationBinding(graph, {"joint": "joint", "base_pose": "base_pose"}).feed(robot.observe())
+    np.testing.assert_allclose(sensor.datum, ARM_REST, atol=1e-12)
+    np.testing.assert_allclose(pose.value, [0.4, -0.3, 0.2], atol=1e-12)
+    # The factor's energy is 0.5 pi |y - q|^2 at the belief q = 0.
+    assert sensor.energy() == pytest.approx(0.5 * 10.0 * float(ARM_REST @ ARM_REST))

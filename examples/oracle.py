@@ -2,7 +2,10 @@
 per task and split: full-task success rate, stage-wise success (a stage counts only when every
 earlier stage succeeded), mean steps.
 
-    python examples/oracle.py --episodes 100 [--split val] [--tasks SetTable]
+    python examples/oracle.py --episodes 100 [--split val] [--tasks SetTable] [--physical]
+
+--physical opens and closes drawers and the fridge door by pulling the handle through the magic
+grasp (tasks.env_handle_script) instead of setting the joint.
 """
 from __future__ import annotations
 
@@ -18,9 +21,9 @@ from tasks.metrics import stage_success_rates
 from tasks.oracle import ScriptedOracle
 
 
-def run_task(task: str, split: str, episodes: int, seed: int) -> dict:
+def run_task(task: str, split: str, episodes: int, seed: int, physical: bool) -> dict:
     env = gym.make(tasks.ENV_IDS[task], split=split, index=0).unwrapped
-    oracle = ScriptedOracle(env)
+    oracle = ScriptedOracle(env, physical=physical)
     flags, successes, steps, failures = [], [], [], []
     started = time.perf_counter()
     for index in range(episodes):
@@ -33,9 +36,9 @@ def run_task(task: str, split: str, episodes: int, seed: int) -> dict:
     env.close()
     names = list(result.stages)
     rates = stage_success_rates(flags)
-    return {"task": task, "split": split, "episodes": episodes, "success_rate": float(np.mean(successes)),
+    return {"task": task, "split": split, "physical_articulation": physical, "episodes": episodes, "success_rate": float(np.mean(successes)),
             "stage_success": dict(zip(names, map(float, rates))), "mean_steps": float(np.mean(steps)),
-            "failed_indices": failures, "seconds": round(time.perf_counter() - started, 1)}
+            "failed_indices": failures, "script_errors": oracle.script_errors[:5], "seconds": round(time.perf_counter() - started, 1)}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -44,11 +47,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--split", choices=["train", "val", "test", "all"], default="all")
     parser.add_argument("--tasks", nargs="+", choices=sorted(tasks.ENV_IDS), default=list(tasks.ENV_IDS))
     parser.add_argument("--seed", type=int, default=0, help="episode k runs with seed + k")
+    parser.add_argument("--physical", action="store_true", help="pull handles instead of setting joints")
     args = parser.parse_args(argv)
     splits = ["train", "val", "test"] if args.split == "all" else [args.split]
     for task in args.tasks:
         for split in splits:
-            print(json.dumps(run_task(task, split, args.episodes, args.seed)), flush=True)
+            print(json.dumps(run_task(task, split, args.episodes, args.seed, args.physical)), flush=True)
     return 0
 
 

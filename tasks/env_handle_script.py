@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from robots.fetch import ARM_REST
 from tasks.env import TaskEnv
 from tasks.env_handle_path import HandlePath, PoseTracker
 from tasks.furniture.parts import Articulation
@@ -27,9 +28,11 @@ class HandleScriptError(RuntimeError):
 class HandleScript:
     """Drive articulation `art` of the running `env` (a reset TaskEnv, unwrapped)."""
 
-    def __init__(self, env: TaskEnv, art: Articulation) -> None:
+    def __init__(self, env: TaskEnv, art: Articulation, step=None) -> None:
+        """step: how a (10,) action is applied (default FetchRobot.step; the oracle passes env.step)."""
         self.env, self.art = env, art
         self.model, self.data, self.robot = env.model, env.data, env.robot
+        self._step = self.robot.step if step is None else step
         self.tracker = PoseTracker(self.model, self.data)
         self.path: HandlePath | None = None
 
@@ -38,20 +41,27 @@ class HandleScript:
         return self.env.world.joint(self.art.joint)
 
     def _outward(self) -> tuple[np.ndarray, np.ndarray]:
-        """(handle position (3,), horizontal unit normal (3,) of the front the handle is on)."""
+        """(handle position (3,) now, horizontal unit normal (3,) of the front it is on now)."""
         handle = self.data.site_xpos[self.model.site(self.art.handle).id].copy()
-        joint = self.model.joint(self.art.joint).id
-        if self.art.kind == "drawer":
-            out = self.data.xaxis[joint].copy()          # a drawer opens along its slide axis
-        else:                                            # the closed door's outer normal
-            parent = self.model.body_parentid[self.model.body(self.art.body).id]
-            out = self.data.xmat[parent].reshape(3, 3)[:, 1].copy()
+        if self.art.kind == "drawer":                    # a drawer opens along its slide axis
+            out = self.data.xaxis[self.model.joint(self.art.joint).id].copy()
+        else:                                            # the door's outer normal (its frame's y)
+            out = self.data.xmat[self.model.body(self.art.body).id].reshape(3, 3)[:, 1].copy()
         out[2] = 0.0
         return handle, out / np.linalg.norm(out)
 
     def stand(self) -> None:
-        """Teleport the base in front of the handle, facing it (privileged)."""
+        """Teleport the base in front of the handle, facing it, the arm at rest (privileged); for the
+        door, in front of where its handle is when closed, offset towards the hinge, whatever the
+        door's angle."""
+        self.robot.set_arm(ARM_REST)
         handle, out = self._outward()
+        if self.art.kind == "door":
+            parent = self.model.body_parentid[self.model.body(self.art.body).id]
+            out = self.data.xmat[parent].reshape(3, 3)[:, 1].copy()
+            out[2] = 0.0
+            out /= np.linalg.norm(out)
+            handle = self.env.world.handle_at(self.art.body, 0.0)
         base = handle[:2] + STAND_OUT[self.art.kind] * out[:2]
         if self.art.kind == "door":
             lateral = np.cross([0.0, 0.0, 1.0], out)
@@ -70,10 +80,10 @@ class HandleScript:
         for step in range(max_steps):
             if np.linalg.norm(self.tracker.pose()[0] - handle) < REACHED:
                 break
-            self.robot.step(self.tracker.action(handle, target))
+            self._step(self.tracker.action(handle, target))
         else:
             raise HandleScriptError(f"the gripper did not reach the handle of {self.art.body}")
-        self.robot.step(self.tracker.action(handle, target, gripper=1.0))
+        self._step(self.tracker.action(handle, target, gripper=1.0))
         if self.robot.held != self.art.body:
             raise HandleScriptError(f"grasped {self.robot.held!r} instead of {self.art.body!r}")
         self.path = HandlePath(self.model, self.data, self.art.body)
@@ -93,9 +103,9 @@ class HandleScript:
             q_wanted = q_start + fraction * (q_goal - q_start)
             pos, rot = self.path.pose(q_wanted)
             feedforward = self.path.twist(q_wanted, (q_goal - q_start) / duration if step < steps else 0.0)
-            self.robot.step(self.tracker.action(pos, rot, feedforward=feedforward))
+            self._step(self.tracker.action(pos, rot, feedforward=feedforward))
             seen.append(self.q)
         return seen
 
     def release(self) -> None:
-        self.robot.step(self.tracker.action(*self.tracker.pose(), gripper=-1.0))
+        self._step(self.tracker.action(*self.tracker.pose(), gripper=-1.0))

@@ -3,9 +3,10 @@
 Per stage it teleports the base to a collision-free floor cell near the stage's target (facing
 it), then: Pick teleports the object into the hand and closes the gripper (the magic grasp takes
 it); Place opens the gripper and teleports the object upright onto its goal; Open / Close set the
-drawer or door joint (objects inside a drawer ride along). Each is followed by env.step calls, so
-the stages, predicates, rewards and termination are exactly the environment's. It proves the task
-machinery, not any skill.
+drawer or door joint (objects inside a drawer ride along), or, with physical=True, pull the handle
+through the magic grasp along a scripted gripper path (tasks.env_handle_script). Each is followed
+by env.step calls, so the stages, predicates, rewards and termination are exactly the
+environment's. It proves the task machinery, not any skill.
 """
 from __future__ import annotations
 
@@ -15,12 +16,14 @@ import numpy as np
 
 from robots.action import make_action
 from tasks.env import TaskEnv
+from tasks.env_handle_script import HandleScript, HandleScriptError
 from tasks.stages import Close, Open, Pick, Place
 
 STAND_RADII = (0.8, 1.2, 1.6)      # m: base cells are searched within these distances of a target, in turn
 MIN_STAND = 0.45                   # m: and no closer than this
 SETTLE = 6                         # env steps given to a stage's predicate to register
 DRAWER_OPEN, DOOR_OPEN = 0.45, 1.9  # joint positions the oracle opens to (>= 0.4 m, >= 1.42 rad)
+PULL = {"drawer": (0.47, 0.15), "door": (1.55, 0.4)}   # physical: open to q at rate (m/s, rad/s)
 
 
 @dataclass(frozen=True)
@@ -36,13 +39,15 @@ class OracleResult:
 class ScriptedOracle:
     """Drives `env` (a TaskEnv, unwrapped) through its current stage until the episode ends."""
 
-    def __init__(self, env: TaskEnv) -> None:
-        self.env = env
+    def __init__(self, env: TaskEnv, physical: bool = False) -> None:
+        self.env, self.physical = env, physical
+        self.script_errors: list[str] = []
 
     def run(self, seed: int | None = None, index: int | None = None) -> OracleResult:
         options = None if index is None else {"index": index}
         _, info = self.env.reset(seed=seed, options=options)
-        self.total, self.done = 0.0, False
+        self.total, self.done, self._info = 0.0, False, info
+        self._let_go: dict[str, tuple] = {}
         while not self.done:
             stage = self.env.current_stage
             if stage is None:                 # all stages reached but the goals do not hold: give up
@@ -55,7 +60,12 @@ class ScriptedOracle:
 
     # --- stepping ------------------------------------------------------------------------------
     def _step(self, gripper: float = 0.0) -> dict:
-        _, reward, terminated, truncated, info = self.env.step(make_action(gripper=gripper))
+        return self._act(make_action(gripper=gripper))
+
+    def _act(self, action) -> dict:
+        if self.done:                        # the episode ended mid-script: do not step past it
+            return self._info
+        _, reward, terminated, truncated, info = self.env.step(action)
         self.total += reward
         self.done = terminated or truncated
         self._info = info
@@ -75,6 +85,8 @@ class ScriptedOracle:
             self._pick(stage)
         elif isinstance(stage, Place):
             self._place(stage)
+        elif isinstance(stage, (Open, Close)) and self.physical:
+            self._pull(stage)
         elif isinstance(stage, (Open, Close)):
             self._articulate(stage)
         return self._settle(before)
@@ -120,6 +132,28 @@ class ScriptedOracle:
         if not self._stand_near(self.env.world.handle_at(art.body, q), clear_at_target):
             control.set_articulation(art, q)
         self._step()
+
+    def _pull(self, stage: Open | Close) -> None:
+        """Open or close by the handle; a close starts where the robot let go after opening
+        (privileged teleport back to that base pose and arm configuration), else from a fresh stand."""
+        art = stage.articulation
+        q_open, rate = PULL[art.kind]
+        script = HandleScript(self.env, art, step=self._act)
+        try:
+            let_go = self._let_go.pop(art.body, None)
+            if let_go is None or not self._restore(*let_go):
+                script.stand()
+            script.grasp()
+            script.move_joint(0.0 if isinstance(stage, Close) else q_open, rate)
+            observed = self.env.robot.observe()
+            self._let_go[art.body] = (observed["base_pose"], observed["joint"])
+            script.release()
+        except HandleScriptError as error:
+            self.script_errors.append(f"{stage.name}: {error}")
+
+    def _restore(self, base_pose, arm) -> bool:
+        self.env.robot.set_arm(arm)
+        return self.env.control.place_base(*base_pose)
 
     # --- base placement ------------------------------------------------------------------------
     def _stand_near(self, point, accept=None) -> bool:

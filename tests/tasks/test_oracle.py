@@ -32,6 +32,22 @@ def test_oracle_completes_the_episode(cls, split, index):
     env.close()
 
 
+def test_physical_oracle_pulls_drawer_and_fridge_handles(monkeypatch):
+    """SetTable with the four articulation stages done by pulling handles (no joint teleports)."""
+    from tasks.env_teleport import PrivilegedControl
+
+    env = SetTableEnv(split="test", index=0)
+    oracle = ScriptedOracle(env, physical=True)
+    calls = []
+    original = PrivilegedControl.set_articulation
+    monkeypatch.setattr(PrivilegedControl, "set_articulation",
+                        lambda self, art, q: calls.append(art.joint) or original(self, art, q))
+    result = oracle.run(seed=2, index=6)
+    assert calls == [] and oracle.script_errors == []
+    assert result.success and all(result.stages.values()) and result.steps > 200    # pulling takes time
+    env.close()
+
+
 def test_oracle_reports_the_stage_that_did_not_register(monkeypatch):
     """A drawer that jams at 0.3 m (below the 0.4 m open threshold): the run stops, unsuccessful,
     with no stage flagged, instead of looping."""

@@ -18,11 +18,9 @@ from fg_engine.scheduler import UpdateRule
 from fg_engine.discrete.factors import StatePrior
 from fg_engine.discrete.likelihood import Likelihood
 from fg_engine.discrete.planner import PolicyPlanner
-from fg_engine.discrete.planning import PlanActions
+from fg_engine.discrete.fused_planner import FusedPlanning, PackedPlanner
 from fg_engine.discrete.selection import ActionSelection, MostProbablePolicy
-from fg_engine.discrete.tensors import entropy_rows
 from fg_engine.discrete.time_advance import TimeAdvance
-from fg_engine.discrete.transition import Transition
 from fg_engine.factor import MessageFactor
 from fg_engine.variables import Categorical, Control
 
@@ -133,86 +131,6 @@ class FusedInference(UpdateRule):
         p.write(q)
         if self.time is not None:
             self.time.end(graph, level)
-
-
-class PackedPlanner:
-    """A planner's transitions, likelihoods, preferences and policies in flat arrays."""
-
-    def __init__(self, planner: PolicyPlanner, packed: PackedLevel) -> None:
-        self.planner, self.packed = planner, packed
-        states = list(planner.states)
-        if [id(s) for s in states] != [id(s) for s in packed.states]:
-            raise ModelError(f"planner {planner.name!r} reads other states than its level holds")
-        pos = packed.position
-        start = lambda v: int(packed.f_start[pos[id(v)]])  # noqa: E731
-        transitions = list(planner.transitions)
-        covered = {id(t.target) for t in transitions}
-        # a state without transition keeps its belief: an identity transition over itself
-        for s in states:
-            if id(s) not in covered:
-                transitions.append(Transition(f"identity[{s.name}]", s, (s,), (), np.eye(s.size)))
-        column = {id(c): i for i, c in enumerate(planner.controls)}
-        P, T = planner.policies.shape[:2]
-        self.policy_cols = np.zeros((P, T, len(transitions)), dtype=INT)
-        pidx, b_parts = [], []
-        self.t_target_start = np.asarray([start(t.target) for t in transitions], dtype=INT)
-        self.t_target_size = np.asarray([t.target.size for t in transitions], dtype=INT)
-        for r, t in enumerate(transitions):
-            pidx.append(_configurations([p.size for p in t.parents], [start(p) for p in t.parents]))
-            csizes = [c.size for c in t.controls]
-            if t.controls:
-                cols = [planner.policies[:, :, column[id(c)]] for c in t.controls]
-                self.policy_cols[:, :, r] = np.ravel_multi_index(cols, csizes)
-            table = t.table.reshape(t.target.size, len(pidx[-1]), int(np.prod(csizes, dtype=INT)))
-            b_parts.append(np.transpose(table, (2, 0, 1)).ravel())
-        self.t_par_len = np.asarray([len(t) for t in pidx], dtype=INT)
-        self.t_par_start = np.concatenate([[0], np.cumsum(self.t_par_len)[:-1]]).astype(INT)
-        self.t_npar = np.asarray([len(t.parents) for t in transitions], dtype=INT)
-        self.t_pidx = _stack(pidx, max(int(self.t_npar.max(initial=1)), 1))
-        self.b_flat = np.concatenate(b_parts)
-        self.t_b_start = np.concatenate([[0], np.cumsum([len(b) for b in b_parts])[:-1]]).astype(INT)
-        outcomes = planner.evaluator.outcomes
-        likelihoods = list(planner.likelihoods)
-        aidx = [_configurations([v.size for v in lk.variables], [start(v) for v in lk.variables]) for lk in likelihoods]
-        self.a_len = np.asarray([len(t) for t in aidx], dtype=INT)
-        self.a_idx_start = np.concatenate([[0], np.cumsum(self.a_len)[:-1]]).astype(INT)
-        self.a_idx = _stack(aidx, max([t.shape[1] for t in aidx], default=1))
-        self.a_ndeps = np.asarray([len(lk.variables) for lk in likelihoods], dtype=INT)
-        self.a_nobs = np.asarray([lk.num_outcomes for lk in likelihoods], dtype=INT)
-        a_parts = [lk.table.reshape(lk.num_outcomes, -1).ravel() for lk in likelihoods]
-        self.a_flat = np.concatenate(a_parts) if a_parts else np.zeros(0)
-        self.a_start = np.concatenate([[0], np.cumsum([len(a) for a in a_parts])[:-1]]).astype(INT)
-        self.h_flat = np.concatenate([entropy_rows(lk.table).ravel() for lk in likelihoods]) if likelihoods else np.zeros(0)
-        self.h_start = self.a_idx_start.copy()
-        c_parts = [np.zeros((T, lk.num_outcomes)) if o.preference is None else np.asarray(o.preference, dtype=float)
-                   for lk, o in zip(likelihoods, outcomes)]
-        self.c_flat = np.concatenate([c[:T].ravel() for c in c_parts]) if c_parts else np.zeros(0)
-        self.c_start = np.concatenate([[0], np.cumsum([c[:T].size for c in c_parts])[:-1]]).astype(INT)
-        self.out = np.zeros(P)
-
-    def neg_efe(self, kernels) -> np.ndarray:
-        p = self
-        kernels.neg_efe(self.packed.beliefs(), p.policy_cols, p.t_target_start, p.t_target_size, p.t_par_start,
-                        p.t_par_len, p.t_npar, p.t_pidx, p.t_b_start, p.b_flat, p.a_start, p.a_nobs, p.a_len,
-                        p.a_ndeps, p.a_idx_start, p.a_idx, p.h_start, p.h_flat, p.a_flat, p.c_flat, p.c_start,
-                        self.planner.use_utility, self.planner.use_states_info_gain, p.out)
-        return p.out.copy()
-
-
-class FusedPlanning(PlanActions):
-    """`PlanActions` with the expected free energy of every policy from the fused kernel."""
-
-    def __init__(self, planners: list[PackedPlanner], selection: ActionSelection | None = MostProbablePolicy()) -> None:
-        super().__init__(selection)
-        from fg_engine.discrete import fused_kernels
-
-        self.kernels = fused_kernels
-        self.planners = planners
-
-    def sweep(self, graph: Graph, level: Level, variables: list) -> None:
-        for packed in self.planners:
-            packed.planner.set_policy_posterior(packed.neg_efe(self.kernels))
-            self.act(packed.planner)
 
 
 def compile_level(graph: Graph, level: str, *, schedule: str = "sequential", num_iter: int = 16,

@@ -79,16 +79,34 @@ def coordinate_ascent(log_prior, ll, mod_start, mod_len, mod_ndeps, idx, f_start
 
 
 @njit(cache=True, fastmath=True)
-def neg_efe(q0, policy_cols, t_target_start, t_target_size, t_par_start, t_par_len, t_npar, t_pidx,
-            t_b_start, b_flat, a_start, a_nobs, a_len, a_ndeps, a_idx_start, a_idx, h_start, h_flat,
-            a_flat, c_flat, c_start, use_utility, use_info, out):
+def joint_weights(q, starts, sizes, nd, w):
+    """w[j] = prod_b q[starts[b] + i_b(j)] over the C-order configurations j of nd factors,
+    built by successive outer products (sequential memory access, no index table). Returns the count."""
+    n = 1
+    w[0] = 1.0
+    for b in range(nd):
+        size, start = sizes[b], starts[b]
+        for k in range(n - 1, -1, -1):
+            base = w[k]
+            for i in range(size - 1, -1, -1):
+                w[k * size + i] = base * q[start + i]
+        n *= size
+    return n
+
+
+@njit(cache=True, fastmath=True)
+def neg_efe(q0, policy_cols, t_target_start, t_target_size, t_par_start, t_par_len, t_npar, t_dstart,
+            t_dsize, t_b_start, b_flat, a_start, a_tstride, a_nobs, a_len, a_ndeps, a_dstart, a_dsize, h_start,
+            h_tstride, h_flat, a_flat, c_flat, c_start, use_utility, use_info, out):
     """neg_efe per policy (pymdp's form): roll every transition forward under the policy's
     actions (mean-field over its parents), predict each modality's outcomes, and sum
     qo . C[t] (utility) and H[qo] - E_q[H[A]] (state information gain) over steps and modalities.
 
     policy_cols: (P, T, R) flat control index of each transition at each policy step.
     b_flat[t_b_start[r] + (c * n_target + s) * n_par_configs + j]: B of transition r.
-    a_flat[a_start[m] + o * a_len[m] + j]: A of modality m; h_flat its column entropies;
+    a_flat[a_start[m] + t * a_tstride[m] + o * a_len[m] + j]: A of modality m at step t (the stride is
+    0 unless the table was contracted over policy-independent factors for each step); h_flat its
+    column entropies, laid out alike;
     c_flat[c_start[m] + t * a_nobs[m] + o]: its preferences at step t.
     """
     num_policies, horizon, num_trans = policy_cols.shape
@@ -131,12 +149,8 @@ def neg_efe(q0, policy_cols, t_target_start, t_target_size, t_par_start, t_par_l
         for t in range(t0, horizon):
             qn[:] = q
             for r in range(num_trans):
-                n_par, jp0, jpn = t_npar[r], t_par_start[r], t_par_len[r]
-                for j in range(jpn):
-                    v = 1.0
-                    for b in range(n_par):
-                        v *= q[t_pidx[jp0 + j, b]]
-                    w[j] = v
+                jpn = t_par_len[r]
+                joint_weights(q, t_dstart[r], t_dsize[r], t_npar[r], w)
                 base = t_b_start[r] + policy_cols[p, t, r] * t_target_size[r] * jpn
                 for s in range(t_target_size[r]):
                     acc = 0.0
@@ -146,19 +160,17 @@ def neg_efe(q0, policy_cols, t_target_start, t_target_size, t_par_start, t_par_l
                     qn[t_target_start[r] + s] = acc
             q[:] = qn
             for m in range(a_start.shape[0]):
-                nd, j0, jn, no = a_ndeps[m], a_idx_start[m], a_len[m], a_nobs[m]
+                jn, no = a_len[m], a_nobs[m]
+                joint_weights(q, a_dstart[m], a_dsize[m], a_ndeps[m], w)
                 expected_h = 0.0
+                h0 = h_start[m] + t * h_tstride[m]
                 for j in range(jn):
-                    v = 1.0
-                    for b in range(nd):
-                        v *= q[a_idx[j0 + j, b]]
-                    w[j] = v
-                    expected_h += h_flat[h_start[m] + j] * v
+                    expected_h += h_flat[h0 + j] * w[j]
                 entropy = 0.0
                 utility = 0.0
                 for o in range(no):
                     acc = 0.0
-                    row = a_start[m] + o * jn
+                    row = a_start[m] + t * a_tstride[m] + o * jn
                     for j in range(jn):
                         acc += a_flat[row + j] * w[j]
                     qo[o] = acc

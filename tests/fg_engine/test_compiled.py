@@ -91,3 +91,24 @@ def test_level_with_a_foreign_message_factor_does_not_compile() -> None:
         m.add_factor(TransitionStep("step", s1, (s0,), np.eye(2)))
     with pytest.raises(ModelError, match="step"):
         compile_level(m.build(), "time")
+
+
+def test_policy_independent_factors_are_contracted_first_and_still_agree() -> None:
+    """Factor 1 takes no choice and depends only on itself (contracted once per step); factor 2
+    takes no choice but depends on the controlled factor 0 (stays in the policy loop)."""
+    from fg_engine.interop.random_models import Structure
+
+    structure = Structure((3, 2, 2), (3, 2, 2), (3, 1, 1), ((0, 1), (1, 2), (1,)), ((0,), (1,), (0, 2)), 2)
+    rng = np.random.default_rng(4)
+    for _ in range(4):
+        pomdp = random_pomdp(rng, structure, steps=3)
+        general, fused = from_arrays(**pomdp.arrays()), from_arrays(**pomdp.arrays()).compile()
+        packed = fused.graph.level(LEVEL).rules[type(fused.controls[0])].planners[0]
+        assert [[s.name for s in states] for _, _, states in packed.reductions] == [["s1"], ["s1"], ["s1"]]
+        for obs in pomdp.observations:
+            general.infer_states(obs), fused.infer_states(obs)
+            (qa, ga), (qb, gb) = general.infer_policies(), fused.infer_policies()
+            np.testing.assert_allclose(ga, gb, rtol=0, atol=TOL)
+            np.testing.assert_allclose(qa, qb, rtol=0, atol=TOL)
+            action = general.sample_action()
+            general.update_empirical_prior(action), fused.update_empirical_prior(action)

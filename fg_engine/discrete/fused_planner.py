@@ -1,0 +1,173 @@
+"""A planner packed for the fused expected-free-energy kernel (`fused_kernels.neg_efe`).
+
+Besides packing tables, it contracts the likelihoods over the policy-independent factors once per
+planning step: a factor whose transition takes no choice (no control with more than one action)
+and whose parents are all policy-independent has the same predicted belief under every policy, so
+each likelihood over it is summed against that belief before the policy loop (exact, it only
+reorders sums) and the loop works on the smaller table.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from fg_engine.errors import ModelError
+from fg_engine.graph import Graph
+from fg_engine.level import Level
+from fg_engine.discrete.planner import PolicyPlanner
+from fg_engine.discrete.planning import PlanActions
+from fg_engine.discrete.selection import ActionSelection, MostProbablePolicy
+from fg_engine.discrete.tensors import contract, entropy_rows
+from fg_engine.discrete.transition import Transition
+
+INT = np.int64
+
+
+def _offsets(lengths: list[int]) -> np.ndarray:
+    return np.concatenate([[0], np.cumsum(lengths)[:-1]]).astype(INT) if lengths else np.zeros(0, dtype=INT)
+
+
+def _dependency_table(groups: list[list[tuple[int, int]]]) -> tuple[np.ndarray, np.ndarray]:
+    """(starts, sizes), each (len(groups), max deps): the belief block of each dependency."""
+    width = max([len(g) for g in groups] + [1])
+    starts, sizes = np.zeros((len(groups), width), dtype=INT), np.ones((len(groups), width), dtype=INT)
+    for i, group in enumerate(groups):
+        for b, (start, size) in enumerate(group):
+            starts[i, b], sizes[i, b] = start, size
+    return starts, sizes
+
+
+def with_identities(planner: PolicyPlanner) -> list[Transition]:
+    """The planner's transitions, plus an identity for each state without one (it keeps its belief)."""
+    transitions = list(planner.transitions)
+    covered = {id(t.target) for t in transitions}
+    transitions += [Transition(f"identity[{s.name}]", s, (s,), (), np.eye(s.size))
+                    for s in planner.states if id(s) not in covered]
+    return transitions
+
+
+def policy_independent(transitions: list[Transition]) -> set[int]:
+    """ids of the states whose predicted belief is the same under every policy."""
+    free = {id(t.target) for t in transitions if all(c.size == 1 for c in t.controls)}
+    changed = True
+    while changed:
+        changed = False
+        for t in transitions:
+            if id(t.target) in free and any(id(p) not in free for p in t.parents):
+                free.discard(id(t.target))
+                changed = True
+    return free
+
+
+class PackedPlanner:
+    """A planner's transitions, likelihoods, preferences and policies in flat arrays."""
+
+    def __init__(self, planner: PolicyPlanner, packed) -> None:
+        self.planner, self.packed = planner, packed
+        if [id(s) for s in planner.states] != [id(s) for s in packed.states]:
+            raise ModelError(f"planner {planner.name!r} reads other states than its level holds")
+        start = lambda v: int(packed.f_start[packed.position[id(v)]])  # noqa: E731
+        transitions = with_identities(planner)
+        column = {id(c): i for i, c in enumerate(planner.controls)}
+        P, T = planner.policies.shape[:2]
+        self.horizon = T
+        self.policy_cols = np.zeros((P, T, len(transitions)), dtype=INT)
+        b_parts = []
+        for r, t in enumerate(transitions):
+            csizes = [c.size for c in t.controls]
+            if t.controls:
+                cols = [planner.policies[:, :, column[id(c)]] for c in t.controls]
+                self.policy_cols[:, :, r] = np.ravel_multi_index(cols, csizes)
+            table = t.table.reshape(t.target.size, -1, int(np.prod(csizes, dtype=INT)))
+            b_parts.append(np.transpose(table, (2, 0, 1)).ravel())
+        self.t_target_start = np.asarray([start(t.target) for t in transitions], dtype=INT)
+        self.t_target_size = np.asarray([t.target.size for t in transitions], dtype=INT)
+        self.t_par_len = np.asarray([int(np.prod([p.size for p in t.parents], dtype=INT)) for t in transitions], dtype=INT)
+        self.t_par_start = _offsets(list(self.t_par_len))
+        self.t_npar = np.asarray([len(t.parents) for t in transitions], dtype=INT)
+        self.t_dstart, self.t_dsize = _dependency_table([[(start(p), p.size) for p in t.parents] for t in transitions])
+        self.b_flat = np.concatenate(b_parts)
+        self.t_b_start = _offsets([len(b) for b in b_parts])
+        self._pack_likelihoods(transitions, start, T)
+        self.out = np.zeros(P)
+
+    def _pack_likelihoods(self, transitions: list[Transition], start, T: int) -> None:
+        free = policy_independent(transitions)
+        self.free_transitions = [t for t in transitions if id(t.target) in free]
+        likelihoods = list(self.planner.likelihoods)
+        self.reductions = []   # (modality index, free axes, the free states) for reduced modalities
+        kept, a_sizes, h_sizes, a_stride, h_stride = [], [], [], [], []
+        for m, lk in enumerate(likelihoods):
+            axes = [i for i, v in enumerate(lk.variables) if id(v) in free]
+            keep = [v for v in lk.variables if id(v) not in free]
+            kept.append(keep)
+            j = int(np.prod([v.size for v in keep], dtype=INT))
+            reduced = bool(axes)
+            if reduced:
+                self.reductions.append((m, axes, [lk.variables[i] for i in axes]))
+            a_stride.append(lk.num_outcomes * j if reduced else 0)
+            h_stride.append(j if reduced else 0)
+            a_sizes.append(lk.num_outcomes * j * (T if reduced else 1))
+            h_sizes.append(j * (T if reduced else 1))
+        self.a_len = np.asarray([int(np.prod([v.size for v in k], dtype=INT)) for k in kept], dtype=INT)
+        self.a_dstart, self.a_dsize = _dependency_table([[(start(v), v.size) for v in k] for k in kept])
+        self.a_ndeps = np.asarray([len(k) for k in kept], dtype=INT)
+        self.a_nobs = np.asarray([lk.num_outcomes for lk in likelihoods], dtype=INT)
+        self.a_start, self.h_start = _offsets(a_sizes), _offsets(h_sizes)
+        self.a_tstride, self.h_tstride = np.asarray(a_stride, dtype=INT), np.asarray(h_stride, dtype=INT)
+        self.a_flat, self.h_flat = np.zeros(sum(a_sizes)), np.zeros(sum(h_sizes))
+        self.entropies = [entropy_rows(lk.table) for lk in likelihoods]
+        for m, lk in enumerate(likelihoods):
+            if not self.a_tstride[m]:
+                self.a_flat[self.a_start[m]:self.a_start[m] + a_sizes[m]] = lk.table.ravel()
+                self.h_flat[self.h_start[m]:self.h_start[m] + h_sizes[m]] = self.entropies[m].ravel()
+        outcomes = self.planner.evaluator.outcomes
+        c_parts = [np.zeros((T, lk.num_outcomes)) if o.preference is None else np.asarray(o.preference, dtype=float)[:T]
+                   for lk, o in zip(likelihoods, outcomes)]
+        self.c_flat = np.concatenate([c.ravel() for c in c_parts]) if c_parts else np.zeros(0)
+        self.c_start = _offsets([c.size for c in c_parts])
+
+    def _reduce(self) -> None:
+        """Roll the policy-independent states forward and contract their likelihoods, per step."""
+        if not self.reductions:
+            return
+        beliefs = {id(s): s.probs for s in self.planner.states}
+        likelihoods = self.planner.likelihoods
+        for t in range(self.horizon):
+            predicted = {}
+            for tr in self.free_transitions:
+                table = tr.slice({c.name: 0 for c in tr.controls})
+                predicted[id(tr.target)] = contract(table, [None] + [beliefs[id(p)] for p in tr.parents], keep=0)
+            beliefs.update(predicted)
+            for m, axes, states in self.reductions:
+                a, h = likelihoods[m].table, self.entropies[m]
+                for axis, s in sorted(zip(axes, states), key=lambda x: -x[0]):
+                    a = np.tensordot(a, beliefs[id(s)], axes=([axis + 1], [0]))
+                    h = np.tensordot(h, beliefs[id(s)], axes=([axis], [0]))
+                a0, h0 = self.a_start[m] + t * self.a_tstride[m], self.h_start[m] + t * self.h_tstride[m]
+                self.a_flat[a0:a0 + a.size] = a.ravel()
+                self.h_flat[h0:h0 + h.size] = np.ravel(h)
+
+    def neg_efe(self, kernels) -> np.ndarray:
+        self._reduce()
+        p = self
+        kernels.neg_efe(self.packed.beliefs(), p.policy_cols, p.t_target_start, p.t_target_size, p.t_par_start,
+                        p.t_par_len, p.t_npar, p.t_dstart, p.t_dsize, p.t_b_start, p.b_flat, p.a_start, p.a_tstride,
+                        p.a_nobs, p.a_len, p.a_ndeps, p.a_dstart, p.a_dsize, p.h_start, p.h_tstride, p.h_flat,
+                        p.a_flat, p.c_flat, p.c_start, self.planner.use_utility, self.planner.use_states_info_gain, p.out)
+        return p.out.copy()
+
+
+class FusedPlanning(PlanActions):
+    """`PlanActions` with the expected free energy of every policy from the fused kernel."""
+
+    def __init__(self, planners: list[PackedPlanner], selection: ActionSelection | None = MostProbablePolicy()) -> None:
+        super().__init__(selection)
+        from fg_engine.discrete import fused_kernels
+
+        self.kernels = fused_kernels
+        self.planners = planners
+
+    def sweep(self, graph: Graph, level: Level, variables: list) -> None:
+        for packed in self.planners:
+            packed.planner.set_policy_posterior(packed.neg_efe(self.kernels))
+            self.act(packed.planner)

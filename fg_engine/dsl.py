@@ -69,7 +69,8 @@ class Model:
         return self._current
 
     def _close(self, level: Level) -> None:
-        states = [v for v in self.graph.level_variables(level.name) if not isinstance(v, Control)]
+        states = [v for v in self.graph.level_variables(level.name)
+                  if isinstance(v, Categorical) and not isinstance(v, Control)]
         controls = [v for v in self.graph.level_variables(level.name) if isinstance(v, Control)]
         options = self._planner_options.get(level.name)
         if not controls:

@@ -22,7 +22,7 @@ def positions(graph: Graph, view: nx.DiGraph) -> dict[str, np.ndarray]:
         sub = view.subgraph(nodes).to_undirected()
         inner = nx.spring_layout(sub, seed=0) if len(nodes) > 1 else {nodes[0]: np.zeros(2)}
         for name, xy in inner.items():
-            pos[name] = np.array([xy[0] * 4.0, -row * 3.6 + xy[1] * 0.9])
+            pos[name] = np.array([xy[0] * 4.0, -row * 4.0 + xy[1] * 1.2])
     return pos
 
 
@@ -59,7 +59,8 @@ def save_png(graph: Graph, path: str, dpi: int = 120) -> None:
     present = {d["shape_kind"] for _, d in view.nodes(data=True)}
     handles = [Line2D([], [], marker=m, ls="", color=COLOURS[k], mec="k", ms=10, label=k)
                for k, (_, m) in SHAPES.items() if k in present]
-    handles.append(Line2D([], [], color="blue", ls="--", label="link between levels"))
+    if graph.links:
+        handles.append(Line2D([], [], color="blue", ls="--", label="link between levels"))
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8, framealpha=0.9)
     ax.set_title(f"factor graph {graph.name!r}")
     ax.set_aspect("auto")

@@ -3,24 +3,25 @@
 Gaussian factors y ~ N(g(x), 1/pi) (`GaussianFactor`, `GaussianObservation`) hold a
 `GenerativeFunction` with its closed-form Jacobians; `DynamicsFactor` x' ~ N(sum of forces, 1/pi)
 carries attractors and repulsors; `Proprioception` ties beliefs to sensed joints and to an
-`Action` variable. Importing this package registers `GradientFlow` (Gaussian) and `ActionFlow`
-(Action) in the default rule registry.
+`Action` variable. Importing this package registers `GradientFlow` (Gaussian) `ActionFlow`
+(Action) and `Hold` (Clamped) in the default rule registry.
 """
 from fg_engine.continuous.dynamics import DynamicsFactor, Force
 from fg_engine.continuous.events import GoalReached, GraspFailed
-from fg_engine.continuous.factors import ContinuousFactor, GaussianFactor, GaussianObservation
-from fg_engine.continuous.flow import ActionFlow, GradientFlow, register
+from fg_engine.continuous.factors import Clamp, ContinuousFactor, GaussianFactor, GaussianObservation
+from fg_engine.continuous.flow import ActionFlow, GradientFlow, Hold, register
 from fg_engine.continuous.forces import Attractor, LimitRepulsor
 from fg_engine.continuous.functions import Composite, Constant, GenerativeFunction, Linear
 from fg_engine.continuous.links import GoalAverage
+from fg_engine.continuous.newton import GaussNewtonFlow
 from fg_engine.continuous.precision import Precision
 from fg_engine.continuous.proprioception import Proprioception
-from fg_engine.continuous.variables import Action, AngleBelief, Constrained, wrap
+from fg_engine.continuous.variables import Action, AngleBelief, Clamped, Constrained, wrap
 
 register()
 
 __all__ = [
-    "Action", "ActionFlow", "AngleBelief", "Attractor", "Composite", "Constant", "Constrained", "ContinuousFactor",
-    "DynamicsFactor", "Force", "GaussianFactor", "GaussianObservation", "GenerativeFunction", "GoalAverage",
+    "Action", "ActionFlow", "AngleBelief", "Attractor", "Clamp", "Clamped", "Hold", "Composite", "Constant", "Constrained", "ContinuousFactor",
+    "DynamicsFactor", "Force", "GaussNewtonFlow", "GaussianFactor", "GaussianObservation", "GenerativeFunction", "GoalAverage",
     "GoalReached", "GradientFlow", "GraspFailed", "LimitRepulsor", "Linear", "Precision", "Proprioception", "wrap",
 ]

@@ -13,7 +13,7 @@ import numpy as np
 
 from fg_engine.errors import ModelError, ShapeError
 from fg_engine.variables import Gaussian
-from fg_engine.continuous.factors import ContinuousFactor
+from fg_engine.continuous.factors import ContinuousFactor, Linearization
 from fg_engine.continuous.functions import GenerativeFunction
 from fg_engine.continuous.precision import Precision
 
@@ -80,11 +80,7 @@ class DynamicsFactor(ContinuousFactor):
     def energy(self) -> float:
         return 0.5 * self.precision.quadratic(self.error()[0])
 
-    def gradients(self) -> list[np.ndarray]:
+    def linearize(self) -> Linearization:
         eps, jacs = self.error()
-        weighted = self.precision.weigh(eps)
-        grads = [np.zeros_like(v.mean) for v in self.variables]
-        grads[0][1] = weighted
-        for grad, jac in zip(grads, jacs):
-            grad[0] -= jac.T @ weighted
-        return grads
+        blocks = [(0, 1, np.eye(self.variable.dim))] + [(i, 0, -jac) for i, jac in enumerate(jacs)]
+        return Linearization(eps, self.precision, blocks)

@@ -6,7 +6,7 @@ generalised mean the factor reads (row 0: the value, row 1: the velocity, ...).
 """
 from __future__ import annotations
 
-from typing import Sequence
+from typing import NamedTuple, Sequence
 
 import numpy as np
 
@@ -18,14 +18,38 @@ from fg_engine.continuous.functions import GenerativeFunction
 from fg_engine.continuous.precision import Precision
 
 
+class Linearization(NamedTuple):
+    """A factor's error eps (m,), its precision Pi, and blocks (variable index, row, d eps / d row
+    (m, dim)): F ~= 0.5 eps^T Pi eps near the current means."""
+
+    eps: np.ndarray
+    precision: Precision
+    blocks: list[tuple[int, int, np.ndarray]]
+
+
 class ContinuousFactor(GradientFactor):
-    """A gradient factor that returns all its gradients at once (one evaluation of g per call)."""
+    """A quadratic-error factor F = 0.5 eps^T Pi eps that linearises itself; all gradients at once.
+
+    `linearize()` is the one method subclasses write; `gradients()` follows from it
+    (dF/d row = (d eps / d row)^T Pi eps), and Gauss-Newton rules use the blocks directly.
+    """
 
     kind = "gaussian"
 
+    def linearize(self) -> Linearization | None:
+        """The error and its Jacobian blocks at the current means (None: no datum, no term)."""
+        raise NotImplementedError
+
     def gradients(self) -> list[np.ndarray]:
         """dF/d mean for every entry of `self.variables`, shapes (order_i, dim_i)."""
-        raise NotImplementedError
+        grads = [np.zeros_like(v.mean) for v in self.variables]
+        lin = self.linearize()
+        if lin is None:
+            return grads
+        weighted = lin.precision.weigh(lin.eps)
+        for index, row, jac in lin.blocks:
+            grads[index][row] += jac.T @ weighted
+        return grads
 
     def gradient(self, target: Gaussian) -> np.ndarray:
         total = np.zeros_like(target.mean)
@@ -43,8 +67,8 @@ class GaussianFactor(ContinuousFactor):
 
     output: the variable y (row `output_row` of its mean), or None when y is a datum (`datum`).
     inputs: the variables x_i (rows `input_rows[i]`, default 0). weights: optional per-input
-    scale of the gradient sent to that input (the whole-body coupling's kappa); the energy and
-    the output's gradient are unaffected.
+    scale of that input's Jacobian block (the whole-body coupling's kappa): the input then feels a
+    kappa-weighted gradient; the energy and the output's gradient are unaffected.
     """
 
     def __init__(self, name: str, output: Gaussian | None, inputs: Sequence[Gaussian], function: GenerativeFunction,
@@ -96,19 +120,17 @@ class GaussianFactor(ContinuousFactor):
         eps, _ = self.error()
         return 0.5 * self.precision.quadratic(eps)
 
-    def gradients(self) -> list[np.ndarray]:
-        grads = [np.zeros_like(v.mean) for v in self.variables]
+    def linearize(self) -> Linearization | None:
         if self.target() is None:
-            return grads
+            return None
         eps, jacobians = self.error()
-        weighted = self.precision.weigh(eps)
-        offset = 0
+        blocks, offset = [], 0
         if self.output is not None:
-            grads[0][self.output_row] = weighted
+            blocks.append((0, self.output_row, np.eye(self.function.output_dim)))
             offset = 1
         for i, (jac, row) in enumerate(zip(jacobians, self.input_rows)):
-            grads[offset + i][row] = -self.weights[i] * (jac.T @ weighted)
-        return grads
+            blocks.append((offset + i, row, -self.weights[i] * jac))
+        return Linearization(eps, self.precision, blocks)
 
 
 class GaussianObservation(Observed, GaussianFactor):
@@ -130,3 +152,30 @@ class GaussianObservation(Observed, GaussianFactor):
     @property
     def has_datum(self) -> bool:
         return self.datum is not None
+
+
+class Clamp(Observed, ContinuousFactor):
+    """Binds a `Clamped` variable's value (row 0) to a port: observe(value) writes it; no energy."""
+
+    kind = "observation"
+
+    def __init__(self, name: str, port: str, variable: Gaussian, *, level: str = "") -> None:
+        super().__init__(name, (variable,), level)
+        self.port, self.variable, self._set = port, variable, False
+
+    def observe(self, value) -> None:
+        value = np.asarray(value, dtype=float).reshape(-1)
+        if value.shape != (self.variable.dim,) or not np.isfinite(value).all():
+            raise ObservationError(f"port {self.port!r}: expected {self.variable.dim} finite numbers")
+        self.variable.mean[0] = value
+        self._set = True
+
+    @property
+    def has_datum(self) -> bool:
+        return self._set
+
+    def energy(self) -> float:
+        return 0.0
+
+    def linearize(self) -> Linearization | None:
+        return None

@@ -21,7 +21,7 @@ from fg_engine.level import Level
 from fg_engine.scheduler import DEFAULT_RULES, UpdateRule
 from fg_engine.variables import Gaussian, Variable
 from fg_engine.continuous.factors import ContinuousFactor
-from fg_engine.continuous.variables import Action, Constrained
+from fg_engine.continuous.variables import Action, Clamped, Constrained
 
 
 def _neighbour_factors(graph: Graph, variables: list[Variable]) -> list[GradientFactor]:
@@ -96,7 +96,16 @@ class ActionFlow(UpdateRule):
                 variable.project()
 
 
+class Hold(UpdateRule):
+    """Clamped variables keep the value their Clamp factor wrote."""
+
+    def sweep(self, graph: Graph, level: Level, variables: list[Variable]) -> None:
+        return None
+
+
 def register(registry=DEFAULT_RULES) -> None:
-    """Gradient flow for Gaussians, the action flow for Actions (more specific, so it wins)."""
+    """Gradient flow for Gaussians, the action flow for Actions, holding for Clamped ones (the
+    more specific types win)."""
     registry.register(Gaussian, GradientFlow())
     registry.register(Action, ActionFlow())
+    registry.register(Clamped, Hold())

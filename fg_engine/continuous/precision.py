@@ -33,3 +33,7 @@ class Precision:
 
     def quadratic(self, eps: np.ndarray) -> float:
         return float(eps @ self.weigh(eps))
+
+    def matrix(self) -> np.ndarray:
+        """Pi as an (m, m) matrix."""
+        return np.diag(self.value) if self.diagonal else self.value

@@ -17,7 +17,8 @@ import numpy as np
 from fg_engine.errors import ModelError, ObservationError
 from fg_engine.observation import Observed
 from fg_engine.variables import Gaussian
-from fg_engine.continuous.factors import ContinuousFactor
+from fg_engine.continuous.factors import ContinuousFactor, Linearization
+from fg_engine.continuous.precision import Precision
 from fg_engine.continuous.variables import Action, wrap
 
 
@@ -51,6 +52,7 @@ class Proprioception(Observed, ContinuousFactor):
             raise ModelError(f"proprioception {name!r}: sensitivity must be ({2 * self.n}, {action.dim})")
         self.pi = np.concatenate([np.broadcast_to(np.asarray(position_precision, float), (self.n,)),
                                   np.broadcast_to(np.asarray(velocity_precision, float), (self.n,))])
+        self._precision = Precision(self.pi, 2 * self.n, name)
         self.periodic = np.zeros(self.n, bool) if periodic is None else np.asarray(periodic, bool)
         self._splits = np.cumsum([b.dim for b in beliefs])[:-1]
         self.sensed: np.ndarray | None = None
@@ -86,16 +88,18 @@ class Proprioception(Observed, ContinuousFactor):
         eps = self.error()
         return 0.5 * float(eps @ (self.pi * eps))
 
-    def gradients(self) -> list[np.ndarray]:
-        grads = [np.zeros_like(v.mean) for v in self.variables]
+    def linearize(self) -> Linearization | None:
         if self.sensed is None:
-            return grads
-        weighted = self.pi * self.error()
-        for grad, q_part, v_part in zip(grads, np.split(-weighted[:self.n], self._splits),
-                                        np.split(-weighted[self.n:], self._splits)):
-            grad[0], grad[1] = q_part, v_part
-        grads[-1][0] = self.sensitivity.T @ weighted
-        return grads
+            return None
+        blocks, start = [], 0
+        for index, belief in enumerate(self.beliefs):
+            for row in (0, 1):
+                jac = np.zeros((2 * self.n, belief.dim))
+                jac[row * self.n + start + np.arange(belief.dim), np.arange(belief.dim)] = -1.0
+                blocks.append((index, row, jac))
+            start += belief.dim
+        blocks.append((len(self.beliefs), 0, self.sensitivity))
+        return Linearization(self.error(), self._precision, blocks)
 
     def action_curvature(self) -> np.ndarray:
         """d^2 F_p / da^2 = S^T Pi S (action.dim, action.dim): the natural step scale of the action flow."""

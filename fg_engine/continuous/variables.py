@@ -69,3 +69,9 @@ class AngleBelief(Constrained):
 def wrap(angle: np.ndarray) -> np.ndarray:
     """Angles wrapped to (-pi, pi]."""
     return np.pi - np.mod(np.pi - np.asarray(angle, float), 2.0 * np.pi)
+
+
+@dataclass(eq=False)
+class Clamped(Gaussian):
+    """A Gaussian known exactly (a delta belief): its mean is set by a `Clamp` observation factor
+    and never moved by gradient flow; its neighbours still feel it (e.g. a fixed arm root)."""

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from fg_engine import Gaussian, Graph, Scheduler
-from fg_engine.continuous import Constant, GaussianFactor, GaussianObservation, GradientFlow, Linear
+from fg_engine.continuous import Constant, GaussianFactor, GaussianObservation, GaussNewtonFlow, GradientFlow, Linear
 
 
 def spd(rng, n):
@@ -71,3 +71,20 @@ def test_order_two_belief_settles_with_zero_velocity():
     exact = np.linalg.solve(P + 3.0 * C.T @ C, P @ m + 3.0 * C.T @ y)
     np.testing.assert_allclose(x.mean[0], exact, atol=1e-6)
     np.testing.assert_allclose(x.mean[1], 0.0, atol=1e-6)
+
+
+def test_gauss_newton_flow_reaches_the_posterior_in_one_step():
+    """On a linear-Gaussian model a long linearly implicit step is exact: one step lands on the posterior."""
+    rng = np.random.default_rng(5)
+    n, ny = 4, 6
+    P, m, C, pi_y, y = spd(rng, n), rng.normal(size=n), rng.normal(size=(ny, n)), rng.uniform(0.5, 3, ny), rng.normal(size=ny)
+    g = Graph()
+    g.add_level("pc")
+    x = g.add_variable(Gaussian("x", dim=n, level="pc"))
+    g.add_factor(GaussianFactor("prior", x, (), Constant(m), P, level="pc"))
+    g.add_factor(GaussianObservation("sensor", "y", (x,), Linear([C]), pi_y, level="pc"))
+    g.observe("y", y)
+    g.level("pc").rules[Gaussian] = GaussNewtonFlow(step=1e12, iterations=1, damping=0.0)
+    Scheduler(g).step()
+    exact = np.linalg.solve(P + C.T @ np.diag(pi_y) @ C, P @ m + C.T @ (pi_y * y))
+    np.testing.assert_allclose(x.value, exact, atol=1e-9)

@@ -1,0 +1,106 @@
+"""The arm controller: one fg_engine graph (the arm model on level "haif") and its scheduler.
+
+One control tick: feed the sensed joints (and root pose) to the observation ports, let the
+scheduler run the level (GaussNewtonFlow: `iterations` predictive-coding steps of size `step`
+with the Gauss-Newton metric; then ActionFlow on the action), read the action (joint velocity commands). Before the tick the
+action's box is narrowed so that no joint can cross its limit within one control period (the
+action variable's admissible set; the limit repulsors keep the beliefs away from the limits).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from fg_engine import Gaussian, Graph, Scheduler
+from fg_engine.continuous import Action, ActionFlow, GaussNewtonFlow
+from models.haif.arm import ArmModel, ArmParams, build_arm
+from models.kinematics import KinematicChain
+from models.obstacles import ObstacleQuery
+from models import quaternion as quat
+
+
+@dataclass(frozen=True)
+class FlowParams:
+    """Schedule of the level: gradient steps per tick and their size; goal gains."""
+
+    iterations: int = 3
+    step: float = 1.0             # h of the Gauss-Newton flow (1: full Gauss-Newton steps)
+    ee_gain: float = 1.0          # k_a of the end-effector attractor
+    joint_gain: float = 1.0       # k_a of joint-configuration attractors
+    limit_margin: float = 2e-4    # rad kept between a joint and its limit by the action box
+
+
+class ArmController:
+    """HAIF on a fixed-base arm. dt: control period (s)."""
+
+    LEVEL = "haif"
+
+    def __init__(self, chain: KinematicChain, params: ArmParams = ArmParams(), flow: FlowParams = FlowParams(),
+                 obstacles: ObstacleQuery | None = None, dt: float = 1.0 / 30.0) -> None:
+        self.chain, self.params, self.flow, self.dt = chain, params, flow, dt
+        self.graph = Graph("haif")
+        level = self.graph.add_level(self.LEVEL)
+        self.arm: ArmModel = build_arm(self.graph, chain, self.LEVEL, params, dt=dt, obstacles=obstacles)
+        curvature = float(np.max(np.diag(self.arm.proprioception.action_curvature())))
+        level.rules[Gaussian] = GaussNewtonFlow(step=flow.step, iterations=flow.iterations)
+        level.rules[Action] = ActionFlow(gain=1.0 / curvature)
+        self.scheduler = Scheduler(self.graph, record_free_energy=False)
+        self._speed = self.arm.action.high.copy()
+        self.root_pose = np.concatenate([chain.root_pos, chain.root_quat])
+
+    # --- goals -------------------------------------------------------------------------------
+    def set_ee_goal(self, position: np.ndarray | None, gain: float | None = None) -> None:
+        """End-effector position goal (3,) in the world; None removes it."""
+        goal = self.arm.ee_goal
+        if position is None:
+            goal.gain = 0.0
+            return
+        goal.setpoint[:3] = np.asarray(position, float)
+        goal.gain = self.flow.ee_gain if gain is None else float(gain)
+
+    def set_joint_goal(self, angles: np.ndarray | None, gain: float | None = None) -> None:
+        """Joint-configuration goal (n,); None removes it."""
+        for j, goal in enumerate(self.arm.joint_goals):
+            if angles is None:
+                goal.gain = 0.0
+            else:
+                goal.setpoint[0] = float(angles[j])
+                goal.gain = self.flow.joint_gain if gain is None else float(gain)
+
+    # --- ticks -------------------------------------------------------------------------------
+    def reset(self, angles: np.ndarray, root_pose: np.ndarray | None = None) -> None:
+        if root_pose is not None:
+            self.root_pose = np.asarray(root_pose, float)
+        self.arm.reset(np.asarray(angles, float), self.root_pose)
+
+    def _bound_action(self, angles: np.ndarray) -> None:
+        chain, margin = self.chain, self.flow.limit_margin
+        low = np.maximum(-self._speed, np.minimum((chain.lower + margin - angles) / self.dt, 0.0))
+        high = np.minimum(self._speed, np.maximum((chain.upper - margin - angles) / self.dt, 0.0))
+        self.arm.action.low, self.arm.action.high = low, high
+
+    def step(self, angles: np.ndarray, velocities: np.ndarray, root_pose: np.ndarray | None = None) -> np.ndarray:
+        """One tick from sensed joint angles/velocities (n,); returns joint velocity commands (n,)."""
+        angles = np.asarray(angles, float)
+        if root_pose is not None:
+            self.root_pose = np.asarray(root_pose, float)
+        self._bound_action(angles)
+        self.graph.observe(self.arm.joints_port, (angles, velocities))
+        self.graph.observe(self.arm.root_port, self.root_pose)
+        self.scheduler.step()
+        return self.arm.action.value.copy()
+
+    def ee_position(self, angles: np.ndarray) -> np.ndarray:
+        """Forward kinematics of the ee point at `angles` through the model's own g_e chain."""
+        return self.arm.predicted_poses(np.asarray(angles, float), self.root_pose)[-1][:3]
+
+    def ee_error(self, angles: np.ndarray) -> float:
+        """Distance from the ee point (at `angles`) to the ee goal, inf without a goal."""
+        goal = self.arm.ee_goal
+        return float(np.linalg.norm(self.ee_position(angles) - goal.setpoint[:3])) if goal.gain > 0 else np.inf
+
+
+def pose_of(position: np.ndarray, quaternion: np.ndarray) -> np.ndarray:
+    """[t; q] (7,) with q normalised."""
+    return np.concatenate([np.asarray(position, float), quat.normalize(quaternion)])

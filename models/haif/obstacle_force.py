@@ -1,0 +1,61 @@
+"""Obstacle repulsion on a segment of the arm, as a force in a link's dynamics factor.
+
+Segment between the positions of two pose beliefs, `own` and `other`. Once per tick (`refresh`)
+the obstacle query answers for points along the segment; the nearest one fixes the segment
+parameter s (measured from `own`) and the obstacle point c for the tick. Then, with
+p = (1 - s) t_own + s t_other and e = c - p, d = |e| (the paper's repulsor, DESIGN.md section 4):
+
+    F = k (1/gamma - 1/d) e / d^3  when d < gamma, else 0,
+
+and `own` feels (1 - s) F on its position components (the lever rule: the end nearer the
+contact takes more of it). Inputs: own pose (7,), other pose (7,); output (7,).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from fg_engine.continuous import Force
+from models.obstacles import ObstacleQuery
+
+
+class SegmentRepulsor(Force):
+    input_dims, output_dim = (7, 7), 7
+
+    def __init__(self, obstacles: ObstacleQuery, gain: float, gamma: float, samples: int = 9) -> None:
+        self.obstacles, self.gain, self.gamma = obstacles, float(gain), float(gamma)
+        self.fractions = np.linspace(0.0, 1.0, samples)
+        self.s, self.point = 0.0, None
+
+    def refresh(self, own: np.ndarray, other: np.ndarray) -> None:
+        points = own[None, :3] + self.fractions[:, None] * (other[:3] - own[:3])[None, :]
+        distance, closest = self.obstacles.nearest(points)
+        best = int(np.argmin(distance))
+        if not np.isfinite(distance[best]) or distance[best] >= self.gamma:
+            self.point = None
+            return
+        self.s, self.point = float(self.fractions[best]), np.asarray(closest[best], float)
+
+    def evaluate(self, own: np.ndarray, other: np.ndarray):
+        value = np.zeros(7)
+        jacs = [np.zeros((7, 7)), np.zeros((7, 7))]
+        if self.point is None:
+            return value, jacs
+        p = (1.0 - self.s) * own[:3] + self.s * other[:3]
+        e = self.point - p
+        d = max(float(np.linalg.norm(e)), 1e-6)
+        if d >= self.gamma:
+            return value, jacs
+        h = (1.0 / self.gamma - 1.0 / d) / d ** 3
+        dh = -3.0 / (self.gamma * d ** 4) + 4.0 / d ** 5
+        lever = 1.0 - self.s
+        value[:3] = lever * self.gain * h * e
+        d_force_de = lever * self.gain * (h * np.eye(3) + dh * np.outer(e, e) / d)
+        jacs[0][:3, :3] = -d_force_de * (1.0 - self.s)      # de/dp = -I, dp/dt_own = (1 - s) I
+        jacs[1][:3, :3] = -d_force_de * self.s
+        return value, jacs
+
+    def __call__(self, own, other):
+        return self.evaluate(own, other)[0]
+
+    def jacobians(self, own, other):
+        return self.evaluate(own, other)[1]

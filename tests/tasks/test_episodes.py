@@ -3,7 +3,9 @@ objects on receptacles (drawers and the fridge shelf included), the tasks' targe
 start that the seed fixes and that MuJoCo finds collision-free."""
 from __future__ import annotations
 
-import dataclasses
+import os
+import subprocess
+import sys
 
 import mujoco
 import numpy as np
@@ -42,6 +44,15 @@ def test_the_same_key_gives_the_same_episode():
     again = make_episode("TidyHouse", "val", 4)
     assert again == first and again is not first
     assert make_episode("TidyHouse", "val", 5) != first
+
+
+def test_episodes_and_starts_are_the_same_in_a_fresh_interpreter():
+    code = ("from tasks.episodes import make_episode, robot_start; e = make_episode('SetTable', 'test', 9); "
+            "print(repr(e)); print(repr(robot_start(e, 4)))")
+    env = dict(os.environ, PYTHONHASHSEED="123")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env).stdout
+    episode = make_episode("SetTable", "test", 9)
+    assert out.splitlines() == [repr(episode), repr(robot_start(episode, 4))]
 
 
 def test_splits_use_their_floor_plans_and_every_layout_in_turn():

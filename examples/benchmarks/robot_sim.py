@@ -10,10 +10,12 @@ Prints one JSON line:
   raw_rgbd_pairs_per_s      bare mujoco.Renderer pairs (one RGB render + one depth render) of the
                             same camera and scene, shadows and reflections off as in the robot
 plus the two ratios and the GL backend. The machine is shared, so the robot and the bare loop run
-in alternating chunks of `--chunk` steps (or frames), and each rate comes from the median chunk. Targets (issue 3): >= 2000 control steps/s and >= 0.67 of raw; >= 200 pairs/s
+in alternating short chunks of `--chunk` steps (or frames), and each rate comes from the median
+chunk: short chunks mostly run between the scheduler's preemptions, so load from other processes
+inflates few of them. Targets (issue 3): >= 2000 control steps/s and >= 0.67 of raw; >= 200 pairs/s
 and >= 0.75 of raw.
 
-Run: python examples/benchmarks/robot_sim.py [--steps 1500] [--frames 300] [--repeats 5] [--chunk 50]
+Run: python examples/benchmarks/robot_sim.py [--steps 1500] [--frames 300] [--repeats 5] [--chunk 5]
 """
 from __future__ import annotations
 
@@ -124,7 +126,7 @@ def main(argv=None) -> dict:
     parser.add_argument("--steps", type=int, default=1500, help="control steps per trial")
     parser.add_argument("--frames", type=int, default=300, help="RGB-D pairs per trial")
     parser.add_argument("--repeats", type=int, default=5, help="passes over --steps and --frames")
-    parser.add_argument("--chunk", type=int, default=50, help="steps or pairs per alternating chunk")
+    parser.add_argument("--chunk", type=int, default=5, help="steps or pairs per alternating chunk")
     args = parser.parse_args(argv)
 
     _, _, robot = make_robot()

@@ -60,3 +60,17 @@ def test_same_seed_same_trajectory_different_seed_different():
     assert first[3] == second[3] == reused[3]
     _, *other = trajectory(8)
     assert np.abs(other[0] - first[0]).max() > 0.1
+
+
+def test_same_state_same_images():
+    frames = []
+    for _ in range(2):
+        _, _, robot = build(scene, graspable=("obj_0",))
+        sequence, start = actions(3)
+        robot.set_base_pose(*start)
+        for action in sequence[:20]:
+            robot.step(action)
+        frames.append(robot.rgbd("head_camera") + robot.rgbd("arm_camera"))
+        robot.close()
+    for first, second in zip(*frames):
+        np.testing.assert_array_equal(first, second)

@@ -37,6 +37,16 @@ def test_passes_the_gymnasium_checker(cls, split, index):
     env.close()
 
 
+def test_passes_the_gymnasium_checker_with_cameras():
+    try:
+        gl.require_rendering()
+    except gl.RenderBackendError as error:
+        pytest.skip(str(error))
+    env = SetTableEnv(split="val", index=3, cameras=True)
+    check_env(env, skip_render_check=True)
+    env.close()
+
+
 def test_observation_keys_shapes_and_targets():
     env = TidyHouseEnv(split="val", index=1)
     obs, info = env.reset(seed=3)

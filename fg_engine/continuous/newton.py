@@ -23,6 +23,7 @@ from fg_engine.scheduler import UpdateRule
 from fg_engine.variables import Variable
 from fg_engine.continuous.factors import ContinuousFactor
 from fg_engine.continuous.flow import _neighbour_factors
+from fg_engine.continuous.linalg import solve
 from fg_engine.continuous.variables import Constrained
 
 
@@ -98,7 +99,7 @@ class GaussNewtonFlow(UpdateRule):
                 here, above = slots.offsets[(id(v), row)], slots.offsets[(id(v), row + 1)]
                 H[here + np.arange(v.dim), above + np.arange(v.dim)] -= 1.0
                 drift[here:here + v.dim] = v.mean[row + 1]
-        delta = np.linalg.solve(H, drift - g)
+        delta = solve(H, drift - g)
         for v in slots.variables:
             start = slots.offsets[(id(v), 0)]
             v.mean += delta[start:start + v.order * v.dim].reshape(v.order, v.dim)

@@ -1,0 +1,119 @@
+"""The arm's g_e chain against MuJoCo's own kinematics, the DH form against the DH matrix, and
+every kinematic Jacobian against the shared finite-difference harness."""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "fg_engine"))
+from jacobian_harness import check_factor, check_function  # noqa: E402
+
+from arms import ARMS, compiled  # noqa: E402
+from fg_engine import Gaussian, Graph  # noqa: E402
+from models import quaternion as quat  # noqa: E402
+from models.haif.arm import build_arm  # noqa: E402
+from models.haif.beliefs import PoseBelief, PoseFactor  # noqa: E402
+from models.haif.kinematic_functions import DHJoint, FixedOffset, OffsetJoint  # noqa: E402
+from models.haif.obstacle_force import SegmentRepulsor  # noqa: E402
+from models.obstacles import SphereObstacles  # noqa: E402
+from robots.chain import extract_chain  # noqa: E402
+
+
+def same_rotation(p, q, atol):
+    """q and -q are the same rotation: compare up to sign, componentwise."""
+    return min(np.abs(p - q).max(), np.abs(p + q).max()) < atol
+
+
+def random_pose(rng):
+    return np.concatenate([rng.normal(size=3), quat.normalize(rng.normal(size=4))])
+
+
+@pytest.mark.parametrize("name", sorted(ARMS))
+def test_g_e_chain_reproduces_mujoco(name):
+    """Composing g_e from the clamped root reproduces MuJoCo's joint anchors, body orientations
+    and end-effector pose at random configurations (1e-9)."""
+    model, data, ee, root = compiled(name)
+    chain = extract_chain(model, ee, root=root, data=data)
+    graph = Graph()
+    graph.add_level("haif")
+    arm = build_arm(graph, chain, "haif")
+    joints = [model.joint(n).id for n in chain.names]
+    bodies = [int(model.jnt_bodyid[j]) for j in joints]
+    site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, ee)
+    rng = np.random.default_rng(7)
+    lower = np.where(np.isfinite(chain.lower), chain.lower, -np.pi)
+    upper = np.where(np.isfinite(chain.upper), chain.upper, np.pi)
+    root_id = 0 if root is None else model.body(root).id
+    for _ in range(10):
+        q = rng.uniform(lower, upper)
+        data.qpos[model.jnt_qposadr[joints]] = q
+        mujoco.mj_forward(model, data)
+        root_pose = np.concatenate([data.xpos[root_id], data.xquat[root_id]])
+        poses = arm.predicted_poses(q, root_pose)
+        np.testing.assert_allclose([p[:3] for p in poses[:-1]], data.xanchor[joints], atol=1e-9)
+        for j, body in enumerate(bodies):
+            if j + 1 == len(bodies) or bodies[j + 1] != body:       # the body frame after its last hinge
+                assert same_rotation(poses[j][3:], data.xquat[body], 1e-9)
+        if site >= 0:
+            ee_pos, ee_mat = data.site_xpos[site], data.site_xmat[site]
+        else:
+            body = model.body(ee).id
+            ee_pos, ee_mat = data.xpos[body], data.xmat[body]
+        ee_quat = np.empty(4)
+        mujoco.mju_mat2Quat(ee_quat, ee_mat)
+        np.testing.assert_allclose(poses[-1][:3], ee_pos, atol=1e-9)
+        assert same_rotation(poses[-1][3:], ee_quat, 1e-9)
+
+
+def dh_matrix(theta, length, offset, twist):
+    ct, st, ca, sa = np.cos(theta), np.sin(theta), np.cos(twist), np.sin(twist)
+    return np.array([[ct, -st * ca, st * sa, length * ct], [st, ct * ca, -ct * sa, length * st],
+                     [0, sa, ca, offset], [0, 0, 0, 1.0]])
+
+
+def test_dh_joint_equals_dh_matrix_product():
+    """q_j = q_z(theta) q_x(alpha) = [c_t c_a, c_t s_a, s_t s_a, s_t c_a] (the corrected appendix formula)."""
+    rng = np.random.default_rng(1)
+    params = rng.uniform(-1, 1, size=(5, 3))
+    thetas = rng.uniform(-np.pi, np.pi, size=5)
+    pose = np.array([0.1, -0.2, 0.3, *quat.normalize(rng.normal(size=4))])
+    world = np.eye(4)
+    world[:3, :3], world[:3, 3] = quat.to_matrix(pose[3:]), pose[:3]
+    for (length, offset, twist), theta in zip(params, thetas):
+        pose = DHJoint(length, offset, twist)(np.array([theta]), pose)
+        world = world @ dh_matrix(theta, length, offset, twist)
+        np.testing.assert_allclose(pose[:3], world[:3, 3], atol=1e-12)
+        np.testing.assert_allclose(quat.to_matrix(pose[3:]), world[:3, :3], atol=1e-12)
+
+
+def test_kinematic_jacobians_against_finite_differences():
+    rng = np.random.default_rng(2)
+    prev = random_pose(rng) * np.array([1, 1, 1, 1.1, 0.9, 1.2, 1.0])     # off the unit sphere too
+    check_function(OffsetJoint(rng.normal(size=3), quat.normalize(rng.normal(size=4)), np.array([0.6, 0.0, 0.8])),
+                   [np.array([0.7]), prev])
+    check_function(DHJoint(0.3, 0.1, -0.7), [np.array([-1.2]), prev])
+    check_function(FixedOffset(rng.normal(size=3), quat.normalize(rng.normal(size=4))), [prev])
+
+
+def test_pose_factor_and_segment_repulsor_gradients():
+    rng = np.random.default_rng(3)
+    link, prev = PoseBelief("link"), PoseBelief("prev")
+    theta = Gaussian("theta", dim=1, order=2, mean=np.array([[0.4], [0.1]]))
+    prev.mean[0] = random_pose(rng)
+    g = OffsetJoint(np.array([0.1, 0.2, -0.1]), quat.normalize(rng.normal(size=4)), np.array([0.0, 0.6, 0.8]))
+    link.mean[0] = g(theta.mean[0], prev.mean[0]) + 0.05 * rng.normal(size=7)
+    check_factor(PoseFactor("g_e", link, (theta, prev), g, np.array([3.0] * 3 + [5.0] * 4)))
+    link.mean[0, 3:] *= -1.0                                          # opposite hemisphere: same rotation
+    check_factor(PoseFactor("g_e", link, (theta, prev), g, 2.0))
+    spheres = SphereObstacles(np.array([[0.5, 0.0, 0.1]]), np.array([0.05]))
+    force = SegmentRepulsor(spheres, gain=0.01, gamma=0.2)
+    own, other = np.r_[0.3, 0.0, 0.0, 1, 0, 0, 0], np.r_[0.7, 0.05, 0.0, 1, 0, 0, 0]
+    force.refresh(own, other)
+    assert force.point is not None
+    check_function(force, [own, other], atol=1e-5)
+    away = force(own, other)[:3]
+    assert away[2] < 0                                                # pushes the segment away (down: the sphere is above)

@@ -1,0 +1,47 @@
+"""models.quaternion against scipy's Rotation (scipy is scalar-last: x, y, z, w)."""
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from models import quaternion as quat
+
+
+def to_scipy(q):
+    return Rotation.from_quat(np.roll(q, -1, axis=-1))
+
+
+def from_scipy(r):
+    return np.roll(r.as_quat(), 1, axis=-1)
+
+
+def same_rotation(p, q):
+    return np.minimum(np.abs(p - q).max(-1), np.abs(p + q).max(-1))
+
+
+RNG = np.random.default_rng(11)
+P = quat.normalize(RNG.normal(size=(50, 4)))
+Q = quat.normalize(RNG.normal(size=(50, 4)))
+V = RNG.normal(size=(50, 3))
+
+
+def test_multiply_is_rotation_composition():
+    assert same_rotation(quat.multiply(P, Q), from_scipy(to_scipy(P) * to_scipy(Q))).max() < 1e-12
+
+
+def test_rotate_and_matrix():
+    np.testing.assert_allclose(quat.rotate(P, V), to_scipy(P).apply(V), atol=1e-12)
+    np.testing.assert_allclose(quat.to_matrix(P), to_scipy(P).as_matrix(), atol=1e-12)
+
+
+def test_conjugate_is_inverse():
+    assert same_rotation(quat.conjugate(P), from_scipy(to_scipy(P).inv())).max() < 1e-12
+
+
+def test_axis_angle_and_angle_between():
+    axes = V / np.linalg.norm(V, axis=1, keepdims=True)
+    angles = RNG.uniform(-np.pi, np.pi, 50)
+    assert same_rotation(quat.from_axis_angle(axes, angles), from_scipy(Rotation.from_rotvec(axes * angles[:, None]))).max() < 1e-12
+    expected = (to_scipy(P).inv() * to_scipy(Q)).magnitude()
+    np.testing.assert_allclose(quat.angle_between(P, Q), expected, atol=1e-7)
+    np.testing.assert_allclose(quat.angle_between(P, -P), 0.0, atol=1e-7)     # q and -q: one rotation

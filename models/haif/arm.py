@@ -31,9 +31,9 @@ DEFAULT_MAX_VELOCITY = 2.0      # rad/s where the chain does not know its joint'
 class ArmParams:
     """Precisions (pi), gains (k) and thresholds (gamma) of the arm model."""
 
-    kinematic_precision: float = 1.0        # pi_e of every g_e factor
+    kinematic_precision: float = 100.0      # pi_e of every g_e factor
     position_precision: float = 1.0         # pi_p on joint angles
-    velocity_precision: float = 0.05        # pi_p on joint velocities
+    velocity_precision: float = 1e-4        # pi_p on joint velocities
     joint_dynamics_precision: float = 1.0   # pi_mu_i
     ee_dynamics_precision: float = 1.0      # pi_mu_e of the end-effector
     link_dynamics_precision: float = 1.0    # pi_mu_e of the links (obstacle repulsion)

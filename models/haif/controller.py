@@ -24,9 +24,9 @@ from models import quaternion as quat
 class FlowParams:
     """Schedule of the level: gradient steps per tick and their size; goal gains."""
 
-    iterations: int = 3
+    iterations: int = 2
     step: float = 1.0             # h of the Gauss-Newton flow (1: full Gauss-Newton steps)
-    ee_gain: float = 1.0          # k_a of the end-effector attractor
+    ee_gain: float = 2.0          # k_a of the end-effector attractor
     joint_gain: float = 1.0       # k_a of joint-configuration attractors
     limit_margin: float = 2e-4    # rad kept between a joint and its limit by the action box
 

@@ -1,0 +1,113 @@
+"""The differential-drive base model: wheel rotations (intrinsic) and planar pose (extrinsic).
+
+g_e of the base (DESIGN.md section 4), with the previous pose (x, y, theta)_{t-1} and wheel
+angles phi_{t-1} the sensed constants of the tick (so dg_e/dmu_e = 0 for the base):
+
+    x = x_{t-1} + (r/2)(dphi_R + dphi_L) cos(theta_{t-1}),  y likewise with sin,
+    theta = theta_{t-1} + (r/l)(dphi_R - dphi_L),            dphi = phi - phi_{t-1}.
+
+`BaseToRoot` predicts the arm root pose [t; q] (7,) from the base pose: the root sits at the
+fixed offset (p, q_rb) in the base frame, t = [x, y, 0] + R_z(theta) p, q = q_z(theta) * q_rb.
+`HeadingGoal` is the base-pose attractor f = k [x* - x, y* - y, wrap(theta* - theta)] (masked),
+whose heading can be refreshed every tick to face the goal: theta* = atan2(y* - y, x* - x).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from fg_engine.continuous import Force, GaussianFactor, GenerativeFunction, wrap
+from models import quaternion as quat
+from models.haif.quaternion_jacobians import axis_angle_derivative, right_matrix
+
+Z_AXIS = np.array([0.0, 0.0, 1.0])
+
+
+class DiffDrive(GenerativeFunction):
+    """wheels [phi_R, phi_L] (2,) -> next base pose [x, y, theta] (3,)."""
+
+    input_dims, output_dim = (2,), 3
+
+    def __init__(self, radius: float, separation: float) -> None:
+        self.radius, self.separation = float(radius), float(separation)
+        self.previous_pose = np.zeros(3)
+        self.previous_wheels = np.zeros(2)
+
+    def set_previous(self, pose: np.ndarray, wheels: np.ndarray) -> None:
+        self.previous_pose = np.asarray(pose, float).copy()
+        self.previous_wheels = np.asarray(wheels, float).copy()
+
+    def __call__(self, wheels: np.ndarray) -> np.ndarray:
+        d_right, d_left = wheels - self.previous_wheels
+        x, y, theta = self.previous_pose
+        forward = 0.5 * self.radius * (d_right + d_left)
+        return np.array([x + forward * np.cos(theta), y + forward * np.sin(theta),
+                         theta + self.radius / self.separation * (d_right - d_left)])
+
+    def jacobians(self, wheels: np.ndarray) -> list[np.ndarray]:
+        theta = self.previous_pose[2]
+        half = 0.5 * self.radius
+        turn = self.radius / self.separation
+        return [np.array([[half * np.cos(theta), half * np.cos(theta)],
+                          [half * np.sin(theta), half * np.sin(theta)],
+                          [turn, -turn]])]
+
+
+class BaseToRoot(GenerativeFunction):
+    """base pose [x, y, theta] (3,) -> arm root pose [t (3), q (4)] (7,)."""
+
+    input_dims, output_dim = (3,), 7
+
+    def __init__(self, offset_pos: np.ndarray, offset_quat: np.ndarray) -> None:
+        self.offset_pos = np.asarray(offset_pos, float)
+        self.offset_quat = np.asarray(offset_quat, float)
+
+    def __call__(self, pose: np.ndarray) -> np.ndarray:
+        q_z = quat.from_axis_angle(Z_AXIS, pose[2])
+        t = np.array([pose[0], pose[1], 0.0]) + quat.rotate(q_z, self.offset_pos)
+        return np.concatenate([t, quat.multiply(q_z, self.offset_quat)])
+
+    def jacobians(self, pose: np.ndarray) -> list[np.ndarray]:
+        c, s = np.cos(pose[2]), np.sin(pose[2])
+        px, py, _ = self.offset_pos
+        jac = np.zeros((7, 3))
+        jac[0, 0] = jac[1, 1] = 1.0
+        jac[0, 2], jac[1, 2] = -s * px - c * py, c * px - s * py
+        jac[3:, 2] = right_matrix(self.offset_quat) @ axis_angle_derivative(Z_AXIS, pose[2])
+        return [jac]
+
+
+class BasePoseFactor(GaussianFactor):
+    """A Gaussian factor on a planar pose [x, y, theta] whose heading error is wrapped to (-pi, pi]."""
+
+    def residual(self, y: np.ndarray, prediction: np.ndarray) -> np.ndarray:
+        eps = y - prediction
+        eps[2] = wrap(eps[2])
+        return eps
+
+
+class HeadingGoal(Force):
+    """Attractor on the base pose belief (3,): f = gain [x* - x, y* - y, wrap(theta* - theta)] * mask.
+
+    face_goal: every refresh sets theta* = atan2(y* - y, x* - x) from the current belief (a
+    constant of the tick), so the base turns to face the goal while it drives.
+    """
+
+    input_dims, output_dim = (3,), 3
+
+    def __init__(self) -> None:
+        self.gain = 0.0
+        self.setpoint = np.zeros(3)
+        self.mask = np.array([1.0, 1.0, 1.0])
+        self.face_goal = False
+
+    def refresh(self, pose: np.ndarray) -> None:
+        if self.face_goal:
+            self.setpoint[2] = np.arctan2(self.setpoint[1] - pose[1], self.setpoint[0] - pose[0])
+
+    def __call__(self, pose: np.ndarray) -> np.ndarray:
+        error = self.setpoint - pose
+        error[2] = wrap(error[2])
+        return self.gain * self.mask * error
+
+    def jacobians(self, pose: np.ndarray) -> list[np.ndarray]:
+        return [-self.gain * np.diag(self.mask)]

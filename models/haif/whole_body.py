@@ -1,0 +1,144 @@
+"""Whole-body HAIF: the arm model on top of the differential-drive base, in one graph level.
+
+Declared (DESIGN.md section 4, the paper's whole-body model):
+- base: wheels (2, order 2), pose (3, order 2, heading wrapped), wheel action (2); factors
+  pose ~ N(g_base(wheels), 1/pi_base) (gradient to the wheels weighted by kappa_base), wheel
+  proprioception, pose dynamics (base goal).
+- arm root: a pose belief predicted by the base, root ~ N(g_root(g_base(wheels)), 1/pi_root),
+  its gradient to the wheels weighted by kappa_arm: the arm root's extrinsic error, pulled back
+  through d(root)/d(x, y, theta) and d(x, y, theta)/d(phi_R, phi_L), moves the wheels.
+- the arm (models.haif.arm) from that root.
+Wheel velocities become (V, omega) with V = r (dR + dL) / 2, omega = r (dR - dL) / l.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from fg_engine import Gaussian, Graph, Scheduler
+from fg_engine.continuous import (Action, ActionFlow, AngleBelief, Composite, DynamicsFactor, GaussNewtonFlow,
+                                  Proprioception)
+from models.haif.arm import ArmParams, build_arm
+from models.haif.base import BasePoseFactor, BaseToRoot, DiffDrive, HeadingGoal
+from models.haif.beliefs import PoseFactor
+from models.haif.controller import FlowParams
+from models.kinematics import KinematicChain
+from models.obstacles import ObstacleQuery
+
+
+@dataclass(frozen=True)
+class BaseParams:
+    """Wheel geometry, precisions and gains of the base and of the coupling."""
+
+    wheel_radius: float
+    wheel_separation: float
+    root_offset_pos: tuple = (0.0, 0.0, 0.0)       # arm root in the base frame
+    root_offset_quat: tuple = (1.0, 0.0, 0.0, 0.0)
+    base_precision: float = 100.0                  # pi_e of the base pose prediction
+    root_precision: float = 100.0                  # pi_e of the arm root prediction
+    kappa_base: float = 1.0
+    kappa_arm: float = 1.0
+    position_precision: float = 1.0                # wheel proprioception
+    velocity_precision: float = 1e-4
+    base_dynamics_precision: float = 1.0
+    base_gain: float = 1.0                         # k_a of base goals
+    max_speed: float = 1.0                         # m/s, the action's |V| bound
+    max_turn: float = 1.5                          # rad/s, |omega|
+
+
+class WholeBodyController:
+    """HAIF for a mobile manipulator: one tick from proprioception to (V, omega, arm velocities)."""
+
+    LEVEL = "haif"
+
+    def __init__(self, chain: KinematicChain, base: BaseParams, arm: ArmParams = ArmParams(),
+                 flow: FlowParams = FlowParams(), obstacles: ObstacleQuery | None = None,
+                 dt: float = 1.0 / 30.0) -> None:
+        self.chain, self.base_params, self.flow, self.dt = chain, base, flow, dt
+        g = self.graph = Graph("haif_whole_body")
+        level = g.add_level(self.LEVEL)
+        self.arm = build_arm(g, chain, self.LEVEL, arm, dt=dt, obstacles=obstacles, observe_root=False)
+        self.wheels = g.add_variable(Gaussian("base.wheels", dim=2, order=2, level=self.LEVEL))
+        self.pose = g.add_variable(AngleBelief("base.pose", dim=3, order=2, level=self.LEVEL,
+                                               periodic=np.array([False, False, True])))
+        wheel_speed = base.max_speed / base.wheel_radius
+        self.wheel_action = g.add_variable(Action("base.action", dim=2, level=self.LEVEL,
+                                                  low=np.full(2, -wheel_speed), high=np.full(2, wheel_speed)))
+        self.drive = DiffDrive(base.wheel_radius, base.wheel_separation)
+        self.to_root = BaseToRoot(np.array(base.root_offset_pos), np.array(base.root_offset_quat))
+        g.add_factor(BasePoseFactor("base.g_e", self.pose, (self.wheels,), self.drive, base.base_precision,
+                                    level=self.LEVEL, weights=[base.kappa_base]))
+        g.add_factor(PoseFactor("base.g_root", self.arm.root, (self.wheels,), Composite(self.to_root, self.drive),
+                                base.root_precision, level=self.LEVEL, weights=[base.kappa_arm]))
+        self.base_proprioception = g.add_factor(Proprioception(
+            "base.proprioception", "base.wheels", (self.wheels,), self.wheel_action,
+            position_precision=base.position_precision, velocity_precision=base.velocity_precision, dt=dt,
+            level=self.LEVEL))
+        self.base_goal = HeadingGoal()
+        g.add_factor(DynamicsFactor("base.dynamics", self.pose, [(self.base_goal, ())], base.base_dynamics_precision,
+                                    level=self.LEVEL))
+        level.rules[Gaussian] = GaussNewtonFlow(step=flow.step, iterations=flow.iterations)
+        curvatures = [np.max(np.diag(p.action_curvature())) for p in (self.arm.proprioception, self.base_proprioception)]
+        level.rules[Action] = ActionFlow(gain=1.0 / float(max(curvatures)))
+        self.scheduler = Scheduler(g, record_free_energy=False)
+        self._arm_speed = self.arm.action.high.copy()
+
+    # --- goals -------------------------------------------------------------------------------
+    def set_ee_goal(self, position: np.ndarray | None, gain: float | None = None) -> None:
+        goal = self.arm.ee_goal
+        goal.gain = 0.0 if position is None else (self.flow.ee_gain if gain is None else float(gain))
+        if position is not None:
+            goal.setpoint[:3] = np.asarray(position, float)
+
+    def set_joint_goal(self, angles: np.ndarray | None, gain: float | None = None) -> None:
+        for j, goal in enumerate(self.arm.joint_goals):
+            goal.gain = 0.0 if angles is None else (self.flow.joint_gain if gain is None else float(gain))
+            if angles is not None:
+                goal.setpoint[0] = float(angles[j])
+
+    def set_base_goal(self, x: float | None, y: float = 0.0, heading: float | None = None,
+                      gain: float | None = None) -> None:
+        """Base position goal; heading None faces the goal (updated every tick). x None clears it."""
+        goal = self.base_goal
+        goal.gain = 0.0 if x is None else (self.base_params.base_gain if gain is None else float(gain))
+        if x is not None:
+            goal.setpoint[:] = [x, y, 0.0 if heading is None else heading]
+            goal.face_goal = heading is None
+
+    # --- ticks -------------------------------------------------------------------------------
+    def reset(self, arm_angles: np.ndarray, wheels: np.ndarray, base_pose: np.ndarray) -> None:
+        self.drive.set_previous(base_pose, wheels)
+        root = self.to_root(np.asarray(base_pose, float))
+        self.arm.reset(np.asarray(arm_angles, float), root)
+        self.wheels.mean[:] = 0.0
+        self.wheels.mean[0] = wheels
+        self.pose.mean[:] = 0.0
+        self.pose.mean[0] = base_pose
+        self.wheel_action.mean[:] = 0.0
+        self._last_wheels = np.asarray(wheels, float).copy()
+
+    def step(self, arm_angles, arm_velocities, wheels, base_pose) -> tuple[float, float, np.ndarray]:
+        """One tick from the sensed state; returns (V m/s, omega rad/s, arm joint velocities (n,))."""
+        wheels = np.asarray(wheels, float)
+        wheel_velocity = (wheels - self._last_wheels) / self.dt
+        self._last_wheels = wheels.copy()
+        self.drive.set_previous(base_pose, wheels)
+        arm_angles = np.asarray(arm_angles, float)
+        chain, margin = self.chain, self.flow.limit_margin
+        self.arm.action.low = np.maximum(-self._arm_speed, np.minimum((chain.lower + margin - arm_angles) / self.dt, 0))
+        self.arm.action.high = np.minimum(self._arm_speed, np.maximum((chain.upper - margin - arm_angles) / self.dt, 0))
+        self.graph.observe(self.arm.joints_port, (arm_angles, arm_velocities))
+        self.graph.observe("base.wheels", (wheels, wheel_velocity))
+        self.scheduler.step()
+        right, left = self.wheel_action.value
+        p = self.base_params
+        forward = p.wheel_radius * (right + left) / 2.0
+        turn = p.wheel_radius * (right - left) / p.wheel_separation
+        return (float(np.clip(forward, -p.max_speed, p.max_speed)), float(np.clip(turn, -p.max_turn, p.max_turn)),
+                self.arm.action.value.copy())
+
+    def ee_position(self, arm_angles: np.ndarray, base_pose: np.ndarray) -> np.ndarray:
+        """The model's own forward kinematics of the ee point (base pose + arm angles)."""
+        root = self.to_root(np.asarray(base_pose, float))
+        return self.arm.predicted_poses(np.asarray(arm_angles, float), root)[-1][:3]

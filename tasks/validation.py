@@ -6,7 +6,7 @@ An episode (with the robot's start from a seed) is valid when:
    no object's centre has moved more than 1 cm and no contact of an object penetrates more than
    5 mm; the robot touches nothing but the floor at its start;
 2. goals: every target's start and goal centre rests on its receptacle's surface, the object's
-   whole disc inside the surface;
+   whole disc inside the surface, and no other object stands on the goal;
 3. paths: on the privileged floor grid, the robot's start cell has a breadth-first path to the
    pick region and to the place region of every target (traversable cells within 0.8 m of the
    object's start, of its goal); along every such path a 0.3 m-radius, 1.5 m-tall cylinder (the
@@ -116,7 +116,8 @@ def _descends(model: mujoco.MjModel, body: int, ancestor: int) -> bool:
 
 
 def goal_problems(episode: Episode) -> list[str]:
-    """Targets whose start or goal centre does not rest on its receptacle's surface."""
+    """Targets whose start or goal centre does not rest on its receptacle's surface, or whose goal
+    another object's start already covers (their upright cylinders around the centres intersect)."""
     context = layout_context(episode.macro, episode.micro, episode.articulation)
     problems = []
     for k, target in enumerate(episode.targets, start=1):
@@ -127,6 +128,12 @@ def goal_problems(episode: Episode) -> list[str]:
             if surface is None or not surface.holds(np.array(point), object_kind.height, margin=object_kind.radius,
                                                     tolerance=SURFACE_TOLERANCE):
                 problems.append(f"target {k} {what} {np.round(point, 3).tolist()} is not on {receptacle}")
+        for other in episode.objects:
+            other_kind = kind(other.kind)
+            gap = np.linalg.norm(np.subtract(other.pos[:2], target.goal[:2])) - other_kind.radius - object_kind.radius
+            overlap = abs(other.pos[2] - target.goal[2]) < (other_kind.height + object_kind.height) / 2
+            if other.name != target.object and gap < 0 and overlap:
+                problems.append(f"target {k} goal is covered by {other.name}")
     return problems
 
 

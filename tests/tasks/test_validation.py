@@ -57,6 +57,11 @@ def test_goal_check_catches_goals_off_their_surface():
     floor = dataclasses.replace(apple, goal=(apple.goal[0] + 3.0, apple.goal[1], 0.04))
     problems = goal_problems(dataclasses.replace(episode, targets=(lifted, floor)))
     assert len(problems) == 2 and "target 1 goal" in problems[0] and "target 2 goal" in problems[1]
+    distractor = next(spec for spec in episode.objects if spec.name not in (bowl.object, apple.object))
+    covering = dataclasses.replace(distractor, pos=(bowl.goal[0] + 0.05, bowl.goal[1], bowl.goal[2]))
+    objects = tuple(covering if spec is distractor else spec for spec in episode.objects)
+    assert goal_problems(dataclasses.replace(episode, objects=objects)) == \
+        [f"target 1 goal is covered by {distractor.name}"]
 
 
 def test_path_check_catches_blocked_starts_and_unreachable_regions():

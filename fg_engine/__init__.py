@@ -4,6 +4,9 @@ Core pieces: variables (`Categorical`, `Control`, `Gaussian`), factors that own 
 terms (`MessageFactor` for VMP, `GradientFactor` for gradient flow), observation ports
 (`Observed`, fed by `Graph.observe`), `Event`s that travel up, `Link`s that travel down, levels
 with clocks, and a `Scheduler` that dispatches updates through a registry of rules.
+Models are declared with the DSL (`Model`); `fg_engine.discrete` holds the categorical half
+(message passing, expected-free-energy planning, fused plans), `fg_engine.interop.pymdp` the
+pymdp 1.0 facade and `fg_engine.export` the DOT / PNG / rerun exports.
 """
 from fg_engine.clocks import Clock, EveryN, EveryStep, OnEvent
 from fg_engine.errors import ModelError

@@ -1,6 +1,6 @@
 """Dynamics factors x' ~ N(f(x, s), 1/pi): the belief's velocity should follow a sum of forces.
 
-eps = x' - f(x, s) with f = sum of forces (attractors, repulsors), each a GenerativeFunction of
+eps = x' - f(x, s) with f = sum of the active forces (attractors, repulsors), each a GenerativeFunction of
 the variable's value x (and optionally of other variables' values s, e.g. mu* = N mu + n* that
 ties one link to another). F = 0.5 eps^T Pi eps, so dF/dx' = Pi eps and
 dF/dx = -(df/dx)^T Pi eps, dF/ds = -(df/ds)^T Pi eps.
@@ -24,6 +24,11 @@ class Force(GenerativeFunction):
 
     def refresh(self, *inputs: np.ndarray) -> None:
         """Update per-tick data; the default has none."""
+
+    @property
+    def active(self) -> bool:
+        """Whether the force exists now (a goal that is set, an obstacle in range)."""
+        return True
 
 
 class DynamicsFactor(ContinuousFactor):
@@ -66,6 +71,8 @@ class DynamicsFactor(ContinuousFactor):
         total = np.zeros(self.variable.dim)
         jacs = [np.zeros((self.variable.dim, v.dim)) for v in self.variables]
         for force, srcs, index in self.forces:
+            if not force.active:
+                continue
             value, force_jacs = force.evaluate(*self._inputs(srcs))
             total += value
             jacs[0] += force_jacs[0]
@@ -77,10 +84,17 @@ class DynamicsFactor(ContinuousFactor):
         f, jacs = self.flow()
         return self.variable.mean[1] - f, jacs
 
-    def energy(self) -> float:
-        return 0.5 * self.precision.quadratic(self.error()[0])
+    @property
+    def active(self) -> bool:
+        """With no active force the factor is absent (no "stand still" prior on x')."""
+        return any(force.active for force, _, _ in self.forces)
 
-    def linearize(self) -> Linearization:
+    def energy(self) -> float:
+        return 0.5 * self.precision.quadratic(self.error()[0]) if self.active else 0.0
+
+    def linearize(self) -> Linearization | None:
+        if not self.active:
+            return None
         eps, jacs = self.error()
         blocks = [(0, 1, np.eye(self.variable.dim))] + [(i, 0, -jac) for i, jac in enumerate(jacs)]
         return Linearization(eps, self.precision, blocks)

@@ -1,7 +1,9 @@
 """Attractors and repulsors: the forces that make up a dynamics factor's f.
 
 Attractor: f_a = k (mu* - x) with mu* = N [x; s_1; ...] + n* (N ties x to itself or to other
-variables, n* a fixed set-point). Components where N keeps x as it is feel no pull.
+variables, n* a fixed set-point). Components where N keeps x as it is feel no pull. With a
+`max_speed` v the pull saturates: f = u min(1, v / |u|), u = k (mu* - x), so that a far goal drags
+the belief at most at speed v (and repulsors near an obstacle can outweigh it).
 LimitRepulsor: per component, f = k zeta (1/gamma - 1/|e|) when |e| < gamma, e = limit - x,
 zeta = -1 at a lower and +1 at an upper limit (so the force points away from the limit).
 """
@@ -25,7 +27,8 @@ class Attractor(Force):
 
     def __init__(self, dim: int, gain: float, setpoint: np.ndarray | None = None,
                  coupling: np.ndarray | None = None, source_dims: Sequence[int] = (),
-                 mask: np.ndarray | None = None) -> None:
+                 mask: np.ndarray | None = None, max_speed: float = np.inf) -> None:
+        self.max_speed = float(max_speed)
         self.input_dims = (dim, *source_dims)
         self.output_dim = dim
         total = sum(self.input_dims)
@@ -44,17 +47,30 @@ class Attractor(Force):
         self.coupling = coupling
         self._splits = np.cumsum(self.input_dims)[:-1]
 
+    @property
+    def active(self) -> bool:
+        return self.gain != 0.0
+
     def goal(self, *inputs: np.ndarray) -> np.ndarray:
         """mu* = N z + n* (n* only on the pulled components)."""
         return self.coupling @ np.concatenate(inputs) + np.where(self.mask, self.setpoint, 0.0)
 
     def __call__(self, *inputs: np.ndarray) -> np.ndarray:
-        return self.gain * (self.goal(*inputs) - inputs[0])
+        return self.evaluate(*inputs)[0]
 
     def jacobians(self, *inputs: np.ndarray) -> list[np.ndarray]:
-        blocks = np.split(self.gain * self.coupling, self._splits, axis=1)
-        blocks[0] = blocks[0] - self.gain * np.eye(self.output_dim)
-        return blocks
+        return self.evaluate(*inputs)[1]
+
+    def evaluate(self, *inputs: np.ndarray):
+        pull = self.gain * (self.goal(*inputs) - inputs[0])                  # u
+        d_pull = self.gain * self.coupling                                    # du/dz
+        d_pull[:, :self.output_dim] -= self.gain * np.eye(self.output_dim)
+        norm = float(np.linalg.norm(pull))
+        if norm > self.max_speed:
+            unit = pull / norm
+            d_pull = (self.max_speed / norm) * (np.eye(self.output_dim) - np.outer(unit, unit)) @ d_pull
+            pull = self.max_speed * unit
+        return pull, np.split(d_pull, self._splits, axis=1)
 
 
 class LimitRepulsor(Force):

@@ -41,6 +41,7 @@ class ArmParams:
     limit_gamma: float = 0.12               # gamma_theta (rad)
     obstacle_gain: float = 2e-4             # k_r,obst
     obstacle_gamma: float = 0.12            # gamma_obst (m)
+    ee_max_speed: float = np.inf            # saturation of the end-effector pull (m/s)
 
 
 @dataclass(eq=False)
@@ -137,7 +138,7 @@ def build_arm(graph: Graph, chain: KinematicChain, level: str, params: ArmParams
                              params.joint_dynamics_precision, level=level))
         joint_goals.append(goal)
 
-    ee_goal = Attractor(7, 0.0, mask=np.arange(7) < 3)
+    ee_goal = Attractor(7, 0.0, mask=np.arange(7) < 3, max_speed=params.ee_max_speed)
     points = links + [ee]
     segment_forces: list[list] = [[] for _ in points]
     if obstacles is not None:

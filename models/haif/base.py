@@ -100,6 +100,10 @@ class HeadingGoal(Force):
         self.mask = np.array([1.0, 1.0, 1.0])
         self.face_goal = False
 
+    @property
+    def active(self) -> bool:
+        return self.gain != 0.0
+
     def refresh(self, pose: np.ndarray) -> None:
         if self.face_goal:
             self.setpoint[2] = np.arctan2(self.setpoint[1] - pose[1], self.setpoint[0] - pose[0])

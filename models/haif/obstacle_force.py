@@ -8,7 +8,8 @@ p = (1 - s) t_own + s t_other and e = c - p, d = |e| (the paper's repulsor, DESI
     F = k (1/gamma - 1/d) e / d^3  when d < gamma, else 0,
 
 and `own` feels (1 - s) F on its position components (the lever rule: the end nearer the
-contact takes more of it). Inputs: own pose (7,), other pose (7,); output (7,).
+contact takes more of it). A segment point inside the obstacle (distance 0 from the query) is
+pushed towards the nearest surface point instead (e mirrored for the tick). Inputs: own pose (7,), other pose (7,); output (7,).
 """
 from __future__ import annotations
 
@@ -24,7 +25,7 @@ class SegmentRepulsor(Force):
     def __init__(self, obstacles: ObstacleQuery, gain: float, gamma: float, samples: int = 9) -> None:
         self.obstacles, self.gain, self.gamma = obstacles, float(gain), float(gamma)
         self.fractions = np.linspace(0.0, 1.0, samples)
-        self.s, self.point = 0.0, None
+        self.s, self.point, self.inside = 0.0, None, False
 
     def refresh(self, own: np.ndarray, other: np.ndarray) -> None:
         points = own[None, :3] + self.fractions[:, None] * (other[:3] - own[:3])[None, :]
@@ -34,6 +35,13 @@ class SegmentRepulsor(Force):
             self.point = None
             return
         self.s, self.point = float(self.fractions[best]), np.asarray(closest[best], float)
+        # Inside an obstacle the query reports distance 0 and the nearest surface point; the
+        # push must then go towards that point (outwards), so the tick's e is mirrored.
+        self.inside = bool(distance[best] <= 0.0)
+
+    @property
+    def active(self) -> bool:
+        return self.point is not None
 
     def evaluate(self, own: np.ndarray, other: np.ndarray):
         value = np.zeros(7)
@@ -41,7 +49,8 @@ class SegmentRepulsor(Force):
         if self.point is None:
             return value, jacs
         p = (1.0 - self.s) * own[:3] + self.s * other[:3]
-        e = self.point - p
+        sign = -1.0 if self.inside else 1.0
+        e = sign * (self.point - p)
         d = max(float(np.linalg.norm(e)), 1e-6)
         if d >= self.gamma:
             return value, jacs
@@ -50,8 +59,8 @@ class SegmentRepulsor(Force):
         lever = 1.0 - self.s
         value[:3] = lever * self.gain * h * e
         d_force_de = lever * self.gain * (h * np.eye(3) + dh * np.outer(e, e) / d)
-        jacs[0][:3, :3] = -d_force_de * (1.0 - self.s)      # de/dp = -I, dp/dt_own = (1 - s) I
-        jacs[1][:3, :3] = -d_force_de * self.s
+        jacs[0][:3, :3] = -sign * d_force_de * (1.0 - self.s)      # de/dp = -sign I, dp/dt_own = (1 - s) I
+        jacs[1][:3, :3] = -sign * d_force_de * self.s
         return value, jacs
 
     def __call__(self, own, other):

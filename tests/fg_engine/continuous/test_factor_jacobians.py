@@ -41,6 +41,10 @@ def test_functions_and_forces():
     attractor = Attractor(4, 1.7, rng.normal(size=4), rng.normal(size=(4, 7)), source_dims=(3,),
                           mask=np.array([True, False, True, True]))
     check_function(attractor, [rng.normal(size=4), rng.normal(size=3)])
+    saturated = Attractor(3, 2.0, rng.normal(size=3) * 5, max_speed=0.3)
+    x = rng.normal(size=3)
+    check_function(saturated, [x])
+    assert np.isclose(np.linalg.norm(saturated(x)), 0.3)
     limits = LimitRepulsor(np.array([-1.0, -np.inf, 0.0]), np.array([1.0, 2.0, 0.5]), gain=0.3, gamma=0.2)
     check_function(limits, [np.array([-0.9, 1.95, 0.41])])
 

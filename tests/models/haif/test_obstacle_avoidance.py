@@ -1,0 +1,65 @@
+"""A sphere on the end-effector's straight path: without obstacle repulsion the arm passes
+through it; with it (the sphere given through the ObstacleQuery protocol) no arm segment enters
+the sphere and the target is still reached. Segments: consecutive joint origins (MuJoCo's
+xanchor) and on to the end-effector point; kinematic arm as in examples/reach.py."""
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from arms import compiled
+from models.haif.arm import ArmParams
+from models.haif.controller import ArmController
+from models.obstacles import SphereObstacles
+from robots.chain import extract_chain
+
+RADIUS = 0.07
+
+
+def segment_clearance(points, centre):
+    """Smallest distance from `centre` to the polyline `points` (k, 3)."""
+    a, b = points[:-1], points[1:]
+    t = np.clip(np.einsum("ij,ij->i", centre - a, b - a) / np.einsum("ij,ij->i", b - a, b - a), 0, 1)
+    return float(np.min(np.linalg.norm(a + t[:, None] * (b - a) - centre, axis=1)))
+
+
+def run(obstacles, steps=300):
+    model, data, ee, root = compiled("fetch")
+    chain = extract_chain(model, ee, root=root, data=data)
+    joints = [model.joint(n).id for n in chain.names]
+    qpos = model.jnt_qposadr[joints]
+    site = model.site(ee).id
+
+    def place(q):
+        data.qpos[qpos] = q
+        mujoco.mj_forward(model, data)
+        return data.site_xpos[site].copy()
+
+    home = np.zeros(7)
+    target = place(np.array([0.9, 0.3, 0.0, -0.6, 0.0, 0.8, 0.0]))
+    start = place(home)
+    centre = 0.5 * (start + target)
+    query = SphereObstacles(centre[None], np.array([RADIUS])) if obstacles else None
+    controller = ArmController(chain, ArmParams(ee_max_speed=0.2), obstacles=query)
+    controller.reset(home)
+    controller.set_ee_goal(target)
+    velocity, closest, violation = np.zeros(7), np.inf, 0.0
+    for _ in range(steps):
+        command = controller.step(data.qpos[qpos], velocity)
+        ee_pos = place(data.qpos[qpos] + command / 30.0)
+        velocity = command
+        closest = min(closest, segment_clearance(np.vstack([data.xanchor[joints], ee_pos]), centre))
+        q = data.qpos[qpos]
+        violation = max(violation, float(np.max(np.maximum(np.maximum(chain.lower - q, q - chain.upper), 0))))
+        if np.linalg.norm(ee_pos - target) < 0.01:
+            break
+    return closest, float(np.linalg.norm(ee_pos - target)), violation
+
+
+def test_sphere_on_the_path_is_avoided_and_the_target_reached():
+    free_clearance, free_error, _ = run(obstacles=False)
+    assert free_clearance < RADIUS and free_error < 0.01          # the sphere is in the way of the plain reach
+    clearance, error, violation = run(obstacles=True)
+    assert clearance > RADIUS
+    assert error < 0.01
+    assert violation <= 1e-3

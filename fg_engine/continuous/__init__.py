@@ -10,7 +10,7 @@ from fg_engine.continuous.dynamics import DynamicsFactor, Force
 from fg_engine.continuous.events import GoalReached, GraspFailed
 from fg_engine.continuous.factors import Clamp, ContinuousFactor, GaussianFactor, GaussianObservation
 from fg_engine.continuous.flow import ActionFlow, GradientFlow, Hold, register
-from fg_engine.continuous.forces import Attractor, LimitRepulsor
+from fg_engine.continuous.forces import Attractor, LimitRepulsor, Rest
 from fg_engine.continuous.functions import Composite, Constant, GenerativeFunction, Linear
 from fg_engine.continuous.links import GoalAverage
 from fg_engine.continuous.newton import GaussNewtonFlow
@@ -23,5 +23,5 @@ register()
 __all__ = [
     "Action", "ActionFlow", "AngleBelief", "Attractor", "Clamp", "Clamped", "Hold", "Composite", "Constant", "Constrained", "ContinuousFactor",
     "DynamicsFactor", "Force", "GaussNewtonFlow", "GaussianFactor", "GaussianObservation", "GenerativeFunction", "GoalAverage",
-    "GoalReached", "GradientFlow", "GraspFailed", "LimitRepulsor", "Linear", "Precision", "Proprioception", "wrap",
+    "GoalReached", "GradientFlow", "GraspFailed", "LimitRepulsor", "Linear", "Rest", "Precision", "Proprioception", "wrap",
 ]

@@ -7,7 +7,7 @@ coordinates, D the shift operator that moves each row up by one):
 
 then each `Constrained` belief is projected (unit quaternions, wrapped angles). It runs
 `iterations` steps per tick, after calling every neighbouring factor's `refresh`.
-ActionFlow, on `Action` variables only: a <- a - gain dF/da, where only the factors that touch
+ActionFlow, on `Action` variables only: a Newton step on dF/da, where only the factors that touch
 the action contribute (by construction the proprioceptive ones), then a is clipped to its bounds.
 """
 from __future__ import annotations
@@ -79,20 +79,39 @@ class GradientFlow(UpdateRule):
 
 
 class ActionFlow(UpdateRule):
-    """`iterations` steps a <- a - gain dF/da on Action variables, then clipping to the bounds."""
+    """Action variables: a <- a - gain (H_aa + lambda I)^-1 dF/da, then clipping to the bounds.
 
-    def __init__(self, gain: float = 1.0, iterations: int = 1) -> None:
+    Only the factors that touch the action contribute (by construction the proprioceptive ones),
+    H_aa = sum J_a^T Pi J_a is their Gauss-Newton curvature in a (exact: F_p is quadratic in a),
+    so with gain 1 one step lands on the minimiser of the proprioceptive free energy.
+    """
+
+    def __init__(self, gain: float = 1.0, iterations: int = 1, damping: float = 1e-12) -> None:
         if gain <= 0 or iterations < 1:
             raise ModelError(f"ActionFlow needs gain > 0 and iterations >= 1, got {gain}, {iterations}")
-        self.gain, self.iterations = float(gain), int(iterations)
+        self.gain, self.iterations, self.damping = float(gain), int(iterations), float(damping)
 
     def sweep(self, graph: Graph, level: Level, variables: list[Variable]) -> None:
-        key = ("action_flow_factors", level.name, tuple(id(v) for v in variables))
-        factors = graph.cached(key, lambda: _neighbour_factors(graph, variables))
-        for _ in range(self.iterations):
-            grads = accumulate(factors, variables)
-            for variable in variables:
-                variable.mean -= self.gain * grads[id(variable)]
+        for variable in variables:
+            key = ("action_flow_factors", level.name, id(variable))
+            factors = graph.cached(key, lambda: _neighbour_factors(graph, [variable]))
+            for _ in range(self.iterations):
+                curvature = np.full((variable.dim, variable.dim), 0.0)
+                gradient = np.zeros(variable.dim)
+                for factor in factors:
+                    lin = factor.linearize()
+                    if lin is None:
+                        continue
+                    weighted_jac = None
+                    for index, row, jac in lin.blocks:
+                        if factor.variables[index] is variable and row == 0:
+                            weighted_jac = jac if weighted_jac is None else weighted_jac + jac
+                    if weighted_jac is not None:
+                        pj = lin.precision.matrix() @ weighted_jac
+                        curvature += weighted_jac.T @ pj
+                        gradient += pj.T @ lin.eps
+                curvature[np.diag_indices_from(curvature)] += self.damping
+                variable.mean[0] -= self.gain * np.linalg.solve(curvature, gradient)
                 variable.project()
 
 

@@ -102,3 +102,16 @@ class LimitRepulsor(Force):
 
     def jacobians(self, x: np.ndarray) -> list[np.ndarray]:
         return self.evaluate(x)[1]
+
+
+class Rest(Force):
+    """f = 0: the variable is expected to stay put (a prior that damps its velocity belief)."""
+
+    def __init__(self, dim: int) -> None:
+        self.input_dims, self.output_dim = (dim,), dim
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        return np.zeros(self.output_dim)
+
+    def jacobians(self, x: np.ndarray) -> list[np.ndarray]:
+        return [np.zeros((self.output_dim, self.output_dim))]

@@ -27,7 +27,8 @@ class Proprioception(Observed, ContinuousFactor):
 
     datum: (positions (n,), velocities (n,)) through the port. periodic: (n,) mask of components
     whose position error is wrapped to (-pi, pi]. sensitivity: (2n, action.dim), default
-    [dt I; I] (velocity control, needs action.dim == n).
+    [dt I; I] (velocity control, needs action.dim == n). sync_action: on each datum, set the
+    action to the sensed velocities before linearising about it (velocity control only).
     """
 
     kind = "observation"
@@ -35,7 +36,7 @@ class Proprioception(Observed, ContinuousFactor):
     def __init__(self, name: str, port: str, beliefs: Sequence[Gaussian], action: Action, *,
                  position_precision, velocity_precision, dt: float | None = None,
                  sensitivity: np.ndarray | None = None, periodic: np.ndarray | None = None,
-                 level: str = "") -> None:
+                 sync_action: bool = False, level: str = "") -> None:
         beliefs = tuple(beliefs)
         super().__init__(name, beliefs + (action,), level)
         self.port, self.beliefs, self.action = port, beliefs, action
@@ -57,6 +58,9 @@ class Proprioception(Observed, ContinuousFactor):
         self._splits = np.cumsum([b.dim for b in beliefs])[:-1]
         self.sensed: np.ndarray | None = None
         self.applied = np.zeros(action.dim)
+        self.sync_action = bool(sync_action)
+        if self.sync_action and action.dim != self.n:
+            raise ModelError(f"proprioception {name!r}: sync_action needs velocity control (action dim {self.n})")
 
     def observe(self, value) -> None:
         try:
@@ -67,6 +71,10 @@ class Proprioception(Observed, ContinuousFactor):
         if sensed.shape != (2 * self.n,) or not np.isfinite(sensed).all():
             raise ObservationError(f"port {self.port!r}: expected {self.n} finite positions and velocities")
         self.sensed = sensed
+        if self.sync_action:
+            # The command's state restarts from the velocity the joints actually reached, so a
+            # servo that lags its command does not make the action integrate the shortfall.
+            self.action.mean[0] = sensed[self.n:]
         self.applied = self.action.mean[0].copy()
 
     @property

@@ -33,7 +33,7 @@ class ArmParams:
 
     kinematic_precision: float = 100.0      # pi_e of every g_e factor
     position_precision: float = 1.0         # pi_p on joint angles
-    velocity_precision: float = 1e-4        # pi_p on joint velocities
+    velocity_precision: float = 3.3e-3      # pi_p on joint velocities (P gain pi_p dt / (pi_p dt^2 + this))
     joint_dynamics_precision: float = 1.0   # pi_mu_i
     ee_dynamics_precision: float = 1.0      # pi_mu_e of the end-effector
     link_dynamics_precision: float = 1.0    # pi_mu_e of the links (obstacle repulsion)
@@ -128,7 +128,7 @@ def build_arm(graph: Graph, chain: KinematicChain, level: str, params: ArmParams
         add_f(Clamp(f"{prefix}.root_sensor", f"{prefix}.root_pose", root, level=level))
     proprioception = add_f(Proprioception(
         f"{prefix}.proprioception", f"{prefix}.joints", thetas, action, position_precision=params.position_precision,
-        velocity_precision=params.velocity_precision, dt=dt, periodic=~limited, level=level))
+        velocity_precision=params.velocity_precision, dt=dt, periodic=~limited, sync_action=True, level=level))
 
     joint_goals = []
     for j in range(n):

@@ -25,7 +25,7 @@ class FlowParams:
     """Schedule of the level: gradient steps per tick and their size; goal gains."""
 
     iterations: int = 2
-    step: float = 1.0             # h of the Gauss-Newton flow (1: full Gauss-Newton steps)
+    step: float = 100.0           # h of the implicit flow (large: each step lands near the flow's fixed point)
     ee_gain: float = 2.0          # k_a of the end-effector attractor
     joint_gain: float = 1.0       # k_a of joint-configuration attractors
     limit_margin: float = 2e-4    # rad kept between a joint and its limit by the action box
@@ -42,9 +42,8 @@ class ArmController:
         self.graph = Graph("haif")
         level = self.graph.add_level(self.LEVEL)
         self.arm: ArmModel = build_arm(self.graph, chain, self.LEVEL, params, dt=dt, obstacles=obstacles)
-        curvature = float(np.max(np.diag(self.arm.proprioception.action_curvature())))
         level.rules[Gaussian] = GaussNewtonFlow(step=flow.step, iterations=flow.iterations)
-        level.rules[Action] = ActionFlow(gain=1.0 / curvature)
+        level.rules[Action] = ActionFlow()
         self.scheduler = Scheduler(self.graph, record_free_energy=False)
         self._speed = self.arm.action.high.copy()
         self.root_pose = np.concatenate([chain.root_pos, chain.root_quat])

@@ -18,7 +18,7 @@ import numpy as np
 
 from fg_engine import Gaussian, Graph, Scheduler
 from fg_engine.continuous import (Action, ActionFlow, AngleBelief, Composite, DynamicsFactor, GaussNewtonFlow,
-                                  Proprioception)
+                                  Proprioception, Rest)
 from models.haif.arm import ArmParams, build_arm
 from models.haif.base import BasePoseFactor, BaseToRoot, DiffDrive, HeadingGoal
 from models.haif.beliefs import PoseFactor
@@ -39,9 +39,10 @@ class BaseParams:
     root_precision: float = 100.0                  # pi_e of the arm root prediction
     kappa_base: float = 1.0
     kappa_arm: float = 1.0
-    position_precision: float = 1.0                # wheel proprioception
-    velocity_precision: float = 1e-4
+    position_precision: float = 0.01               # wheel proprioception (rad^-2: soft, so the base takes its share)
+    velocity_precision: float = 3.3e-5
     base_dynamics_precision: float = 1.0
+    wheel_dynamics_precision: float = 1.0          # wheel velocity belief expected at rest unless pulled
     base_gain: float = 1.0                         # k_a of base goals
     max_speed: float = 1.0                         # m/s, the action's |V| bound
     max_turn: float = 1.5                          # rad/s, |omega|
@@ -74,13 +75,14 @@ class WholeBodyController:
         self.base_proprioception = g.add_factor(Proprioception(
             "base.proprioception", "base.wheels", (self.wheels,), self.wheel_action,
             position_precision=base.position_precision, velocity_precision=base.velocity_precision, dt=dt,
-            level=self.LEVEL))
+            sync_action=True, level=self.LEVEL))
+        g.add_factor(DynamicsFactor("base.wheel_dynamics", self.wheels, [(Rest(2), ())], base.wheel_dynamics_precision,
+                                    level=self.LEVEL))
         self.base_goal = HeadingGoal()
         g.add_factor(DynamicsFactor("base.dynamics", self.pose, [(self.base_goal, ())], base.base_dynamics_precision,
                                     level=self.LEVEL))
         level.rules[Gaussian] = GaussNewtonFlow(step=flow.step, iterations=flow.iterations)
-        curvatures = [np.max(np.diag(p.action_curvature())) for p in (self.arm.proprioception, self.base_proprioception)]
-        level.rules[Action] = ActionFlow(gain=1.0 / float(max(curvatures)))
+        level.rules[Action] = ActionFlow()
         self.scheduler = Scheduler(g, record_free_energy=False)
         self._arm_speed = self.arm.action.high.copy()
 

@@ -17,6 +17,7 @@ from tasks.furniture.parts import Articulation
 
 STAND_OUT = {"drawer": 0.75, "door": 0.8}     # m in front of the handle
 STAND_TOWARD_HINGE = 0.5                      # m sideways towards the door's hinge
+STAND_SEARCH = tuple((back, side) for back in (0.0, 0.1, 0.2) for side in (0.0, 0.1, -0.1, 0.2, -0.2, 0.3, -0.3))
 REACHED = 0.01                                # m: the gripper is at the handle
 HOLD_STEPS = 40                               # control steps the final pose is held
 
@@ -63,13 +64,17 @@ class HandleScript:
             out /= np.linalg.norm(out)
             handle = self.env.world.handle_at(self.art.body, 0.0)
         base = handle[:2] + STAND_OUT[self.art.kind] * out[:2]
+        lateral = np.cross([0.0, 0.0, 1.0], out)[:2]
         if self.art.kind == "door":
-            lateral = np.cross([0.0, 0.0, 1.0], out)
             anchor = self.data.xanchor[self.model.joint(self.art.joint).id]
-            base = base + STAND_TOWARD_HINGE * np.sign(np.dot(anchor - handle, lateral)) * lateral[:2]
-        if not self.env.control.place_base(base[0], base[1], float(np.arctan2(-out[1], -out[0]))):
-            raise HandleScriptError(f"no collision-free stand in front of {self.art.body}: "
-                                    f"{self.env.control.robot_collisions()}")
+            base = base + STAND_TOWARD_HINGE * np.sign(np.dot(anchor[:2] - handle[:2], lateral)) * lateral
+        for back, side in STAND_SEARCH:                  # the straight stand first, then nearby ones
+            x, y = base + back * out[:2] + side * lateral
+            yaw = float(np.arctan2(handle[1] - y, handle[0] - x))
+            if self.env.control.place_base(x, y, yaw):
+                return
+        raise HandleScriptError(f"no collision-free stand in front of {self.art.body}: "
+                                f"{self.env.control.robot_collisions()}")
 
     def grasp(self, max_steps: int = 200) -> int:
         """Drive the gripper to the handle (x axis into the front, z up) and close it; returns the

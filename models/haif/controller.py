@@ -14,6 +14,7 @@ import numpy as np
 
 from fg_engine import Gaussian, Graph, Scheduler
 from fg_engine.continuous import Action, ActionFlow, GaussNewtonFlow
+from models.haif.events import GripperState
 from models.haif.arm import ArmModel, ArmParams, build_arm
 from models.kinematics import KinematicChain
 from models.obstacles import ObstacleQuery
@@ -44,6 +45,9 @@ class ArmController:
         self.arm: ArmModel = build_arm(self.graph, chain, self.LEVEL, params, dt=dt, obstacles=obstacles)
         level.rules[Gaussian] = GaussNewtonFlow(step=flow.step, iterations=flow.iterations)
         level.rules[Action] = ActionFlow()
+        self.gripper = GripperState()
+        self.sensed_ee: np.ndarray | None = None
+        self.events: list = []                          # events emitted by the last tick
         self.scheduler = Scheduler(self.graph, record_free_energy=False)
         self._speed = self.arm.action.high.copy()
         self.root_pose = np.concatenate([chain.root_pos, chain.root_quat])
@@ -85,9 +89,10 @@ class ArmController:
         if root_pose is not None:
             self.root_pose = np.asarray(root_pose, float)
         self._bound_action(angles)
+        self.sensed_ee = self.ee_position(angles)
         self.graph.observe(self.arm.joints_port, (angles, velocities))
         self.graph.observe(self.arm.root_port, self.root_pose)
-        self.scheduler.step()
+        self.events = self.scheduler.step()
         return self.arm.action.value.copy()
 
     def ee_position(self, angles: np.ndarray) -> np.ndarray:

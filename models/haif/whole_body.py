@@ -19,6 +19,7 @@ import numpy as np
 from fg_engine import Gaussian, Graph, Scheduler
 from fg_engine.continuous import (Action, ActionFlow, AngleBelief, Composite, DynamicsFactor, GaussNewtonFlow,
                                   Proprioception, Rest)
+from models.haif.events import GripperState
 from models.haif.arm import ArmParams, build_arm
 from models.haif.base import BasePoseFactor, BaseToRoot, DiffDrive, HeadingGoal
 from models.haif.beliefs import PoseFactor
@@ -83,8 +84,13 @@ class WholeBodyController:
                                     level=self.LEVEL))
         level.rules[Gaussian] = GaussNewtonFlow(step=flow.step, iterations=flow.iterations)
         level.rules[Action] = ActionFlow()
+        self.gripper = GripperState()
+        self.sensed_ee: np.ndarray | None = None
+        self.events: list = []                          # events emitted by the last tick
         self.scheduler = Scheduler(g, record_free_energy=False)
         self._arm_speed = self.arm.action.high.copy()
+        self.waypoints: list[np.ndarray] = []
+        self.active_waypoint = 0
 
     # --- goals -------------------------------------------------------------------------------
     def set_ee_goal(self, position: np.ndarray | None, gain: float | None = None) -> None:
@@ -108,6 +114,26 @@ class WholeBodyController:
             goal.setpoint[:] = [x, y, 0.0 if heading is None else heading]
             goal.face_goal = heading is None
 
+    def set_waypoints(self, waypoints, radius: float = 0.3, heading: float | None = None) -> None:
+        """Move goal: drive through `waypoints` (k, 2), facing each; the active one advances once the
+        base is within `radius` of it; `heading` (if given) is the final orientation. Pair it with
+        set_joint_goal(travel configuration) so the arm holds while the base drives."""
+        self.waypoints = [np.asarray(p, float) for p in waypoints]
+        self.waypoint_radius, self.final_heading, self.active_waypoint = float(radius), heading, 0
+        self._aim_waypoint()
+
+    def _aim_waypoint(self) -> None:
+        point = self.waypoints[self.active_waypoint]
+        last = self.active_waypoint == len(self.waypoints) - 1
+        self.set_base_goal(point[0], point[1], self.final_heading if last else None)
+
+    def _advance_waypoint(self, base_pose: np.ndarray) -> None:
+        if not self.waypoints or self.active_waypoint == len(self.waypoints) - 1:
+            return
+        if np.linalg.norm(base_pose[:2] - self.waypoints[self.active_waypoint]) < self.waypoint_radius:
+            self.active_waypoint += 1
+            self._aim_waypoint()
+
     # --- ticks -------------------------------------------------------------------------------
     def reset(self, arm_angles: np.ndarray, wheels: np.ndarray, base_pose: np.ndarray) -> None:
         self.drive.set_previous(base_pose, wheels)
@@ -125,14 +151,17 @@ class WholeBodyController:
         wheels = np.asarray(wheels, float)
         wheel_velocity = (wheels - self._last_wheels) / self.dt
         self._last_wheels = wheels.copy()
+        base_pose = np.asarray(base_pose, float)
+        self._advance_waypoint(base_pose)
         self.drive.set_previous(base_pose, wheels)
         arm_angles = np.asarray(arm_angles, float)
+        self.sensed_ee = self.ee_position(arm_angles, base_pose)
         chain, margin = self.chain, self.flow.limit_margin
         self.arm.action.low = np.maximum(-self._arm_speed, np.minimum((chain.lower + margin - arm_angles) / self.dt, 0))
         self.arm.action.high = np.minimum(self._arm_speed, np.maximum((chain.upper - margin - arm_angles) / self.dt, 0))
         self.graph.observe(self.arm.joints_port, (arm_angles, arm_velocities))
         self.graph.observe("base.wheels", (wheels, wheel_velocity))
-        self.scheduler.step()
+        self.events = self.scheduler.step()
         right, left = self.wheel_action.value
         p = self.base_params
         forward = p.wheel_radius * (right + left) / 2.0

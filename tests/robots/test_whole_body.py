@@ -1,0 +1,92 @@
+"""Whole-body HAIF on the simulated Fetch (robots.robot.FetchRobot, the base driving under its own
+servos, never teleported): an end-effector target at table height 1.5 m beyond the arm's
+stationary reach is reached within 0.02 m in at most 600 control steps, and the Move goal drives
+the base through waypoints while the arm holds its travel configuration."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from models import quaternion as quat
+from models.haif.arm import ArmParams
+from models.haif.whole_body import BaseParams, WholeBodyController
+from robot_scenes import build
+from robots.fetch import WHEEL_RADIUS, WHEEL_SEPARATION
+
+TABLE_HEIGHT = 0.75
+
+
+def controller_for(robot, arm_params=ArmParams(ee_max_speed=0.3)):
+    chain = robot.arm_chain()
+    x, y, yaw = robot.observe()["base_pose"]
+    to_base = quat.from_axis_angle(np.array([0.0, 0.0, 1.0]), -yaw)
+    offset_pos = quat.rotate(to_base, chain.root_pos - np.array([x, y, 0.0]))
+    offset_quat = quat.multiply(to_base, chain.root_quat)
+    base = BaseParams(WHEEL_RADIUS, WHEEL_SEPARATION, tuple(offset_pos), tuple(offset_quat))
+    controller = WholeBodyController(chain, base, arm_params)
+    obs = robot.observe()
+    controller.reset(obs["joint"], obs["wheel_pos"], obs["base_pose"])
+    return controller
+
+
+def stationary_reach(controller, rng, samples=3000):
+    """Largest horizontal distance from the shoulder (first joint) to the ee point over random
+    configurations inside the limits, base at the origin."""
+    chain = controller.chain
+    lower = np.where(np.isfinite(chain.lower), chain.lower, -np.pi)
+    upper = np.where(np.isfinite(chain.upper), chain.upper, np.pi)
+    base = np.zeros(3)
+    shoulder = controller.arm.predicted_poses(np.zeros(chain.n_joints), controller.to_root(base))[0][:3]
+    best = 0.0
+    for q in rng.uniform(lower, upper, size=(samples, chain.n_joints)):
+        ee = controller.ee_position(q, base)
+        best = max(best, float(np.linalg.norm(ee[:2] - shoulder[:2])))
+    return best, shoulder
+
+
+def act(robot, controller):
+    obs = robot.observe()
+    forward, turn, arm = controller.step(obs["joint"], obs["joint_vel"], obs["wheel_pos"], obs["base_pose"])
+    robot.step(np.concatenate([[forward, turn], arm, [0.0]]))
+
+
+@pytest.mark.parametrize("direction", [0.0, np.pi / 2], ids=["front", "beside"])
+def test_target_beyond_reach_is_reached_by_driving_and_turning(direction):
+    _, _, robot = build()
+    controller = controller_for(robot)
+    reach, shoulder = stationary_reach(controller, np.random.default_rng(0))
+    heading = np.array([np.cos(direction), np.sin(direction)])
+    target = np.array([*(shoulder[:2] + (reach + 1.5) * heading), TABLE_HEIGHT])
+    controller.set_ee_goal(target)
+    error = np.inf
+    for _ in range(600):
+        act(robot, controller)
+        obs = robot.observe()
+        error = float(np.linalg.norm(obs["ee_pos"] - target))
+        if error < 0.02:
+            break
+    assert error < 0.02
+    x, y, yaw = robot.observe()["base_pose"]
+    assert np.hypot(x, y) > 1.0                          # the base drove
+    if direction != 0.0:
+        assert abs(yaw) > 0.5                            # and turned towards the side target
+
+
+def test_move_goal_follows_waypoints_with_the_arm_held():
+    _, _, robot = build()
+    controller = controller_for(robot)
+    travel = robot.observe()["joint"].copy()
+    controller.set_joint_goal(travel)
+    waypoints = np.array([[1.5, 0.0], [1.5, 1.5], [0.5, 2.0]])
+    controller.set_waypoints(waypoints, radius=0.3)
+    passed, worst_arm = [], 0.0
+    for _ in range(600):
+        act(robot, controller)
+        obs = robot.observe()
+        worst_arm = max(worst_arm, float(np.max(np.abs(obs["joint"] - travel))))
+        near = np.linalg.norm(waypoints - obs["base_pose"][:2], axis=1) < 0.3
+        passed += [i for i in np.flatnonzero(near) if i not in passed]
+        if passed and passed[-1] == len(waypoints) - 1 and near[-1]:
+            break
+    assert passed == [0, 1, 2]                           # every waypoint, in order
+    assert worst_arm < 0.1                               # the arm held its travel configuration (rad)

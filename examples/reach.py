@@ -20,7 +20,7 @@ import sys
 import mujoco
 import numpy as np
 
-from models.haif.arm import DEFAULT_MAX_VELOCITY
+from models.haif.arm import DEFAULT_MAX_VELOCITY, ArmParams
 from models.haif.controller import ArmController
 from robots.chain import extract_chain
 
@@ -51,12 +51,18 @@ class KinematicArm:
         return (self.data.site_xpos[self.site] if self.site >= 0 else self.data.xpos[self.body]).copy()
 
 
+def ideal_actuator_controller(chain) -> ArmController:
+    """The HAIF arm for joints that follow their velocity command exactly (this script's kinematic
+    arm): a low velocity precision, i.e. a stiff position channel in the action's free energy."""
+    return ArmController(chain, ArmParams(velocity_precision=1e-4))
+
+
 def limit_violation(q: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> float:
     return float(np.max(np.maximum(np.maximum(lower - q, q - upper), 0.0)))
 
 
 def run(mjcf: str, ee: str, root: str | None = None, targets: int = 50, seed: int = 0,
-        controller_factory=ArmController) -> dict:
+        controller_factory=ideal_actuator_controller) -> dict:
     model = mujoco.MjModel.from_xml_path(mjcf)
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)

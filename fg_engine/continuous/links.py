@@ -25,7 +25,7 @@ class GoalAverage(Link):
     def __init__(self, name: str, source: Categorical, attractor: Attractor, target_level: str,
                  setpoints: np.ndarray, gains: Sequence[float] | None = None) -> None:
         super().__init__(name, source.level, target_level)
-        self.source, self.attractor = source, attractor
+        self.control, self.attractor = source, attractor
         self.setpoints = np.asarray(setpoints, float)
         if self.setpoints.shape != (source.size, attractor.output_dim):
             raise ShapeError(f"link {name!r}: setpoints must be ({source.size}, {attractor.output_dim})")
@@ -35,9 +35,9 @@ class GoalAverage(Link):
 
     def averaged(self) -> np.ndarray:
         """mu* = sum_k q(u=k) mu*_k, shape (dim,)."""
-        return self.source.probs @ self.setpoints
+        return self.control.probs @ self.setpoints
 
     def propagate(self, graph: Graph) -> None:
         self.attractor.setpoint = self.averaged()
         if self.gains is not None:
-            self.attractor.gain = float(self.source.probs @ self.gains)
+            self.attractor.gain = float(self.control.probs @ self.gains)

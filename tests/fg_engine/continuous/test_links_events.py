@@ -1,0 +1,60 @@
+"""Top-down goal link (Bayesian model average of set-points) and the continuous level's events."""
+from __future__ import annotations
+
+import numpy as np
+
+from fg_engine import Categorical, Gaussian, Graph, Scheduler
+from fg_engine.continuous import Attractor, DynamicsFactor, GaussNewtonFlow, GoalAverage, GoalReached, GraspFailed
+
+
+def test_goal_average_is_the_posterior_weighted_set_point():
+    graph = Graph()
+    graph.add_level("skills")
+    graph.add_level("haif", parent="skills")
+    u = graph.add_variable(Categorical("u", states=("left", "front", "right"), level="skills"))
+    attractor = Attractor(3, 0.0)
+    setpoints = np.array([[0.0, 1.0, 0.5], [1.0, 0.0, 0.5], [0.0, -1.0, 0.5]])
+    link = graph.add_link(GoalAverage("approach", u, attractor, "haif", setpoints, gains=[1.0, 2.0, 4.0]))
+    u.set_probs(np.array([0.2, 0.5, 0.3]))
+    link.propagate(graph)
+    np.testing.assert_allclose(attractor.setpoint, 0.2 * setpoints[0] + 0.5 * setpoints[1] + 0.3 * setpoints[2])
+    assert np.isclose(attractor.gain, 0.2 * 1 + 0.5 * 2 + 0.3 * 4)
+
+
+def test_linked_goal_drives_the_belief_and_goal_reached_fires_once_after_n_ticks():
+    """A one-hot q(u) selects set-point k; the belief's flow reaches it; GoalReached fires on
+    the N-th consecutive tick under the threshold, once."""
+    graph = Graph()
+    graph.add_level("haif")
+    x = graph.add_variable(Gaussian("x", dim=2, order=2, level="haif"))
+    u = Categorical("u", states=("a", "b"), probs=np.array([0.0, 1.0]))
+    attractor = Attractor(2, 0.0)
+    GoalAverage("goal", u, attractor, "haif", np.array([[1.0, 1.0], [2.0, -1.0]]), gains=[1.0, 1.0]).propagate(graph)
+    graph.add_factor(DynamicsFactor("dyn", x, [(attractor, ())], 1.0, level="haif"))
+    graph.level("haif").rules[Gaussian] = GaussNewtonFlow(step=0.1, iterations=1)
+    distance = lambda g: float(np.linalg.norm(x.value - attractor.setpoint))   # noqa: E731
+    reached = GoalReached("reached", distance, threshold=0.05, ticks=4, observation=0, source="haif")
+    graph.level("haif").event_sources.append(reached)
+    scheduler = Scheduler(graph)
+    fired, under = [], 0
+    for tick in range(200):
+        events = scheduler.step()
+        under = under + 1 if distance(graph) < 0.05 else 0
+        if events:
+            fired.append((tick, under, events[0].modality))
+    assert len(fired) == 1
+    tick, under_at_fire, modality = fired[0]
+    assert under_at_fire == 4 and modality == "reached"
+    np.testing.assert_allclose(x.value, [2.0, -1.0], atol=0.05)
+
+
+def test_grasp_failed_reports_once_when_the_hand_stays_empty():
+    graph = Graph()
+    state = {"commanded": False, "holding": False}
+    source = GraspFailed("grasp", lambda g: state["commanded"], lambda g: state["holding"], ticks=3)
+    out = [len(source.poll(graph)) for _ in range(2)]          # nothing commanded
+    state["commanded"] = True
+    out += [len(source.poll(graph)) for _ in range(5)]          # fires on the 3rd tick, once
+    state["holding"] = True
+    out += [len(source.poll(graph)) for _ in range(3)]          # holding: no failure
+    assert out == [0, 0, 0, 0, 1, 0, 0, 0, 0, 0]

@@ -1,0 +1,141 @@
+"""Time one HAIF controller tick against one mink.solve_ik step, same arm, same task, same run.
+
+1. The Fetch (robots.fetch) with its base fixed; the 7 arm joints from torso_lift_link to `ee`.
+2. HAIF: `ArmController.step` (every internal gradient step of the tick, the action update and
+   the observation binding included), driving the arm kinematically towards an ee position.
+3. mink: `mink.solve_ik` for a position-only FrameTask on the `ee` site, with the arm's
+   configuration and velocity limits and the other dofs frozen (DofFreezingTask), then
+   `Configuration.integrate_inplace` (the same kinematic update).
+4. The whole-body tick: `WholeBodyController.step` on the simulated Fetch, arm and base together.
+Prints one JSON line: {"haif_update_ms", "mink_step_ms", "whole_body_tick_ms", ...} (medians).
+
+    python examples/benchmarks/haif_step.py [--ticks 300] [--seed 0]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import mink
+import mujoco
+import numpy as np
+
+import robots  # noqa: F401  (GL backend before mujoco rendering)
+from models import quaternion as quat
+from models.haif.arm import ArmParams
+from models.haif.controller import ArmController
+from models.haif.whole_body import BaseParams, WholeBodyController
+from robots.chain import extract_chain
+from robots.fetch import ARM_JOINTS, ARM_REST, WHEEL_RADIUS, WHEEL_SEPARATION, fetch_spec
+from robots.robot import FetchRobot
+
+DT = 1.0 / 30.0
+
+
+def median_ms(samples) -> float:
+    return float(np.median(samples) * 1e3)
+
+
+def targets(model, data, joints, rng, count):
+    """ee positions at random arm configurations inside the limits."""
+    site = model.site("ee").id
+    out = []
+    for _ in range(count):
+        lower, upper = model.jnt_range[joints, 0], model.jnt_range[joints, 1]
+        limited = model.jnt_limited[joints].astype(bool)
+        q = rng.uniform(np.where(limited, lower, -np.pi), np.where(limited, upper, np.pi))
+        data.qpos[model.jnt_qposadr[joints]] = q
+        mujoco.mj_forward(model, data)
+        out.append(data.site_xpos[site].copy())
+    return out
+
+
+def time_haif(model, joints, goals, ticks) -> list[float]:
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    chain = extract_chain(model, "ee", root="torso_lift_link", data=data)
+    controller = ArmController(chain, ArmParams(velocity_precision=1e-4))
+    qpos = model.jnt_qposadr[joints]
+    samples, per_goal = [], max(1, ticks // len(goals))
+    for goal in goals:
+        q, velocity = np.zeros(7), np.zeros(7)
+        controller.reset(q)
+        controller.set_ee_goal(goal)
+        for _ in range(per_goal):
+            start = time.perf_counter()
+            velocity = controller.step(q, velocity)
+            samples.append(time.perf_counter() - start)
+            q = q + velocity * DT
+    data.qpos[qpos] = q
+    return samples
+
+
+def time_mink(model, joints, goals, ticks) -> list[float]:
+    configuration = mink.Configuration(model)
+    task = mink.FrameTask("ee", "site", position_cost=1.0, orientation_cost=0.0, gain=1.0)
+    arm_dofs = set(int(model.jnt_dofadr[j]) for j in joints)
+    frozen = [d for d in range(model.nv) if d not in arm_dofs]
+    freeze = mink.DofFreezingTask(model, dof_indices=frozen)
+    velocity_limits = {model.joint(j).name: float(np.max(np.abs(model.actuator(f"{model.joint(j).name}_vel").ctrlrange)))
+                       for j in joints}
+    limits = [mink.ConfigurationLimit(model), mink.VelocityLimit(model, velocity_limits)]
+    samples, per_goal = [], max(1, ticks // len(goals))
+    for goal in goals:
+        configuration.update(np.array(model.qpos0))
+        task.set_target(mink.SE3.from_rotation_and_translation(mink.SO3.identity(), goal))
+        for _ in range(per_goal):
+            start = time.perf_counter()
+            velocity = mink.solve_ik(configuration, [task], DT, solver="daqp", damping=1e-3, limits=limits,
+                                     constraints=[freeze])
+            configuration.integrate_inplace(velocity, DT)
+            samples.append(time.perf_counter() - start)
+    return samples
+
+
+def time_whole_body(ticks) -> list[float]:
+    spec = fetch_spec()
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    robot = FetchRobot(model, data)
+    robot.set_arm(ARM_REST)
+    chain = robot.arm_chain()
+    base = BaseParams(WHEEL_RADIUS, WHEEL_SEPARATION, tuple(chain.root_pos), tuple(chain.root_quat))
+    controller = WholeBodyController(chain, base, ArmParams(ee_max_speed=0.3))
+    obs = robot.observe()
+    controller.reset(obs["joint"], obs["wheel_pos"], obs["base_pose"])
+    controller.set_ee_goal(np.array([2.5, 0.5, 0.75]))
+    samples = []
+    for _ in range(ticks):
+        obs = robot.observe()
+        start = time.perf_counter()
+        forward, turn, arm = controller.step(obs["joint"], obs["joint_vel"], obs["wheel_pos"], obs["base_pose"])
+        samples.append(time.perf_counter() - start)
+        robot.step(np.concatenate([[forward, turn], arm, [0.0]]))
+    return samples
+
+
+def main(argv=None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--ticks", type=int, default=300)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args(argv)
+    model = fetch_spec().compile()
+    data = mujoco.MjData(model)
+    joints = [model.joint(name).id for name in ARM_JOINTS]
+    goals = targets(model, data, joints, np.random.default_rng(args.seed), 5)
+    time_haif(model, joints, goals[:1], 5)                   # warm-up (numba compilation, caches)
+    time_mink(model, joints, goals[:1], 5)
+    haif = time_haif(model, joints, goals, args.ticks)
+    peer = time_mink(model, joints, goals, args.ticks)
+    whole = time_whole_body(min(args.ticks, 200))
+    result = {"haif_update_ms": median_ms(haif), "mink_step_ms": median_ms(peer), "whole_body_tick_ms": median_ms(whole),
+              "ticks": len(haif), "mink_version": mink.__version__ if hasattr(mink, "__version__") else "unknown"}
+    print(json.dumps(result))
+    return result
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])

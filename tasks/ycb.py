@@ -13,6 +13,11 @@ import mujoco
 from tasks.style import GROUP_OBJECT, OBJECT
 
 
+# Rolling resistance (m) of the apple: a real apple is lumpy and barely rolls; with this it stays
+# put in a drawer pulled open at about 1 m/s^2 (a perfect sphere with 0.002 rolls 4 cm or more).
+APPLE_ROLLING = 0.01
+
+
 class ObjectKindError(KeyError):
     """An object kind that is not one of the ten."""
 
@@ -67,7 +72,7 @@ def _geom(body: mujoco.MjsBody, kind_: ObjectKind, geom_type, size, pos=(0, 0, 0
                          mass=kind_.mass if mass is None else mass)
     OBJECT.apply(geom)
     geom.group = GROUP_OBJECT
-    geom.friction = [kind_.friction, 0.01, 0.002]
+    geom.friction = [kind_.friction, 0.01, APPLE_ROLLING if kind_.shape == "sphere" else 0.002]
     geom.condim = 6 if kind_.shape == "sphere" else 4     # rolling resistance keeps the apple still
     geom.solref = [0.01, 1.0]
     return geom

@@ -150,3 +150,30 @@ def test_robot_start_is_fixed_by_the_seed_and_touches_nothing(task):
         for contact in data.contact[:data.ncon]:
             pair = {int(contact.geom1), int(contact.geom2)}
             assert not (pair & robot_geoms and floor not in pair), (pose, [model.geom(g).name for g in pair])
+
+
+@pytest.mark.parametrize("index", [1, 12, 20])
+def test_objects_in_a_drawer_ride_along_when_it_is_pulled_open(index):
+    """Pull the bowl's drawer to 0.44 m in 1.5 s (smooth speed profile, peak 1.26 m/s^2): every
+    object inside stays within 1 cm of its place in the drawer's frame (the apple does not roll)."""
+    episode = make_episode("SetTable", "train", index)
+    apartment = scene_apartment(episode)
+    model = apartment.spec.compile()
+    data = mujoco.MjData(model)
+    initial_state(model, data, episode)
+    mujoco.mj_step(model, data, nstep=120)
+    receptacle = episode.targets[0].start_receptacle
+    joint = model.joint(apartment.articulation(apartment.receptacle(receptacle).furniture).joint)
+    bodies = [model.body(spec.name).id for spec in episode.objects if spec.receptacle == receptacle]
+    site = model.site(f"rcp_{receptacle}").id
+
+    def in_drawer() -> np.ndarray:
+        return (data.xipos[bodies] - data.site_xpos[site]) @ data.site_xmat[site].reshape(3, 3)
+
+    before, duration = in_drawer(), 1.5
+    for step in range(int(2 * duration * 240)):
+        t = step / 240
+        data.qvel[joint.dofadr[0]] = 0.3 * (1 - np.cos(2 * np.pi * t / duration)) if t < duration else 0.0
+        mujoco.mj_step(model, data)
+    assert data.qpos[joint.qposadr[0]] > 0.4
+    assert np.linalg.norm(in_drawer() - before, axis=1).max() < 0.01

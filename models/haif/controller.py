@@ -14,6 +14,7 @@ import numpy as np
 
 from fg_engine import Gaussian, Graph, Scheduler
 from fg_engine.continuous import Action, ActionFlow, GaussNewtonFlow
+from models.haif.compiled import CompiledArmFlow, Done
 from models.haif.events import GripperState
 from models.haif.arm import ArmModel, ArmParams, build_arm
 from models.kinematics import KinematicChain
@@ -30,6 +31,7 @@ class FlowParams:
     ee_gain: float = 2.0          # k_a of the end-effector attractor
     joint_gain: float = 1.0       # k_a of joint-configuration attractors
     limit_margin: float = 2e-4    # rad kept between a joint and its limit by the action box
+    fused: bool = True            # run the level as one compiled plan (models.haif.compiled) when it lowers
 
 
 class ArmController:
@@ -43,8 +45,12 @@ class ArmController:
         self.graph = Graph("haif")
         level = self.graph.add_level(self.LEVEL)
         self.arm: ArmModel = build_arm(self.graph, chain, self.LEVEL, params, dt=dt, obstacles=obstacles)
-        level.rules[Gaussian] = GaussNewtonFlow(step=flow.step, iterations=flow.iterations)
-        level.rules[Action] = ActionFlow()
+        if flow.fused and obstacles is None:
+            level.rules[Gaussian] = CompiledArmFlow(self.arm, flow.step, flow.iterations)
+            level.rules[Action] = Done()
+        else:
+            level.rules[Gaussian] = GaussNewtonFlow(step=flow.step, iterations=flow.iterations)
+            level.rules[Action] = ActionFlow()
         self.gripper = GripperState()
         self.sensed_ee: np.ndarray | None = None
         self.events: list = []                          # events emitted by the last tick

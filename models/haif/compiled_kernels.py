@@ -55,53 +55,102 @@ def _rotate_dq(q, v):
 
 @numba.njit(cache=True)
 def _accumulate(H, g, J, slots, pdiag, eps):
-    K = slots.shape[0]
-    PJ = J * pdiag[:, None]
+    m, K = J.shape
     for a in range(K):
         sa = slots[a]
         if sa < 0:
             continue
-        g[sa] += PJ[:, a] @ eps
+        acc = 0.0
+        for i in range(m):
+            acc += J[i, a] * pdiag[i] * eps[i]
+        g[sa] += acc
         for b in range(K):
             sb = slots[b]
-            if sb >= 0:
-                H[sa, sb] += PJ[:, a] @ J[:, b]
+            if sb < 0:
+                continue
+            acc = 0.0
+            for i in range(m):
+                acc += J[i, a] * pdiag[i] * J[i, b]
+            H[sa, sb] += acc
+
+
+@numba.njit(cache=True, inline="always")
+def _qmul_t(pw, px, py, pz, qw, qx, qy, qz):
+    return (pw * qw - px * qx - py * qy - pz * qz, pw * qx + px * qw + py * qz - pz * qy,
+            pw * qy - px * qz + py * qw + pz * qx, pw * qz + px * qy - py * qx + pz * qw)
 
 
 @numba.njit(cache=True)
-def _pose_factor(H, g, X, out_off, prev_off, theta_off, slot_out, slot_prev, slot_theta, par):
-    """g_e: OffsetJoint (theta_off >= 0) or FixedOffset (theta_off < 0); par: pos 3, quat 4, axis 3, pi 7."""
-    prev = X[prev_off:prev_off + 7]
-    y = X[out_off:out_off + 7]
-    offset_pos, offset_quat, axis, pdiag = par[0:3], par[3:7], par[7:10], par[10:17]
+def _pose_factor(H, g, X, out_off, prev_off, theta_off, slot_out, slot_prev, slot_theta, par, J, slots, eps):
+    """g_e: OffsetJoint (theta_off >= 0) or FixedOffset (theta_off < 0); par: pos 3, quat 4, axis 3, pi 7.
+    Scratch: J (7, 15), slots (15,), eps (7,). Columns of J: out (7), prev (7), theta (1)."""
+    tx, ty, tz, w, x, y, z = X[prev_off], X[prev_off + 1], X[prev_off + 2], X[prev_off + 3], X[prev_off + 4], \
+        X[prev_off + 5], X[prev_off + 6]
+    vx, vy, vz = par[0], par[1], par[2]
+    ow, ox, oy, oz = par[3], par[4], par[5], par[6]
     if theta_off >= 0:
         half = 0.5 * X[theta_off]
-        axis_q = np.array([np.cos(half), np.sin(half) * axis[0], np.sin(half) * axis[1], np.sin(half) * axis[2]])
-        q_local = _qmul(offset_quat, axis_q)
-        d_axis = 0.5 * np.array([-np.sin(half), np.cos(half) * axis[0], np.cos(half) * axis[1], np.cos(half) * axis[2]])
+        c, s_ = np.cos(half), np.sin(half)
+        lw, lx, ly, lz = _qmul_t(ow, ox, oy, oz, c, s_ * par[7], s_ * par[8], s_ * par[9])
+        dw, dx, dy, dz = _qmul_t(ow, ox, oy, oz, -0.5 * s_, 0.5 * c * par[7], 0.5 * c * par[8], 0.5 * c * par[9])
+        dw, dx, dy, dz = _qmul_t(w, x, y, z, dw, dx, dy, dz)
     else:
-        q_local = offset_quat
-        d_axis = np.zeros(4)
-    pred = np.empty(7)
-    pred[:3] = prev[:3] + _rotate(prev[3:], offset_pos)
-    pred[3:] = _qmul(prev[3:], q_local)
-    J = np.zeros((7, 15))                     # columns: out (7), prev (7), theta (1); d eps = -d pred
+        lw, lx, ly, lz = ow, ox, oy, oz
+        dw = dx = dy = dz = 0.0
+    # rotate(q, v) = v + 2 w (u x v) + 2 u x (u x v), u = (x, y, z)
+    cx, cy, cz = y * vz - z * vy, z * vx - x * vz, x * vy - y * vx
+    ccx, ccy, ccz = y * cz - z * cy, z * cx - x * cz, x * cy - y * cx
+    px_, py_, pz_ = tx + vx + 2.0 * (w * cx + ccx), ty + vy + 2.0 * (w * cy + ccy), tz + vz + 2.0 * (w * cz + ccz)
+    qw_, qx_, qy_, qz_ = _qmul_t(w, x, y, z, lw, lx, ly, lz)
+    J[:, :] = 0.0
     for i in range(7):
         J[i, i] = 1.0
-        if i < 3:
-            J[i, 7 + i] = -1.0
-    J[:3, 10:14] = -_rotate_dq(prev[3:], offset_pos)
-    J[3:, 10:14] = -_right(q_local)
-    J[3:, 14] = -(_left(prev[3:]) @ (_left(offset_quat) @ d_axis))
-    if y[3:] @ pred[3:] < 0.0:
-        pred[3:] *= -1.0
-        J[3:, 7:] *= -1.0
-    slots = np.full(15, -1, np.int64)
+    for i in range(3):
+        J[i, 7 + i] = -1.0
+    # d rotate / dw = 2 (u x v); d rotate / du = -2 w [v]x - 2 [u x v]x - 2 [u]x [v]x  (negated: d eps)
+    J[0, 10], J[1, 10], J[2, 10] = -2.0 * cx, -2.0 * cy, -2.0 * cz
+    # [u]x [v]x = v u^T - (u . v) I
+    uv = x * vx + y * vy + z * vz
+    u = (x, y, z)
+    v = (vx, vy, vz)
+    cc = (cx, cy, cz)
+    for r in range(3):
+        for k in range(3):
+            skew_v = 0.0
+            skew_c = 0.0
+            if (r, k) == (0, 1):
+                skew_v, skew_c = -vz, -cz
+            elif (r, k) == (0, 2):
+                skew_v, skew_c = vy, cy
+            elif (r, k) == (1, 0):
+                skew_v, skew_c = vz, cz
+            elif (r, k) == (1, 2):
+                skew_v, skew_c = -vx, -cx
+            elif (r, k) == (2, 0):
+                skew_v, skew_c = -vy, -cy
+            elif (r, k) == (2, 1):
+                skew_v, skew_c = vx, cx
+            uu = v[r] * u[k] - (uv if r == k else 0.0)
+            J[r, 11 + k] = 2.0 * w * skew_v + 2.0 * skew_c + 2.0 * uu
+    # d (q' * q_local) / dq' = R(q_local), negated
+    J[3, 10], J[3, 11], J[3, 12], J[3, 13] = -lw, lx, ly, lz
+    J[4, 10], J[4, 11], J[4, 12], J[4, 13] = -lx, -lw, -lz, ly
+    J[5, 10], J[5, 11], J[5, 12], J[5, 13] = -ly, lz, -lw, -lx
+    J[6, 10], J[6, 11], J[6, 12], J[6, 13] = -lz, -ly, lx, -lw
+    J[3, 14], J[4, 14], J[5, 14], J[6, 14] = -dw, -dx, -dy, -dz
+    yw, yx, yy, yz = X[out_off + 3], X[out_off + 4], X[out_off + 5], X[out_off + 6]
+    if yw * qw_ + yx * qx_ + yy * qy_ + yz * qz_ < 0.0:
+        qw_, qx_, qy_, qz_ = -qw_, -qx_, -qy_, -qz_
+        for r in range(3, 7):
+            for k in range(7, 15):
+                J[r, k] = -J[r, k]
+    eps[0], eps[1], eps[2] = X[out_off] - px_, X[out_off + 1] - py_, X[out_off + 2] - pz_
+    eps[3], eps[4], eps[5], eps[6] = yw - qw_, yx - qx_, yy - qy_, yz - qz_
     for i in range(7):
         slots[i] = slot_out + i if slot_out >= 0 else -1
         slots[7 + i] = slot_prev + i if slot_prev >= 0 else -1
     slots[14] = slot_theta
-    _accumulate(H, g, J, slots, pdiag, y - pred)
+    _accumulate(H, g, J, slots, par[10:17], eps)
 
 
 @numba.njit(cache=True)
@@ -116,9 +165,13 @@ def _joint_dynamics(H, g, X, off, slot0, slot1, par):
             d = max(distance, 1e-9)
             f += k_r * zeta * (1.0 / gamma - 1.0 / d)
             slope += k_r * zeta * (-np.sign(limit - theta)) / d ** 2
-    J = np.array([[1.0, -slope]])
-    slots = np.array([slot1, slot0], np.int64)
-    _accumulate(H, g, J, slots, np.array([pi]), np.array([velocity - f]))
+    eps = velocity - f                        # d eps / d theta' = 1, d eps / d theta = -slope
+    H[slot1, slot1] += pi
+    H[slot1, slot0] -= pi * slope
+    H[slot0, slot1] -= pi * slope
+    H[slot0, slot0] += pi * slope * slope
+    g[slot1] += pi * eps
+    g[slot0] -= pi * slope * eps
 
 
 @numba.njit(cache=True)
@@ -186,12 +239,15 @@ def fused_tick(X, N, band, h, damping, iterations, pose_idx, pose_par, jd_idx, j
     the next row (-1 if that row is not updated), whether a next row exists (its value drifts this one).
     """
     n = theta_offs.shape[0]
+    J, slots, eps7 = np.empty((7, 15)), np.empty(15, np.int64), np.empty(7)
+    H = np.empty((N, N))
+    g = np.empty(N)
     for _ in range(iterations):
-        H = np.zeros((N, N))
-        g = np.zeros(N)
+        H[:, :] = 0.0
+        g[:] = 0.0
         for k in range(pose_idx.shape[0]):
             p = pose_idx[k]
-            _pose_factor(H, g, X, p[0], p[1], p[2], p[3], p[4], p[5], pose_par[k])
+            _pose_factor(H, g, X, p[0], p[1], p[2], p[3], p[4], p[5], pose_par[k], J, slots, eps7)
         for k in range(jd_idx.shape[0]):
             _joint_dynamics(H, g, X, jd_idx[k, 0], jd_idx[k, 1], jd_idx[k, 2], jd_par[k])
         for k in range(ee_idx.shape[0]):

@@ -52,7 +52,7 @@ class ArmController:
             level.rules[Gaussian] = GaussNewtonFlow(step=flow.step, iterations=flow.iterations)
             level.rules[Action] = ActionFlow()
         self.gripper = GripperState()
-        self.sensed_ee: np.ndarray | None = None
+        self._sensed_angles: np.ndarray | None = None
         self.events: list = []                          # events emitted by the last tick
         self.scheduler = Scheduler(self.graph, record_free_energy=False)
         self._speed = self.arm.action.high.copy()
@@ -95,11 +95,16 @@ class ArmController:
         if root_pose is not None:
             self.root_pose = np.asarray(root_pose, float)
         self._bound_action(angles)
-        self.sensed_ee = self.ee_position(angles)
+        self._sensed_angles = angles
         self.graph.observe(self.arm.joints_port, (angles, velocities))
         self.graph.observe(self.arm.root_port, self.root_pose)
         self.events = self.scheduler.step()
         return self.arm.action.value.copy()
+
+    @property
+    def sensed_ee(self) -> np.ndarray | None:
+        """The ee point at the last sensed configuration (computed on demand, e.g. by events)."""
+        return None if self._sensed_angles is None else self.ee_position(self._sensed_angles)
 
     def ee_position(self, angles: np.ndarray) -> np.ndarray:
         """Forward kinematics of the ee point at `angles` through the model's own g_e chain."""

@@ -36,11 +36,11 @@ def run(obstacles, steps=300):
         return data.site_xpos[site].copy()
 
     home = np.zeros(7)
-    target = place(np.array([0.9, 0.3, 0.0, -0.6, 0.0, 0.8, 0.0]))
+    target = place(np.array([0.8, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]))          # a shoulder swing
     start = place(home)
     centre = 0.5 * (start + target)
     query = SphereObstacles(centre[None], np.array([RADIUS])) if obstacles else None
-    controller = ArmController(chain, ArmParams(ee_max_speed=0.2), obstacles=query)
+    controller = ArmController(chain, ArmParams(ee_max_speed=0.2, velocity_precision=1e-4), obstacles=query)
     controller.reset(home)
     controller.set_ee_goal(target)
     velocity, closest, violation = np.zeros(7), np.inf, 0.0

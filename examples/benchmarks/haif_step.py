@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from importlib import metadata
 import sys
 import time
 from pathlib import Path
@@ -132,7 +133,7 @@ def main(argv=None) -> dict:
     peer = time_mink(model, joints, goals, args.ticks)
     whole = time_whole_body(min(args.ticks, 200))
     result = {"haif_update_ms": median_ms(haif), "mink_step_ms": median_ms(peer), "whole_body_tick_ms": median_ms(whole),
-              "ticks": len(haif), "mink_version": mink.__version__ if hasattr(mink, "__version__") else "unknown"}
+              "ticks": len(haif), "mink_version": metadata.version("mink")}
     print(json.dumps(result))
     return result
 

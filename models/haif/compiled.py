@@ -107,7 +107,10 @@ class CompiledArmFlow(UpdateRule):
             action_off=offsets[id(arm.action)], var_rows=np.array(var_rows, np.int64),
             quat_offs=np.array([offsets[id(v)] + 3 for v in arm.links + [arm.ee]], np.int64),
             angle_offs=np.array([offsets[id(t)] for t in arm.thetas if t.periodic[0]], np.int64),
-            mean_ids=[id(v.mean) for v in variables], variables=variables)
+            mean_ids=[id(v.mean) for v in variables], variables=variables,
+            jd_par=np.column_stack([np.zeros((len(jd_idx), 2)), np.array(jd_static).reshape(-1, 5)]),
+            ee_par=np.array([np.concatenate([goal.setpoint, goal.mask.astype(float), np.broadcast_to(pi, (7,)),
+                                             [goal.gain, goal.max_speed]]) for goal, pi in ee_factors]).reshape(-1, 23))
 
     @staticmethod
     def _bandwidth(pose_idx, jd_idx, ee_idx, var_rows) -> int:
@@ -128,12 +131,15 @@ class CompiledArmFlow(UpdateRule):
         plan = self.plan
         if plan is None or plan["mean_ids"] != [id(v.mean) for v in plan["variables"]]:
             plan = self.plan = self._build(graph, level)
-        jd_par = np.column_stack([[g.gain for g in plan["jd_goals"]], [g.setpoint[0] for g in plan["jd_goals"]],
-                                  plan["jd_static"]])
-        ee_par = np.array([np.concatenate([a.setpoint, a.mask.astype(float), np.broadcast_to(pi, (7,)),
-                                           [a.gain, a.max_speed]]) for a, pi in plan["ee_factors"]]).reshape(-1, 23)
-        ee_idx = plan["ee_idx"][[a.active for a, _ in plan["ee_factors"]]] if len(plan["ee_factors"]) else plan["ee_idx"]
-        ee_par = ee_par[[a.active for a, _ in plan["ee_factors"]]] if len(plan["ee_factors"]) else ee_par
+        jd_par = plan["jd_par"]
+        for row, goal in zip(jd_par, plan["jd_goals"]):
+            row[0], row[1] = goal.gain, goal.setpoint[0]
+        active = [k for k, (goal, _) in enumerate(plan["ee_factors"]) if goal.active]
+        ee_par = plan["ee_par"][:len(active)]
+        for row, k in zip(ee_par, active):
+            goal = plan["ee_factors"][k][0]
+            row[0:7], row[21], row[22] = goal.setpoint, goal.gain, goal.max_speed
+        ee_idx = plan["ee_idx"][active] if len(active) != len(plan["ee_factors"]) else plan["ee_idx"]
         proprio, action = plan["proprio"], self.arm.action
         fused_tick(plan["X"], plan["N"], plan["band"], self.h, self.damping, self.iterations, plan["pose_idx"],
                    plan["pose_par"], plan["jd_idx"], jd_par, ee_idx, ee_par, plan["theta_offs"], plan["theta_slot0"],

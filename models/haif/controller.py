@@ -32,6 +32,7 @@ class FlowParams:
     joint_gain: float = 1.0       # k_a of joint-configuration attractors
     limit_margin: float = 2e-4    # rad kept between a joint and its limit by the action box
     fused: bool = True            # run the level as one compiled plan (models.haif.compiled) when it lowers
+    obstacle_step: float = 1.0    # h when obstacle repulsors are declared: their 1/d^4 curvature makes long steps overshoot
 
 
 class ArmController:
@@ -49,7 +50,8 @@ class ArmController:
             level.rules[Gaussian] = CompiledArmFlow(self.arm, flow.step, flow.iterations)
             level.rules[Action] = Done()
         else:
-            level.rules[Gaussian] = GaussNewtonFlow(step=flow.step, iterations=flow.iterations)
+            step = flow.step if obstacles is None else flow.obstacle_step
+            level.rules[Gaussian] = GaussNewtonFlow(step=step, iterations=flow.iterations)
             level.rules[Action] = ActionFlow()
         self.gripper = GripperState()
         self._sensed_angles: np.ndarray | None = None

@@ -82,7 +82,8 @@ class WholeBodyController:
         self.base_goal = HeadingGoal()
         g.add_factor(DynamicsFactor("base.dynamics", self.pose, [(self.base_goal, ())], base.base_dynamics_precision,
                                     level=self.LEVEL))
-        level.rules[Gaussian] = GaussNewtonFlow(step=flow.step, iterations=flow.iterations)
+        step = flow.step if obstacles is None else flow.obstacle_step
+        level.rules[Gaussian] = GaussNewtonFlow(step=step, iterations=flow.iterations)
         level.rules[Action] = ActionFlow()
         self.gripper = GripperState()
         self.sensed_ee: np.ndarray | None = None

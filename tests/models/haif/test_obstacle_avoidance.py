@@ -1,11 +1,13 @@
 """A sphere on the end-effector's straight path: without obstacle repulsion the arm passes
 through it; with it (the sphere given through the ObstacleQuery protocol) no arm segment enters
-the sphere and the target is still reached. Segments: consecutive joint origins (MuJoCo's
-xanchor) and on to the end-effector point; kinematic arm as in examples/reach.py."""
+the sphere and the target is still reached. The sphere sits at the midpoint of the straight line from the
+start to the target. Segments: consecutive joint origins (MuJoCo's xanchor) and on to the
+end-effector point; kinematic arm as in examples/reach.py."""
 from __future__ import annotations
 
 import mujoco
 import numpy as np
+import pytest
 
 from arms import compiled
 from models.haif.arm import ArmParams
@@ -23,7 +25,7 @@ def segment_clearance(points, centre):
     return float(np.min(np.linalg.norm(a + t[:, None] * (b - a) - centre, axis=1)))
 
 
-def run(obstacles, steps=300):
+def run(obstacles, target_q, steps=300):
     model, data, ee, root = compiled("fetch")
     chain = extract_chain(model, ee, root=root, data=data)
     joints = [model.joint(n).id for n in chain.names]
@@ -36,7 +38,7 @@ def run(obstacles, steps=300):
         return data.site_xpos[site].copy()
 
     home = np.zeros(7)
-    target = place(np.array([0.8, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]))          # a shoulder swing
+    target = place(np.asarray(target_q, float))
     start = place(home)
     centre = 0.5 * (start + target)
     query = SphereObstacles(centre[None], np.array([RADIUS])) if obstacles else None
@@ -56,10 +58,12 @@ def run(obstacles, steps=300):
     return closest, float(np.linalg.norm(ee_pos - target)), violation
 
 
-def test_sphere_on_the_path_is_avoided_and_the_target_reached():
-    free_clearance, free_error, _ = run(obstacles=False)
+@pytest.mark.parametrize("target_q", [[0.8, 0, 0, 0, 0, 0, 0], [0.6, 0.2, 0, -0.4, 0, 0.5, 0],
+                                      [-0.7, 0.2, 0.3, -0.5, 0, 0.6, 0]], ids=["swing", "reach_down", "reach_left"])
+def test_sphere_on_the_path_is_avoided_and_the_target_reached(target_q):
+    free_clearance, free_error, _ = run(False, target_q)
     assert free_clearance < RADIUS and free_error < 0.01          # the sphere is in the way of the plain reach
-    clearance, error, violation = run(obstacles=True)
+    clearance, error, violation = run(True, target_q)
     assert clearance > RADIUS
     assert error < 0.01
     assert violation <= 1e-3

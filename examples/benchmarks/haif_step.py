@@ -18,14 +18,12 @@ import json
 from importlib import metadata
 import sys
 import time
-from pathlib import Path
 
 import mink
 import mujoco
 import numpy as np
 
 import robots  # noqa: F401  (GL backend before mujoco rendering)
-from models import quaternion as quat
 from models.haif.arm import ArmParams
 from models.haif.controller import ArmController
 from models.haif.whole_body import BaseParams, WholeBodyController

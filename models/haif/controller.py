@@ -19,7 +19,6 @@ from models.haif.events import GripperState
 from models.haif.arm import ArmModel, ArmParams, build_arm
 from models.kinematics import KinematicChain
 from models.obstacles import ObstacleQuery
-from models import quaternion as quat
 
 
 @dataclass(frozen=True)
@@ -117,7 +116,3 @@ class ArmController:
         goal = self.arm.ee_goal
         return float(np.linalg.norm(self.ee_position(angles) - goal.setpoint[:3])) if goal.gain > 0 else np.inf
 
-
-def pose_of(position: np.ndarray, quaternion: np.ndarray) -> np.ndarray:
-    """[t; q] (7,) with q normalised."""
-    return np.concatenate([np.asarray(position, float), quat.normalize(quaternion)])

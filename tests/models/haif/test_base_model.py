@@ -1,0 +1,60 @@
+"""The differential-drive base model and the arm-root prediction: finite-difference Jacobians
+(shared harness) and the kinematics against robots.base_drive's wheel odometry."""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "fg_engine"))
+from jacobian_harness import check_factor, check_function  # noqa: E402
+
+from fg_engine import Gaussian  # noqa: E402
+from fg_engine.continuous import Composite, DynamicsFactor  # noqa: E402
+from models import quaternion as quat  # noqa: E402
+from models.haif.base import BasePoseFactor, BaseToRoot, DiffDrive, HeadingGoal  # noqa: E402
+from models.haif.beliefs import PoseBelief, PoseFactor  # noqa: E402
+from robots.base_drive import wheel_increments  # noqa: E402
+from robots.fetch import WHEEL_RADIUS, WHEEL_SEPARATION  # noqa: E402
+
+RNG = np.random.default_rng(5)
+
+
+def drive_from(pose, wheels):
+    drive = DiffDrive(WHEEL_RADIUS, WHEEL_SEPARATION)
+    drive.set_previous(pose, wheels)
+    return drive
+
+
+def test_jacobians_of_base_functions_and_factors():
+    drive = drive_from(np.array([0.3, -0.2, 0.7]), np.array([1.0, -2.0]))
+    check_function(drive, [np.array([1.4, -1.7])])
+    to_root = BaseToRoot(np.array([-0.08, 0.02, 0.53]), quat.normalize(RNG.normal(size=4)))
+    check_function(to_root, [np.array([0.4, 1.1, -2.3])])
+    check_function(Composite(to_root, drive), [np.array([1.4, -1.7])])
+    goal = HeadingGoal()
+    goal.gain, goal.setpoint[:] = 1.5, [2.0, 1.0, 0.0]
+    goal.face_goal = True
+    goal.refresh(np.array([0.0, 0.0, 0.0]))
+    assert np.isclose(goal.setpoint[2], np.arctan2(1.0, 2.0))      # faces the goal
+    check_function(goal, [np.array([0.1, 0.2, 3.0])])                # heading error wrapped through +-pi
+
+    wheels = Gaussian("wheels", dim=2, order=2, mean=RNG.normal(size=(2, 2)))
+    pose = Gaussian("pose", dim=3, order=2, mean=RNG.normal(size=(2, 3)))
+    pose.mean[0, 2] = 3.1                                            # near the wrap
+    check_factor(BasePoseFactor("g_base", pose, (wheels,), drive, 50.0))
+    root = PoseBelief("root")
+    root.mean[0] = Composite(to_root, drive)(wheels.mean[0]) + 0.01 * RNG.normal(size=7)
+    check_factor(PoseFactor("g_root", root, (wheels,), Composite(to_root, drive), 20.0))
+    check_factor(DynamicsFactor("base_goal", pose, [(goal, ())], 1.0))
+
+
+def test_diff_drive_matches_wheel_odometry_for_straight_and_turning_moves():
+    """robots.base_drive gives the wheel turns that roll the base from pose 0 to pose 1; the
+    model's g_e maps them back (exactly for a straight move and a turn on the spot)."""
+    start = np.array([0.5, -1.0, 0.4])
+    for end in (start + [0.3 * np.cos(0.4), 0.3 * np.sin(0.4), 0.0], start + [0.0, 0.0, 0.6]):
+        right, left = wheel_increments(*start, *end)
+        predicted = drive_from(start, np.zeros(2))(np.array([right, left]))
+        np.testing.assert_allclose(predicted, end, atol=1e-12)

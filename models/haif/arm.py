@@ -33,7 +33,7 @@ class ArmParams:
 
     kinematic_precision: float = 100.0      # pi_e of every g_e factor
     position_precision: float = 1.0         # pi_p on joint angles
-    velocity_precision: float = 3.3e-3      # pi_p on joint velocities (P gain pi_p dt / (pi_p dt^2 + this))
+    velocity_precision: float = 1e-2        # pi_p on joint velocities (P gain pi_p dt / (pi_p dt^2 + this))
     joint_dynamics_precision: float = 1.0   # pi_mu_i
     ee_dynamics_precision: float = 1.0      # pi_mu_e of the end-effector
     link_dynamics_precision: float = 1.0    # pi_mu_e of the links (obstacle repulsion)

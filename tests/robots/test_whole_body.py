@@ -58,14 +58,17 @@ def test_target_beyond_reach_is_reached_by_driving_and_turning(direction):
     heading = np.array([np.cos(direction), np.sin(direction)])
     target = np.array([*(shoulder[:2] + (reach + 1.5) * heading), TABLE_HEIGHT])
     controller.set_ee_goal(target)
-    error = np.inf
-    for _ in range(600):
+    error, steps = np.inf, 0
+    while error >= 0.02 and steps < 600:
         act(robot, controller)
-        obs = robot.observe()
-        error = float(np.linalg.norm(obs["ee_pos"] - target))
-        if error < 0.02:
-            break
+        steps += 1
+        error = float(np.linalg.norm(robot.observe()["ee_pos"] - target))
     assert error < 0.02
+    held = []
+    for _ in range(30):                                  # and it stays there (no oscillation through the target)
+        act(robot, controller)
+        held.append(float(np.linalg.norm(robot.observe()["ee_pos"] - target)))
+    assert max(held) < 0.02
     x, y, yaw = robot.observe()["base_pose"]
     assert np.hypot(x, y) > 1.0                          # the base drove
     if direction != 0.0:

@@ -1,14 +1,15 @@
-"""A fused, compiled plan of the arm level's update (the same flow, one numba call per tick).
+"""A fused, compiled plan of the HAIF level's update (the same flow, one numba call per tick).
 
-`CompiledArmFlow` lowers the level's factors, once, into arrays for the kernels of
+`CompiledFlow` lowers the level's factors, once, into arrays for the kernels of
 models.haif.compiled_kernels: g_e pose factors (OffsetJoint, FixedOffset), joint dynamics
 (attractor + limit repulsor), the end-effector dynamics (masked, saturating attractor), the
-proprioceptive factor (velocity control) and the clamped root. Any other factor kind makes the
-lowering fail with a ModelError naming it (the general GaussNewtonFlow + ActionFlow then apply).
-Variables keep their identity: their means are re-bound as views of one flat buffer, so goals,
-links, events and tests read and write them as before. Per tick it gathers the mutable
-parameters (goals, data, action bounds) and runs `fused_tick`: the linearly implicit steps of
-GaussNewtonFlow and the action's Newton step of ActionFlow.
+proprioceptive factors (velocity control), the clamped root, and for the whole body the base
+pose prediction, the arm-root prediction from the wheels, the base goal and the wheels' rest
+prior. Any other factor kind makes the lowering fail with a ModelError naming it (the general
+GaussNewtonFlow + ActionFlow then apply). Variables keep their identity: their means are
+re-bound as views of one flat buffer, so goals, links, events and tests read and write them as
+before. Per tick it gathers the mutable parameters (goals, data, action bounds) and runs
+`fused_tick`: the linearly implicit steps of GaussNewtonFlow and the Newton step of ActionFlow.
 """
 from __future__ import annotations
 
@@ -19,8 +20,9 @@ from fg_engine.graph import Graph
 from fg_engine.level import Level
 from fg_engine.scheduler import UpdateRule
 from fg_engine.variables import Variable
-from fg_engine.continuous import Attractor, Clamp, DynamicsFactor, LimitRepulsor, Proprioception
-from models.haif.arm import ArmModel
+from fg_engine.continuous import Action, AngleBelief, Attractor, Clamp, Clamped, Composite, DynamicsFactor, \
+    LimitRepulsor, Proprioception, Rest
+from models.haif.base import BasePoseFactor, HeadingGoal
 from models.haif.beliefs import PoseBelief, PoseFactor
 from models.haif.compiled_kernels import fused_tick
 from models.haif.kinematic_functions import FixedOffset, OffsetJoint
@@ -33,115 +35,179 @@ class Done(UpdateRule):
         return None
 
 
-class CompiledArmFlow(UpdateRule):
-    def __init__(self, arm: ArmModel, step: float, iterations: int, damping: float = 1e-6) -> None:
-        self.arm, self.h, self.iterations, self.damping = arm, float(step), int(iterations), float(damping)
+def _rows(v: Variable, graph: Graph) -> list[int]:
+    """The rows of v some factor reads (a dynamics or proprioceptive factor reads the velocity)."""
+    velocity = any(isinstance(f, (DynamicsFactor, Proprioception)) for f in graph.neighbours(v))
+    return [0, 1] if velocity and v.order > 1 else [0]
+
+
+class CompiledFlow(UpdateRule):
+    """order: the level's Gaussian variables in chain order (base first), so the system is banded."""
+
+    def __init__(self, order: list[Variable], step: float, iterations: int, damping: float = 1e-6,
+                 drive=None, to_root=None) -> None:
+        self.order, self.h, self.iterations, self.damping = list(order), float(step), int(iterations), float(damping)
+        self.drive, self.to_root = drive, to_root
         self.plan: dict | None = None
 
     # --- lowering ----------------------------------------------------------------------------
     def _build(self, graph: Graph, level: Level) -> dict:
-        arm = self.arm
-        variables = [arm.root] + [v for pair in zip(arm.thetas, arm.links) for v in pair] + [arm.ee, arm.action]
-        sizes = [v.mean.size for v in variables]
-        X = np.zeros(sum(sizes))
-        offsets, start = {}, 0
-        for v, size in zip(variables, sizes):
-            X[start:start + size] = v.mean.ravel()
-            v.mean = X[start:start + size].reshape(v.order, v.dim)        # a view: one state, two paths
-            offsets[id(v)] = start
-            start += size
-        updated = [v for v in variables[1:-1]]
-        rows = {id(v): [0, 1] if not isinstance(v, PoseBelief) or v is arm.ee else [0] for v in updated}
-        slots, n_slots = {}, 0
-        for v in updated:                                                  # chain order: banded system
-            for row in rows[id(v)]:
-                slots[(id(v), row)] = n_slots
-                n_slots += v.dim
-        slot = lambda v, row: slots.get((id(v), row), -1)                  # noqa: E731
-        pose_idx, pose_par, jd_idx, jd_static, ee_idx, ee_factors, jd_factors = [], [], [], [], [], [], []
-        proprio = None
-        for factor in graph.level_factors(level.name):
-            if isinstance(factor, PoseFactor) and isinstance(factor.function, (OffsetJoint, FixedOffset)):
-                fn = factor.function
-                joint = isinstance(fn, OffsetJoint)
-                theta, prev = (factor.inputs if joint else (None, factor.inputs[0]))
-                pose_idx.append([offsets[id(factor.output)], offsets[id(prev)], offsets[id(theta)] if joint else -1,
-                                 slot(factor.output, 0), slot(prev, 0), slot(theta, 0) if joint else -1])
-                pdiag = np.broadcast_to(factor.precision.value, (7,)) if factor.precision.diagonal else None
-                if pdiag is None or not np.all(factor.weights == 1.0):
-                    raise ModelError(f"fused plan: factor {factor.name!r} needs a diagonal precision and unit weights")
-                pose_par.append(np.concatenate([fn.offset_pos, fn.offset_quat, fn.axis if joint else np.zeros(3), pdiag]))
-            elif isinstance(factor, DynamicsFactor) and factor.variable in arm.thetas:
-                (goal, _, _), (limits, _, _) = factor.forces
-                if not (isinstance(goal, Attractor) and isinstance(limits, LimitRepulsor)):
-                    raise ModelError(f"fused plan: joint dynamics {factor.name!r} is not attractor + limits")
-                v = factor.variable
-                jd_idx.append([offsets[id(v)], slot(v, 0), slot(v, 1)])
-                jd_static.append([limits.lower[0], limits.upper[0], limits.gain, limits.gamma, factor.precision.value[0]])
-                jd_factors.append(goal)
-            elif isinstance(factor, DynamicsFactor) and factor.variable is arm.ee and len(factor.forces) == 1 \
-                    and isinstance(factor.forces[0][0], Attractor):
-                ee_idx.append([offsets[id(arm.ee)], slot(arm.ee, 0), slot(arm.ee, 1)])
-                ee_factors.append((factor.forces[0][0], factor.precision.value))
-            elif isinstance(factor, Proprioception) and factor is arm.proprioception:
-                proprio = factor
-            elif isinstance(factor, Clamp):
-                continue
-            else:
-                raise ModelError(f"fused plan: no lowering for factor {factor.name!r} ({type(factor).__name__})")
-        if proprio is None or not np.allclose(proprio.sensitivity[proprio.n:], np.eye(proprio.n)):
-            raise ModelError("fused plan: needs the arm's velocity-control proprioception")
-        dt = float(proprio.sensitivity[0, 0])
-        var_rows = []
+        actions = [v for v in graph.level_variables(level.name) if isinstance(v, Action)]
+        variables = self.order + actions
+        X = np.zeros(sum(v.mean.size for v in variables))
+        off, start = {}, 0
+        for v in variables:
+            X[start:start + v.mean.size] = v.mean.ravel()
+            v.mean = X[start:start + v.mean.size].reshape(v.order, v.dim)   # a view: one state, two paths
+            off[id(v)] = start
+            start += v.mean.size
+        updated = [v for v in self.order if not isinstance(v, Clamped)]
+        rows = {id(v): _rows(v, graph) for v in updated}
+        slots, n = {}, 0
         for v in updated:
             for row in rows[id(v)]:
-                var_rows.append([offsets[id(v)] + row * v.dim, v.dim, slots[(id(v), row)], slot(v, row + 1),
-                                 int(row + 1 < v.order)])
-        band = self._bandwidth(pose_idx, jd_idx, ee_idx, var_rows)
-        return dict(
-            X=X, N=n_slots, band=band, pose_idx=np.array(pose_idx, np.int64), pose_par=np.array(pose_par),
-            jd_idx=np.array(jd_idx, np.int64), jd_static=np.array(jd_static), jd_goals=jd_factors,
-            ee_idx=np.array(ee_idx, np.int64).reshape(-1, 3), ee_factors=ee_factors, proprio=proprio, dt=dt,
-            theta_offs=np.array([offsets[id(t)] for t in arm.thetas], np.int64),
-            theta_slot0=np.array([slot(t, 0) for t in arm.thetas], np.int64),
-            action_off=offsets[id(arm.action)], var_rows=np.array(var_rows, np.int64),
-            quat_offs=np.array([offsets[id(v)] + 3 for v in arm.links + [arm.ee]], np.int64),
-            angle_offs=np.array([offsets[id(t)] for t in arm.thetas if t.periodic[0]], np.int64),
-            mean_ids=[id(v.mean) for v in variables], variables=variables,
-            jd_par=np.column_stack([np.zeros((len(jd_idx), 2)), np.array(jd_static).reshape(-1, 5)]),
-            ee_par=np.array([np.concatenate([goal.setpoint, goal.mask.astype(float), np.broadcast_to(pi, (7,)),
-                                             [goal.gain, goal.max_speed]]) for goal, pi in ee_factors]).reshape(-1, 23))
-
-    @staticmethod
-    def _bandwidth(pose_idx, jd_idx, ee_idx, var_rows) -> int:
+                slots[(id(v), row)], n = n, n + v.dim
+        slot = lambda v, row=0: slots.get((id(v), row), -1)                 # noqa: E731
+        ops = {k: [] for k in ("pose_idx", "pose_par", "jd_idx", "jd_static", "jd_goals", "ee_idx", "ee_forces",
+                               "base_idx", "base_par", "root_idx", "root_par", "heading_idx", "heading_goals",
+                               "rest_idx", "rest_par", "proprio")}
+        for factor in graph.level_factors(level.name):
+            self._lower(factor, ops, off, slot)
+        comp, proprio_rows = [], []
+        for factor in ops["proprio"]:
+            if not np.allclose(factor.sensitivity[factor.n:], np.eye(factor.n)):
+                raise ModelError(f"fused plan: {factor.name!r} is not velocity control")
+            dt = float(factor.sensitivity[0, 0])
+            j = 0
+            for belief in factor.beliefs:
+                for i in range(belief.dim):
+                    comp.append([off[id(belief)] + i, off[id(belief)] + belief.dim + i, off[id(factor.action)] + j,
+                                 slot(belief, 0) + i, slot(belief, 1) + i])
+                    proprio_rows.append((factor, j, dt))
+                    j += 1
+        var_rows = [[off[id(v)] + r * v.dim, v.dim, slots[(id(v), r)], slot(v, r + 1), int(r + 1 < v.order)]
+                    for v in updated for r in rows[id(v)]]
         band = 1
-        for p in pose_idx:
-            lows = [s for s in (p[3], p[4], p[5]) if s >= 0]
-            band = max(band, max(lows) + 7 - min(lows))
-        for rows in (jd_idx, ee_idx):
-            for r in rows:
-                band = max(band, abs(r[2] - r[1]) + 7)
-        for r in var_rows:
-            if r[3] >= 0:
-                band = max(band, r[3] + r[1] - r[2])
-        return int(band)
+        for v in updated:                                                    # neighbours in the order are close
+            for f in graph.neighbours(v):
+                if isinstance(f, Proprioception):                            # diagonal: adds no band
+                    continue
+                touched = [slots[(id(u), r)] for u in f.variables if id(u) in rows for r in rows[id(u)]]
+                if touched:
+                    band = max(band, max(touched) - min(touched) + 7)
+        arr = lambda key, width, dtype=float: np.array(ops[key], dtype).reshape(-1, width)  # noqa: E731
+        return dict(
+            X=X, N=n, band=int(band), variables=variables, mean_ids=[id(v.mean) for v in variables],
+            pose_idx=arr("pose_idx", 6, np.int64), pose_par=arr("pose_par", 17), jd_idx=arr("jd_idx", 3, np.int64),
+            jd_par=np.column_stack([np.zeros((len(ops["jd_idx"]), 2)), arr("jd_static", 5)]), jd_goals=ops["jd_goals"],
+            ee_idx=arr("ee_idx", 3, np.int64), ee_forces=ops["ee_forces"], ee_par=np.zeros((len(ops["ee_idx"]), 23)),
+            base_idx=arr("base_idx", 4, np.int64), base_par=arr("base_par", 11), root_idx=arr("root_idx", 4, np.int64),
+            root_par=arr("root_par", 22), heading_idx=arr("heading_idx", 3, np.int64),
+            heading_goals=ops["heading_goals"], heading_par=np.zeros((len(ops["heading_idx"]), 10)),
+            rest_idx=arr("rest_idx", 3, np.int64), rest_par=np.array(ops["rest_par"], float).reshape(-1),
+            comp=np.array(comp, np.int64).reshape(-1, 5), proprio_factors=ops["proprio"], actions=actions,
+            proprio_sensed=np.vstack([np.zeros((2, len(proprio_rows))), [[dt for _, _, dt in proprio_rows]]]),
+            proprio_applied=np.zeros(len(proprio_rows)), proprio_low=np.zeros(len(proprio_rows)),
+            proprio_high=np.zeros(len(proprio_rows)),
+            proprio_pi=np.vstack([np.concatenate([f.pi[:f.n] for f in ops["proprio"]]),
+                                  np.concatenate([f.pi[f.n:] for f in ops["proprio"]])]),
+            proprio_periodic=np.concatenate([f.periodic for f in ops["proprio"]]).astype(np.bool_),
+            var_rows=np.array(var_rows, np.int64),
+            quat_offs=np.array([off[id(v)] + 3 for v in updated if isinstance(v, PoseBelief)], np.int64),
+            angle_offs=np.array([off[id(v)] + i for v in updated if isinstance(v, AngleBelief)
+                                 for i in np.flatnonzero(v.periodic)], np.int64))
+
+    def _lower(self, factor, ops, off, slot) -> None:
+        name = f"fused plan: factor {factor.name!r}"
+        if isinstance(factor, Clamp):
+            return
+        if isinstance(factor, Proprioception):
+            ops["proprio"].append(factor)
+            return
+        if isinstance(factor, (PoseFactor, BasePoseFactor)) and not np.all(factor.precision.diagonal):
+            raise ModelError(f"{name} needs a diagonal precision")
+        if isinstance(factor, PoseFactor) and isinstance(factor.function, (OffsetJoint, FixedOffset)):
+            fn, joint = factor.function, isinstance(factor.function, OffsetJoint)
+            theta, prev = factor.inputs if joint else (None, factor.inputs[0])
+            ops["pose_idx"].append([off[id(factor.output)], off[id(prev)], off[id(theta)] if joint else -1,
+                                    slot(factor.output), slot(prev), slot(theta) if joint else -1])
+            ops["pose_par"].append(np.concatenate([fn.offset_pos, fn.offset_quat, fn.axis if joint else np.zeros(3),
+                                                   factor.precision.value]))
+        elif isinstance(factor, BasePoseFactor) and factor.function is self.drive:
+            wheels = factor.inputs[0]
+            ops["base_idx"].append([off[id(factor.output)], off[id(wheels)], slot(factor.output), slot(wheels)])
+            ops["base_par"].append(np.concatenate([np.zeros(7), factor.precision.value, factor.weights]))
+        elif isinstance(factor, PoseFactor) and isinstance(factor.function, Composite) \
+                and self.drive is not None and factor.function.inner is self.drive and factor.function.outer is self.to_root:
+            wheels = factor.inputs[0]
+            ops["root_idx"].append([off[id(factor.output)], off[id(wheels)], slot(factor.output), slot(wheels)])
+            ops["root_par"].append(np.concatenate([np.zeros(7), self.to_root.offset_pos, self.to_root.offset_quat,
+                                                   factor.precision.value, factor.weights]))
+        elif isinstance(factor, DynamicsFactor) and factor.variable.dim == 1 and len(factor.forces) == 2 \
+                and isinstance(factor.forces[0][0], Attractor) and isinstance(factor.forces[1][0], LimitRepulsor):
+            v, goal, limits = factor.variable, factor.forces[0][0], factor.forces[1][0]
+            ops["jd_idx"].append([off[id(v)], slot(v, 0), slot(v, 1)])
+            ops["jd_static"].append([limits.lower[0], limits.upper[0], limits.gain, limits.gamma, factor.precision.value[0]])
+            ops["jd_goals"].append(goal)
+        elif isinstance(factor, DynamicsFactor) and factor.variable.dim == 7 and len(factor.forces) == 1 \
+                and isinstance(factor.forces[0][0], Attractor) and not factor.forces[0][1]:
+            v = factor.variable
+            ops["ee_idx"].append([off[id(v)], slot(v, 0), slot(v, 1)])
+            ops["ee_forces"].append((factor.forces[0][0], factor.precision.value))
+        elif isinstance(factor, DynamicsFactor) and len(factor.forces) == 1 and isinstance(factor.forces[0][0], HeadingGoal):
+            v = factor.variable
+            ops["heading_idx"].append([off[id(v)], slot(v, 0), slot(v, 1)])
+            ops["heading_goals"].append((factor.forces[0][0], factor.precision.value))
+        elif isinstance(factor, DynamicsFactor) and len(factor.forces) == 1 and isinstance(factor.forces[0][0], Rest) \
+                and np.allclose(factor.precision.value, factor.precision.value[0]):
+            v = factor.variable
+            ops["rest_idx"].append([off[id(v)], v.dim, slot(v, 1)])
+            ops["rest_par"].append(factor.precision.value[0])
+        else:
+            raise ModelError(f"fused plan: no lowering for factor {factor.name!r} ({type(factor).__name__})")
 
     # --- tick ----------------------------------------------------------------------------------
     def sweep(self, graph: Graph, level: Level, variables: list[Variable]) -> None:
         plan = self.plan
         if plan is None or plan["mean_ids"] != [id(v.mean) for v in plan["variables"]]:
             plan = self.plan = self._build(graph, level)
-        jd_par = plan["jd_par"]
-        for row, goal in zip(jd_par, plan["jd_goals"]):
+        for row, goal in zip(plan["jd_par"], plan["jd_goals"]):
             row[0], row[1] = goal.gain, goal.setpoint[0]
-        active = [k for k, (goal, _) in enumerate(plan["ee_factors"]) if goal.active]
+        active = [k for k, (goal, _) in enumerate(plan["ee_forces"]) if goal.active]
         ee_par = plan["ee_par"][:len(active)]
         for row, k in zip(ee_par, active):
-            goal = plan["ee_factors"][k][0]
-            row[0:7], row[21], row[22] = goal.setpoint, goal.gain, goal.max_speed
-        ee_idx = plan["ee_idx"][active] if len(active) != len(plan["ee_factors"]) else plan["ee_idx"]
-        proprio, action = plan["proprio"], self.arm.action
+            goal, pi = plan["ee_forces"][k]
+            row[:], row[21], row[22] = 0.0, goal.gain, goal.max_speed
+            row[0:7], row[7:14], row[14:21] = goal.setpoint, goal.mask, pi
+        ee_idx = plan["ee_idx"][active] if len(active) != len(plan["ee_forces"]) else plan["ee_idx"]
+        if self.drive is not None:
+            drive = np.concatenate([self.drive.previous_pose, self.drive.previous_wheels,
+                                    [self.drive.radius, self.drive.separation]])
+            plan["base_par"][:, :7] = drive
+            plan["root_par"][:, :7] = drive
+        heading = [k for k, (goal, _) in enumerate(plan["heading_goals"]) if goal.active]
+        heading_par = plan["heading_par"][:len(heading)]
+        for row, k in zip(heading_par, heading):
+            goal, pi = plan["heading_goals"][k]
+            goal.refresh(plan["X"][plan["heading_idx"][k, 0]:plan["heading_idx"][k, 0] + 3])
+            row[0], row[1:4], row[4:7], row[7:10] = goal.gain, goal.setpoint, goal.mask, pi
+        heading_idx = plan["heading_idx"][heading]
+        sensed, applied, pi_p, periodic, low, high = self._proprio(plan)
         fused_tick(plan["X"], plan["N"], plan["band"], self.h, self.damping, self.iterations, plan["pose_idx"],
-                   plan["pose_par"], plan["jd_idx"], jd_par, ee_idx, ee_par, plan["theta_offs"], plan["theta_slot0"],
-                   plan["action_off"], proprio.sensed, proprio.applied, proprio.pi, plan["dt"], proprio.periodic,
-                   action.low, action.high, plan["var_rows"], plan["quat_offs"], plan["angle_offs"])
+                   plan["pose_par"], plan["jd_idx"], plan["jd_par"], ee_idx, ee_par, plan["comp"], sensed, applied,
+                   pi_p, periodic, low, high, plan["var_rows"], plan["quat_offs"], plan["angle_offs"],
+                   plan["base_idx"], plan["base_par"], plan["root_idx"], plan["root_par"], heading_idx, heading_par,
+                   plan["rest_idx"], plan["rest_par"])
+
+    @staticmethod
+    def _proprio(plan):
+        """Per proprioceptive component: sensed (3, n) (position, velocity, dt), applied (n,),
+        pi_p (2, n), periodic (n,), action bounds (n,), (n,), written into the plan's buffers."""
+        sensed, applied, low, high = plan["proprio_sensed"], plan["proprio_applied"], plan["proprio_low"], plan["proprio_high"]
+        start = 0
+        for f in plan["proprio_factors"]:
+            stop = start + f.n
+            sensed[0, start:stop], sensed[1, start:stop] = f.sensed[:f.n], f.sensed[f.n:]
+            applied[start:stop], low[start:stop], high[start:stop] = f.applied, f.action.low, f.action.high
+            start = stop
+        return sensed, applied, plan["proprio_pi"], plan["proprio_periodic"], low, high

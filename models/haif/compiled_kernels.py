@@ -197,16 +197,101 @@ def _ee_dynamics(H, g, X, off, slot0, slot1, par):
 
 
 @numba.njit(cache=True)
-def _proprio_error(X, theta_offs, action_off, sensed, applied, dt, periodic):
-    n = theta_offs.shape[0]
-    eps = np.empty(2 * n)
+def _proprio_error(X, comp, sensed, applied, periodic):
+    """eps (2, n): position and velocity errors per proprioceptive component; comp (n, 6):
+    X offset of the value, X offset of the velocity, X offset of its action, slots (value,
+    velocity), and dt bits are in `sensed` rows: sensed (3, n) = (position, velocity, dt)."""
+    n = comp.shape[0]
+    eps = np.empty((2, n))
     for j in range(n):
-        da = X[action_off + j] - applied[j]
-        eps[j] = sensed[j] + dt * da - X[theta_offs[j]]
+        da = X[comp[j, 2]] - applied[j]
+        eps[0, j] = sensed[0, j] + sensed[2, j] * da - X[comp[j, 0]]
         if periodic[j]:
-            eps[j] = np.pi - np.mod(np.pi - eps[j], 2.0 * np.pi)
-        eps[n + j] = sensed[n + j] + da - X[theta_offs[j] + 1]
+            eps[0, j] = np.pi - np.mod(np.pi - eps[0, j], 2.0 * np.pi)
+        eps[1, j] = sensed[1, j] + da - X[comp[j, 1]]
     return eps
+
+
+@numba.njit(cache=True)
+def _drive(X, wheels_off, par):
+    """Next base pose (3,) and d pose / d wheels (3, 2); par: prev pose 3, prev wheels 2, r, l."""
+    d_right, d_left = X[wheels_off] - par[3], X[wheels_off + 1] - par[4]
+    theta, r, sep = par[2], par[5], par[6]
+    c, s_ = np.cos(theta), np.sin(theta)
+    forward = 0.5 * r * (d_right + d_left)
+    pose = np.array([par[0] + forward * c, par[1] + forward * s_, theta + r / sep * (d_right - d_left)])
+    jac = np.array([[0.5 * r * c, 0.5 * r * c], [0.5 * r * s_, 0.5 * r * s_], [r / sep, -r / sep]])
+    return pose, jac
+
+
+@numba.njit(cache=True)
+def _base_pose_factor(H, g, X, idx, par):
+    """pose ~ N(g_base(wheels)), heading error wrapped, kappa_base on the wheels' block.
+    idx: pose X offset, wheels X offset, pose slot, wheels slot; par: drive 7, pi 3, kappa."""
+    pred, jac = _drive(X, idx[1], par)
+    eps = np.empty(3)
+    for i in range(3):
+        eps[i] = X[idx[0] + i] - pred[i]
+    eps[2] = np.pi - np.mod(np.pi - eps[2], 2.0 * np.pi)
+    J = np.zeros((3, 5))
+    for i in range(3):
+        J[i, i] = 1.0
+        J[i, 3] = -par[10] * jac[i, 0]
+        J[i, 4] = -par[10] * jac[i, 1]
+    slots = np.array([idx[2], idx[2] + 1, idx[2] + 2, idx[3], idx[3] + 1], np.int64)
+    _accumulate(H, g, J, slots, par[7:10], eps)
+
+
+@numba.njit(cache=True)
+def _root_factor(H, g, X, idx, par):
+    """root ~ N(g_root(g_base(wheels))) up to quaternion sign, kappa_arm on the wheels' block.
+    idx: root X offset, wheels X offset, root slot, wheels slot; par: drive 7, offset pos 3,
+    offset quat 4, pi 7, kappa."""
+    pose, jac_drive = _drive(X, idx[1], par)
+    px, py, pz = par[7], par[8], par[9]
+    c, s_ = np.cos(pose[2]), np.sin(pose[2])
+    half_c, half_s = np.cos(0.5 * pose[2]), np.sin(0.5 * pose[2])
+    qw, qx, qy, qz = _qmul_t(half_c, 0.0, 0.0, half_s, par[10], par[11], par[12], par[13])
+    pred = np.array([pose[0] + c * px - s_ * py, pose[1] + s_ * px + c * py, pz, qw, qx, qy, qz])
+    jac_pose = np.zeros((7, 3))
+    jac_pose[0, 0] = 1.0
+    jac_pose[1, 1] = 1.0
+    jac_pose[0, 2], jac_pose[1, 2] = -s_ * px - c * py, c * px - s_ * py
+    dw, dx, dy, dz = _qmul_t(-0.5 * half_s, 0.0, 0.0, 0.5 * half_c, par[10], par[11], par[12], par[13])
+    jac_pose[3, 2], jac_pose[4, 2], jac_pose[5, 2], jac_pose[6, 2] = dw, dx, dy, dz
+    jac = jac_pose @ jac_drive
+    y = X[idx[0]:idx[0] + 7]
+    if y[3:] @ pred[3:] < 0.0:
+        pred[3:] *= -1.0
+        jac[3:] *= -1.0
+    J = np.zeros((7, 9))
+    for i in range(7):
+        J[i, i] = 1.0
+        J[i, 7] = -par[21] * jac[i, 0]
+        J[i, 8] = -par[21] * jac[i, 1]
+    slots = np.empty(9, np.int64)
+    for i in range(7):
+        slots[i] = idx[2] + i
+    slots[7], slots[8] = idx[3], idx[3] + 1
+    _accumulate(H, g, J, slots, par[14:21], y - pred)
+
+
+@numba.njit(cache=True)
+def _heading_dynamics(H, g, X, idx, par):
+    """pose' ~ N(k mask [x* - x, y* - y, wrap(theta* - theta)]); idx: X offset, slot0, slot1;
+    par: gain, setpoint 3, mask 3, pi 3."""
+    off = idx[0]
+    J = np.zeros((3, 6))
+    eps = np.empty(3)
+    for i in range(3):
+        error = par[1 + i] - X[off + i]
+        if i == 2:
+            error = np.pi - np.mod(np.pi - error, 2.0 * np.pi)
+        eps[i] = X[off + 3 + i] - par[0] * par[4 + i] * error
+        J[i, i] = 1.0
+        J[i, 3 + i] = par[0] * par[4 + i]
+    slots = np.array([idx[2], idx[2] + 1, idx[2] + 2, idx[1], idx[1] + 1, idx[1] + 2], np.int64)
+    _accumulate(H, g, J, slots, par[7:10], eps)
 
 
 @numba.njit(cache=True)
@@ -231,14 +316,16 @@ def _banded_solve(A, b, band):
 
 @numba.njit(cache=True)
 def fused_tick(X, N, band, h, damping, iterations, pose_idx, pose_par, jd_idx, jd_par, ee_idx, ee_par,
-               theta_offs, theta_slot0, action_off, sensed, applied, pi_p, dt, periodic, low, high,
-               var_rows, quat_offs, angle_offs):
-    """One control tick of the arm level in place on the flat state X.
+               comp, sensed, applied, pi_p, periodic, low, high, var_rows, quat_offs, angle_offs,
+               base_idx, base_par, root_idx, root_par, heading_idx, heading_par, rest_idx, rest_par):
+    """One control tick of the level in place on the flat state X (arm; base and root if given).
 
+    comp (n, 5) per proprioceptive component: X offsets of value, velocity and action, and the
+    value and velocity slots; sensed (3, n): position, velocity, dt; pi_p (2, n).
     var_rows (R, 5): per updated (variable, row): X offset of the row, dim, its slot, the slot of
     the next row (-1 if that row is not updated), whether a next row exists (its value drifts this one).
     """
-    n = theta_offs.shape[0]
+    n = comp.shape[0]
     J, slots, eps7 = np.empty((7, 15)), np.empty(15, np.int64), np.empty(7)
     H = np.empty((N, N))
     g = np.empty(N)
@@ -252,13 +339,24 @@ def fused_tick(X, N, band, h, damping, iterations, pose_idx, pose_par, jd_idx, j
             _joint_dynamics(H, g, X, jd_idx[k, 0], jd_idx[k, 1], jd_idx[k, 2], jd_par[k])
         for k in range(ee_idx.shape[0]):
             _ee_dynamics(H, g, X, ee_idx[k, 0], ee_idx[k, 1], ee_idx[k, 2], ee_par[k])
-        eps = _proprio_error(X, theta_offs, action_off, sensed, applied, dt, periodic)
+        for k in range(base_idx.shape[0]):
+            _base_pose_factor(H, g, X, base_idx[k], base_par[k])
+        for k in range(root_idx.shape[0]):
+            _root_factor(H, g, X, root_idx[k], root_par[k])
+        for k in range(heading_idx.shape[0]):
+            _heading_dynamics(H, g, X, heading_idx[k], heading_par[k])
+        for k in range(rest_idx.shape[0]):
+            off, dim, slot1, pi = rest_idx[k, 0], rest_idx[k, 1], rest_idx[k, 2], rest_par[k]
+            for i in range(dim):
+                H[slot1 + i, slot1 + i] += pi
+                g[slot1 + i] += pi * X[off + dim + i]
+        eps = _proprio_error(X, comp, sensed, applied, periodic)
         for j in range(n):
-            s0 = theta_slot0[j]
-            H[s0, s0] += pi_p[j]
-            g[s0] -= pi_p[j] * eps[j]
-            H[s0 + 1, s0 + 1] += pi_p[n + j]
-            g[s0 + 1] -= pi_p[n + j] * eps[n + j]
+            s0, s1 = comp[j, 3], comp[j, 4]
+            H[s0, s0] += pi_p[0, j]
+            g[s0] -= pi_p[0, j] * eps[0, j]
+            H[s1, s1] += pi_p[1, j]
+            g[s1] -= pi_p[1, j] * eps[1, j]
         rhs = -g
         for r in range(var_rows.shape[0]):
             x_off, dim, slot, next_slot, has_next = var_rows[r, 0], var_rows[r, 1], var_rows[r, 2], var_rows[r, 3], var_rows[r, 4]
@@ -278,9 +376,10 @@ def fused_tick(X, N, band, h, damping, iterations, pose_idx, pose_par, jd_idx, j
             X[q_off:q_off + 4] /= norm
         for a_off in angle_offs:
             X[a_off] = np.pi - np.mod(np.pi - X[a_off], 2.0 * np.pi)
-    eps = _proprio_error(X, theta_offs, action_off, sensed, applied, dt, periodic)
+    eps = _proprio_error(X, comp, sensed, applied, periodic)
     for j in range(n):                       # Newton step of F_p in a (S = [dt I; I]), then the box
-        grad = dt * pi_p[j] * eps[j] + pi_p[n + j] * eps[n + j]
-        curvature = dt * dt * pi_p[j] + pi_p[n + j] + 1e-12
-        value = X[action_off + j] - grad / curvature
-        X[action_off + j] = min(max(value, low[j]), high[j])
+        dt = sensed[2, j]
+        grad = dt * pi_p[0, j] * eps[0, j] + pi_p[1, j] * eps[1, j]
+        curvature = dt * dt * pi_p[0, j] + pi_p[1, j] + 1e-12
+        value = X[comp[j, 2]] - grad / curvature
+        X[comp[j, 2]] = min(max(value, low[j]), high[j])

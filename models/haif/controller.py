@@ -14,7 +14,7 @@ import numpy as np
 
 from fg_engine import Gaussian, Graph, Scheduler
 from fg_engine.continuous import Action, ActionFlow, GaussNewtonFlow
-from models.haif.compiled import CompiledArmFlow, Done
+from models.haif.compiled import CompiledFlow, Done
 from models.haif.events import GripperState
 from models.haif.arm import ArmModel, ArmParams, build_arm
 from models.kinematics import KinematicChain
@@ -46,7 +46,8 @@ class ArmController:
         level = self.graph.add_level(self.LEVEL)
         self.arm: ArmModel = build_arm(self.graph, chain, self.LEVEL, params, dt=dt, obstacles=obstacles)
         if flow.fused and obstacles is None:
-            level.rules[Gaussian] = CompiledArmFlow(self.arm, flow.step, flow.iterations)
+            order = [self.arm.root] + [v for pair in zip(self.arm.thetas, self.arm.links) for v in pair] + [self.arm.ee]
+            level.rules[Gaussian] = CompiledFlow(order, flow.step, flow.iterations)
             level.rules[Action] = Done()
         else:
             step = flow.step if obstacles is None else flow.obstacle_step

@@ -23,6 +23,7 @@ from models.haif.events import GripperState
 from models.haif.arm import ArmParams, build_arm
 from models.haif.base import BasePoseFactor, BaseToRoot, DiffDrive, HeadingGoal
 from models.haif.beliefs import PoseFactor
+from models.haif.compiled import CompiledFlow, Done
 from models.haif.controller import FlowParams
 from models.kinematics import KinematicChain
 from models.obstacles import ObstacleQuery
@@ -82,9 +83,15 @@ class WholeBodyController:
         self.base_goal = HeadingGoal()
         g.add_factor(DynamicsFactor("base.dynamics", self.pose, [(self.base_goal, ())], base.base_dynamics_precision,
                                     level=self.LEVEL))
-        step = flow.step if obstacles is None else flow.obstacle_step
-        level.rules[Gaussian] = GaussNewtonFlow(step=step, iterations=flow.iterations)
-        level.rules[Action] = ActionFlow()
+        if flow.fused and obstacles is None:
+            arm_order = [v for pair in zip(self.arm.thetas, self.arm.links) for v in pair]
+            order = [self.pose, self.wheels, self.arm.root] + arm_order + [self.arm.ee]
+            level.rules[Gaussian] = CompiledFlow(order, flow.step, flow.iterations, drive=self.drive, to_root=self.to_root)
+            level.rules[Action] = Done()
+        else:
+            step = flow.step if obstacles is None else flow.obstacle_step
+            level.rules[Gaussian] = GaussNewtonFlow(step=step, iterations=flow.iterations)
+            level.rules[Action] = ActionFlow()
         self.gripper = GripperState()
         self.sensed_ee: np.ndarray | None = None
         self.events: list = []                          # events emitted by the last tick

@@ -1,0 +1,90 @@
+"""numba kernels of the fused plan for the base: the base pose prediction from the wheels, the
+arm-root prediction through it, and the base goal (models.haif.base, the same equations)."""
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from models.haif.compiled_ops import _accumulate, _qmul_t
+
+
+@numba.njit(cache=True)
+def _drive(X, wheels_off, par):
+    """Next base pose (3,) and d pose / d wheels (3, 2); par: prev pose 3, prev wheels 2, r, l."""
+    d_right, d_left = X[wheels_off] - par[3], X[wheels_off + 1] - par[4]
+    theta, r, sep = par[2], par[5], par[6]
+    c, s_ = np.cos(theta), np.sin(theta)
+    forward = 0.5 * r * (d_right + d_left)
+    pose = np.array([par[0] + forward * c, par[1] + forward * s_, theta + r / sep * (d_right - d_left)])
+    jac = np.array([[0.5 * r * c, 0.5 * r * c], [0.5 * r * s_, 0.5 * r * s_], [r / sep, -r / sep]])
+    return pose, jac
+
+
+@numba.njit(cache=True)
+def _base_pose_factor(H, g, X, idx, par):
+    """pose ~ N(g_base(wheels)), heading error wrapped, kappa_base on the wheels' block.
+    idx: pose X offset, wheels X offset, pose slot, wheels slot; par: drive 7, pi 3, kappa."""
+    pred, jac = _drive(X, idx[1], par)
+    eps = np.empty(3)
+    for i in range(3):
+        eps[i] = X[idx[0] + i] - pred[i]
+    eps[2] = np.pi - np.mod(np.pi - eps[2], 2.0 * np.pi)
+    J = np.zeros((3, 5))
+    for i in range(3):
+        J[i, i] = 1.0
+        J[i, 3] = -par[10] * jac[i, 0]
+        J[i, 4] = -par[10] * jac[i, 1]
+    slots = np.array([idx[2], idx[2] + 1, idx[2] + 2, idx[3], idx[3] + 1], np.int64)
+    _accumulate(H, g, J, slots, par[7:10], eps)
+
+
+@numba.njit(cache=True)
+def _root_factor(H, g, X, idx, par):
+    """root ~ N(g_root(g_base(wheels))) up to quaternion sign, kappa_arm on the wheels' block.
+    idx: root X offset, wheels X offset, root slot, wheels slot; par: drive 7, offset pos 3,
+    offset quat 4, pi 7, kappa."""
+    pose, jac_drive = _drive(X, idx[1], par)
+    px, py, pz = par[7], par[8], par[9]
+    c, s_ = np.cos(pose[2]), np.sin(pose[2])
+    half_c, half_s = np.cos(0.5 * pose[2]), np.sin(0.5 * pose[2])
+    qw, qx, qy, qz = _qmul_t(half_c, 0.0, 0.0, half_s, par[10], par[11], par[12], par[13])
+    pred = np.array([pose[0] + c * px - s_ * py, pose[1] + s_ * px + c * py, pz, qw, qx, qy, qz])
+    jac_pose = np.zeros((7, 3))
+    jac_pose[0, 0] = 1.0
+    jac_pose[1, 1] = 1.0
+    jac_pose[0, 2], jac_pose[1, 2] = -s_ * px - c * py, c * px - s_ * py
+    dw, dx, dy, dz = _qmul_t(-0.5 * half_s, 0.0, 0.0, 0.5 * half_c, par[10], par[11], par[12], par[13])
+    jac_pose[3, 2], jac_pose[4, 2], jac_pose[5, 2], jac_pose[6, 2] = dw, dx, dy, dz
+    jac = jac_pose @ jac_drive
+    y = X[idx[0]:idx[0] + 7]
+    if y[3:] @ pred[3:] < 0.0:
+        pred[3:] *= -1.0
+        jac[3:] *= -1.0
+    J = np.zeros((7, 9))
+    for i in range(7):
+        J[i, i] = 1.0
+        J[i, 7] = -par[21] * jac[i, 0]
+        J[i, 8] = -par[21] * jac[i, 1]
+    slots = np.empty(9, np.int64)
+    for i in range(7):
+        slots[i] = idx[2] + i
+    slots[7], slots[8] = idx[3], idx[3] + 1
+    _accumulate(H, g, J, slots, par[14:21], y - pred)
+
+
+@numba.njit(cache=True)
+def _heading_dynamics(H, g, X, idx, par):
+    """pose' ~ N(k mask [x* - x, y* - y, wrap(theta* - theta)]); idx: X offset, slot0, slot1;
+    par: gain, setpoint 3, mask 3, pi 3."""
+    off = idx[0]
+    J = np.zeros((3, 6))
+    eps = np.empty(3)
+    for i in range(3):
+        error = par[1 + i] - X[off + i]
+        if i == 2:
+            error = np.pi - np.mod(np.pi - error, 2.0 * np.pi)
+        eps[i] = X[off + 3 + i] - par[0] * par[4 + i] * error
+        J[i, i] = 1.0
+        J[i, 3 + i] = par[0] * par[4 + i]
+    slots = np.array([idx[2], idx[2] + 1, idx[2] + 2, idx[1], idx[1] + 1, idx[1] + 2], np.int64)
+    _accumulate(H, g, J, slots, par[7:10], eps)

@@ -1,0 +1,32 @@
+"""Shared numba primitives of the fused plan: the Gauss-Newton accumulation of one factor's
+linearisation into (H, g), and the Hamilton product on scalars (no heap arrays)."""
+from __future__ import annotations
+
+import numba
+
+
+@numba.njit(cache=True)
+def _accumulate(H, g, J, slots, pdiag, eps):
+    m, K = J.shape
+    for a in range(K):
+        sa = slots[a]
+        if sa < 0:
+            continue
+        acc = 0.0
+        for i in range(m):
+            acc += J[i, a] * pdiag[i] * eps[i]
+        g[sa] += acc
+        for b in range(K):
+            sb = slots[b]
+            if sb < 0:
+                continue
+            acc = 0.0
+            for i in range(m):
+                acc += J[i, a] * pdiag[i] * J[i, b]
+            H[sa, sb] += acc
+
+
+@numba.njit(cache=True, inline="always")
+def _qmul_t(pw, px, py, pz, qw, qx, qy, qz):
+    return (pw * qw - px * qx - py * qy - pz * qz, pw * qx + px * qw + py * qz - pz * qy,
+            pw * qy - px * qz + py * qw + pz * qx, pw * qz + px * qy - py * qx + pz * qw)

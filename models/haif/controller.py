@@ -1,10 +1,11 @@
 """The arm controller: one fg_engine graph (the arm model on level "haif") and its scheduler.
 
 One control tick: feed the sensed joints (and root pose) to the observation ports, let the
-scheduler run the level (GaussNewtonFlow: `iterations` predictive-coding steps of size `step`
-with the Gauss-Newton metric; then ActionFlow on the action), read the action (joint velocity commands). Before the tick the
-action's box is narrowed so that no joint can cross its limit within one control period (the
-action variable's admissible set; the limit repulsors keep the beliefs away from the limits).
+scheduler run the level (GaussNewtonFlow: `iterations` linearly implicit predictive-coding
+steps of size `step`; then ActionFlow on the action; or both fused into one compiled plan,
+models.haif.compiled), read the action (joint velocity commands). Before the tick the action's
+box is narrowed so that no joint can cross its limit within one control period (the action
+variable's admissible set; the limit repulsors keep the beliefs away from the limits).
 """
 from __future__ import annotations
 

@@ -9,6 +9,7 @@ Declared (DESIGN.md section 4, the paper's whole-body model):
   through d(root)/d(x, y, theta) and d(x, y, theta)/d(phi_R, phi_L), moves the wheels.
 - the arm (models.haif.arm) from that root.
 Wheel velocities become (V, omega) with V = r (dR + dL) / 2, omega = r (dR - dL) / l.
+The level runs as one compiled plan (models.haif.compiled) unless it declares obstacles.
 """
 from __future__ import annotations
 

@@ -17,6 +17,7 @@ import argparse
 import json
 import sys
 
+import robots  # noqa: F401  (chooses the GL backend before mujoco is imported)
 import mujoco
 import numpy as np
 

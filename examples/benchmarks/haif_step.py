@@ -19,11 +19,11 @@ from importlib import metadata
 import sys
 import time
 
+import robots  # noqa: F401  (chooses the GL backend before mujoco is imported)
 import mink
 import mujoco
 import numpy as np
 
-import robots  # noqa: F401  (GL backend before mujoco rendering)
 from models.haif.arm import ArmParams
 from models.haif.controller import ArmController
 from models.haif.whole_body import BaseParams, WholeBodyController

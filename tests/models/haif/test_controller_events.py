@@ -1,6 +1,7 @@
 """The arm controller's level reports "goal reached" upward after N ticks within the threshold."""
 from __future__ import annotations
 
+import robots  # noqa: F401  (chooses the GL backend before mujoco is imported)
 import mujoco
 import numpy as np
 

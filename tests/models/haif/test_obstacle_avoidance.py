@@ -5,6 +5,7 @@ start to the target. Segments: consecutive joint origins (MuJoCo's xanchor) and 
 end-effector point; kinematic arm as in examples/reach.py."""
 from __future__ import annotations
 
+import robots  # noqa: F401  (chooses the GL backend before mujoco is imported)
 import mujoco
 import numpy as np
 import pytest

@@ -87,14 +87,15 @@ class CompiledFlow(UpdateRule):
                     j += 1
         var_rows = [[off[id(v)] + r * v.dim, v.dim, slots[(id(v), r)], slot(v, r + 1), int(r + 1 < v.order)]
                     for v in updated for r in rows[id(v)]]
-        band = 1
+        band = max(v.dim for v in updated)                                   # D couples a value to its velocity
         for v in updated:                                                    # neighbours in the order are close
             for f in graph.neighbours(v):
                 if isinstance(f, Proprioception):                            # diagonal: adds no band
                     continue
-                touched = [slots[(id(u), r)] for u in f.variables if id(u) in rows for r in rows[id(u)]]
-                if touched:
-                    band = max(band, max(touched) - min(touched) + 7)
+                spans = [(slots[(id(u), r)], slots[(id(u), r)] + u.dim) for u in f.variables if id(u) in rows
+                         for r in rows[id(u)]]
+                if spans:
+                    band = max(band, max(e for _, e in spans) - 1 - min(b for b, _ in spans))
         arr = lambda key, width, dtype=float: np.array(ops[key], dtype).reshape(-1, width)  # noqa: E731
         return dict(
             X=X, N=n, band=int(band), variables=variables, mean_ids=[id(v.mean) for v in variables],

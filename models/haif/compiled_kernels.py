@@ -111,23 +111,33 @@ def _joint_dynamics(H, g, X, off, slot0, slot1, par):
 @numba.njit(cache=True)
 def _ee_dynamics(H, g, X, off, slot0, slot1, par):
     """ee' ~ N(saturated k (mu* - ee) on masked components); par: setpoint 7, mask 7, pi 7, gain, max_speed."""
-    setpoint, mask, pdiag, gain, max_speed = par[0:7], par[7:14], par[14:21], par[21], par[22]
-    x, velocity = X[off:off + 7], X[off + 7:off + 14]
-    pull = gain * mask * (setpoint - x)
-    d_pull = -gain * np.diag(mask)
-    norm = np.sqrt(pull @ pull)
+    gain, max_speed = par[21], par[22]
+    pull = np.empty(7)
+    norm2 = 0.0
+    for i in range(7):
+        pull[i] = gain * par[7 + i] * (par[i] - X[off + i])
+        norm2 += pull[i] * pull[i]
+    norm = np.sqrt(norm2)
+    scale = 1.0
     if norm > max_speed:
-        unit = pull / norm
-        d_pull = (max_speed / norm) * (np.eye(7) - np.outer(unit, unit)) @ d_pull
-        pull = max_speed * unit
-    J = np.zeros((7, 14))
-    J[:, :7] = np.eye(7)
-    J[:, 7:] = -d_pull
+        scale = max_speed / norm
+    # d eps / d ee = -d pull / d ee = scale (I - [saturated] u u^T) gain diag(mask)
+    J = np.empty((7, 14))
+    for i in range(7):
+        for k in range(7):
+            J[i, k] = 1.0 if i == k else 0.0
+            d = (1.0 if i == k else 0.0)
+            if scale < 1.0:
+                d -= pull[i] * pull[k] / norm2
+            J[i, 7 + k] = scale * d * gain * par[7 + k]
+    eps = np.empty(7)
+    for i in range(7):
+        eps[i] = X[off + 7 + i] - scale * pull[i]
     slots = np.empty(14, np.int64)
     for i in range(7):
         slots[i] = slot1 + i
         slots[7 + i] = slot0 + i
-    _accumulate(H, g, J, slots, pdiag, velocity - pull)
+    _accumulate(H, g, J, slots, par[14:21], eps)
 
 
 @numba.njit(cache=True)
@@ -179,10 +189,12 @@ def fused_tick(X, N, band, h, damping, iterations, pose_idx, pose_par, jd_idx, j
     """
     n = comp.shape[0]
     J, slots, eps7 = np.empty((7, 15)), np.empty(15, np.int64), np.empty(7)
-    H = np.empty((N, N))
+    H = np.zeros((N, N))
     g = np.empty(N)
     for _ in range(iterations):
-        H[:, :] = 0.0
+        for i in range(N):                    # the system is banded: only the band needs clearing
+            for j in range(max(0, i - band), min(N, i + band + 1)):
+                H[i, j] = 0.0
         g[:] = 0.0
         for k in range(pose_idx.shape[0]):
             p = pose_idx[k]

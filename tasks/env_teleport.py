@@ -12,6 +12,7 @@ from robots.robot import FetchRobot
 from tasks.furniture.parts import Articulation, RECEPTACLE_SITE_PREFIX
 
 PENETRATION = 1e-3          # m: contacts deeper than this count as a collision
+LIMIT_SLACK = 1e-3          # joint units: a joint rests this far past its (soft) limits at most
 
 
 class TeleportError(ValueError):
@@ -62,8 +63,9 @@ class PrivilegedControl:
         return inside
 
     def set_articulation(self, articulation: Articulation, q: float) -> None:
-        """Set the joint of `articulation` to q (within [0, upper]); objects inside a drawer move with it."""
-        if not 0.0 <= q <= articulation.upper:
+        """Set the joint of `articulation` to q (within [0, upper], or LIMIT_SLACK past it, where a
+        joint rests against a soft limit); objects inside a drawer move with it."""
+        if not -LIMIT_SLACK <= q <= articulation.upper + LIMIT_SLACK:
             raise TeleportError(f"{articulation.joint}: q = {q} outside [0, {articulation.upper}]")
         joint = self.model.joint(articulation.joint)
         adr, dof = int(joint.qposadr[0]), int(joint.dofadr[0])

@@ -181,4 +181,8 @@ def test_privileged_information():
     np.testing.assert_allclose(info.receptacle_poses()[f"{drawer.body}_inside"].centre - before, 0.45 * axis, atol=1e-9)
     np.testing.assert_allclose(info.object_poses()[bowl].pos - bowl_before, 0.45 * axis, atol=1e-9)
     assert info.joint_states()[drawer.body].is_open
+    from tasks.env_teleport import TeleportError
+    env.control.set_articulation(drawer, -1e-12)            # resting against the soft limit: restorable
+    with pytest.raises(TeleportError):
+        env.control.set_articulation(drawer, drawer.upper + 0.1)
     env.close()

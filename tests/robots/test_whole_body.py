@@ -7,26 +7,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from models import quaternion as quat
 from models.haif.arm import ArmParams
-from models.haif.whole_body import BaseParams, WholeBodyController
 from robot_scenes import build
-from robots.fetch import WHEEL_RADIUS, WHEEL_SEPARATION
+from robots.haif import control_tick, whole_body_controller
 
 TABLE_HEIGHT = 0.75
 
 
 def controller_for(robot, arm_params=ArmParams(ee_max_speed=0.3)):
-    chain = robot.arm_chain()
-    x, y, yaw = robot.observe()["base_pose"]
-    to_base = quat.from_axis_angle(np.array([0.0, 0.0, 1.0]), -yaw)
-    offset_pos = quat.rotate(to_base, chain.root_pos - np.array([x, y, 0.0]))
-    offset_quat = quat.multiply(to_base, chain.root_quat)
-    base = BaseParams(WHEEL_RADIUS, WHEEL_SEPARATION, tuple(offset_pos), tuple(offset_quat))
-    controller = WholeBodyController(chain, base, arm_params)
-    obs = robot.observe()
-    controller.reset(obs["joint"], obs["wheel_pos"], obs["base_pose"])
-    return controller
+    return whole_body_controller(robot, arm_params)
 
 
 def stationary_reach(controller, rng, samples=3000):
@@ -45,9 +34,7 @@ def stationary_reach(controller, rng, samples=3000):
 
 
 def act(robot, controller):
-    obs = robot.observe()
-    forward, turn, arm = controller.step(obs["joint"], obs["joint_vel"], obs["wheel_pos"], obs["base_pose"])
-    robot.step(np.concatenate([[forward, turn], arm, [0.0]]))
+    control_tick(robot, controller)
 
 
 @pytest.mark.parametrize("direction", [0.0, np.pi / 2], ids=["front", "beside"])

@@ -1,0 +1,35 @@
+"""The README's main job (examples/demo.py) on its smallest setting: every part reports what it
+claims and writes its files."""
+from __future__ import annotations
+
+import importlib.util
+import json
+from pathlib import Path
+
+import robots  # noqa: F401  (GL backend before mujoco)
+
+DEMO = Path(__file__).resolve().parents[2] / "examples" / "demo.py"
+
+
+def _demo():
+    spec = importlib.util.spec_from_file_location("aif_demo", DEMO)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_demo_runs_every_part_and_writes_its_files(tmp_path, capsys):
+    assert _demo().main(["--out", str(tmp_path), "--episodes", "1"]) == 0
+    lines = [json.loads(line) for line in capsys.readouterr().out.splitlines() if line.startswith("{")]
+    parts = {line["part"] for line in lines}
+    assert parts == {"two_level", "whole_body", "oracle_episodes"}
+    two_level = next(line for line in lines if line["part"] == "two_level")
+    assert two_level["events"] == ["picked", "placed"] and two_level["final_cell"] == "table"
+    reach = next(line for line in lines if line["part"] == "whole_body")
+    assert reach["reached"] and reach["ee_error_m"] < 0.02 and reach["base_travel_m"] > 1.0
+    oracle = [line for line in lines if line["part"] == "oracle_episodes"]
+    assert sorted(line["task"] for line in oracle) == ["PrepareGroceries", "SetTable", "TidyHouse"]
+    assert all(line["success_rate"] == 1.0 for line in oracle)
+    for line in lines:
+        for name in line["files"]:
+            assert Path(name).stat().st_size > 0, name

@@ -36,15 +36,21 @@ class FlowParams:
 
 
 class ArmController:
-    """HAIF on a fixed-base arm. dt: control period (s)."""
+    """HAIF on a fixed-base arm. dt: control period (s).
+
+    graph, parent: declare the level inside an existing graph (e.g. one built with fg_engine's
+    DSL) under level `parent`, so that the controller's scheduler ticks the levels above it too
+    and links from them (models.haif.links) write its goals; by default it gets a graph of its own.
+    """
 
     LEVEL = "haif"
 
     def __init__(self, chain: KinematicChain, params: ArmParams = ArmParams(), flow: FlowParams = FlowParams(),
-                 obstacles: ObstacleQuery | None = None, dt: float = 1.0 / 30.0) -> None:
+                 obstacles: ObstacleQuery | None = None, dt: float = 1.0 / 30.0, *,
+                 graph: Graph | None = None, parent: str | None = None) -> None:
         self.chain, self.params, self.flow, self.dt = chain, params, flow, dt
-        self.graph = Graph("haif")
-        level = self.graph.add_level(self.LEVEL)
+        self.graph = Graph("haif") if graph is None else graph
+        level = self.graph.add_level(self.LEVEL, parent=parent)
         self.arm: ArmModel = build_arm(self.graph, chain, self.LEVEL, params, dt=dt, obstacles=obstacles)
         if flow.fused and obstacles is None:
             order = [self.arm.root] + [v for pair in zip(self.arm.thetas, self.arm.links) for v in pair] + [self.arm.ee]

@@ -52,16 +52,19 @@ class BaseParams:
 
 
 class WholeBodyController:
-    """HAIF for a mobile manipulator: one tick from proprioception to (V, omega, arm velocities)."""
+    """HAIF for a mobile manipulator: one tick from proprioception to (V, omega, arm velocities).
+
+    graph, parent: declare the level inside an existing graph under level `parent` (as ArmController).
+    """
 
     LEVEL = "haif"
 
     def __init__(self, chain: KinematicChain, base: BaseParams, arm: ArmParams = ArmParams(),
                  flow: FlowParams = FlowParams(), obstacles: ObstacleQuery | None = None,
-                 dt: float = 1.0 / 30.0) -> None:
+                 dt: float = 1.0 / 30.0, *, graph: Graph | None = None, parent: str | None = None) -> None:
         self.chain, self.base_params, self.flow, self.dt = chain, base, flow, dt
-        g = self.graph = Graph("haif_whole_body")
-        level = g.add_level(self.LEVEL)
+        g = self.graph = Graph("haif_whole_body") if graph is None else graph
+        level = g.add_level(self.LEVEL, parent=parent)
         self.arm = build_arm(g, chain, self.LEVEL, arm, dt=dt, obstacles=obstacles, observe_root=False)
         self.wheels = g.add_variable(Gaussian("base.wheels", dim=2, order=2, level=self.LEVEL))
         self.pose = g.add_variable(AngleBelief("base.pose", dim=3, order=2, level=self.LEVEL,

@@ -2,20 +2,36 @@
 reaches the controller level through robots.graph_binding's observation port, and a grasp
 command with no object within the magic grasp's 0.15 m of the end-effector yields exactly one
 "grasp failed" event, while one with the object within reach yields none (and the robot holds it).
-The distances are measured on MuJoCo's own state at the tick of the command."""
+The distances are measured on MuJoCo's own state at the tick of the command. The controller's
+level sits under an event-clocked discrete level (fg_engine's DSL) whose likelihood has the
+"grasp_failed" modality: the event ticks it and its posterior becomes normalise(D * A[o, :])."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
+from fg_engine import Model
+from models.haif.arm import ArmParams
 from models.haif.events import add_grasp_failed, holding_port
+from models.haif.whole_body import WholeBodyController
 from robot_scenes import add_box, build, rest_ee_position
 from robots.graph_binding import ObservationBinding, SensorPort
 from robots.grasp import GRASP_RADIUS
-from robots.haif import whole_body_controller
+from robots.haif import base_params
 
 HALF = 0.03                      # cube half size
 GRASP_TICK, FAILED_AFTER, TICKS = 10, 4, 20
+D = np.array([0.3, 0.7])                 # hand: empty, holding
+A = np.array([[0.2, 0.9],                # grasp_failed: ok
+              [0.8, 0.1]])               #               failed (the event's observation, 1)
+
+
+def skill_level() -> Model:
+    m = Model("grasping")
+    with m.level("skill", clock="event"):
+        hand = m.categorical("hand", ["empty", "holding"], prior=D)
+        m.likelihood("grasp_failed", of=hand, table=A, outcomes=["ok", "failed"])
+    return m
 
 
 def cube_on_pedestal(offset):
@@ -32,11 +48,15 @@ def cube_on_pedestal(offset):
 @pytest.mark.parametrize("distance, fails", [(0.10, False), (0.25, True)], ids=["within_reach", "out_of_reach"])
 def test_grasp_failed_event_from_the_holding_flag(distance, fails):
     model, data, robot = build(cube_on_pedestal([0.0, distance, 0.0]), graspable=("obj_0",))
-    controller = whole_body_controller(robot)
+    graph = skill_level().build()
+    controller = WholeBodyController(robot.arm_chain(), base_params(robot), ArmParams(ee_max_speed=0.3),
+                                     graph=graph, parent="skill")
+    obs = robot.observe()
+    controller.reset(obs["joint"], obs["wheel_pos"], obs["base_pose"])
     controller.set_joint_goal(robot.observe()["joint"])                 # the arm holds where it is
     add_grasp_failed(controller, "grasp_failed", ticks=FAILED_AFTER)
     binding = ObservationBinding(controller.graph, [SensorPort("is_holding", holding_port(controller))])
-    failed, gap = [], None
+    hand, failed, gap = graph.variables["hand"], [], None
     for tick in range(TICKS):
         obs = robot.observe()
         binding.feed(obs)
@@ -50,3 +70,5 @@ def test_grasp_failed_event_from_the_holding_flag(distance, fails):
     assert (robot.held is None) is fails
     # counting the tick of the command, the FAILED_AFTER-th tick with the hand still empty
     assert failed == ([(GRASP_TICK + FAILED_AFTER - 1, 1)] if fails else [])
+    expected = D * A[1] / np.sum(D * A[1]) if fails else D                # delivered upward, or never ran again
+    np.testing.assert_allclose(hand.probs, expected, rtol=0, atol=1e-12)

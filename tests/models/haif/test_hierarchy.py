@@ -11,11 +11,12 @@ from __future__ import annotations
 import robots  # noqa: F401  (chooses the GL backend before mujoco is imported)
 import mujoco
 import numpy as np
+import pytest
 
 from arms import compiled
 from fg_engine import Model
 from models.haif.arm import ArmParams
-from models.haif.controller import ArmController
+from models.haif.controller import ArmController, FlowParams
 from models.haif.events import add_goal_reached
 from models.haif.links import link_ee_goal
 from robots.chain import extract_chain
@@ -67,7 +68,8 @@ def ee_point(model, data, qpos, body, q) -> np.ndarray:
     return data.xpos[body].copy()
 
 
-def test_discrete_level_sets_the_averaged_goal_and_goal_reached_updates_it_by_bayes():
+@pytest.mark.parametrize("fused", [True, False], ids=["fused_plan", "general_rules"])
+def test_discrete_level_sets_the_averaged_goal_and_goal_reached_updates_it_by_bayes(fused):
     model, data, ee, root = compiled("offset")
     chain = extract_chain(model, ee, root=root, data=data)
     qpos = model.jnt_qposadr[[model.joint(n).id for n in chain.names]]
@@ -79,7 +81,8 @@ def test_discrete_level_sets_the_averaged_goal_and_goal_reached_updates_it_by_ba
 
     m = approach_model()
     graph = m.build()
-    controller = ArmController(chain, ArmParams(velocity_precision=1e-4), graph=graph, parent="task")
+    controller = ArmController(chain, ArmParams(velocity_precision=1e-4), FlowParams(fused=fused),
+                               graph=graph, parent="task")
     hand, approach = graph.variables["hand"], graph.variables["approach"]
     link_ee_goal(controller, approach, targets)
     add_goal_reached(controller, "goal_reached", threshold=THRESHOLD, ticks=TICKS, observation=REACHED)

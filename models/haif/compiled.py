@@ -13,6 +13,8 @@ before. Per tick it gathers the mutable parameters (goals, data, action bounds) 
 """
 from __future__ import annotations
 
+from operator import attrgetter
+
 import numpy as np
 
 from fg_engine.errors import ModelError
@@ -25,7 +27,11 @@ from fg_engine.continuous import Action, AngleBelief, Attractor, Clamp, Clamped,
 from models.haif.base import BasePoseFactor, HeadingGoal
 from models.haif.beliefs import PoseBelief, PoseFactor
 from models.haif.compiled_kernels import fused_tick
+from models.haif.compiled_sparse import symbolic_lu
 from models.haif.kinematic_functions import FixedOffset, OffsetJoint
+
+
+_MEAN, _GAIN = attrgetter("mean"), attrgetter("gain")
 
 
 class Done(UpdateRule):
@@ -87,31 +93,30 @@ class CompiledFlow(UpdateRule):
                     j += 1
         var_rows = [[off[id(v)] + r * v.dim, v.dim, slots[(id(v), r)], slot(v, r + 1), int(r + 1 < v.order)]
                     for v in updated for r in rows[id(v)]]
-        band = max(v.dim for v in updated)                                   # D couples a value to its velocity
-        for v in updated:                                                    # neighbours in the order are close
-            for f in graph.neighbours(v):
-                if isinstance(f, Proprioception):                            # diagonal: adds no band
-                    continue
-                spans = [(slots[(id(u), r)], slots[(id(u), r)] + u.dim) for u in f.variables if id(u) in rows
-                         for r in rows[id(u)]]
-                if spans:
-                    band = max(band, max(e for _, e in spans) - 1 - min(b for b, _ in spans))
+        pattern = np.zeros((n, n), bool)                                   # what the kernels may write
+        for factor in graph.level_factors(level.name):
+            if not isinstance(factor, (Proprioception, Clamp)):                # those touch only the diagonal
+                touched = [slots[(id(u), r)] + i for u in factor.variables if id(u) in rows
+                           for r in rows[id(u)] for i in range(u.dim)]
+                pattern[np.ix_(touched, touched)] = True
+        for _, dim, slot, next_slot, _ in var_rows:                          # D couples a row to the next
+            if next_slot >= 0:
+                pattern[np.arange(slot, slot + dim), np.arange(next_slot, next_slot + dim)] = True
+        lu = symbolic_lu(pattern)
         arr = lambda key, width, dtype=float: np.array(ops[key], dtype).reshape(-1, width)  # noqa: E731
         return dict(
-            X=X, N=n, band=int(band), variables=variables, mean_ids=[id(v.mean) for v in variables],
+            X=X, A=np.zeros((n, n)), lu=tuple(lu[k] for k in ("flat", "lower_ptr", "lower_idx", "upper_ptr", "upper_runs")),
+            variables=variables, mean_ids=[id(v.mean) for v in variables],
             pose_idx=arr("pose_idx", 6, np.int64), pose_par=arr("pose_par", 17), jd_idx=arr("jd_idx", 3, np.int64),
             jd_par=np.column_stack([np.zeros((len(ops["jd_idx"]), 2)), arr("jd_static", 5)]), jd_goals=ops["jd_goals"],
-            ee_idx=arr("ee_idx", 3, np.int64), ee_forces=ops["ee_forces"], ee_par=np.zeros((len(ops["ee_idx"]), 23)),
+            ee_idx=arr("ee_idx", 3, np.int64), ee_forces=ops["ee_forces"], ee_par=np.zeros((len(ops["ee_idx"]), 24)),
             base_idx=arr("base_idx", 4, np.int64), base_par=arr("base_par", 11), root_idx=arr("root_idx", 4, np.int64),
             root_par=arr("root_par", 22), heading_idx=arr("heading_idx", 3, np.int64),
             heading_goals=ops["heading_goals"], heading_par=np.zeros((len(ops["heading_idx"]), 10)),
             rest_idx=arr("rest_idx", 3, np.int64), rest_par=np.array(ops["rest_par"], float).reshape(-1),
             comp=np.array(comp, np.int64).reshape(-1, 5), proprio_factors=ops["proprio"], actions=actions,
-            proprio_sensed=np.vstack([np.zeros((2, len(proprio_rows))), [[dt for _, _, dt in proprio_rows]]]),
-            proprio_applied=np.zeros(len(proprio_rows)), proprio_low=np.zeros(len(proprio_rows)),
-            proprio_high=np.zeros(len(proprio_rows)),
             proprio_pi=np.vstack([np.concatenate([f.pi[:f.n] for f in ops["proprio"]]),
-                                  np.concatenate([f.pi[f.n:] for f in ops["proprio"]])]),
+                                  np.concatenate([f.pi[f.n:] for f in ops["proprio"]]), [dt for _, _, dt in proprio_rows]]),
             proprio_periodic=np.concatenate([f.periodic for f in ops["proprio"]]).astype(np.bool_),
             var_rows=np.array(var_rows, np.int64),
             quat_offs=np.array([off[id(v)] + 3 for v in updated if isinstance(v, PoseBelief)], np.int64),
@@ -170,17 +175,14 @@ class CompiledFlow(UpdateRule):
     # --- tick ----------------------------------------------------------------------------------
     def sweep(self, graph: Graph, level: Level, variables: list[Variable]) -> None:
         plan = self.plan
-        if plan is None or plan["mean_ids"] != [id(v.mean) for v in plan["variables"]]:
+        if plan is None or list(map(id, map(_MEAN, plan["variables"]))) != plan["mean_ids"]:
             plan = self.plan = self._build(graph, level)
-        for row, goal in zip(plan["jd_par"], plan["jd_goals"]):
-            row[0], row[1] = goal.gain, goal.setpoint[0]
-        active = [k for k, (goal, _) in enumerate(plan["ee_forces"]) if goal.active]
-        ee_par = plan["ee_par"][:len(active)]
-        for row, k in zip(ee_par, active):
-            goal, pi = plan["ee_forces"][k]
-            row[:], row[21], row[22] = 0.0, goal.gain, goal.max_speed
-            row[0:7], row[7:14], row[14:21] = goal.setpoint, goal.mask, pi
-        ee_idx = plan["ee_idx"][active] if len(active) != len(plan["ee_forces"]) else plan["ee_idx"]
+        goals = plan["jd_goals"]
+        if goals:
+            plan["jd_par"][:, 0] = list(map(_GAIN, goals))
+            plan["jd_par"][:, 1] = [goal.setpoint[0] for goal in goals]
+        for row, (goal, pi) in zip(plan["ee_par"], plan["ee_forces"]):     # every field, every tick
+            np.concatenate([goal.setpoint, goal.mask, pi, (goal.gain, goal.max_speed, goal.active)], out=row)
         if self.drive is not None:
             drive = np.concatenate([self.drive.previous_pose, self.drive.previous_wheels,
                                     [self.drive.radius, self.drive.separation]])
@@ -192,23 +194,21 @@ class CompiledFlow(UpdateRule):
             goal, pi = plan["heading_goals"][k]
             goal.refresh(plan["X"][plan["heading_idx"][k, 0]:plan["heading_idx"][k, 0] + 3])
             row[0], row[1:4], row[4:7], row[7:10] = goal.gain, goal.setpoint, goal.mask, pi
-        heading_idx = plan["heading_idx"][heading]
-        sensed, applied, pi_p, periodic, low, high = self._proprio(plan)
-        fused_tick(plan["X"], plan["N"], plan["band"], self.h, self.damping, self.iterations, plan["pose_idx"],
-                   plan["pose_par"], plan["jd_idx"], plan["jd_par"], ee_idx, ee_par, plan["comp"], sensed, applied,
-                   pi_p, periodic, low, high, plan["var_rows"], plan["quat_offs"], plan["angle_offs"],
-                   plan["base_idx"], plan["base_par"], plan["root_idx"], plan["root_par"], heading_idx, heading_par,
-                   plan["rest_idx"], plan["rest_par"])
+        heading_idx = plan["heading_idx"][heading] if plan["heading_goals"] else plan["heading_idx"]
+        sensed, applied, low, high = self._proprio(plan["proprio_factors"])
+        fused_tick(plan["X"], plan["A"], plan["lu"], self.h, self.damping, self.iterations, plan["pose_idx"],
+                   plan["pose_par"], plan["jd_idx"], plan["jd_par"], plan["ee_idx"], plan["ee_par"], plan["comp"],
+                   sensed, applied, plan["proprio_pi"], plan["proprio_periodic"], low, high, plan["var_rows"],
+                   plan["quat_offs"], plan["angle_offs"], plan["base_idx"], plan["base_par"], plan["root_idx"],
+                   plan["root_par"], heading_idx, heading_par, plan["rest_idx"], plan["rest_par"])
 
     @staticmethod
-    def _proprio(plan):
-        """Per proprioceptive component: sensed (3, n) (position, velocity, dt), applied (n,),
-        pi_p (2, n), periodic (n,), action bounds (n,), (n,), written into the plan's buffers."""
-        sensed, applied, low, high = plan["proprio_sensed"], plan["proprio_applied"], plan["proprio_low"], plan["proprio_high"]
-        start = 0
-        for f in plan["proprio_factors"]:
-            stop = start + f.n
-            sensed[0, start:stop], sensed[1, start:stop] = f.sensed[:f.n], f.sensed[f.n:]
-            applied[start:stop], low[start:stop], high[start:stop] = f.applied, f.action.low, f.action.high
-            start = stop
-        return sensed, applied, plan["proprio_pi"], plan["proprio_periodic"], low, high
+    def _proprio(factors):
+        """Over the proprioceptive components: sensed (2, n) (positions, velocities), the applied
+        action (n,) and the action's bounds (n,), (n,); one factor's own arrays when there is one."""
+        if len(factors) == 1:
+            f = factors[0]
+            return f.sensed.reshape(2, f.n), f.applied, f.action.low, f.action.high
+        sensed = np.concatenate([f.sensed.reshape(2, f.n) for f in factors], axis=1)
+        return (sensed, np.concatenate([f.applied for f in factors]), np.concatenate([f.action.low for f in factors]),
+                np.concatenate([f.action.high for f in factors]))

@@ -11,7 +11,16 @@ import numba
 import numpy as np
 
 from models.haif.compiled_base_kernels import _base_pose_factor, _heading_dynamics, _root_factor
-from models.haif.compiled_ops import _accumulate, _qmul_t
+from models.haif.compiled_ops import _accumulate_ranges, _qmul_t
+from models.haif.compiled_sparse import clear_pattern, sparse_lu_solve
+
+# Nonzero rows lo:hi of each column of a pose factor's J (7, 15): out (identity), prev position
+# (-identity on the position rows), prev quaternion (all rows), theta (quaternion rows).
+_POSE_LO = np.array([0, 1, 2, 3, 4, 5, 6, 0, 1, 2, 0, 0, 0, 0, 3], np.int64)
+_POSE_HI = np.array([1, 2, 3, 4, 5, 6, 7, 1, 2, 3, 7, 7, 7, 7, 7], np.int64)
+# ... and of an end-effector dynamics factor's J (7, 14): velocity (identity), value (all rows).
+_EE_LO = np.array([0, 1, 2, 3, 4, 5, 6, 0, 0, 0, 0, 0, 0, 0], np.int64)
+_EE_HI = np.array([1, 2, 3, 4, 5, 6, 7, 7, 7, 7, 7, 7, 7, 7], np.int64)
 
 
 @numba.njit(cache=True)
@@ -43,29 +52,15 @@ def _pose_factor(H, g, X, out_off, prev_off, theta_off, slot_out, slot_prev, slo
         J[i, 7 + i] = -1.0
     # d rotate / dw = 2 (u x v); d rotate / du = -2 w [v]x - 2 [u x v]x - 2 [u]x [v]x  (negated: d eps)
     J[0, 10], J[1, 10], J[2, 10] = -2.0 * cx, -2.0 * cy, -2.0 * cz
-    # [u]x [v]x = v u^T - (u . v) I
+    # column 11 + k, row r: 2 w [v]x[r, k] + 2 [c]x[r, k] + 2 ([u]x [v]x)[r, k], [u]x [v]x = v u^T - (u . v) I
     uv = x * vx + y * vy + z * vz
-    u = (x, y, z)
-    v = (vx, vy, vz)
-    cc = (cx, cy, cz)
-    for r in range(3):
-        for k in range(3):
-            skew_v = 0.0
-            skew_c = 0.0
-            if (r, k) == (0, 1):
-                skew_v, skew_c = -vz, -cz
-            elif (r, k) == (0, 2):
-                skew_v, skew_c = vy, cy
-            elif (r, k) == (1, 0):
-                skew_v, skew_c = vz, cz
-            elif (r, k) == (1, 2):
-                skew_v, skew_c = -vx, -cx
-            elif (r, k) == (2, 0):
-                skew_v, skew_c = -vy, -cy
-            elif (r, k) == (2, 1):
-                skew_v, skew_c = vx, cx
-            uu = v[r] * u[k] - (uv if r == k else 0.0)
-            J[r, 11 + k] = 2.0 * w * skew_v + 2.0 * skew_c + 2.0 * uu
+    J[0, 11], J[1, 12], J[2, 13] = 2.0 * (vx * x - uv), 2.0 * (vy * y - uv), 2.0 * (vz * z - uv)
+    J[0, 12] = 2.0 * w * -vz + 2.0 * -cz + 2.0 * (vx * y)
+    J[0, 13] = 2.0 * w * vy + 2.0 * cy + 2.0 * (vx * z)
+    J[1, 11] = 2.0 * w * vz + 2.0 * cz + 2.0 * (vy * x)
+    J[1, 13] = 2.0 * w * -vx + 2.0 * -cx + 2.0 * (vy * z)
+    J[2, 11] = 2.0 * w * -vy + 2.0 * -cy + 2.0 * (vz * x)
+    J[2, 12] = 2.0 * w * vx + 2.0 * cx + 2.0 * (vz * y)
     # d (q' * q_local) / dq' = R(q_local), negated
     J[3, 10], J[3, 11], J[3, 12], J[3, 13] = -lw, lx, ly, lz
     J[4, 10], J[4, 11], J[4, 12], J[4, 13] = -lx, -lw, -lz, ly
@@ -84,7 +79,7 @@ def _pose_factor(H, g, X, out_off, prev_off, theta_off, slot_out, slot_prev, slo
         slots[i] = slot_out + i if slot_out >= 0 else -1
         slots[7 + i] = slot_prev + i if slot_prev >= 0 else -1
     slots[14] = slot_theta
-    _accumulate(H, g, J, slots, par[10:17], eps)
+    _accumulate_ranges(H, g, J, slots, par[10:17], eps, _POSE_LO, _POSE_HI)
 
 
 @numba.njit(cache=True)
@@ -110,7 +105,8 @@ def _joint_dynamics(H, g, X, off, slot0, slot1, par):
 
 @numba.njit(cache=True)
 def _ee_dynamics(H, g, X, off, slot0, slot1, par):
-    """ee' ~ N(saturated k (mu* - ee) on masked components); par: setpoint 7, mask 7, pi 7, gain, max_speed."""
+    """ee' ~ N(saturated k (mu* - ee) on masked components); par: setpoint 7, mask 7, pi 7, gain, max_speed
+    (and, read by the caller, whether the attractor is active)."""
     gain, max_speed = par[21], par[22]
     pull = np.empty(7)
     norm2 = 0.0
@@ -137,19 +133,19 @@ def _ee_dynamics(H, g, X, off, slot0, slot1, par):
     for i in range(7):
         slots[i] = slot1 + i
         slots[7 + i] = slot0 + i
-    _accumulate(H, g, J, slots, par[14:21], eps)
+    _accumulate_ranges(H, g, J, slots, par[14:21], eps, _EE_LO, _EE_HI)
 
 
 @numba.njit(cache=True)
-def _proprio_error(X, comp, sensed, applied, periodic):
-    """eps (2, n): position and velocity errors per proprioceptive component; comp (n, 6):
+def _proprio_error(X, comp, sensed, applied, dt, periodic):
+    """eps (2, n): position and velocity errors per proprioceptive component; comp (n, 5):
     X offset of the value, X offset of the velocity, X offset of its action, slots (value,
-    velocity), and dt bits are in `sensed` rows: sensed (3, n) = (position, velocity, dt)."""
+    velocity); sensed (2, n): positions, velocities; applied (n,); dt (n,)."""
     n = comp.shape[0]
     eps = np.empty((2, n))
     for j in range(n):
         da = X[comp[j, 2]] - applied[j]
-        eps[0, j] = sensed[0, j] + sensed[2, j] * da - X[comp[j, 0]]
+        eps[0, j] = sensed[0, j] + dt[j] * da - X[comp[j, 0]]
         if periodic[j]:
             eps[0, j] = np.pi - np.mod(np.pi - eps[0, j], 2.0 * np.pi)
         eps[1, j] = sensed[1, j] + da - X[comp[j, 1]]
@@ -157,44 +153,24 @@ def _proprio_error(X, comp, sensed, applied, periodic):
 
 
 @numba.njit(cache=True)
-def _banded_solve(A, b, band):
-    n = A.shape[0]
-    for k in range(n):
-        inv = 1.0 / A[k, k]
-        for i in range(k + 1, min(n, k + band + 1)):
-            f = A[i, k] * inv
-            if f != 0.0:
-                for j in range(k + 1, min(n, k + band + 1)):
-                    A[i, j] -= f * A[k, j]
-                b[i] -= f * b[k]
-    x = b.copy()
-    for i in range(n - 1, -1, -1):
-        s = x[i]
-        for j in range(i + 1, min(n, i + band + 1)):
-            s -= A[i, j] * x[j]
-        x[i] = s / A[i, i]
-    return x
-
-
-@numba.njit(cache=True)
-def fused_tick(X, N, band, h, damping, iterations, pose_idx, pose_par, jd_idx, jd_par, ee_idx, ee_par,
+def fused_tick(X, A, lu, h, damping, iterations, pose_idx, pose_par, jd_idx, jd_par, ee_idx, ee_par,
                comp, sensed, applied, pi_p, periodic, low, high, var_rows, quat_offs, angle_offs,
                base_idx, base_par, root_idx, root_par, heading_idx, heading_par, rest_idx, rest_par):
     """One control tick of the level in place on the flat state X (arm; base and root if given).
 
+    A (N, N): scratch for the implicit step's matrix, zero outside its sparsity pattern; lu: the
+    pattern's (flat, lower_ptr, lower_idx, upper_ptr, upper_runs) from compiled_sparse.symbolic_lu.
     comp (n, 5) per proprioceptive component: X offsets of value, velocity and action, and the
-    value and velocity slots; sensed (3, n): position, velocity, dt; pi_p (2, n).
+    value and velocity slots; sensed (2, n): positions, velocities; pi_p (3, n): pi_q, pi_v, dt.
     var_rows (R, 5): per updated (variable, row): X offset of the row, dim, its slot, the slot of
     the next row (-1 if that row is not updated), whether a next row exists (its value drifts this one).
     """
-    n = comp.shape[0]
+    flat, lower_ptr, lower_idx, upper_ptr, upper_runs = lu
+    n, N = comp.shape[0], A.shape[0]
     J, slots, eps7 = np.empty((7, 15)), np.empty(15, np.int64), np.empty(7)
-    H = np.zeros((N, N))
-    g = np.empty(N)
+    H, g, delta = A, np.empty(N), np.empty(N)
     for _ in range(iterations):
-        for i in range(N):                    # the system is banded: only the band needs clearing
-            for j in range(max(0, i - band), min(N, i + band + 1)):
-                H[i, j] = 0.0
+        clear_pattern(H, flat)                # the kernels write only inside the pattern
         g[:] = 0.0
         for k in range(pose_idx.shape[0]):
             p = pose_idx[k]
@@ -202,7 +178,8 @@ def fused_tick(X, N, band, h, damping, iterations, pose_idx, pose_par, jd_idx, j
         for k in range(jd_idx.shape[0]):
             _joint_dynamics(H, g, X, jd_idx[k, 0], jd_idx[k, 1], jd_idx[k, 2], jd_par[k])
         for k in range(ee_idx.shape[0]):
-            _ee_dynamics(H, g, X, ee_idx[k, 0], ee_idx[k, 1], ee_idx[k, 2], ee_par[k])
+            if ee_par[k, 23] != 0.0:          # the attractor is active (its factor has energy)
+                _ee_dynamics(H, g, X, ee_idx[k, 0], ee_idx[k, 1], ee_idx[k, 2], ee_par[k])
         for k in range(base_idx.shape[0]):
             _base_pose_factor(H, g, X, base_idx[k], base_par[k])
         for k in range(root_idx.shape[0]):
@@ -214,14 +191,16 @@ def fused_tick(X, N, band, h, damping, iterations, pose_idx, pose_par, jd_idx, j
             for i in range(dim):
                 H[slot1 + i, slot1 + i] += pi
                 g[slot1 + i] += pi * X[off + dim + i]
-        eps = _proprio_error(X, comp, sensed, applied, periodic)
+        eps = _proprio_error(X, comp, sensed, applied, pi_p[2], periodic)
         for j in range(n):
             s0, s1 = comp[j, 3], comp[j, 4]
             H[s0, s0] += pi_p[0, j]
             g[s0] -= pi_p[0, j] * eps[0, j]
             H[s1, s1] += pi_p[1, j]
             g[s1] -= pi_p[1, j] * eps[1, j]
-        rhs = -g
+        rhs = g                               # -g, and D mu below
+        for i in range(N):
+            rhs[i] = -rhs[i]
         for r in range(var_rows.shape[0]):
             x_off, dim, slot, next_slot, has_next = var_rows[r, 0], var_rows[r, 1], var_rows[r, 2], var_rows[r, 3], var_rows[r, 4]
             for i in range(dim):
@@ -230,7 +209,7 @@ def fused_tick(X, N, band, h, damping, iterations, pose_idx, pose_par, jd_idx, j
                     H[slot + i, next_slot + i] -= 1.0
                 if has_next:
                     rhs[slot + i] += X[x_off + dim + i]
-        delta = _banded_solve(H, rhs, band)
+        sparse_lu_solve(H, rhs, delta, lower_ptr, lower_idx, upper_ptr, upper_runs)
         for r in range(var_rows.shape[0]):
             x_off, dim, slot = var_rows[r, 0], var_rows[r, 1], var_rows[r, 2]
             for i in range(dim):
@@ -240,9 +219,9 @@ def fused_tick(X, N, band, h, damping, iterations, pose_idx, pose_par, jd_idx, j
             X[q_off:q_off + 4] /= norm
         for a_off in angle_offs:
             X[a_off] = np.pi - np.mod(np.pi - X[a_off], 2.0 * np.pi)
-    eps = _proprio_error(X, comp, sensed, applied, periodic)
+    eps = _proprio_error(X, comp, sensed, applied, pi_p[2], periodic)
     for j in range(n):                       # Newton step of F_p in a (S = [dt I; I]), then the box
-        dt = sensed[2, j]
+        dt = pi_p[2, j]
         grad = dt * pi_p[0, j] * eps[0, j] + pi_p[1, j] * eps[1, j]
         curvature = dt * dt * pi_p[0, j] + pi_p[1, j] + 1e-12
         value = X[comp[j, 2]] - grad / curvature

@@ -1,0 +1,75 @@
+"""A static sparse LU for the fused plan's implicit step (models.haif.compiled).
+
+The matrix A = I/h + H - D + lambda I of the implicit step has a sparsity pattern fixed by the
+level's factors: a factor couples every slot of the variables it reads, D couples a row to its
+next row, and the proprioceptive factors only touch the diagonal. `symbolic_lu` runs the
+elimination (no pivoting, in slot order) once on that pattern at lowering time and returns the
+fill-in and, per pivot k, the rows below it and the columns right of it that are structurally
+nonzero. `sparse_lu_solve` then does exactly the arithmetic of a dense Gaussian elimination
+restricted to those entries (the skipped entries are exact zeros), and `clear_pattern` zeroes
+only the entries the kernels can write.
+"""
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+
+def symbolic_lu(pattern: np.ndarray) -> dict:
+    """pattern: (N, N) bool, the entries the assembly may write (the diagonal included).
+
+    Returns int64 arrays: lower_ptr (N + 1,), lower_idx (rows i > k with A[i, k] != 0 after
+    fill, per pivot k), upper_ptr (N + 1,), upper_runs (R, 2) (the columns j > k with
+    A[k, j] != 0 as contiguous runs start:stop, so the inner loops are contiguous), and flat
+    (nnz,) the flat indices i * N + j of the filled pattern (what clearing must zero).
+    """
+    filled = np.array(pattern, bool)
+    n = filled.shape[0]
+    np.fill_diagonal(filled, True)
+    lower, upper = [], []
+    for k in range(n):
+        rows = k + 1 + np.flatnonzero(filled[k + 1:, k])
+        cols = k + 1 + np.flatnonzero(filled[k, k + 1:])
+        filled[np.ix_(rows, cols)] = True
+        lower.append(rows)
+        breaks = np.flatnonzero(np.diff(cols) != 1) + 1
+        upper.append(np.column_stack([cols[np.r_[0, breaks]], cols[np.r_[breaks - 1, len(cols) - 1]] + 1])
+                     if len(cols) else np.zeros((0, 2), np.int64))
+    ptr = lambda parts: np.concatenate([[0], np.cumsum([len(p) for p in parts])]).astype(np.int64)  # noqa: E731
+    return dict(lower_ptr=ptr(lower), lower_idx=np.concatenate(lower).astype(np.int64), upper_ptr=ptr(upper),
+                upper_runs=np.concatenate(upper).astype(np.int64).reshape(-1, 2),
+                flat=np.flatnonzero(filled.ravel()).astype(np.int64))
+
+
+@numba.njit(cache=True)
+def clear_pattern(A, flat):
+    """Zero the entries of A (N, N) listed by flat index."""
+    view = A.reshape(-1)
+    for p in flat:
+        view[p] = 0.0
+
+
+@numba.njit(cache=True)
+def sparse_lu_solve(A, b, x, lower_ptr, lower_idx, upper_ptr, upper_runs):
+    """Solve A x = b into x (A is overwritten by U, b by the forward sweep)."""
+    n = A.shape[0]
+    flat = A.reshape(-1)                       # row slices: contiguous inner loops
+    for k in range(n):
+        inv = 1.0 / A[k, k]
+        u0, u1 = upper_ptr[k], upper_ptr[k + 1]
+        for p in range(lower_ptr[k], lower_ptr[k + 1]):
+            i = lower_idx[p]
+            f = A[i, k] * inv
+            if f != 0.0:
+                for q in range(u0, u1):
+                    start, stop = upper_runs[q, 0], upper_runs[q, 1]
+                    target, pivot = flat[i * n + start:i * n + stop], flat[k * n + start:k * n + stop]
+                    for j in range(stop - start):
+                        target[j] -= f * pivot[j]
+                b[i] -= f * b[k]
+    for i in range(n - 1, -1, -1):
+        s = b[i]
+        for q in range(upper_ptr[i], upper_ptr[i + 1]):
+            for j in range(upper_runs[q, 0], upper_runs[q, 1]):
+                s -= A[i, j] * x[j]
+        x[i] = s / A[i, i]

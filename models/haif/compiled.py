@@ -27,7 +27,8 @@ from fg_engine.continuous import Action, AngleBelief, Attractor, Clamp, Clamped,
 from models.haif.base import BasePoseFactor, HeadingGoal
 from models.haif.beliefs import PoseBelief, PoseFactor
 from models.haif.compiled_kernels import fused_tick
-from models.haif.compiled_sparse import symbolic_lu
+from models.haif.compiled_kernels import EE_HI, EE_LO, POSE_HI, POSE_LO
+from models.haif.compiled_sparse import mark_block, symbolic_lu
 from models.haif.kinematic_functions import FixedOffset, OffsetJoint
 
 
@@ -39,6 +40,11 @@ class Done(UpdateRule):
 
     def sweep(self, graph: Graph, level: Level, variables: list[Variable]) -> None:
         return None
+
+
+def _block(slot: int, dim: int) -> list[int]:
+    """The slots of a (variable, row) of dimension dim starting at `slot` (-1 each if not updated)."""
+    return [slot + i if slot >= 0 else -1 for i in range(dim)]
 
 
 def _rows(v: Variable, graph: Graph) -> list[int]:
@@ -74,7 +80,7 @@ class CompiledFlow(UpdateRule):
             for row in rows[id(v)]:
                 slots[(id(v), row)], n = n, n + v.dim
         slot = lambda v, row=0: slots.get((id(v), row), -1)                 # noqa: E731
-        ops = {k: [] for k in ("pose_idx", "pose_par", "jd_idx", "jd_static", "jd_goals", "ee_idx", "ee_forces",
+        ops = {k: [] for k in ("blocks", "pose_idx", "pose_par", "jd_idx", "jd_static", "jd_goals", "ee_idx", "ee_forces",
                                "base_idx", "base_par", "root_idx", "root_par", "heading_idx", "heading_goals",
                                "rest_idx", "rest_par", "proprio")}
         for factor in graph.level_factors(level.name):
@@ -94,11 +100,8 @@ class CompiledFlow(UpdateRule):
         var_rows = [[off[id(v)] + r * v.dim, v.dim, slots[(id(v), r)], slot(v, r + 1), int(r + 1 < v.order)]
                     for v in updated for r in rows[id(v)]]
         pattern = np.zeros((n, n), bool)                                   # what the kernels may write
-        for factor in graph.level_factors(level.name):
-            if not isinstance(factor, (Proprioception, Clamp)):                # those touch only the diagonal
-                touched = [slots[(id(u), r)] + i for u in factor.variables if id(u) in rows
-                           for r in rows[id(u)] for i in range(u.dim)]
-                pattern[np.ix_(touched, touched)] = True
+        for block in ops["blocks"]:
+            mark_block(pattern, *block)
         for _, dim, slot, next_slot, _ in var_rows:                          # D couples a row to the next
             if next_slot >= 0:
                 pattern[np.arange(slot, slot + dim), np.arange(next_slot, next_slot + dim)] = True
@@ -137,32 +140,39 @@ class CompiledFlow(UpdateRule):
             theta, prev = factor.inputs if joint else (None, factor.inputs[0])
             ops["pose_idx"].append([off[id(factor.output)], off[id(prev)], off[id(theta)] if joint else -1,
                                     slot(factor.output), slot(prev), slot(theta) if joint else -1])
+            ops["blocks"].append((_block(slot(factor.output), 7) + _block(slot(prev), 7) + [slot(theta) if joint else -1],
+                                  POSE_LO, POSE_HI))
             ops["pose_par"].append(np.concatenate([fn.offset_pos, fn.offset_quat, fn.axis if joint else np.zeros(3),
                                                    factor.precision.value]))
         elif isinstance(factor, BasePoseFactor) and factor.function is self.drive:
             wheels = factor.inputs[0]
             ops["base_idx"].append([off[id(factor.output)], off[id(wheels)], slot(factor.output), slot(wheels)])
+            ops["blocks"].append((_block(slot(factor.output), 3) + _block(slot(wheels), 2),))
             ops["base_par"].append(np.concatenate([np.zeros(7), factor.precision.value, factor.weights]))
         elif isinstance(factor, PoseFactor) and isinstance(factor.function, Composite) \
                 and self.drive is not None and factor.function.inner is self.drive and factor.function.outer is self.to_root:
             wheels = factor.inputs[0]
             ops["root_idx"].append([off[id(factor.output)], off[id(wheels)], slot(factor.output), slot(wheels)])
+            ops["blocks"].append((_block(slot(factor.output), 7) + _block(slot(wheels), 2),))
             ops["root_par"].append(np.concatenate([np.zeros(7), self.to_root.offset_pos, self.to_root.offset_quat,
                                                    factor.precision.value, factor.weights]))
         elif isinstance(factor, DynamicsFactor) and factor.variable.dim == 1 and len(factor.forces) == 2 \
                 and isinstance(factor.forces[0][0], Attractor) and isinstance(factor.forces[1][0], LimitRepulsor):
             v, goal, limits = factor.variable, factor.forces[0][0], factor.forces[1][0]
             ops["jd_idx"].append([off[id(v)], slot(v, 0), slot(v, 1)])
+            ops["blocks"].append(([slot(v, 0), slot(v, 1)],))
             ops["jd_static"].append([limits.lower[0], limits.upper[0], limits.gain, limits.gamma, factor.precision.value[0]])
             ops["jd_goals"].append(goal)
         elif isinstance(factor, DynamicsFactor) and factor.variable.dim == 7 and len(factor.forces) == 1 \
                 and isinstance(factor.forces[0][0], Attractor) and not factor.forces[0][1]:
             v = factor.variable
             ops["ee_idx"].append([off[id(v)], slot(v, 0), slot(v, 1)])
+            ops["blocks"].append((_block(slot(v, 1), 7) + _block(slot(v, 0), 7), EE_LO, EE_HI))
             ops["ee_forces"].append((factor.forces[0][0], factor.precision.value))
         elif isinstance(factor, DynamicsFactor) and len(factor.forces) == 1 and isinstance(factor.forces[0][0], HeadingGoal):
             v = factor.variable
             ops["heading_idx"].append([off[id(v)], slot(v, 0), slot(v, 1)])
+            ops["blocks"].append((_block(slot(v, 0), 3) + _block(slot(v, 1), 3),))
             ops["heading_goals"].append((factor.forces[0][0], factor.precision.value))
         elif isinstance(factor, DynamicsFactor) and len(factor.forces) == 1 and isinstance(factor.forces[0][0], Rest) \
                 and np.allclose(factor.precision.value, factor.precision.value[0]):

@@ -15,12 +15,13 @@ from models.haif.compiled_ops import _accumulate_ranges, _qmul_t
 from models.haif.compiled_sparse import clear_pattern, sparse_lu_solve
 
 # Nonzero rows lo:hi of each column of a pose factor's J (7, 15): out (identity), prev position
-# (-identity on the position rows), prev quaternion (all rows), theta (quaternion rows).
-_POSE_LO = np.array([0, 1, 2, 3, 4, 5, 6, 0, 1, 2, 0, 0, 0, 0, 3], np.int64)
-_POSE_HI = np.array([1, 2, 3, 4, 5, 6, 7, 1, 2, 3, 7, 7, 7, 7, 7], np.int64)
+# (-identity on the position rows), prev quaternion (all rows), theta (quaternion rows). They
+# also give the sparsity of the factor's block of H (models.haif.compiled_sparse.mark_block).
+POSE_LO = np.array([0, 1, 2, 3, 4, 5, 6, 0, 1, 2, 0, 0, 0, 0, 3], np.int64)
+POSE_HI = np.array([1, 2, 3, 4, 5, 6, 7, 1, 2, 3, 7, 7, 7, 7, 7], np.int64)
 # ... and of an end-effector dynamics factor's J (7, 14): velocity (identity), value (all rows).
-_EE_LO = np.array([0, 1, 2, 3, 4, 5, 6, 0, 0, 0, 0, 0, 0, 0], np.int64)
-_EE_HI = np.array([1, 2, 3, 4, 5, 6, 7, 7, 7, 7, 7, 7, 7, 7], np.int64)
+EE_LO = np.array([0, 1, 2, 3, 4, 5, 6, 0, 0, 0, 0, 0, 0, 0], np.int64)
+EE_HI = np.array([1, 2, 3, 4, 5, 6, 7, 7, 7, 7, 7, 7, 7, 7], np.int64)
 
 
 @numba.njit(cache=True)
@@ -79,7 +80,7 @@ def _pose_factor(H, g, X, out_off, prev_off, theta_off, slot_out, slot_prev, slo
         slots[i] = slot_out + i if slot_out >= 0 else -1
         slots[7 + i] = slot_prev + i if slot_prev >= 0 else -1
     slots[14] = slot_theta
-    _accumulate_ranges(H, g, J, slots, par[10:17], eps, _POSE_LO, _POSE_HI)
+    _accumulate_ranges(H, g, J, slots, par[10:17], eps, POSE_LO, POSE_HI)
 
 
 @numba.njit(cache=True)
@@ -133,7 +134,7 @@ def _ee_dynamics(H, g, X, off, slot0, slot1, par):
     for i in range(7):
         slots[i] = slot1 + i
         slots[7 + i] = slot0 + i
-    _accumulate_ranges(H, g, J, slots, par[14:21], eps, _EE_LO, _EE_HI)
+    _accumulate_ranges(H, g, J, slots, par[14:21], eps, EE_LO, EE_HI)
 
 
 @numba.njit(cache=True)

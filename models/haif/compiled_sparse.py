@@ -1,8 +1,8 @@
 """A static sparse LU for the fused plan's implicit step (models.haif.compiled).
 
 The matrix A = I/h + H - D + lambda I of the implicit step has a sparsity pattern fixed by the
-level's factors: a factor couples every slot of the variables it reads, D couples a row to its
-next row, and the proprioceptive factors only touch the diagonal. `symbolic_lu` runs the
+level's factors: a factor couples the slots its Jacobian's columns share rows in (`mark_block`),
+D couples a row to its next row, and the proprioceptive factors only touch the diagonal. `symbolic_lu` runs the
 elimination (no pivoting, in slot order) once on that pattern at lowering time and returns the
 fill-in and, per pivot k, the rows below it and the columns right of it that are structurally
 nonzero. `sparse_lu_solve` then does exactly the arithmetic of a dense Gaussian elimination
@@ -15,30 +15,55 @@ import numba
 import numpy as np
 
 
-def symbolic_lu(pattern: np.ndarray) -> dict:
+def symbolic_lu(pattern: np.ndarray, gap: int = 2) -> dict:
     """pattern: (N, N) bool, the entries the assembly may write (the diagonal included).
 
     Returns int64 arrays: lower_ptr (N + 1,), lower_idx (rows i > k with A[i, k] != 0 after
     fill, per pivot k), upper_ptr (N + 1,), upper_runs (R, 2) (the columns j > k with
-    A[k, j] != 0 as contiguous runs start:stop, so the inner loops are contiguous), and flat
-    (nnz,) the flat indices i * N + j of the filled pattern (what clearing must zero).
+    A[k, j] != 0 as runs start:stop, runs closer than `gap` columns merged: fewer, longer
+    inner loops; the merged-in columns of row k are exact zeros, so they change nothing), and
+    flat (nnz,) the flat indices i * N + j of every entry the assembly or the elimination
+    writes (what clearing must zero).
     """
     filled = np.array(pattern, bool)
     n = filled.shape[0]
     np.fill_diagonal(filled, True)
+    written = filled.copy()
     lower, upper = [], []
     for k in range(n):
         rows = k + 1 + np.flatnonzero(filled[k + 1:, k])
         cols = k + 1 + np.flatnonzero(filled[k, k + 1:])
         filled[np.ix_(rows, cols)] = True
         lower.append(rows)
-        breaks = np.flatnonzero(np.diff(cols) != 1) + 1
-        upper.append(np.column_stack([cols[np.r_[0, breaks]], cols[np.r_[breaks - 1, len(cols) - 1]] + 1])
-                     if len(cols) else np.zeros((0, 2), np.int64))
+        runs: list[list[int]] = []
+        for j in cols:
+            if runs and j - runs[-1][1] <= gap:
+                runs[-1][1] = j + 1
+            else:
+                runs.append([j, j + 1])
+        for start, stop in runs:
+            written[rows, start:stop] = True
+        upper.append(np.array(runs, np.int64).reshape(-1, 2))
+    written |= filled
     ptr = lambda parts: np.concatenate([[0], np.cumsum([len(p) for p in parts])]).astype(np.int64)  # noqa: E731
     return dict(lower_ptr=ptr(lower), lower_idx=np.concatenate(lower).astype(np.int64), upper_ptr=ptr(upper),
                 upper_runs=np.concatenate(upper).astype(np.int64).reshape(-1, 2),
-                flat=np.flatnonzero(filled.ravel()).astype(np.int64))
+                flat=np.flatnonzero(written.ravel()).astype(np.int64))
+
+
+def mark_block(pattern: np.ndarray, slots, lo=None, hi=None) -> None:
+    """Mark the entries of H one factor writes: J^T Pi J over its columns' slots (K,) (-1: not
+    updated). lo, hi (K,): the rows lo:hi outside which each column of J is zero (None: dense)."""
+    slots = np.asarray(slots, np.int64)
+    keep = slots >= 0
+    if lo is None:
+        touches = np.ones((len(slots), len(slots)), bool)
+    else:
+        lo, hi = np.asarray(lo), np.asarray(hi)
+        touches = np.maximum.outer(lo, lo) < np.minimum.outer(hi, hi)
+    touches &= keep[:, None] & keep[None, :]
+    rows, cols = np.nonzero(touches)
+    pattern[slots[rows], slots[cols]] = True
 
 
 @numba.njit(cache=True)

@@ -26,8 +26,7 @@ from fg_engine.continuous import Action, AngleBelief, Attractor, Clamp, Clamped,
     LimitRepulsor, Proprioception, Rest
 from models.haif.base import BasePoseFactor, HeadingGoal
 from models.haif.beliefs import PoseBelief, PoseFactor
-from models.haif.compiled_kernels import fused_tick
-from models.haif.compiled_kernels import EE_HI, EE_LO, POSE_HI, POSE_LO
+from models.haif.compiled_kernels import EE_HI, EE_LO, POSE_HI, POSE_LO, fused_tick
 from models.haif.compiled_sparse import mark_block, symbolic_lu
 from models.haif.kinematic_functions import FixedOffset, OffsetJoint
 
@@ -54,7 +53,8 @@ def _rows(v: Variable, graph: Graph) -> list[int]:
 
 
 class CompiledFlow(UpdateRule):
-    """order: the level's Gaussian variables in chain order (base first), so the system is banded."""
+    """order: the level's Gaussian variables in chain order (base first), the order of the slots
+    of the implicit step's sparse system (little fill-in along a chain)."""
 
     def __init__(self, order: list[Variable], step: float, iterations: int, damping: float = 1e-6,
                  drive=None, to_root=None) -> None:
@@ -100,7 +100,7 @@ class CompiledFlow(UpdateRule):
         var_rows = [[off[id(v)] + r * v.dim, v.dim, slots[(id(v), r)], slot(v, r + 1), int(r + 1 < v.order)]
                     for v in updated for r in rows[id(v)]]
         pattern = np.zeros((n, n), bool)                                   # what the kernels may write
-        for block in ops["blocks"]:
+        for block in ops["blocks"]:                                         # (the rest prior: diagonal only)
             mark_block(pattern, *block)
         for _, dim, slot, next_slot, _ in var_rows:                          # D couples a row to the next
             if next_slot >= 0:
@@ -185,6 +185,7 @@ class CompiledFlow(UpdateRule):
     # --- tick ----------------------------------------------------------------------------------
     def sweep(self, graph: Graph, level: Level, variables: list[Variable]) -> None:
         plan = self.plan
+        # rebuilt when some mean was re-bound (e.g. set_mean): the plan's views would be stale
         if plan is None or list(map(id, map(_MEAN, plan["variables"]))) != plan["mean_ids"]:
             plan = self.plan = self._build(graph, level)
         goals = plan["jd_goals"]

@@ -1,9 +1,11 @@
 """numba kernels of the fused arm plan (models.haif.compiled): linearise, assemble, solve, act.
 
 Every factor kind of the arm level becomes (eps (m,), J (m, K), slots (K,), diagonal Pi (m,)),
-the same blocks the factor's own `linearize` gives, accumulated into H and g; the implicit step
-(I/h + H - D + lambda I) delta = D mu - g is solved with a banded LU (the slots are ordered along
-the chain, so the matrix is banded; its symmetric part is positive definite, so no pivoting).
+the same blocks the factor's own `linearize` gives, accumulated into H and g over the nonzero
+rows of each column of J; the implicit step (I/h + H - D + lambda I) delta = D mu - g is solved
+with a sparse LU on the level's static pattern (models.haif.compiled_sparse; the slots are
+ordered along the chain, so fill-in is small; its symmetric part is positive definite, so no
+pivoting).
 """
 from __future__ import annotations
 

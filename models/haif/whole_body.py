@@ -97,7 +97,7 @@ class WholeBodyController:
             level.rules[Gaussian] = GaussNewtonFlow(step=step, iterations=flow.iterations)
             level.rules[Action] = ActionFlow()
         self.gripper = GripperState()
-        self.sensed_ee: np.ndarray | None = None
+        self._sensed: tuple[np.ndarray, np.ndarray] | None = None     # (arm angles, base pose) of the last tick
         self.events: list = []                          # events emitted by the last tick
         self.scheduler = Scheduler(g, record_free_energy=False)
         self._arm_speed = self.arm.action.high.copy()
@@ -167,7 +167,7 @@ class WholeBodyController:
         self._advance_waypoint(base_pose)
         self.drive.set_previous(base_pose, wheels)
         arm_angles = np.asarray(arm_angles, float)
-        self.sensed_ee = self.ee_position(arm_angles, base_pose)
+        self._sensed = (arm_angles, base_pose)
         chain, margin = self.chain, self.flow.limit_margin
         self.arm.action.low = np.maximum(-self._arm_speed, np.minimum((chain.lower + margin - arm_angles) / self.dt, 0))
         self.arm.action.high = np.minimum(self._arm_speed, np.maximum((chain.upper - margin - arm_angles) / self.dt, 0))
@@ -180,6 +180,11 @@ class WholeBodyController:
         turn = p.wheel_radius * (right - left) / p.wheel_separation
         return (float(np.clip(forward, -p.max_speed, p.max_speed)), float(np.clip(turn, -p.max_turn, p.max_turn)),
                 self.arm.action.value.copy())
+
+    @property
+    def sensed_ee(self) -> np.ndarray | None:
+        """The ee point at the last sensed state, computed on demand (forward kinematics costs most of a tick)."""
+        return None if self._sensed is None else self.ee_position(*self._sensed)
 
     def ee_position(self, arm_angles: np.ndarray, base_pose: np.ndarray) -> np.ndarray:
         """The model's own forward kinematics of the ee point (base pose + arm angles)."""

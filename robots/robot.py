@@ -13,7 +13,7 @@ import mujoco
 import numpy as np
 
 from models.kinematics import KinematicChain
-from robots.action import ARM_SLICE, GRIPPER_INDEX, clip_action
+from robots.action import GRIPPER_INDEX, clip_action
 from robots.base_drive import wheel_increments, wrap_angle
 from robots.cameras import RGBDCameras
 from robots.chain import extract_chain

@@ -34,6 +34,26 @@ class FlowParams:
     fused: bool = True            # run the level as one compiled plan (models.haif.compiled) when it lowers
     obstacle_step: float = 1.0    # h when obstacle repulsors are declared: their 1/d^4 curvature makes long steps overshoot
 
+    def install(self, level, order: list, obstacles: ObstacleQuery | None, **plan) -> None:
+        """Set `level`'s rules: the compiled plan over the beliefs in `order` when it lowers (no
+        obstacles), else the general implicit flow and action rules. plan: CompiledFlow's extras."""
+        if self.fused and obstacles is None:
+            level.rules[Gaussian] = CompiledFlow(order, self.step, self.iterations, **plan)
+            level.rules[Action] = Done()
+        else:
+            step = self.step if obstacles is None else self.obstacle_step
+            level.rules[Gaussian] = GaussNewtonFlow(step=step, iterations=self.iterations)
+            level.rules[Action] = ActionFlow()
+
+
+def joint_velocity_box(chain: KinematicChain, angles: np.ndarray, speed: np.ndarray, margin: float,
+                       dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """(low, high) joint velocity commands (n,) within +-speed that keep every joint `margin`
+    inside its limits after one control period dt (never forcing a joint that is already outside)."""
+    low = np.maximum(-speed, np.minimum((chain.lower + margin - angles) / dt, 0.0))
+    high = np.minimum(speed, np.maximum((chain.upper - margin - angles) / dt, 0.0))
+    return low, high
+
 
 class ArmController:
     """HAIF on a fixed-base arm. dt: control period (s).
@@ -52,14 +72,8 @@ class ArmController:
         self.graph = Graph("haif") if graph is None else graph
         level = self.graph.add_level(self.LEVEL, parent=parent)
         self.arm: ArmModel = build_arm(self.graph, chain, self.LEVEL, params, dt=dt, obstacles=obstacles)
-        if flow.fused and obstacles is None:
-            order = [self.arm.root] + [v for pair in zip(self.arm.thetas, self.arm.links) for v in pair] + [self.arm.ee]
-            level.rules[Gaussian] = CompiledFlow(order, flow.step, flow.iterations)
-            level.rules[Action] = Done()
-        else:
-            step = flow.step if obstacles is None else flow.obstacle_step
-            level.rules[Gaussian] = GaussNewtonFlow(step=step, iterations=flow.iterations)
-            level.rules[Action] = ActionFlow()
+        order = [self.arm.root] + [v for pair in zip(self.arm.thetas, self.arm.links) for v in pair] + [self.arm.ee]
+        flow.install(level, order, obstacles)
         self.gripper = GripperState()
         self._sensed_angles: np.ndarray | None = None
         self.events: list = []                          # events emitted by the last tick
@@ -93,10 +107,8 @@ class ArmController:
         self.arm.reset(np.asarray(angles, float), self.root_pose)
 
     def _bound_action(self, angles: np.ndarray) -> None:
-        chain, margin = self.chain, self.flow.limit_margin
-        low = np.maximum(-self._speed, np.minimum((chain.lower + margin - angles) / self.dt, 0.0))
-        high = np.minimum(self._speed, np.maximum((chain.upper - margin - angles) / self.dt, 0.0))
-        self.arm.action.low, self.arm.action.high = low, high
+        self.arm.action.low, self.arm.action.high = joint_velocity_box(
+            self.chain, angles, self._speed, self.flow.limit_margin, self.dt)
 
     def step(self, angles: np.ndarray, velocities: np.ndarray, root_pose: np.ndarray | None = None) -> np.ndarray:
         """One tick from sensed joint angles/velocities (n,); returns joint velocity commands (n,)."""

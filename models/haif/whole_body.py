@@ -18,14 +18,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from fg_engine import Gaussian, Graph, Scheduler
-from fg_engine.continuous import (Action, ActionFlow, AngleBelief, Composite, DynamicsFactor, GaussNewtonFlow,
-                                  Proprioception, Rest)
+from fg_engine.continuous import Action, AngleBelief, Composite, DynamicsFactor, Proprioception, Rest
 from models.haif.events import GripperState
 from models.haif.arm import ArmParams, build_arm
 from models.haif.base import BasePoseFactor, BaseToRoot, DiffDrive, HeadingGoal
 from models.haif.beliefs import PoseFactor
-from models.haif.compiled import CompiledFlow, Done
-from models.haif.controller import FlowParams
+from models.haif.controller import FlowParams, joint_velocity_box
 from models.kinematics import KinematicChain
 from models.obstacles import ObstacleQuery
 
@@ -87,15 +85,9 @@ class WholeBodyController:
         self.base_goal = HeadingGoal()
         g.add_factor(DynamicsFactor("base.dynamics", self.pose, [(self.base_goal, ())], base.base_dynamics_precision,
                                     level=self.LEVEL))
-        if flow.fused and obstacles is None:
-            arm_order = [v for pair in zip(self.arm.thetas, self.arm.links) for v in pair]
-            order = [self.pose, self.wheels, self.arm.root] + arm_order + [self.arm.ee]
-            level.rules[Gaussian] = CompiledFlow(order, flow.step, flow.iterations, drive=self.drive, to_root=self.to_root)
-            level.rules[Action] = Done()
-        else:
-            step = flow.step if obstacles is None else flow.obstacle_step
-            level.rules[Gaussian] = GaussNewtonFlow(step=step, iterations=flow.iterations)
-            level.rules[Action] = ActionFlow()
+        arm_order = [v for pair in zip(self.arm.thetas, self.arm.links) for v in pair]
+        order = [self.pose, self.wheels, self.arm.root] + arm_order + [self.arm.ee]
+        flow.install(level, order, obstacles, drive=self.drive, to_root=self.to_root)
         self.gripper = GripperState()
         self._sensed: tuple[np.ndarray, np.ndarray] | None = None     # (arm angles, base pose) of the last tick
         self.events: list = []                          # events emitted by the last tick
@@ -168,9 +160,8 @@ class WholeBodyController:
         self.drive.set_previous(base_pose, wheels)
         arm_angles = np.asarray(arm_angles, float)
         self._sensed = (arm_angles, base_pose)
-        chain, margin = self.chain, self.flow.limit_margin
-        self.arm.action.low = np.maximum(-self._arm_speed, np.minimum((chain.lower + margin - arm_angles) / self.dt, 0))
-        self.arm.action.high = np.minimum(self._arm_speed, np.maximum((chain.upper - margin - arm_angles) / self.dt, 0))
+        self.arm.action.low, self.arm.action.high = joint_velocity_box(
+            self.chain, arm_angles, self._arm_speed, self.flow.limit_margin, self.dt)
         self.graph.observe(self.arm.joints_port, (arm_angles, arm_velocities))
         self.graph.observe("base.wheels", (wheels, wheel_velocity))
         self.events = self.scheduler.step()

@@ -1,6 +1,6 @@
-"""An episode's scene: the apartment spec with the episode's objects (the robot is added by the
-caller, e.g. robots.fetch.add_fetch), its initial state, and the names the robot's magic grasp
-registers: the objects (free bodies) and the handles (sites `handle_<link>`)."""
+"""An episode's scene: the apartment spec with the episode's objects, its initial state, the names
+the robot's magic grasp registers (the objects, free bodies, and the handles, sites
+`handle_<link>`), and the whole scene with the Fetch in it."""
 from __future__ import annotations
 
 import mujoco
@@ -10,6 +10,27 @@ from tasks.apartment.catalog import layout
 from tasks.context import set_articulation
 from tasks.episode import Episode
 from tasks.ycb import add_object, kind
+
+
+def episode_with_robot(episode: Episode, **robot_options):
+    """The episode's scene with the Fetch, compiled and at its initial state.
+
+    Returns (model, data, robot): a `robots.robot.FetchRobot` with the episode's objects and
+    handles registered, the arm at rest, the base where the compiled model puts it.
+    robot_options: passed on to FetchRobot (e.g. image_size).
+    """
+    from robots.fetch import ARM_REST, add_fetch
+    from robots.robot import FetchRobot
+
+    apartment = scene_apartment(episode)
+    add_fetch(apartment.spec)
+    model = apartment.spec.compile()
+    data = mujoco.MjData(model)
+    initial_state(model, data, episode)
+    robot = FetchRobot(model, data, graspable=graspable_names(episode), handles=handle_names(apartment),
+                       **robot_options)
+    robot.set_arm(ARM_REST)
+    return model, data, robot
 
 
 def scene_apartment(episode: Episode) -> Apartment:

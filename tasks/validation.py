@@ -20,8 +20,7 @@ from functools import lru_cache
 import mujoco
 import numpy as np
 
-from robots.fetch import ARM_REST, FOOTPRINT_RADIUS, add_fetch
-from robots.robot import FetchRobot
+from robots.fetch import FOOTPRINT_RADIUS
 from tasks.apartment.catalog import layout
 from tasks.apartment.build import build_apartment
 from tasks.context import layout_context, set_articulation
@@ -29,7 +28,7 @@ from tasks.episode import Episode
 from tasks.episodes import robot_start
 from tasks.floor_grid import Z_BAND
 from tasks.reachability import REACH, bfs, path_to
-from tasks.scene import graspable_names, handle_names, initial_state, scene_apartment
+from tasks.scene import episode_with_robot
 from tasks.style import GROUP_MARKER, PROBE
 from tasks.ycb import kind
 
@@ -66,14 +65,8 @@ def _geom_label(model: mujoco.MjModel, geom: int) -> str:
 def settle(episode: Episode, pose: tuple[float, float, float]) -> tuple[float, float, list[str]]:
     """Simulate the episode's scene 1 s with the Fetch at `pose`; returns (largest object
     displacement, deepest object contact penetration, problems)."""
-    apartment = scene_apartment(episode)
-    add_fetch(apartment.spec)
-    model = apartment.spec.compile()
-    data = mujoco.MjData(model)
-    initial_state(model, data, episode)
-    robot = FetchRobot(model, data, graspable=graspable_names(episode), handles=handle_names(apartment))
+    model, data, robot = episode_with_robot(episode)
     robot.set_base_pose(*pose)
-    robot.set_arm(ARM_REST)
     problems = []
     robot_bodies = _robot_bodies(model)
     floor = model.geom("apartment_floor").id

@@ -12,27 +12,20 @@ import numpy as np
 import pytest
 from conftest import SPLIT_NAMES, TASK_NAMES
 
-from robots.fetch import ARM_REST, add_fetch, fetch_spec
-from robots.robot import FetchRobot
+from robots.fetch import ARM_REST, fetch_spec
 from tasks.context import layout_context
 from tasks.episode import EpisodeError, layout_of
 from tasks.episodes import make_episode, robot_start
-from tasks.scene import graspable_names, handle_names, initial_state, scene_apartment
+from tasks.scene import episode_with_robot, initial_state, scene_apartment
 from tasks.style import GROUP_OBJECT
 
 MACROS = {"train": {0, 1, 2}, "val": {3}, "test": {4}}
 
 
 def _compiled_scene(episode, pose=None):
-    apartment = scene_apartment(episode)
-    add_fetch(apartment.spec)
-    model = apartment.spec.compile()
-    data = mujoco.MjData(model)
-    initial_state(model, data, episode)
-    robot = FetchRobot(model, data, graspable=graspable_names(episode), handles=handle_names(apartment))
+    model, data, robot = episode_with_robot(episode)
     if pose is not None:
         robot.set_base_pose(*pose)
-    robot.set_arm(ARM_REST)
     mujoco.mj_forward(model, data)
     return model, data, robot
 

@@ -14,6 +14,8 @@ Run `python examples/two_level.py` to print the trajectory and each level's free
 """
 from __future__ import annotations
 
+import argparse
+
 import numpy as np
 
 from fg_engine import Event, Model, Scheduler
@@ -123,8 +125,14 @@ def run(steps: int = 12, seed: int = 0, verbose: bool = False) -> dict:
     return dict(log=log, scheduler=scheduler, graph=graph)
 
 
-def main() -> None:
-    result = run(verbose=True)
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--steps", type=int, default=12, help="control steps of the closed loop")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the simulated position sensor")
+    args = parser.parse_args(argv)
+    if args.steps < 1:
+        parser.error("--steps must be at least 1")
+    result = run(steps=args.steps, seed=args.seed, verbose=True)
     for level in ("errand", "walk"):
         trace = result["scheduler"].free_energy_trace(level)
         print(level, "free energy at steps", trace[:, 0].astype(int).tolist(), "->", trace[:, 1].round(3).tolist())

@@ -10,7 +10,9 @@ import numpy as np
 
 from models import quaternion as quat
 from models.haif.arm import ArmParams
+from models.haif.controller import FlowParams
 from models.haif.whole_body import BaseParams, WholeBodyController
+from models.obstacles import ObstacleQuery
 from robots.fetch import WHEEL_RADIUS, WHEEL_SEPARATION
 from robots.robot import FetchRobot
 
@@ -29,9 +31,13 @@ def base_params(robot: FetchRobot, **overrides) -> BaseParams:
 
 
 def whole_body_controller(robot: FetchRobot, arm: ArmParams = ArmParams(ee_max_speed=0.3),
+                          flow: FlowParams = FlowParams(), obstacles: ObstacleQuery | None = None,
                           **base_overrides) -> WholeBodyController:
-    """A whole-body controller for `robot`, its beliefs reset to the robot's present state."""
-    controller = WholeBodyController(robot.arm_chain(), base_params(robot, **base_overrides), arm)
+    """A whole-body controller for `robot`, its beliefs reset to the robot's present state.
+
+    base_overrides: `BaseParams` fields other than the robot's geometry (see `base_params`)."""
+    controller = WholeBodyController(robot.arm_chain(), base_params(robot, **base_overrides), arm, flow,
+                                     obstacles=obstacles)
     obs = robot.observe()
     controller.reset(obs["joint"], obs["wheel_pos"], obs["base_pose"])
     return controller

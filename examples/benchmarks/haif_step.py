@@ -26,9 +26,9 @@ import numpy as np
 
 from models.haif.arm import ArmParams
 from models.haif.controller import ArmController
-from models.haif.whole_body import BaseParams, WholeBodyController
 from robots.chain import extract_chain
-from robots.fetch import ARM_JOINTS, ARM_REST, WHEEL_RADIUS, WHEEL_SEPARATION, fetch_spec
+from robots.fetch import ARM_JOINTS, ARM_REST, fetch_spec
+from robots.haif import whole_body_controller
 from robots.robot import FetchRobot
 
 DT = 1.0 / 30.0
@@ -100,11 +100,7 @@ def time_whole_body(ticks) -> list[float]:
     data = mujoco.MjData(model)
     robot = FetchRobot(model, data)
     robot.set_arm(ARM_REST)
-    chain = robot.arm_chain()
-    base = BaseParams(WHEEL_RADIUS, WHEEL_SEPARATION, tuple(chain.root_pos), tuple(chain.root_quat))
-    controller = WholeBodyController(chain, base, ArmParams(ee_max_speed=0.3))
-    obs = robot.observe()
-    controller.reset(obs["joint"], obs["wheel_pos"], obs["base_pose"])
+    controller = whole_body_controller(robot)
     controller.set_ee_goal(np.array([2.5, 0.5, 0.75]))
     samples = []
     for _ in range(ticks):

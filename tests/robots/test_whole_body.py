@@ -7,15 +7,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from models.haif.arm import ArmParams
 from robot_scenes import build
 from robots.haif import control_tick, whole_body_controller
 
 TABLE_HEIGHT = 0.75
-
-
-def controller_for(robot, arm_params=ArmParams(ee_max_speed=0.3)):
-    return whole_body_controller(robot, arm_params)
 
 
 def stationary_reach(controller, rng, samples=3000):
@@ -33,27 +28,23 @@ def stationary_reach(controller, rng, samples=3000):
     return best, shoulder
 
 
-def act(robot, controller):
-    control_tick(robot, controller)
-
-
 @pytest.mark.parametrize("direction", [0.0, np.pi / 2], ids=["front", "beside"])
 def test_target_beyond_reach_is_reached_by_driving_and_turning(direction):
     _, _, robot = build()
-    controller = controller_for(robot)
+    controller = whole_body_controller(robot)
     reach, shoulder = stationary_reach(controller, np.random.default_rng(0))
     heading = np.array([np.cos(direction), np.sin(direction)])
     target = np.array([*(shoulder[:2] + (reach + 1.5) * heading), TABLE_HEIGHT])
     controller.set_ee_goal(target)
     error, steps = np.inf, 0
     while error >= 0.02 and steps < 600:
-        act(robot, controller)
+        control_tick(robot, controller)
         steps += 1
         error = float(np.linalg.norm(robot.observe()["ee_pos"] - target))
     assert error < 0.02
     held = []
     for _ in range(30):                                  # and it stays there (no oscillation through the target)
-        act(robot, controller)
+        control_tick(robot, controller)
         held.append(float(np.linalg.norm(robot.observe()["ee_pos"] - target)))
     assert max(held) < 0.02
     x, y, yaw = robot.observe()["base_pose"]
@@ -64,14 +55,14 @@ def test_target_beyond_reach_is_reached_by_driving_and_turning(direction):
 
 def test_move_goal_follows_waypoints_with_the_arm_held():
     _, _, robot = build()
-    controller = controller_for(robot)
+    controller = whole_body_controller(robot)
     travel = robot.observe()["joint"].copy()
     controller.set_joint_goal(travel)
     waypoints = np.array([[1.5, 0.0], [1.5, 1.5], [0.5, 2.0]])
     controller.set_waypoints(waypoints, radius=0.3)
     passed, worst_arm = [], 0.0
     for _ in range(600):
-        act(robot, controller)
+        control_tick(robot, controller)
         obs = robot.observe()
         worst_arm = max(worst_arm, float(np.max(np.abs(obs["joint"] - travel))))
         near = np.linalg.norm(waypoints - obs["base_pose"][:2], axis=1) < 0.3

@@ -12,10 +12,9 @@ import pytest
 
 from models.haif.arm import ArmParams
 from models.haif.controller import FlowParams
-from models.haif.whole_body import WholeBodyController
 from models.obstacles import SphereObstacles
 from robot_scenes import build
-from robots.haif import base_params, control_tick
+from robots.haif import control_tick, whole_body_controller
 
 RADIUS = 0.07
 BEYOND_REACH = 1.17 + 1.5                  # m ahead of the start ee point (see test_whole_body.py)
@@ -43,8 +42,7 @@ def run(centre: np.ndarray | None, steps: int = 600, hold: int = 30):
     obs = robot.observe()
     target = np.array([obs["ee_pos"][0] + BEYOND_REACH, obs["ee_pos"][1], TABLE_HEIGHT])
     query = None if centre is None else SphereObstacles(centre[None], np.array([RADIUS]))
-    controller = WholeBodyController(chain, base_params(robot), ArmParams(ee_max_speed=0.3), FLOW, obstacles=query)
-    controller.reset(obs["joint"], obs["wheel_pos"], obs["base_pose"])
+    controller = whole_body_controller(robot, ArmParams(ee_max_speed=0.3), FLOW, obstacles=query)
     controller.set_ee_goal(target)
     path, closest, violation, error, held = [], np.inf, 0.0, np.inf, []
 

@@ -24,14 +24,14 @@ import numpy as np
 from gymnasium import spaces
 
 from robots.action import ACTION_HIGH, ACTION_LOW, make_action
-from robots.fetch import ARM_REST, add_fetch
+from robots.fetch import ARM_REST
 from robots.robot import FetchRobot
 from tasks.env_teleport import PrivilegedControl
 from tasks.episode import Episode, EpisodeError
 from tasks.episodes import make_episode, robot_start
 from tasks.metrics import StageTracker
 from tasks.privileged import PrivilegedInfo
-from tasks.scene import graspable_names, handle_names, initial_state, scene_apartment
+from tasks.scene import compile_with_fetch, graspable_names, initial_state
 from tasks.world import SimWorld
 
 SETTLE_STEPS = 15            # control steps (0.5 s) of stillness after a reset, objects settle
@@ -78,11 +78,7 @@ class TaskEnv(gym.Env):
 
     # --- building ------------------------------------------------------------------------------
     def _compile(self) -> None:
-        apartment = scene_apartment(self.episode)
-        add_fetch(apartment.spec)
-        self.model = apartment.spec.compile()
-        self.data = mujoco.MjData(self.model)
-        self._handles = tuple(handle_names(apartment))
+        self.model, self.data, self._handles = compile_with_fetch(self.episode)
         self._built_for = self.episode
 
     def _fresh_robot(self) -> FetchRobot:

@@ -12,6 +12,16 @@ from tasks.episode import Episode
 from tasks.ycb import add_object, kind
 
 
+def compile_with_fetch(episode: Episode) -> tuple[mujoco.MjModel, mujoco.MjData, tuple[str, ...]]:
+    """The episode's scene with the Fetch added, compiled: (model, data, handle site names)."""
+    from robots.fetch import add_fetch
+
+    apartment = scene_apartment(episode)
+    add_fetch(apartment.spec)
+    model = apartment.spec.compile()
+    return model, mujoco.MjData(model), tuple(handle_names(apartment))
+
+
 def episode_with_robot(episode: Episode, **robot_options):
     """The episode's scene with the Fetch, compiled and at its initial state.
 
@@ -19,16 +29,12 @@ def episode_with_robot(episode: Episode, **robot_options):
     handles registered, the arm at rest, the base where the compiled model puts it.
     robot_options: passed on to FetchRobot (e.g. image_size).
     """
-    from robots.fetch import ARM_REST, add_fetch
+    from robots.fetch import ARM_REST
     from robots.robot import FetchRobot
 
-    apartment = scene_apartment(episode)
-    add_fetch(apartment.spec)
-    model = apartment.spec.compile()
-    data = mujoco.MjData(model)
+    model, data, handles = compile_with_fetch(episode)
     initial_state(model, data, episode)
-    robot = FetchRobot(model, data, graspable=graspable_names(episode), handles=handle_names(apartment),
-                       **robot_options)
+    robot = FetchRobot(model, data, graspable=graspable_names(episode), handles=handles, **robot_options)
     robot.set_arm(ARM_REST)
     return model, data, robot
 

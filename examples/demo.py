@@ -113,7 +113,7 @@ def benchmark_episodes(out: Path, episodes: int, seed: int) -> list[dict]:
     import gymnasium as gym
 
     import tasks
-    from tasks.episodes import robot_start
+    from tasks.episode_generation import robot_start
     from tasks.metrics import stage_success_rates
     from tasks.oracle import ScriptedOracle
     from tasks.render_map import draw_episode

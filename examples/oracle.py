@@ -5,7 +5,7 @@ earlier stage succeeded), mean steps.
     python examples/oracle.py --episodes 100 [--split val] [--tasks SetTable] [--physical]
 
 --physical opens and closes drawers and the fridge door by pulling the handle through the magic
-grasp (tasks.env_handle_script) instead of setting the joint.
+grasp (tasks.handle_script) instead of setting the joint.
 """
 from __future__ import annotations
 

@@ -11,7 +11,7 @@ import json
 
 from tasks import predicates
 from tasks.env import SetTableEnv
-from tasks.env_handle_script import HandleScript
+from tasks.handle_script import HandleScript
 from tasks.oracle import PULL
 
 

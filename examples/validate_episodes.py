@@ -24,7 +24,7 @@ def episode_keys(task: str, count: int) -> list[tuple[str, str, int]]:
 
 
 def check(key_and_seed: tuple[tuple[str, str, int], int]) -> dict:
-    from tasks.episodes import make_episode
+    from tasks.episode_generation import make_episode
     from tasks.validation import check_episode
 
     (task, split, index), seed = key_and_seed

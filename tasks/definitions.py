@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from tasks.context import LayoutContext
-from tasks.episode import ObjectSpec, Target
+from tasks.episode_spec import ObjectSpec, Target
 from tasks.sampling import SurfaceSampler
 from tasks.stages import Close, Open, Pick, Place, Stage
 from tasks.ycb import KINDS, ObjectKind, kind

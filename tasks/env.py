@@ -26,9 +26,9 @@ from gymnasium import spaces
 from robots.action import ACTION_HIGH, ACTION_LOW, make_action
 from robots.fetch import ARM_REST
 from robots.robot import FetchRobot
-from tasks.env_teleport import PrivilegedControl
-from tasks.episode import Episode, EpisodeError
-from tasks.episodes import make_episode, robot_start
+from tasks.teleport import PrivilegedControl
+from tasks.episode_spec import Episode, EpisodeError
+from tasks.episode_generation import make_episode, robot_start
 from tasks.metrics import StageTracker
 from tasks.privileged import PrivilegedInfo
 from tasks.scene import compile_with_fetch, graspable_names, initial_state

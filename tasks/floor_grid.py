@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 
 from models.occupancy import OccupancyGrid
-from tasks.style import ARTICULATED, STATIC
+from tasks.collision_groups import ARTICULATED, STATIC
 
 RESOLUTION = 0.05
 Z_BAND = (0.02, 1.5)       # heights a Fetch base, torso and tucked arm occupy

@@ -4,7 +4,7 @@ Per stage it teleports the base to a collision-free floor cell near the stage's 
 it), then: Pick teleports the object into the hand and closes the gripper (the magic grasp takes
 it); Place opens the gripper and teleports the object upright onto its goal; Open / Close set the
 drawer or door joint (objects inside a drawer ride along), or, with physical=True, pull the handle
-through the magic grasp along a scripted gripper path (tasks.env_handle_script). Each is followed
+through the magic grasp along a scripted gripper path (tasks.handle_script). Each is followed
 by env.step calls, so the stages, predicates, rewards and termination are exactly the
 environment's. It proves the task machinery, not any skill.
 """
@@ -16,7 +16,7 @@ import numpy as np
 
 from robots.action import make_action
 from tasks.env import TaskEnv
-from tasks.env_handle_script import HandleScript, HandleScriptError
+from tasks.handle_script import HandleScript, HandleScriptError
 from tasks.stages import Close, Open, Pick, Place
 
 STAND_RADII = (0.8, 1.2, 1.6)      # m: base cells are searched within these distances of a target, in turn

@@ -12,7 +12,7 @@ import numpy as np
 
 from models.occupancy import OccupancyGrid
 from tasks.context import layout_context
-from tasks.episode import Episode
+from tasks.episode_spec import Episode
 from tasks.furniture.parts import Articulation
 from tasks.surfaces import Surface, read_surfaces
 

@@ -16,7 +16,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, FancyArrowPatch, Polygon, Rectangle
 
 from tasks.context import LayoutContext, layout_context
-from tasks.episode import Episode
+from tasks.episode_spec import Episode
 from tasks.floor_grid import footprint_polygon, obstacle_geoms
 from tasks.ycb import kind
 

@@ -8,7 +8,7 @@ import mujoco
 from tasks.apartment.build import Apartment, build_apartment
 from tasks.apartment.catalog import layout
 from tasks.context import set_articulation
-from tasks.episode import Episode
+from tasks.episode_spec import Episode
 from tasks.ycb import add_object, kind
 
 

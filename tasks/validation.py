@@ -24,12 +24,12 @@ from robots.fetch import FOOTPRINT_RADIUS
 from tasks.apartment.catalog import layout
 from tasks.apartment.build import build_apartment
 from tasks.context import layout_context, set_articulation
-from tasks.episode import Episode
-from tasks.episodes import robot_start
+from tasks.episode_spec import Episode
+from tasks.episode_generation import robot_start
 from tasks.floor_grid import Z_BAND
 from tasks.reachability import REACH, bfs, path_to
 from tasks.scene import episode_with_robot
-from tasks.style import GROUP_MARKER, PROBE
+from tasks.collision_groups import GROUP_MARKER, PROBE
 from tasks.ycb import kind
 
 SETTLE_SECONDS = 1.0

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import mujoco
 
-from tasks.style import GROUP_OBJECT, OBJECT
+from tasks.collision_groups import GROUP_OBJECT, OBJECT
 
 
 # Rolling resistance (m) of the apple: a real apple is lumpy and barely rolls; with this it stays

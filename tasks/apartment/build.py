@@ -8,7 +8,8 @@ import mujoco
 from tasks.apartment.placement import Placement, yaw_quat
 from tasks.apartment.plans import WALL_HEIGHT, WALL_THICKNESS, FloorPlan
 from tasks.furniture.parts import Articulation, Receptacle
-from tasks.style import GROUP_STRUCTURE, RGBA, STATIC, configure_fast_rendering
+from tasks.appearance import RGBA, configure_fast_rendering
+from tasks.collision_groups import GROUP_STRUCTURE, STATIC
 
 TIMESTEP = 1.0 / 240.0
 

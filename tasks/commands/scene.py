@@ -16,8 +16,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     import sys
 
-    from tasks.episode import EpisodeError
-    from tasks.episodes import make_episode, robot_start
+    from tasks.episode_spec import EpisodeError
+    from tasks.episode_generation import make_episode, robot_start
     from tasks.render_map import draw_episode
 
     try:

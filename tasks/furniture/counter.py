@@ -7,7 +7,7 @@ import mujoco
 
 from tasks.furniture.parts import (Articulation, FurnitureError, Receptacle, box_between, handle,
                                    receptacle_site)
-from tasks.style import ARTICULATED
+from tasks.collision_groups import ARTICULATED
 
 DEPTH = 0.62
 HEIGHT = 0.90

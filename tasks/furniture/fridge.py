@@ -4,7 +4,7 @@ from __future__ import annotations
 import mujoco
 
 from tasks.furniture.parts import Articulation, FurnitureError, Receptacle, box_between, handle, receptacle_site
-from tasks.style import ARTICULATED
+from tasks.collision_groups import ARTICULATED
 
 WIDTH, DEPTH, HEIGHT = 0.76, 0.72, 1.80
 WALL = 0.04

@@ -10,7 +10,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from tasks.style import ARTICULATED, GROUP_MARKER, GROUP_STRUCTURE, RGBA, STATIC, CollisionGroup
+from tasks.appearance import RGBA
+from tasks.collision_groups import ARTICULATED, GROUP_MARKER, GROUP_STRUCTURE, STATIC, CollisionGroup
 
 RECEPTACLE_SITE_PREFIX = "rcp_"
 HANDLE_SITE_PREFIX = "handle_"

@@ -20,6 +20,6 @@ def layouts():
 
 @pytest.fixture(scope="session")
 def sample_episodes():
-    from tasks.episodes import make_episode
+    from tasks.episode_generation import make_episode
 
     return [make_episode(task, split, index) for task in TASK_NAMES for split, index in SAMPLE]

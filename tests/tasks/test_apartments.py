@@ -13,7 +13,7 @@ from tasks.apartment.build import build_apartment
 from tasks.apartment.catalog import grid_bounds, layout
 from tasks.apartment.plans import N_MACRO, N_MICRO, LayoutError
 from tasks.floor_grid import RESOLUTION, Z_BAND, floor_grid
-from tasks.style import PROBE
+from tasks.collision_groups import PROBE
 
 FURNITURE = ("counter", "fridge", "fridge_door", "table_0", "table_1", "tv_stand", "sofa", "chair")
 FRIDGE_OPEN = 2.356

@@ -1,12 +1,12 @@
 """Physically opening and closing a drawer and the fridge door: the Fetch grasps the handle with the
-magic grasp and moves its gripper along a scripted path (tasks.env_handle_script); the drawer or
+magic grasp and moves its gripper along a scripted path (tasks.handle_script); the drawer or
 door moves only because the weld drags it, and the predicates follow MuJoCo's joint position."""
 import numpy as np
 import pytest
 
 from tasks import predicates
 from tasks.env import SetTableEnv
-from tasks.env_handle_script import HandleScript
+from tasks.handle_script import HandleScript
 from tasks.stages import Close, Open
 
 

@@ -12,8 +12,8 @@ from robots import gl
 from robots.action import ActionError, make_action
 from robots.fetch import ARM_REST
 from tasks.env import PrepareGroceriesEnv, SetTableEnv, TidyHouseEnv
-from tasks.episode import EpisodeError
-from tasks.episodes import make_episode, robot_start
+from tasks.episode_spec import EpisodeError
+from tasks.episode_generation import make_episode, robot_start
 from models.occupancy import OccupancyGrid
 
 PROPRIOCEPTION = {"joint": (7,), "joint_vel": (7,), "wheel_pos": (2,), "base_pose": (3,), "ee_pos": (3,),
@@ -181,7 +181,7 @@ def test_privileged_information():
     np.testing.assert_allclose(info.receptacle_poses()[f"{drawer.body}_inside"].centre - before, 0.45 * axis, atol=1e-9)
     np.testing.assert_allclose(info.object_poses()[bowl].pos - bowl_before, 0.45 * axis, atol=1e-9)
     assert info.joint_states()[drawer.body].is_open
-    from tasks.env_teleport import TeleportError
+    from tasks.teleport import TeleportError
     env.control.set_articulation(drawer, -1e-12)            # resting against the soft limit: restorable
     with pytest.raises(TeleportError):
         env.control.set_articulation(drawer, drawer.upper + 0.1)

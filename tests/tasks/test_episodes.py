@@ -14,10 +14,10 @@ from conftest import SPLIT_NAMES, TASK_NAMES
 
 from robots.fetch import ARM_REST, fetch_spec
 from tasks.context import layout_context
-from tasks.episode import EpisodeError, layout_of
-from tasks.episodes import make_episode, robot_start
+from tasks.episode_spec import EpisodeError, layout_of
+from tasks.episode_generation import make_episode, robot_start
 from tasks.scene import episode_with_robot, initial_state, scene_apartment
-from tasks.style import GROUP_OBJECT
+from tasks.collision_groups import GROUP_OBJECT
 
 MACROS = {"train": {0, 1, 2}, "val": {3}, "test": {4}}
 
@@ -40,7 +40,7 @@ def test_the_same_key_gives_the_same_episode():
 
 
 def test_episodes_and_starts_are_the_same_in_a_fresh_interpreter():
-    code = ("from tasks.episodes import make_episode, robot_start; e = make_episode('SetTable', 'test', 9); "
+    code = ("from tasks.episode_generation import make_episode, robot_start; e = make_episode('SetTable', 'test', 9); "
             "print(repr(e)); print(repr(robot_start(e, 4)))")
     env = dict(os.environ, PYTHONHASHSEED="123")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env).stdout

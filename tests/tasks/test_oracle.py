@@ -34,7 +34,7 @@ def test_oracle_completes_the_episode(cls, split, index):
 
 def test_physical_oracle_pulls_drawer_and_fridge_handles(monkeypatch):
     """SetTable with the four articulation stages done by pulling handles (no joint teleports)."""
-    from tasks.env_teleport import PrivilegedControl
+    from tasks.teleport import PrivilegedControl
 
     env = SetTableEnv(split="test", index=0)
     oracle = ScriptedOracle(env, physical=True)
@@ -51,7 +51,7 @@ def test_physical_oracle_pulls_drawer_and_fridge_handles(monkeypatch):
 def test_oracle_reports_the_stage_that_did_not_register(monkeypatch):
     """A drawer that jams at 0.3 m (below the 0.4 m open threshold): the run stops, unsuccessful,
     with no stage flagged, instead of looping."""
-    from tasks.env_teleport import PrivilegedControl
+    from tasks.teleport import PrivilegedControl
 
     original = PrivilegedControl.set_articulation
     monkeypatch.setattr(PrivilegedControl, "set_articulation", lambda self, art, q: original(self, art, min(q, 0.3)))

@@ -8,7 +8,7 @@ from matplotlib.colors import to_rgb
 from matplotlib.image import imread
 
 from tasks.cli import main
-from tasks.episodes import make_episode
+from tasks.episode_generation import make_episode
 from tasks.render_map import ROBOT_FILL, TARGET_COLOURS
 
 

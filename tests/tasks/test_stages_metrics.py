@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pytest
 
-from tasks.episodes import make_episode
+from tasks.episode_generation import make_episode
 from tasks.furniture.parts import Articulation
 from tasks.metrics import MetricsError, StageTracker, goals_hold, stage_success_rates
 from tasks.stages import Close, Open, Pick, Place

@@ -14,7 +14,7 @@ from conftest import TASK_NAMES
 from models.occupancy import OccupancyGrid
 from robots.fetch import ARM_JOINTS, ARM_REST, fetch_spec
 from tasks.context import layout_context
-from tasks.episodes import make_episode, robot_start
+from tasks.episode_generation import make_episode, robot_start
 from tasks.reachability import Reachability, bfs, path_to
 from tasks.start_pose import rest_discs
 from tasks.validation import check_episode, goal_problems, path_problems, settle, sweep_contacts

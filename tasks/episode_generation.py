@@ -7,7 +7,7 @@ import numpy as np
 
 from tasks.context import layout_context
 from tasks.definitions import TASKS, Draft
-from tasks.episode import SPLITS, Episode, EpisodeError, layout_of
+from tasks.episode_spec import SPLITS, Episode, EpisodeError, layout_of
 from tasks.start_pose import pose_is_clear
 
 MIN_OBJECTS, MAX_OBJECTS = 25, 30

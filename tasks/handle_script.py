@@ -3,7 +3,7 @@ door, drives its gripper to the handle, grasps it (magic grasp: a weld to the ha
 moves the gripper along the path that turns the joint to a goal, all through FetchRobot.step.
 
 Only the stand pose is privileged (a base teleport before the grasp); from then on every motion is
-the 10-D action from tasks.env_handle_path.PoseTracker, and the drawer or door moves because the
+the 10-D action from tasks.handle_tracking.PoseTracker, and the drawer or door moves because the
 weld drags it.
 """
 from __future__ import annotations
@@ -12,7 +12,7 @@ import numpy as np
 
 from robots.fetch import ARM_REST
 from tasks.env import TaskEnv
-from tasks.env_handle_path import HandlePath, PoseTracker
+from tasks.handle_tracking import HandlePath, PoseTracker
 from tasks.furniture.parts import Articulation
 
 STAND_OUT = {"drawer": 0.75, "door": 0.8}     # m in front of the handle

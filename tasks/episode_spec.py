@@ -39,7 +39,7 @@ class Target:
 class Episode:
     """Everything `(task, split, index)` fixes. articulation: initial joint positions that differ
     from 0 (all drawers and the fridge closed otherwise). The robot's start is not here: the seed
-    picks it (tasks.episodes.robot_start)."""
+    picks it (tasks.episode_generation.robot_start)."""
 
     task: str
     split: str

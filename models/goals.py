@@ -1,0 +1,191 @@
+"""One goal set per controller: what the level above asks the continuous controller to achieve.
+
+A `GoalSet` is plain data. Every term is optional (None, or NaN entries for free joints) and has its
+own gain, so one set can say "end effector here, base anywhere", "base here facing the goal" or
+"arm in this configuration, then grasp". The controller declaration owns a writable goal-set target;
+a link from a categorical control of the level above writes the Bayesian model average
+`mu* = sum_k q(u=k) mu*_k` over a table of goal sets (`average_goal_sets`).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from models import quaternion
+
+ARM_JOINTS = 7
+
+
+class GoalSetError(ValueError):
+    """A goal set or a goal-set table has a malformed term; the message names it."""
+
+
+def _vector_or_none(term: str, value, size: int, allow_nan: bool = False) -> np.ndarray | None:
+    if value is None:
+        return None
+    array = np.array(value, dtype=float).reshape(-1)
+    if array.shape != (size,):
+        raise GoalSetError(f"goal term {term!r} needs shape ({size},), got {np.shape(value)}")
+    bad = np.isinf(array) if allow_nan else ~np.isfinite(array)
+    if bad.any():
+        raise GoalSetError(f"goal term {term!r} has non-finite entries: {array}")
+    array.setflags(write=False)
+    return array
+
+
+@dataclass(frozen=True)
+class GoalGains:
+    """Attractor gain per goal term (1/s: the error's decay rate under the attractor alone)."""
+
+    ee: float = 1.0
+    ee_orientation: float = 1.0
+    base: float = 1.0
+    heading: float = 1.0
+    joints: float = 1.0
+
+    def __post_init__(self):
+        for name in ("ee", "ee_orientation", "base", "heading", "joints"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value >= 0.0):
+                raise GoalSetError(f"goal gain {name!r} must be finite and >= 0, got {value}")
+
+    def as_array(self) -> np.ndarray:
+        """Gains in field order, shape (5,)."""
+        return np.array([self.ee, self.ee_orientation, self.base, self.heading, self.joints])
+
+
+@dataclass(frozen=True)
+class GoalSet:
+    """The controller's goals; None means "no goal on this term".
+
+    ee_position (3,) world frame; ee_orientation (4,) unit quaternion w-x-y-z (world frame);
+    base_position (2,) world x, y; base_heading float (rad, wrapped to (-pi, pi]); face_goal: the
+    heading goal is the direction from the base to `base_position` (ignored without one; exclusive
+    with `base_heading`); joints (7,) arm angles, NaN entries are free joints; gripper: +1 grasp,
+    -1 release, 0 keep (values in [-1, 1]; averages of commands are fractions); gains: `GoalGains`.
+    """
+
+    ee_position: np.ndarray | None = None
+    ee_orientation: np.ndarray | None = None
+    base_position: np.ndarray | None = None
+    base_heading: float | None = None
+    face_goal: bool = False
+    joints: np.ndarray | None = None
+    gripper: float = 0.0
+    gains: GoalGains = field(default_factory=GoalGains)
+
+    def __post_init__(self):
+        set_ = object.__setattr__
+        set_(self, "ee_position", _vector_or_none("ee_position", self.ee_position, 3))
+        orientation = _vector_or_none("ee_orientation", self.ee_orientation, 4)
+        if orientation is not None:
+            norm = float(np.linalg.norm(orientation))
+            if norm < 1e-9:
+                raise GoalSetError("goal term 'ee_orientation' is a zero quaternion")
+            orientation = quaternion.normalize(orientation)
+            orientation.setflags(write=False)
+        set_(self, "ee_orientation", orientation)
+        set_(self, "base_position", _vector_or_none("base_position", self.base_position, 2))
+        if self.base_heading is not None:
+            heading = float(self.base_heading)
+            if not np.isfinite(heading):
+                raise GoalSetError(f"goal term 'base_heading' must be finite, got {heading}")
+            set_(self, "base_heading", float(np.angle(np.exp(1j * heading))))
+        if self.face_goal and self.base_heading is not None:
+            raise GoalSetError("goal terms 'face_goal' and 'base_heading' exclude each other")
+        set_(self, "joints", _vector_or_none("joints", self.joints, ARM_JOINTS, allow_nan=True))
+        gripper = float(self.gripper)
+        if not (-1.0 <= gripper <= 1.0):
+            raise GoalSetError(f"goal term 'gripper' must lie in [-1, 1], got {gripper}")
+        set_(self, "gripper", gripper)
+        if not isinstance(self.gains, GoalGains):
+            raise GoalSetError(f"goal term 'gains' must be a GoalGains, got {type(self.gains).__name__}")
+
+    @property
+    def has_heading_goal(self) -> bool:
+        """True when the set constrains the base heading (given, or facing a base position)."""
+        return self.base_heading is not None or (self.face_goal and self.base_position is not None)
+
+
+def _weights(weights, count: int) -> np.ndarray:
+    q = np.asarray(weights, dtype=float)
+    if q.shape != (count,):
+        raise GoalSetError(f"goal-set weights need shape ({count},), got {q.shape}")
+    if (q < 0).any() or not np.isfinite(q).all() or q.sum() <= 0:
+        raise GoalSetError(f"goal-set weights must be finite, >= 0 and not all zero, got {q}")
+    return q / q.sum()
+
+
+def _mean_of_present(values: list, q: np.ndarray) -> np.ndarray | None:
+    """Weighted mean over the table rows that define the term (weights renormalised)."""
+    rows = [(w, v) for w, v in zip(q, values) if v is not None and w > 0]
+    if not rows:
+        return None
+    w = np.array([r[0] for r in rows])
+    return (w[:, None] * np.stack([r[1] for r in rows])).sum(0) / w.sum()
+
+
+def circular_mean(angles: np.ndarray, weights: np.ndarray) -> float:
+    """atan2(sum w sin, sum w cos): the weighted mean direction of (k,) angles (rad)."""
+    return float(np.arctan2(weights @ np.sin(angles), weights @ np.cos(angles)))
+
+
+def _quaternion_mean(quats: list, q: np.ndarray) -> np.ndarray | None:
+    """Sign-aligned weighted mean, renormalised: q and -q are the same rotation."""
+    rows = [(w, v) for w, v in zip(q, quats) if v is not None and w > 0]
+    if not rows:
+        return None
+    reference = rows[0][1]
+    total = sum(w * (v if v @ reference >= 0 else -v) for w, v in rows)
+    return quaternion.normalize(total)
+
+
+def _joint_mean(table: list[GoalSet], q: np.ndarray) -> np.ndarray | None:
+    """Per joint: weighted mean over the rows that fix it; NaN (free) where none does."""
+    rows = [(w, g.joints) for w, g in zip(q, table) if g.joints is not None and w > 0]
+    if not rows:
+        return None
+    w = np.array([r[0] for r in rows])[:, None]
+    values = np.stack([r[1] for r in rows])
+    fixed = ~np.isnan(values)
+    total = (w * fixed).sum(0)
+    mean = (w * np.where(fixed, values, 0.0)).sum(0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(total > 0, mean / np.where(total > 0, total, 1.0), np.nan)
+
+
+def average_goal_sets(table: list[GoalSet], weights) -> GoalSet:
+    """Bayesian model average of a table of k goal sets under weights q (k,) (normalised here).
+
+    Vector terms: mu* = sum_k q_k mu*_k over the rows that define the term (weights renormalised
+    over those rows; None where no row with weight > 0 defines it), so when every row defines a
+    term the result is exactly q @ table. Headings: circular mean of the explicit headings;
+    face_goal holds when rows with face_goal carry more than half the weight (then no explicit
+    heading). Orientation:
+    sign-aligned normalised mean. Joints: per joint over the rows that fix it (NaN = free).
+    Gripper and gains: q @ values.
+    """
+    if not table:
+        raise GoalSetError("goal-set table is empty")
+    for k, goal in enumerate(table):
+        if not isinstance(goal, GoalSet):
+            raise GoalSetError(f"goal-set table row {k} is a {type(goal).__name__}, not a GoalSet")
+    q = _weights(weights, len(table))
+    headed = [(w, g.base_heading) for w, g in zip(q, table) if g.base_heading is not None and w > 0]
+    face_weight = sum(w for w, g in zip(q, table) if g.face_goal)
+    face_goal = face_weight > 0.5
+    heading = None
+    if headed and not face_goal:
+        heading = circular_mean(np.array([h for _, h in headed]), np.array([w for w, _ in headed]))
+    gains = q @ np.stack([g.gains.as_array() for g in table])
+    return GoalSet(
+        ee_position=_mean_of_present([g.ee_position for g in table], q),
+        ee_orientation=_quaternion_mean([g.ee_orientation for g in table], q),
+        base_position=_mean_of_present([g.base_position for g in table], q),
+        base_heading=heading,
+        face_goal=face_goal,
+        joints=_joint_mean(table, q),
+        gripper=float(q @ np.array([g.gripper for g in table])),
+        gains=GoalGains(*gains),
+    )

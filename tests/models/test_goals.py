@@ -1,0 +1,77 @@
+"""GoalSet validation and the goal-set average against hand-computed oracles."""
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from models.goals import GoalGains, GoalSet, GoalSetError, average_goal_sets
+
+
+def test_validation_names_the_bad_term():
+    with pytest.raises(GoalSetError, match="ee_position"):
+        GoalSet(ee_position=[1.0, 2.0])
+    with pytest.raises(GoalSetError, match="base_heading"):
+        GoalSet(base_heading=np.nan)
+    with pytest.raises(GoalSetError, match="gripper"):
+        GoalSet(gripper=2.0)
+    with pytest.raises(GoalSetError, match="joints"):
+        GoalSet(joints=[0.0] * 6)
+    with pytest.raises(GoalSetError, match="ee_orientation"):
+        GoalSet(ee_orientation=[0, 0, 0, 0])
+    with pytest.raises(GoalSetError, match="'base'"):
+        GoalGains(base=-1.0)
+
+
+def test_terms_are_read_only_and_heading_wrapped():
+    goal = GoalSet(ee_position=[0.1, 0.2, 0.3], base_heading=3 * np.pi / 2, joints=[np.nan] * 7)
+    assert goal.base_heading == pytest.approx(-np.pi / 2)
+    with pytest.raises(ValueError):
+        goal.ee_position[0] = 1.0
+
+
+@settings(deadline=None, max_examples=40)
+@given(st.lists(st.floats(0.01, 1.0), min_size=3, max_size=3), st.integers(0, 2**31 - 1))
+def test_average_is_q_at_table(raw, seed):
+    rng = np.random.default_rng(seed)
+    q = np.array(raw) / sum(raw)
+    ee = rng.normal(size=(3, 3))
+    base = rng.normal(size=(3, 2))
+    heading = rng.uniform(-np.pi, np.pi, size=3)
+    grip = rng.uniform(-1, 1, size=3)
+    table = [GoalSet(ee_position=ee[k], base_position=base[k], base_heading=heading[k],
+                     gripper=grip[k], gains=GoalGains(ee=k + 1.0)) for k in range(3)]
+    mean = average_goal_sets(table, q)
+    np.testing.assert_allclose(mean.ee_position, q @ ee, atol=1e-12)
+    np.testing.assert_allclose(mean.base_position, q @ base, atol=1e-12)
+    assert mean.gripper == pytest.approx(q @ grip, abs=1e-12)
+    assert mean.gains.ee == pytest.approx(q @ np.array([1.0, 2.0, 3.0]), abs=1e-12)
+    # circular oracle: the argument of the weighted sum of unit complex numbers
+    assert mean.base_heading == pytest.approx(np.angle(q @ np.exp(1j * heading)), abs=1e-12)
+
+
+def test_heading_average_crosses_pi():
+    table = [GoalSet(base_heading=np.pi - 0.1), GoalSet(base_heading=-np.pi + 0.1)]
+    mean = average_goal_sets(table, [0.5, 0.5])
+    assert abs(abs(mean.base_heading) - np.pi) < 1e-12  # not 0, which a linear mean gives
+
+
+def test_free_joints_and_missing_terms():
+    a = GoalSet(joints=[0.0, np.nan, 1.0, np.nan, 0, 0, 0], ee_position=[1, 0, 0])
+    b = GoalSet(joints=[1.0, 2.0, np.nan, np.nan, 0, 0, 0])
+    mean = average_goal_sets([a, b], [0.25, 0.75])
+    np.testing.assert_allclose(mean.joints[:3], [0.75, 2.0, 1.0])
+    assert np.isnan(mean.joints[3])
+    np.testing.assert_allclose(mean.ee_position, [1, 0, 0])  # only row a defines it
+    assert mean.base_position is None
+
+
+def test_orientation_mean_is_sign_invariant():
+    qa = np.array([1.0, 0, 0, 0])
+    mean = average_goal_sets([GoalSet(ee_orientation=qa), GoalSet(ee_orientation=-qa)], [0.5, 0.5])
+    np.testing.assert_allclose(np.abs(mean.ee_orientation), qa, atol=1e-12)
+
+
+def test_weights_validated():
+    with pytest.raises(GoalSetError, match="weights"):
+        average_goal_sets([GoalSet()], [0.0])
+    with pytest.raises(GoalSetError, match="row 1"):
+        average_goal_sets([GoalSet(), "x"], [0.5, 0.5])

@@ -26,6 +26,7 @@ from gymnasium import spaces
 from robots.action import ACTION_HIGH, ACTION_LOW, make_action
 from robots.fetch import ARM_REST
 from robots.robot import FetchRobot
+from tasks.agent_facts import task_facts
 from tasks.teleport import PrivilegedControl
 from tasks.episode_spec import Episode, EpisodeError
 from tasks.episode_generation import make_episode, robot_start
@@ -109,7 +110,9 @@ class TaskEnv(gym.Env):
         self.tracker = StageTracker(self.episode.stages)
         self.steps = 0
         self._last_target = self.tracker.current.target(self.world)
-        return self._observe(), self._info(False)
+        info = self._info(False)
+        info["facts"] = task_facts(self)      # the privileged facts an agent may use (tasks.agent_facts)
+        return self._observe(), info
 
     def step(self, action):
         if self.robot is None:

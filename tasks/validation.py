@@ -28,7 +28,7 @@ from tasks.episode_spec import Episode
 from tasks.episode_generation import robot_start
 from tasks.floor_grid import Z_BAND
 from tasks.reachability import REACH, bfs, path_to
-from tasks.scene import episode_with_robot
+from tasks.scene import episode_with_robot, forward_awake
 from tasks.collision_groups import GROUP_MARKER, PROBE
 from tasks.ycb import kind
 
@@ -83,6 +83,7 @@ def settle(episode: Episode, pose: tuple[float, float, float]) -> tuple[float, f
     for _ in range(int(round(SETTLE_SECONDS / (model.opt.timestep * 8)))):
         robot.step(np.zeros(10))
     moved = np.linalg.norm(data.xipos[bodies] - before, axis=1)
+    forward_awake(model, data)                   # objects at rest sleep: their contacts count too
     object_geoms = np.isin(model.geom_bodyid, bodies)
     depth = [-float(c.dist) for c in data.contact[:data.ncon] if object_geoms[c.geom1] or object_geoms[c.geom2]]
     penetration = max(depth + [0.0])

@@ -1,24 +1,39 @@
-"""Levels: sub-models of the one graph, each with its own clock, rules and event sources."""
+"""Levels: sub-models of the one graph, each with its own clock, rules and event sources.
+
+This module also declares the two protocols a level holds, below the graph in the import order:
+`UpdateRule` (how a family of variables is updated in a tick) and `EventSource` (what a level
+reports upward after it runs). Both read the graph through `GraphView`.
+"""
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
 
 from fg_engine.clocks import Clock, EveryStep
 from fg_engine.events import Event
-
-if TYPE_CHECKING:
-    from fg_engine.graph import Graph
-    from fg_engine.scheduler import UpdateRule
+from fg_engine.graph_view import GraphView
+from fg_engine.variables import Variable
 
 
 class EventSource(ABC):
     """Something that looks at a level after it runs and reports outcomes upward."""
 
     @abstractmethod
-    def poll(self, graph: "Graph") -> list[Event]:
+    def poll(self, graph: GraphView) -> list[Event]:
         """Events this level emits now (possibly none)."""
+
+    def modalities(self) -> tuple[str, ...]:
+        """The modalities this source can emit to, checked against the graph's ports (and declared
+        sinks) when the source is attached; () for a source that cannot say in advance."""
+        return ()
+
+
+class UpdateRule(ABC):
+    """How one family of variables on a level is updated in one tick."""
+
+    @abstractmethod
+    def sweep(self, graph: GraphView, level: "Level", variables: list[Variable]) -> None:
+        """Update `variables` (all of this rule's family on `level`) in place."""
 
 
 @dataclass(eq=False)
@@ -32,5 +47,5 @@ class Level:
     name: str
     clock: Clock = field(default_factory=EveryStep)
     parent: str | None = None
-    rules: dict[type, "UpdateRule"] = field(default_factory=dict)
+    rules: dict[type, UpdateRule] = field(default_factory=dict)
     event_sources: list[EventSource] = field(default_factory=list)

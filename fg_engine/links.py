@@ -6,10 +6,8 @@ each time the source level has run. Links point down the hierarchy, so they may 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import TYPE_CHECKING
 
-if TYPE_CHECKING:
-    from fg_engine.graph import Graph
+from fg_engine.graph_view import GraphView
 
 
 class Link(ABC):
@@ -17,7 +15,7 @@ class Link(ABC):
         self.name, self.source, self.target = name, source, target
 
     @abstractmethod
-    def propagate(self, graph: "Graph") -> None:
+    def propagate(self, graph: GraphView) -> None:
         """Write the target level's prior from the source level's current beliefs."""
 
     def __repr__(self) -> str:

@@ -1,57 +1,25 @@
 """The scheduler: runs each due level's updates, propagates links down and events up.
 
-It dispatches by variable type through a registry of update rules (the discrete half registers
-message passing for categorical variables and planning for controls; the continuous half
-registers gradient flow for Gaussians). It knows nothing about individual factors.
+It dispatches by variable type through a registry of update rules (`fg_engine.defaults` builds
+the engine's: message passing for categorical variables, planning for controls, gradient flow for
+Gaussians). It knows nothing about individual factors.
 """
 from __future__ import annotations
 
-from abc import ABC, abstractmethod
 from collections import defaultdict
 from typing import Iterable
 
 import numpy as np
 
+from fg_engine.defaults import default_rules
 from fg_engine.errors import ModelError
 from fg_engine.events import Event
 from fg_engine.graph import Graph
-from fg_engine.level import Level
+from fg_engine.level import Level, UpdateRule
+from fg_engine.rules import RuleRegistry
 from fg_engine.variables import Variable
 
-
-class UpdateRule(ABC):
-    """How one family of variables on a level is updated in one tick."""
-
-    @abstractmethod
-    def sweep(self, graph: Graph, level: Level, variables: list[Variable]) -> None:
-        """Update `variables` (all of this rule's family on `level`) in place."""
-
-
-class RuleRegistry:
-    """Variable type -> update rule. Families run in registration order within a level tick."""
-
-    def __init__(self) -> None:
-        self._rules: dict[type, UpdateRule] = {}
-
-    def register(self, variable_type: type, rule: UpdateRule) -> None:
-        self._rules[variable_type] = rule
-
-    def family(self, variable: Variable, overrides: dict[type, UpdateRule]) -> type | None:
-        """The most specific registered (or overridden) type in the variable's MRO."""
-        for cls in type(variable).__mro__:
-            if cls in overrides or cls in self._rules:
-                return cls
-        return None
-
-    def rule(self, family: type, overrides: dict[type, UpdateRule]) -> UpdateRule:
-        return overrides.get(family) or self._rules[family]
-
-    def order(self) -> list[type]:
-        return list(self._rules)
-
-
-#: the registry every scheduler uses unless given another; fg_engine's halves populate it on import
-DEFAULT_RULES = RuleRegistry()
+__all__ = ["RuleRegistry", "Scheduler", "UpdateRule"]
 
 
 class Scheduler:
@@ -60,7 +28,7 @@ class Scheduler:
     def __init__(self, graph: Graph, rules: RuleRegistry | None = None, *,
                  record_free_energy: bool = True) -> None:
         self.graph = graph
-        self.rules = rules or DEFAULT_RULES
+        self.rules = default_rules() if rules is None else rules
         #: False skips the per-run free-energy evaluation (a pymdp-style loop that never reads it)
         self.record_free_energy = record_free_energy
         self.step_count = 0

@@ -3,13 +3,13 @@
 Gaussian factors y ~ N(g(x), 1/pi) (`GaussianFactor`, `GaussianObservation`) hold a
 `GenerativeFunction` with its closed-form Jacobians; `DynamicsFactor` x' ~ N(sum of forces, 1/pi)
 carries attractors and repulsors; `Proprioception` ties beliefs to sensed joints and to an
-`Action` variable. Importing this package registers `GradientFlow` (Gaussian) `ActionFlow`
-(Action) and `Hold` (Clamped) in the default rule registry.
+`Action` variable. Its rules, `GradientFlow` (Gaussian), `ActionFlow` (Action) and `Hold`
+(Clamped), are registered in `fg_engine.defaults.default_rules()`.
 """
 from fg_engine.continuous.dynamics import DynamicsFactor, Force
 from fg_engine.continuous.events import GoalReached, GraspFailed
 from fg_engine.continuous.factors import Clamp, ContinuousFactor, GaussianFactor, GaussianObservation
-from fg_engine.continuous.flow import ActionFlow, GradientFlow, Hold, register
+from fg_engine.continuous.flow import ActionFlow, GradientFlow, Hold
 from fg_engine.continuous.forces import Attractor, LimitRepulsor, Rest
 from fg_engine.continuous.functions import Composite, Constant, GenerativeFunction, Linear
 from fg_engine.continuous.links import GoalAverage
@@ -17,8 +17,6 @@ from fg_engine.continuous.newton import GaussNewtonFlow
 from fg_engine.continuous.precision import Precision
 from fg_engine.continuous.proprioception import Proprioception
 from fg_engine.continuous.variables import Action, AngleBelief, Clamped, Constrained, wrap
-
-register()
 
 __all__ = [
     "Action", "ActionFlow", "AngleBelief", "Attractor", "Clamp", "Clamped", "Hold", "Composite", "Constant", "Constrained", "ContinuousFactor",

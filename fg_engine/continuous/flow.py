@@ -17,9 +17,8 @@ import numpy as np
 from fg_engine.errors import ModelError
 from fg_engine.factor import GradientFactor
 from fg_engine.graph import Graph
-from fg_engine.level import Level
-from fg_engine.scheduler import DEFAULT_RULES, UpdateRule
-from fg_engine.variables import Gaussian, Variable
+from fg_engine.level import Level, UpdateRule
+from fg_engine.variables import Variable
 from fg_engine.continuous.factors import ContinuousFactor
 from fg_engine.continuous.variables import Action, Clamped, Constrained
 
@@ -121,10 +120,3 @@ class Hold(UpdateRule):
     def sweep(self, graph: Graph, level: Level, variables: list[Variable]) -> None:
         return None
 
-
-def register(registry=DEFAULT_RULES) -> None:
-    """Gradient flow for Gaussians, the action flow for Actions, holding for Clamped ones (the
-    more specific types win)."""
-    registry.register(Gaussian, GradientFlow())
-    registry.register(Action, ActionFlow())
-    registry.register(Clamped, Hold())

@@ -18,8 +18,7 @@ import numpy as np
 
 from fg_engine.errors import ModelError
 from fg_engine.graph import Graph
-from fg_engine.level import Level
-from fg_engine.scheduler import UpdateRule
+from fg_engine.level import Level, UpdateRule
 from fg_engine.variables import Variable
 from fg_engine.continuous.factors import ContinuousFactor
 from fg_engine.continuous.flow import _neighbour_factors

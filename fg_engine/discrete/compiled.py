@@ -9,12 +9,13 @@ datum, a new prior). The general path stays the reference; tests compare the two
 """
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
+
 import numpy as np
 
 from fg_engine.errors import ModelError
 from fg_engine.graph import Graph
-from fg_engine.level import Level
-from fg_engine.scheduler import UpdateRule
+from fg_engine.level import Level, UpdateRule
 from fg_engine.discrete.factors import StatePrior
 from fg_engine.discrete.likelihood import Likelihood
 from fg_engine.discrete.planner import PolicyPlanner
@@ -99,47 +100,69 @@ class PackedLevel:
             s.probs = q[self.f_start[f]:self.f_start[f] + self.f_size[f]].copy()
 
 
-class FusedInference(UpdateRule):
-    """`ParallelFixedPoint` (schedule="parallel") or `CoordinateAscent` (schedule="sequential"),
-    fused. time: the time advance run around it, as in the general rules (None: the caller's)."""
+class FusedSchedule(ABC):
+    """Which mean-field schedule a fused inference runs (the fused form of a general rule)."""
 
-    def __init__(self, packed: PackedLevel, schedule: str = "sequential", num_iter: int = 16,
-                 max_sweeps: int = 64, tol: float = 1e-10, time: TimeAdvance | None = TimeAdvance()) -> None:
-        if schedule not in ("parallel", "sequential"):
-            raise ModelError(f"unknown fused schedule {schedule!r}: use 'parallel' or 'sequential'")
+    @abstractmethod
+    def run(self, kernels, packed: PackedLevel, mod_len: np.ndarray) -> np.ndarray:
+        """The new beliefs of every packed state, one vector laid out as `packed`."""
+
+
+class FusedParallel(FusedSchedule):
+    """`ParallelFixedPoint`, fused: uniform start, `num_iter` simultaneous updates."""
+
+    def __init__(self, num_iter: int = 16) -> None:
+        self.num_iter = int(num_iter)
+
+    def run(self, kernels, packed: PackedLevel, mod_len: np.ndarray) -> np.ndarray:
+        p, q = packed, np.empty_like(packed.log_prior)
+        kernels.parallel_fixed_point(p.log_prior, p.ll, p.mod_start, mod_len, p.mod_ndeps, p.idx,
+                                     p.f_start, p.f_size, p.factor_of, self.num_iter, q)
+        return q
+
+
+class FusedSequential(FusedSchedule):
+    """`CoordinateAscent`, fused: sequential updates from the current beliefs until they settle."""
+
+    def __init__(self, max_sweeps: int = 64, tol: float = 1e-10) -> None:
+        self.max_sweeps, self.tol = int(max_sweeps), float(tol)
+
+    def run(self, kernels, packed: PackedLevel, mod_len: np.ndarray) -> np.ndarray:
+        p, q = packed, packed.beliefs()
+        kernels.coordinate_ascent(p.log_prior, p.ll, p.mod_start, mod_len, p.mod_ndeps, p.idx,
+                                  p.f_start, p.f_size, p.factor_of, self.max_sweeps, self.tol, q)
+        return q
+
+
+class FusedInference(UpdateRule):
+    """State inference on the packed level under a `FusedSchedule`. time: the time advance run
+    around it, as in the general rules (None: the caller's)."""
+
+    def __init__(self, packed: PackedLevel, schedule: FusedSchedule | None = None,
+                 time: TimeAdvance | None = TimeAdvance()) -> None:
         from fg_engine.discrete import fused_kernels
 
         self.kernels = fused_kernels
-        self.packed, self.schedule, self.time = packed, schedule, time
-        self.num_iter, self.max_sweeps, self.tol = int(num_iter), int(max_sweeps), float(tol)
+        self.packed, self.time = packed, time
+        self.schedule = FusedSequential() if schedule is None else schedule
 
     def sweep(self, graph: Graph, level: Level, variables: list) -> None:
         if self.time is not None:
             self.time.begin(graph, level)
         p = self.packed
         p.refresh()
-        k = self.kernels
-        mod_len = np.where(p.active, p.mod_len, 0)
-        if self.schedule == "parallel":
-            q = np.empty_like(p.log_prior)
-            k.parallel_fixed_point(p.log_prior, p.ll, p.mod_start, mod_len, p.mod_ndeps, p.idx,
-                                   p.f_start, p.f_size, p.factor_of, self.num_iter, q)
-        else:
-            q = p.beliefs()
-            k.coordinate_ascent(p.log_prior, p.ll, p.mod_start, mod_len, p.mod_ndeps, p.idx,
-                                p.f_start, p.f_size, p.factor_of, self.max_sweeps, self.tol, q)
-        p.write(q)
+        p.write(self.schedule.run(self.kernels, p, np.where(p.active, p.mod_len, 0)))
         if self.time is not None:
             self.time.end(graph, level)
 
 
-def compile_level(graph: Graph, level: str, *, schedule: str = "sequential", num_iter: int = 16,
+def compile_level(graph: Graph, level: str, *, schedule: FusedSchedule | None = None,
                   time: TimeAdvance | None = TimeAdvance(),
                   selection: ActionSelection | None = MostProbablePolicy()) -> tuple[FusedInference, FusedPlanning]:
     """Install fused rules for a discrete level's states and controls (see the module docstring)."""
     lv = graph.level(level)
     packed = PackedLevel(graph, lv)
-    inference = FusedInference(packed, schedule, num_iter, time=time)
+    inference = FusedInference(packed, schedule, time=time)
     planners = [PackedPlanner(f, packed) for f in graph.level_factors(level) if isinstance(f, PolicyPlanner)]
     planning = FusedPlanning(planners, selection)
     lv.rules[Categorical] = inference

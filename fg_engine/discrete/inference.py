@@ -19,8 +19,7 @@ import numpy as np
 
 from fg_engine.factor import MessageFactor
 from fg_engine.graph import Graph
-from fg_engine.level import Level
-from fg_engine.scheduler import UpdateRule
+from fg_engine.level import Level, UpdateRule
 from fg_engine.discrete.tensors import softmax
 from fg_engine.discrete.time_advance import TimeAdvance
 from fg_engine.variables import Categorical, Variable

@@ -3,8 +3,7 @@ from __future__ import annotations
 
 from fg_engine.errors import ModelError
 from fg_engine.graph import Graph
-from fg_engine.level import Level
-from fg_engine.scheduler import UpdateRule
+from fg_engine.level import Level, UpdateRule
 from fg_engine.discrete.planner import PolicyPlanner
 from fg_engine.discrete.selection import ActionSelection, MostProbablePolicy
 from fg_engine.variables import Variable

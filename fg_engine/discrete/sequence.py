@@ -16,7 +16,6 @@ import numpy as np
 
 from fg_engine.errors import ModelError, ShapeError
 from fg_engine.graph import Graph
-from fg_engine.scheduler import Scheduler
 from fg_engine.discrete.factors import StatePrior, TransitionStep
 from fg_engine.discrete.inference import CoordinateAscent
 from fg_engine.discrete.likelihood import Likelihood
@@ -88,8 +87,7 @@ def infer_sequence(graph: Graph, level: str, observations: Sequence[dict[str, An
     """Smoothed mean-field posteriors over the horizon (see the module docstring)."""
     unrolled = unroll(graph, level, observations, actions)
     rule = CoordinateAscent(max_sweeps=max_sweeps, tol=tol, time=None)
-    unrolled.level(LEVEL).rules[Categorical] = rule
-    Scheduler(unrolled).run_level(LEVEL)
+    rule.sweep(unrolled, unrolled.level(LEVEL), unrolled.level_variables(LEVEL))
     names = [v.name for v in graph.level_variables(level) if isinstance(v, Categorical) and not isinstance(v, Control)]
     marginals = [{n: unrolled.variables[at(n, t)].probs.copy() for n in names} for t in range(len(observations))]
     return SequencePosterior(marginals, unrolled.free_energy(LEVEL), unrolled, rule.sweeps_run)

@@ -86,9 +86,9 @@ class PymdpFacade:
 
     def compile(self) -> "PymdpFacade":
         """Swap the level's rules for the fused plan of the same schedule (numba kernels)."""
-        from fg_engine.discrete.compiled import compile_level
+        from fg_engine.discrete.compiled import FusedParallel, compile_level
 
-        compile_level(self.graph, LEVEL, schedule="parallel", num_iter=self.num_iter, time=None, selection=None)
+        compile_level(self.graph, LEVEL, schedule=FusedParallel(self.num_iter), time=None, selection=None)
         return self
 
     @property

@@ -9,7 +9,7 @@ import pytest
 
 from fg_engine import Categorical, Model, Scheduler
 from fg_engine.discrete import ParallelFixedPoint
-from fg_engine.discrete.compiled import compile_level
+from fg_engine.discrete.compiled import FusedParallel, FusedSequential, compile_level
 from fg_engine.errors import ModelError
 from fg_engine.interop.pymdp import LEVEL, declare, from_arrays
 from fg_engine.interop.random_models import random_pomdp, random_structure
@@ -37,13 +37,13 @@ def test_fused_facade_matches_the_general_facade() -> None:
             fused.update_empirical_prior(action)
 
 
-@pytest.mark.parametrize("schedule", ["parallel", "sequential"])
-def test_fused_scheduler_ticks_match_the_general_rules(schedule: str) -> None:
+@pytest.mark.parametrize("schedule", [FusedParallel(16), FusedSequential()], ids=["parallel", "sequential"])
+def test_fused_scheduler_ticks_match_the_general_rules(schedule) -> None:
     for pomdp in pomdps(11, 8):
         arrays = pomdp.arrays()
         arrays.pop("num_controls")
         graphs = [declare(**arrays).build() for _ in range(2)]
-        if schedule == "parallel":
+        if isinstance(schedule, FusedParallel):
             graphs[0].level(LEVEL).rules[Categorical] = ParallelFixedPoint(16)
         compile_level(graphs[1], LEVEL, schedule=schedule)
         schedulers = [Scheduler(g) for g in graphs]

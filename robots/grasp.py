@@ -27,13 +27,17 @@ class MagicGrasp:
     """Attach/release bodies to `hand_body` through the weld equality `equality`.
 
     graspable: bodies that are children of the world with a free joint; handles: site names
-    `handle_<link>` where <link> is a body of the model.
+    `handle_<link>` where <link> is a body of the model. refuse (fault injection): refuse(name) ->
+    bool, drawn once per grasp attempt on a free object (a run of steps with a grasp command and an
+    object in reach, ended by a command <= 0); True makes the attempt close on nothing. Handles are
+    never refused.
     """
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, graspable=(), handles=(),
                  ee_site: str = "ee", hand_body: str = "gripper_link", equality: str = "grasp",
-                 radius: float = GRASP_RADIUS):
+                 radius: float = GRASP_RADIUS, refuse=None):
         self._model, self._data, self._radius = model, data, float(radius)
+        self._refuse, self._refused = refuse, None     # _refused: this attempt's draw (None: no attempt yet)
         self._eq = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_EQUALITY, equality)
         if self._eq < 0 or model.eq_type[self._eq] != mujoco.mjtEq.mjEQ_WELD:
             raise GraspError(f"the model has no weld equality named {equality!r}")
@@ -80,6 +84,8 @@ class MagicGrasp:
             self.try_grasp()
         elif gripper < 0.0 and self._held_body >= 0:
             self.release()
+        if gripper <= 0.0:
+            self._refused = None                      # the attempt is over; the next one draws again
 
     def try_grasp(self) -> str | None:
         """Attach the closest object centre or handle site within the radius; returns its name."""
@@ -97,6 +103,11 @@ class MagicGrasp:
                 best, best_distance = ("handle", k), distances[k]
         if best is None:
             return None
+        if best[0] == "object" and self._refuse is not None:
+            if self._refused is None:
+                self._refused = bool(self._refuse(self._objects[best[1]]))
+            if self._refused:
+                return None
         if best[0] == "object":
             self._attach_object(best[1])
         else:

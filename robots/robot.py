@@ -48,9 +48,12 @@ class FetchRobot:
     """The Fetch in `model`/`data`: step(action), observe(), teleports, cameras, arm chain.
 
     graspable: names of free bodies the magic grasp may attach; handles: sites `handle_<link>`.
+    Fault hooks (tasks.faults): perturb_base() -> (2,) added to the executed (V, omega) of each
+    step; refuse_grasp(name) -> bool, see robots.grasp.MagicGrasp.
     """
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, graspable=(), handles=(), image_size: int = 128):
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, graspable=(), handles=(), image_size: int = 128,
+                 perturb_base=None, refuse_grasp=None):
         if not math.isclose(model.opt.timestep, TIMESTEP, rel_tol=1e-9):
             raise RobotError(f"model timestep is {model.opt.timestep} s; the Fetch runs at {TIMESTEP} s "
                              "(8 substeps per 30 Hz control step); build the scene with add_fetch")
@@ -77,7 +80,8 @@ class FetchRobot:
         self._ee_body = int(model.site_bodyid[self._ee_site]) if np.array_equal(model.site_quat[self._ee_site], [1, 0, 0, 0]) else -1
         # Arm joints without limits are the continuous ones, wrapped in observe().
         self._continuous = tuple(int(k) for k in np.flatnonzero(model.jnt_limited[arm_joints] == 0))
-        self._grasp = MagicGrasp(model, data, graspable, handles, equality=GRASP_EQUALITY)
+        self._grasp = MagicGrasp(model, data, graspable, handles, equality=GRASP_EQUALITY, refuse=refuse_grasp)
+        self.perturb_base = perturb_base              # public: an environment may install it after settling
         self._cameras = RGBDCameras(model, data, size=image_size)
         self._control_dt = SUBSTEPS * TIMESTEP
         self._sync_servos()
@@ -134,6 +138,8 @@ class FetchRobot:
         """One 30 Hz control step with the (10,) action [V, omega, 7 arm velocities, gripper]."""
         action = clip_action(action)
         data = self.data
+        if self.perturb_base is not None:
+            action[:2] += self.perturb_base()
         data.ctrl[self._ctrl_ids] = action[:GRIPPER_INDEX]
         data.ctrl[self._lateral_ctrl] = 0.0
         data.ctrl[self._yaw_hold_ctrl] = action[1]

@@ -12,7 +12,9 @@ arm_rgb (128, 128, 3) uint8 and head_depth, arm_depth (128, 128) float32 metres.
 Reward: the number of stages completed on this step (the return is the stage progress).
 terminated: task success (every stage in order, goals still holding, tasks.metrics);
 truncated: the task's max steps reached. Privileged access: `env.unwrapped.privileged` (read)
-and `env.unwrapped.control` (teleports).
+and `env.unwrapped.control` (teleports); `env.unwrapped.last_info` is the info of the last reset or
+step. faults=tasks.faults.Faults(...) injects grasp refusals, base and sensor noise, drawn from the
+reset's seed (they act from the first step on; the settling after a reset is fault-free).
 """
 from __future__ import annotations
 
@@ -30,6 +32,7 @@ from tasks.agent_facts import task_facts
 from tasks.teleport import PrivilegedControl
 from tasks.episode_spec import Episode, EpisodeError
 from tasks.episode_generation import make_episode, robot_start
+from tasks.faults import Faults
 from tasks.metrics import StageTracker
 from tasks.privileged import PrivilegedInfo
 from tasks.scene import compile_with_fetch, graspable_names, initial_state
@@ -67,10 +70,12 @@ class TaskEnv(gym.Env):
     task: str = ""
     metadata = {"render_modes": [], "render_fps": 30}
 
-    def __init__(self, split: str = "train", index: int = 0, cameras: bool = False) -> None:
+    def __init__(self, split: str = "train", index: int = 0, cameras: bool = False, faults: Faults = Faults()) -> None:
         if not self.task:
             raise EpisodeError("TaskEnv is abstract: use TidyHouseEnv, PrepareGroceriesEnv or SetTableEnv")
-        self.split, self.cameras = split, bool(cameras)
+        if not isinstance(faults, Faults):
+            raise EpisodeError(f"faults must be a tasks.faults.Faults, got {type(faults).__name__}")
+        self.split, self.cameras, self.faults = split, bool(cameras), faults
         self.action_space = spaces.Box(ACTION_LOW.copy(), ACTION_HIGH.copy(), dtype=np.float64)
         self.observation_space = observation_space(self.cameras)
         self.episode: Episode = make_episode(self.task, split, index)      # validates split and index
@@ -82,11 +87,11 @@ class TaskEnv(gym.Env):
         self.model, self.data, self._handles = compile_with_fetch(self.episode)
         self._built_for = self.episode
 
-    def _fresh_robot(self) -> FetchRobot:
+    def _fresh_robot(self, refuse_grasp=None) -> FetchRobot:
         if self.robot is not None:
             self.robot.close()
         return FetchRobot(self.model, self.data, graspable=graspable_names(self.episode), handles=self._handles,
-                          image_size=IMAGE_SIZE)
+                          image_size=IMAGE_SIZE, refuse_grasp=refuse_grasp)
 
     # --- gymnasium API -------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -96,14 +101,16 @@ class TaskEnv(gym.Env):
         if self.model is None or self._built_for != self.episode:
             self._compile()
         initial_state(self.model, self.data, self.episode)
-        self.robot = self._fresh_robot()
         start_seed = seed if seed is not None else int(self.np_random.integers(2 ** 32))
+        self._faults = self.faults.seeded(start_seed)
+        self.robot = self._fresh_robot(self._faults.grasp_refusal)
         self.start_pose = robot_start(self.episode, start_seed)
         self.robot.set_base_pose(*self.start_pose)
         self.robot.set_arm(ARM_REST)
         rest = make_action()
         for _ in range(SETTLE_STEPS):
             self.robot.step(rest)
+        self.robot.perturb_base = self._faults.base_perturbation
         self.world = SimWorld(self.model, self.data, lambda: self.robot.held)
         self.privileged = PrivilegedInfo(self.model, self.data, self.episode)
         self.control = PrivilegedControl(self.model, self.data, self.robot, graspable_names(self.episode))
@@ -112,6 +119,7 @@ class TaskEnv(gym.Env):
         self._last_target = self.tracker.current.target(self.world)
         info = self._info(False)
         info["facts"] = task_facts(self)      # the privileged facts an agent may use (tasks.agent_facts)
+        self.last_info = info
         return self._observe(), info
 
     def step(self, action):
@@ -122,7 +130,8 @@ class TaskEnv(gym.Env):
         reward = float(self.tracker.update(self.world))
         terminated = self.tracker.task_success(self.world)
         truncated = not terminated and self.steps >= self.episode.max_steps
-        return self._observe(), reward, terminated, truncated, self._info(terminated)
+        self.last_info = self._info(terminated)
+        return self._observe(), reward, terminated, truncated, self.last_info
 
     def close(self) -> None:
         if self.robot is not None:
@@ -145,7 +154,7 @@ class TaskEnv(gym.Env):
             for camera in CAMERAS:
                 rgb, depth = self.robot.rgbd(f"{camera}_camera")
                 obs[f"{camera}_rgb"], obs[f"{camera}_depth"] = rgb, np.clip(depth, 0.0, MAX_DEPTH)
-        return obs
+        return self._faults.perturb_observation(obs)
 
     def _info(self, success: bool) -> dict:
         current = self.tracker.current

@@ -6,7 +6,9 @@ it); Place opens the gripper and teleports the object upright onto its goal; Ope
 drawer or door joint (objects inside a drawer ride along), or, with physical=True, pull the handle
 through the magic grasp along a scripted gripper path (tasks.handle_script). Each is followed
 by env.step calls, so the stages, predicates, rewards and termination are exactly the
-environment's. It proves the task machinery, not any skill.
+environment's. It proves the task machinery, not any skill. As an agent of the benchmark runner
+(`--agent oracle`) it runs through tasks.bench.oracle_agent, which passes the runner's env.step as
+`step`.
 """
 from __future__ import annotations
 
@@ -37,23 +39,35 @@ class OracleResult:
 
 
 class ScriptedOracle:
-    """Drives `env` (a TaskEnv, unwrapped) through its current stage until the episode ends."""
+    """Drives `env` (a TaskEnv, unwrapped) through its current stage until the episode ends.
 
-    def __init__(self, env: TaskEnv, physical: bool = False) -> None:
+    step(action) -> (obs, reward, terminated, truncated, info) applies one action (default env.step).
+    records: one dict per stage tried (skill, attempts, success, steps), the runner's skill records.
+    """
+
+    def __init__(self, env: TaskEnv, physical: bool = False, step=None) -> None:
         self.env, self.physical = env, physical
+        self._apply = env.step if step is None else step
         self.script_errors: list[str] = []
+        self.records: list[dict] = []
 
     def run(self, seed: int | None = None, index: int | None = None) -> OracleResult:
         options = None if index is None else {"index": index}
         _, info = self.env.reset(seed=seed, options=options)
+        return self.solve(info)
+
+    def solve(self, info: dict) -> OracleResult:
+        """Solve the episode the env was just reset to (`info`: the reset's info)."""
         self.total, self.done, self._info = 0.0, False, info
         self._let_go: dict[str, tuple] = {}
         while not self.done:
             stage = self.env.current_stage
             if stage is None:                 # all stages reached but the goals do not hold: give up
                 break
-            before = self.env.tracker.completed
+            before, steps = self.env.tracker.completed, self.env.steps
             info = self._solve(stage)
+            self.records.append({"skill": type(stage).__name__, "attempts": 1,
+                                 "success": self.env.tracker.completed > before, "steps": self.env.steps - steps})
             if not self.done and self.env.tracker.completed == before:
                 break                          # the stage did not register: the oracle failed
         return OracleResult(bool(info["success"]), dict(info["stages"]), self.env.steps, self.total)
@@ -65,7 +79,7 @@ class ScriptedOracle:
     def _act(self, action) -> dict:
         if self.done:                        # the episode ended mid-script: do not step past it
             return self._info
-        _, reward, terminated, truncated, info = self.env.step(action)
+        _, reward, terminated, truncated, info = self._apply(action)
         self.total += reward
         self.done = terminated or truncated
         self._info = info

@@ -186,3 +186,29 @@ def test_privileged_information():
     with pytest.raises(TeleportError):
         env.control.set_articulation(drawer, drawer.upper + 0.1)
     env.close()
+
+
+def test_specs_carry_the_tasks_max_episode_steps():
+    from gymnasium.wrappers import TimeLimit
+
+    from tasks.definitions import TASKS
+
+    for task, env_id in tasks.ENV_IDS.items():
+        assert gym.spec(env_id).max_episode_steps == TASKS[task].max_steps == tasks.MAX_STEPS[task]
+        env = gym.make(env_id, split="val", index=0)
+        limits = [w for w in _wrappers(env) if isinstance(w, TimeLimit)]
+        assert len(limits) == 1 and env.unwrapped.episode.max_steps == TASKS[task].max_steps
+        env.close()
+
+
+def _wrappers(env):
+    while hasattr(env, "env"):
+        yield env
+        env = env.env
+
+
+@pytest.mark.parametrize("text, task", [("SetTable", "SetTable"), ("set_table", "SetTable"),
+                                        ("prepare_groceries", "PrepareGroceries"), ("tidyhouse", "TidyHouse"),
+                                        ("set_tables", None), ("", None)])
+def test_task_names_in_either_spelling(text, task):
+    assert tasks.task_name(text) == task

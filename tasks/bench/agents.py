@@ -1,0 +1,84 @@
+"""The agent table of `aif bench` / `aif episode`: names (and `module:factory`) to agent factories.
+
+A factory is called with no arguments, once per episode, and returns an agent: `reset(obs, info)`,
+`step(obs) -> (10,) action`, optionally `skill_records()`, `config()`, `attach(env)` (privileged
+agents only: the oracle), `close()`. Entries are resolved lazily, so naming `oracle` never imports
+the agent of `models`, and a missing module or optional extra is a clear `AgentSpecError`.
+"""
+from __future__ import annotations
+
+import functools
+import importlib
+from dataclasses import dataclass, field
+from typing import Callable
+
+#: an optional dependency (module name) -> the pip install that brings it
+EXTRAS = {"mink": 'pip install -e ".[bench]"  (or pip install mink)',
+          "ray": 'pip install -e ".[bench]"  (or pip install ray)'}
+
+
+class AgentSpecError(ValueError):
+    """An agent name or `module:factory` that does not resolve to a factory."""
+
+
+@dataclass(frozen=True)
+class AgentEntry:
+    """module:function, called with `options` as keyword arguments."""
+
+    module: str
+    function: str
+    options: dict = field(default_factory=dict)
+    description: str = ""
+
+
+AGENTS: dict[str, AgentEntry] = {
+    "aif": AgentEntry("models.agent", "make_agent", {}, "the hierarchical active-inference agent"),
+    "aif-noretry": AgentEntry("models.agent", "make_agent", {"retry": False}, "aif, retry model off"),
+    "aif-noreplan": AgentEntry("models.agent", "make_agent", {"replan": False}, "aif, task level does not re-plan"),
+    "baseline": AgentEntry("tasks.baseline", "make_baseline", {}, "sense-plan-act with mink inverse kinematics"),
+    "oracle": AgentEntry("tasks.bench.oracle_agent", "make_oracle", {}, "privileged scripted oracle (teleports)"),
+    "oracle-physical": AgentEntry("tasks.bench.oracle_agent", "make_oracle", {"physical": True},
+                                  "oracle pulling handles instead of setting joints"),
+}
+
+
+def missing_extra_hint(error: ModuleNotFoundError) -> str:
+    """'; <pip install ...>' when the missing module is an optional extra, else ''."""
+    top = (error.name or "").split(".")[0]
+    return f"; install it with {EXTRAS[top]}" if top in EXTRAS else ""
+
+
+def _import(module: str, function: str, what: str) -> Callable:
+    try:
+        loaded = importlib.import_module(module)
+    except ModuleNotFoundError as error:
+        raise AgentSpecError(f"agent {what!r} needs {module}.{function}, but module {error.name!r} cannot be "
+                             f"imported{missing_extra_hint(error) or ' (not built yet?)'}") from error
+    factory = getattr(loaded, function, None)
+    if not callable(factory):
+        raise AgentSpecError(f"agent {what!r} needs {module}.{function}, which {module} does not define")
+    return factory
+
+
+def resolve(spec: str) -> Callable[[], object]:
+    """The factory of `spec`: a name of AGENTS or `module:factory`; raises AgentSpecError."""
+    if spec in AGENTS:
+        entry = AGENTS[spec]
+        return functools.partial(_import(entry.module, entry.function, spec), **entry.options)
+    if ":" in spec:
+        module, _, function = spec.partition(":")
+        if module and function:
+            return _import(module, function, spec)
+    raise AgentSpecError(f"unknown agent {spec!r} (one of {', '.join(AGENTS)}, or module:factory)")
+
+
+def parse_agents(text: str) -> tuple[str, ...]:
+    """A comma list of agent specs, each checked to resolve; duplicates refused."""
+    specs = tuple(part.strip() for part in text.split(",") if part.strip())
+    if not specs:
+        raise AgentSpecError("no agent given (e.g. --agent aif,baseline)")
+    if len(set(specs)) != len(specs):
+        raise AgentSpecError(f"an agent is named twice in {text!r}")
+    for spec in specs:
+        resolve(spec)
+    return specs

@@ -1,0 +1,46 @@
+"""Which components each point is compared with in the E-step.
+
+`AllComponents` is exact CAVI. `NearestComponents(k)` is the spatial pruning that makes a frame
+cheap at large K: each point's responsibilities are restricted to the k components whose means are
+nearest to it (Euclidean, a KD-tree over the means); every other component gets r_nk = 0 for that
+point. The approximation drops the mass of components that are far by mean but wide enough to
+reach the point; with k well above the number of components that overlap anywhere it is small.
+"""
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from fg_engine.errors import ModelError
+
+
+class CandidateSearch(ABC):
+    @abstractmethod
+    def candidates(self, means: np.ndarray, ids: np.ndarray, xyz: np.ndarray) -> np.ndarray:
+        """Component ids (1 or n, k) int64, -1 padded, for points xyz (n, 3); `means` (m, 3) are the
+        active components' means and `ids` (m,) their ids."""
+
+
+class AllComponents(CandidateSearch):
+    """Every active component for every point (one shared row): exact responsibilities."""
+
+    def candidates(self, means: np.ndarray, ids: np.ndarray, xyz: np.ndarray) -> np.ndarray:
+        return np.asarray(ids, dtype=np.int64)[None, :]
+
+
+class NearestComponents(CandidateSearch):
+    """The `count` components with the nearest means (a KD-tree, one thread)."""
+
+    def __init__(self, count: int = 16) -> None:
+        if int(count) != count or count < 1:
+            raise ModelError(f"NearestComponents needs a positive integer count, got {count!r}")
+        self.count = int(count)
+
+    def candidates(self, means: np.ndarray, ids: np.ndarray, xyz: np.ndarray) -> np.ndarray:
+        ids = np.asarray(ids, dtype=np.int64)
+        if len(ids) <= self.count:
+            return ids[None, :]
+        _, nearest = cKDTree(means).query(xyz, k=self.count, workers=1)
+        return ids[nearest]

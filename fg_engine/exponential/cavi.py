@@ -1,0 +1,125 @@
+"""The map's update rule: streaming coordinate-ascent variational inference, one pass per frame.
+
+Per frame of points (n, 6):
+1. release components in use with fewer than `min_count` absorbed points (unused);
+2. E-step: r_nk = softmax_k(E[ln pi_k] + E[ln N(x_n | mu_k, Lambda_k)] + E[ln N(c_n | a_k, tau^-1)])
+   over each point's candidate components (fused kernel; statistics summed on the fly);
+3. re-seed: points farther than `reseed_distance` standard deviations (Mahalanobis, expected
+   precision) from every component are poorly explained; walking them in random order, each one
+   still unexplained gets a free component (prior located at the point), and the E-step is redone;
+4. (iterations > 1: E-steps again against prior + past + this frame's statistics;)
+5. M-step: the frame's statistics are added to the map's for good; the posterior is prior + sum.
+No point is kept after its frame.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from fg_engine.errors import ModelError
+from fg_engine.exponential.candidates import CandidateSearch, NearestComponents
+from fg_engine.exponential.evidence import PointCloudObservation, as_points
+from fg_engine.exponential.kernels import assign_and_accumulate, choose_seeds
+from fg_engine.exponential.mixture import GaussianMixtureMap
+from fg_engine.exponential.posterior import MixturePosterior
+from fg_engine.exponential.statistics import SufficientStatistics
+from fg_engine.graph import Graph
+from fg_engine.level import Level
+from fg_engine.scheduler import UpdateRule
+from fg_engine.variables import Variable
+
+
+@dataclass
+class FrameReport:
+    """What one frame did: points seen, components seeded and released, and (with record_elbo)
+    the ELBO after every half-step (E then M, alternately; E-step values use the previous globals)."""
+
+    points: int
+    seeded: int
+    released: int
+    elbo_trace: list[float] = field(default_factory=list)
+
+
+class StreamingCAVI(UpdateRule):
+    """candidates: which components each point is compared with (default the 16 nearest means);
+    iterations: CAVI passes per frame (1 = one pass, as streaming VB); reseed_distance: standard
+    deviations beyond which a point is poorly explained; min_count: absorbed points below which a
+    component counts as unused; record_elbo: fill FrameReport.elbo_trace (costs an ELBO per half-step)."""
+
+    def __init__(self, candidates: CandidateSearch | None = None, *, iterations: int = 1,
+                 reseed_distance: float = 3.0, min_count: float = 1.0, record_elbo: bool = False) -> None:
+        if int(iterations) != iterations or iterations < 1:
+            raise ModelError(f"StreamingCAVI needs iterations >= 1, got {iterations!r}")
+        if not reseed_distance > 0 or not min_count >= 0:
+            raise ModelError(f"StreamingCAVI needs reseed_distance > 0 and min_count >= 0, got "
+                             f"{reseed_distance!r}, {min_count!r}")
+        self.candidates = candidates or NearestComponents()
+        self.iterations, self.reseed_distance, self.min_count = int(iterations), float(reseed_distance), float(min_count)
+        self.record_elbo = record_elbo
+        self.last_report: FrameReport | None = None
+
+    def sweep(self, graph: Graph, level: Level, variables: list[Variable]) -> None:
+        for mixture in variables:
+            for factor in graph.neighbours(mixture):
+                if isinstance(factor, PointCloudObservation):
+                    frame = factor.take()
+                    if frame is not None and len(frame):
+                        self.update(mixture, frame)
+
+    def update(self, mixture: GaussianMixtureMap, points: np.ndarray) -> FrameReport:
+        """Absorb one frame of points (n, 6) into `mixture`."""
+        points = as_points(points, mixture.name)
+        unused = np.flatnonzero(mixture.in_use & (mixture.stats.counts < self.min_count))
+        mixture.release(unused)
+        report = FrameReport(len(points), 0, len(unused))
+        frame = SufficientStatistics.zeros(mixture.components)
+        best = np.empty(len(points))
+        q = mixture.posterior()
+        self._e_step(mixture, q, points, frame, best)
+        seeds = self._seed(mixture, points, best)
+        report.seeded = len(seeds)
+        if len(seeds):
+            q = mixture.posterior()
+            frame.clear()
+            self._e_step(mixture, q, points, frame, best)
+        self._record(report, mixture, q, frame)
+        for _ in range(1, self.iterations):
+            q = mixture.posterior(mixture.stats.plus(frame))
+            self._record(report, mixture, q, frame)
+            frame.clear()
+            self._e_step(mixture, q, points, frame, best)
+            self._record(report, mixture, q, frame)
+        mixture.absorb(frame)
+        if self.record_elbo:
+            report.elbo_trace.append(mixture.elbo())
+        self.last_report = report
+        return report
+
+    def _e_step(self, mixture: GaussianMixtureMap, q: MixturePosterior, points: np.ndarray,
+                frame: SufficientStatistics, best: np.ndarray) -> None:
+        active = np.flatnonzero(mixture.in_use)
+        if len(active) == 0:
+            best[:] = np.inf
+            return
+        candidates = self.candidates.candidates(q.means[active], active, points[:, :3])
+        assign_and_accumulate(points, np.ascontiguousarray(candidates), q.means, q.expected_precision,
+                              q.assignment_constants(mixture.prior), q.colour_means,
+                              mixture.prior.colour_precision, *frame.arrays(), best)
+
+    def _seed(self, mixture: GaussianMixtureMap, points: np.ndarray, best: np.ndarray) -> np.ndarray:
+        free = np.flatnonzero(~mixture.in_use)
+        threshold = self.reseed_distance ** 2
+        poor = np.flatnonzero(best > threshold)
+        if len(free) == 0 or len(poor) == 0:
+            return poor[:0]
+        order = mixture.rng.permutation(poor)
+        seed_precision = np.linalg.inv(mixture.prior.covariance)
+        seeds = choose_seeds(np.ascontiguousarray(points[:, :3]), order, best, threshold, seed_precision, len(free))
+        mixture.seed_components(free[:len(seeds)], points[seeds])
+        return seeds
+
+    def _record(self, report: FrameReport, mixture: GaussianMixtureMap, q: MixturePosterior,
+                frame: SufficientStatistics) -> None:
+        if self.record_elbo:
+            report.elbo_trace.append(mixture.elbo(mixture.stats.plus(frame), q))

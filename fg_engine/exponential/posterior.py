@@ -1,0 +1,145 @@
+"""The conjugate posterior of the mixture: natural parameters = prior + sufficient statistics.
+
+With N_k, S_k = sum r x, T_k = sum r x x^T, s_k = sum r c (`SufficientStatistics`):
+
+    alpha_k = alpha0 + N_k                                   Dirichlet
+    beta_k = beta0 + N_k,  m_k = (beta0 m0_k + S_k) / beta_k
+    nu_k = nu0 + N_k,      Psi_k = Psi0 + T_k + beta0 m0_k m0_k^T - beta_k m_k m_k^T   (W_k = Psi_k^-1)
+    lam_k = lam0 + tau N_k, a_k = (lam0 a0_k + tau s_k) / lam_k                        colour mean
+
+and the expectations the E-step needs (Bishop, PRML 10.64-10.66):
+E[ln pi_k] = psi(alpha_k) - psi(sum alpha), E[ln|Lambda_k|] = sum_i psi((nu_k + 1 - i) / 2) + D ln 2 - ln|Psi_k|,
+E[Lambda_k] = nu_k W_k.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.special import digamma, gammaln
+
+from fg_engine.exponential.prior import DIM, MixturePrior
+from fg_engine.exponential.statistics import SufficientStatistics
+
+LOG_2PI = float(np.log(2.0 * np.pi))
+
+
+@dataclass(frozen=True, eq=False)
+class MixturePosterior:
+    """Posterior parameters of K components (shapes in the module docstring's notation):
+    alpha, beta, nu, colour_precision_post (lam) (K,); means m, colour_means a (K, 3); scale Psi (K, 3, 3)."""
+
+    alpha: np.ndarray
+    beta: np.ndarray
+    means: np.ndarray
+    nu: np.ndarray
+    scale: np.ndarray
+    colour_means: np.ndarray
+    colour_mean_precision: np.ndarray
+
+    @property
+    def precision_scale(self) -> np.ndarray:
+        """W_k = Psi_k^-1, (K, 3, 3)."""
+        return np.linalg.inv(self.scale)
+
+    @property
+    def expected_precision(self) -> np.ndarray:
+        """E[Lambda_k] = nu_k W_k, (K, 3, 3); its inverse is the plug-in covariance Psi_k / nu_k."""
+        return self.nu[:, None, None] * self.precision_scale
+
+    @property
+    def log_det_scale(self) -> np.ndarray:
+        return np.linalg.slogdet(self.scale)[1]
+
+    @property
+    def expected_log_det_precision(self) -> np.ndarray:
+        """E[ln|Lambda_k|], (K,)."""
+        i = np.arange(1, DIM + 1)
+        return digamma((self.nu[:, None] + 1 - i) / 2).sum(axis=1) + DIM * np.log(2.0) - self.log_det_scale
+
+    @property
+    def expected_log_weights(self) -> np.ndarray:
+        """E[ln pi_k], (K,)."""
+        return digamma(self.alpha) - digamma(self.alpha.sum())
+
+    def assignment_constants(self, prior: MixturePrior) -> np.ndarray:
+        """rho_nk minus its quadratic terms: E[ln pi] + E[ln N(x)] + E[ln N(c)] without the
+        -1/2 (x - m)^T E[Lambda] (x - m) and -tau/2 |c - a|^2 parts, (K,)."""
+        tau = prior.colour_precision
+        return (self.expected_log_weights
+                + 0.5 * self.expected_log_det_precision - 0.5 * DIM * LOG_2PI - 0.5 * DIM / self.beta
+                + 0.5 * DIM * (np.log(tau) - LOG_2PI) - 0.5 * DIM * tau / self.colour_mean_precision)
+
+
+def posterior(prior: MixturePrior, prior_means: np.ndarray, prior_colours: np.ndarray,
+              stats: SufficientStatistics) -> MixturePosterior:
+    """Prior + statistics. prior_means m0 (K, 3), prior_colours a0 (K, 3)."""
+    n = stats.counts
+    beta = prior.mean_strength + n
+    means = (prior.mean_strength * prior_means + stats.sum_x) / beta[:, None]
+    scale = (prior.scale[None] + stats.sum_xx
+             + prior.mean_strength * np.einsum("ki,kj->kij", prior_means, prior_means)
+             - beta[:, None, None] * np.einsum("ki,kj->kij", means, means))
+    scale = 0.5 * (scale + np.swapaxes(scale, 1, 2))
+    tau, lam0 = prior.colour_precision, prior.colour_mean_precision
+    lam = lam0 + tau * n
+    colour_means = (lam0 * prior_colours + tau * stats.sum_c) / lam[:, None]
+    return MixturePosterior(prior.concentration + n, beta, means, prior.covariance_strength + n, scale,
+                            colour_means, lam)
+
+
+def _log_wishart_normaliser(log_det_scale: np.ndarray, nu: np.ndarray) -> np.ndarray:
+    """ln B(W, nu) with ln|W| = -ln|Psi| (PRML B.79), (K,)."""
+    i = np.arange(1, DIM + 1)
+    return (0.5 * nu * log_det_scale - 0.5 * nu * DIM * np.log(2.0) - DIM * (DIM - 1) / 4 * np.log(np.pi)
+            - gammaln((nu[:, None] + 1 - i) / 2).sum(axis=1))
+
+
+def normal_wishart_kl(q: MixturePosterior, prior: MixturePrior, prior_means: np.ndarray) -> np.ndarray:
+    """KL(q(mu_k, Lambda_k) || p(mu_k, Lambda_k)) per component, (K,) (PRML 10.74, 10.77)."""
+    beta0, nu0 = prior.mean_strength, prior.covariance_strength
+    e_log_det = q.expected_log_det_precision
+    w = q.precision_scale
+    diff = q.means - prior_means
+    mahalanobis = np.einsum("ki,kij,kj->k", diff, w, diff)
+    trace_prior = np.einsum("ij,kji->k", prior.scale, w)
+    log_b_prior = _log_wishart_normaliser(np.full(len(q.nu), np.linalg.slogdet(prior.scale)[1]), np.full(len(q.nu), nu0))
+    log_b_q = _log_wishart_normaliser(q.log_det_scale, q.nu)
+    e_log_p = (0.5 * (DIM * np.log(beta0 / (2 * np.pi)) + e_log_det - DIM * beta0 / q.beta - beta0 * q.nu * mahalanobis)
+               + log_b_prior + 0.5 * (nu0 - DIM - 1) * e_log_det - 0.5 * q.nu * trace_prior)
+    entropy_lambda = -log_b_q - 0.5 * (q.nu - DIM - 1) * e_log_det + 0.5 * q.nu * DIM
+    e_log_q = 0.5 * e_log_det + 0.5 * DIM * np.log(q.beta / (2 * np.pi)) - 0.5 * DIM - entropy_lambda
+    return e_log_q - e_log_p
+
+
+def dirichlet_kl(alpha: np.ndarray, alpha0: np.ndarray) -> float:
+    """KL(Dir(alpha) || Dir(alpha0))."""
+    return float(gammaln(alpha.sum()) - gammaln(alpha).sum() - gammaln(alpha0.sum()) + gammaln(alpha0).sum()
+                 + np.sum((alpha - alpha0) * (digamma(alpha) - digamma(alpha.sum()))))
+
+
+def colour_kl(q: MixturePosterior, prior: MixturePrior, prior_colours: np.ndarray) -> np.ndarray:
+    """KL(N(a_k, lam_k^-1 I) || N(a0_k, lam0^-1 I)) per component, (K,)."""
+    ratio = prior.colour_mean_precision / q.colour_mean_precision
+    return 0.5 * DIM * (ratio - 1 - np.log(ratio)) + 0.5 * prior.colour_mean_precision * np.sum(
+        (q.colour_means - prior_colours) ** 2, axis=1)
+
+
+def expected_log_joint_of_points(q: MixturePosterior, prior: MixturePrior, stats: SufficientStatistics) -> float:
+    """sum_nk r_nk rho_nk from the statistics alone (rho: E[ln pi_k] + E[ln N(x_n)] + E[ln N(c_n)])."""
+    m, s, t = q.means, stats.sum_x, stats.sum_xx
+    scatter = t - np.einsum("ki,kj->kij", m, s) - np.einsum("ki,kj->kij", s, m) + stats.counts[:, None, None] * np.einsum("ki,kj->kij", m, m)
+    quadratic = np.einsum("kij,kji->k", q.expected_precision, scatter)
+    colour = stats.sum_cc - 2 * np.sum(q.colour_means * stats.sum_c, axis=1) + stats.counts * np.sum(q.colour_means ** 2, axis=1)
+    per_component = (stats.counts * q.assignment_constants(prior) - 0.5 * quadratic - 0.5 * prior.colour_precision * colour)
+    return float(per_component.sum())
+
+
+def elbo(q: MixturePosterior, prior: MixturePrior, prior_means: np.ndarray, prior_colours: np.ndarray,
+         stats: SufficientStatistics) -> float:
+    """The evidence lower bound of the points summarised by `stats` under q (responsibilities
+    as accumulated, globals as `q`): E[ln p(x, c, z | theta)] - E[ln q(z)] - KL(q(theta) || p(theta))."""
+    alpha0 = np.full(len(q.alpha), prior.concentration)
+    return (expected_log_joint_of_points(q, prior, stats) - float(stats.sum_r_log_r.sum())
+            - dirichlet_kl(q.alpha, alpha0) - float(normal_wishart_kl(q, prior, prior_means).sum())
+            - float(colour_kl(q, prior, prior_colours).sum()))

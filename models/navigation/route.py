@@ -1,0 +1,131 @@
+"""The route the base follows: waypoints from A*, the active one, Move-done and stall tests.
+
+Plain Python state of the navigation level (its observation factor owns one): `plan` runs A* from
+the base pose to the goal, `observe(pose)` advances the active waypoint (reached within
+`pass_radius`, or skipped when a later waypoint is in line of sight and nearer the goal), tells when
+Move is done (within 0.8 m and 0.3 rad of the goal pose, HAB_REFERENCE.md) and replans when the
+distance to the active waypoint has not shrunk by `min_progress` within `stall_ticks` observations.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from models.navigation.astar import GridAStar, NoPathError
+from models.navigation.waypoints import plan_waypoints
+
+
+@dataclass(frozen=True)
+class MoveTolerance:
+    """Move is done within `position` metres and `heading` radians of the goal pose (seed paper)."""
+
+    position: float = 0.8
+    heading: float = 0.3
+
+
+@dataclass(frozen=True)
+class RouteRules:
+    """pass_radius (m): a waypoint counts as reached this close; stall_ticks, min_progress (m): replan
+    when the active waypoint has not come min_progress closer within stall_ticks observations."""
+
+    pass_radius: float = 0.35
+    stall_ticks: int = 90
+    min_progress: float = 0.05
+    tolerance: MoveTolerance = MoveTolerance()
+
+
+def wrap(angle: float) -> float:
+    return float(np.angle(np.exp(1j * angle)))
+
+
+class Route:
+    """waypoints (m, 2) world; goal (3,) x, y, heading (NaN heading: any heading); active index."""
+
+    def __init__(self, planner: GridAStar, rules: RouteRules = RouteRules(), max_waypoints: int = 32) -> None:
+        self.planner, self.rules = planner, rules
+        #: a longer plan keeps its first max_waypoints points and is replanned at the last of them
+        self.max_waypoints = int(max_waypoints)
+        self.truncated = False
+        self.goal: np.ndarray | None = None
+        self.waypoints = np.zeros((0, 2))
+        self.active = 0
+        self.replans = 0
+        #: bumped by every new goal and every plan (the level resets its prior on a change)
+        self.revision = 0
+        self.failed = False          # the last plan found no path
+        self._best = np.inf
+        self._since_best = 0
+
+    # --- goal and plan ---------------------------------------------------------------------------
+    def set_goal(self, goal: np.ndarray | None) -> bool:
+        """A new goal pose (3,) (NaN heading = any), or None for no goal. Returns whether it changed
+        (a changed goal is planned at the next observation)."""
+        if goal is None:
+            changed = self.goal is not None
+            self.goal, self.waypoints = None, np.zeros((0, 2))
+            self.revision += changed
+            return changed
+        goal = np.asarray(goal, float).reshape(3)
+        if self.goal is not None and np.allclose(goal, self.goal, equal_nan=True):
+            return False
+        self.goal, self.waypoints = goal, np.zeros((0, 2))
+        self.revision += 1
+        return True
+
+    def plan(self, pose: np.ndarray) -> None:
+        """A* from the base position to the goal; waypoints exclude the start cell (the base is
+        already there) and end at the goal position itself when it is traversable."""
+        self.active, self._best, self._since_best = 0, np.inf, 0
+        self.revision += 1
+        try:
+            points = plan_waypoints(self.planner, pose[:2], self.goal[:2])
+        except NoPathError:
+            self.failed, self.waypoints = True, self.goal[None, :2].copy()
+            return
+        self.failed = False
+        points = points[1:] if len(points) > 1 else points
+        if self.planner.space.is_traversable(self.goal[:2]):
+            points[-1] = self.goal[:2]
+        self.truncated = len(points) > self.max_waypoints
+        self.waypoints = points[: self.max_waypoints]
+
+    # --- progress --------------------------------------------------------------------------------
+    @property
+    def has_plan(self) -> bool:
+        return len(self.waypoints) > 0
+
+    def done(self, pose: np.ndarray) -> bool:
+        """Within the Move tolerance of the goal pose."""
+        if self.goal is None:
+            return False
+        tol = self.rules.tolerance
+        near = np.linalg.norm(pose[:2] - self.goal[:2]) <= tol.position
+        aligned = np.isnan(self.goal[2]) or abs(wrap(pose[2] - self.goal[2])) <= tol.heading
+        return bool(near and aligned)
+
+    def observe(self, pose: np.ndarray) -> int:
+        """Advance on the base pose (3,); plans a new goal or replans a stalled route first.
+        Returns the active waypoint index (len(waypoints) - 1 at most)."""
+        pose = np.asarray(pose, float)
+        if self.goal is None:
+            return 0
+        if not self.has_plan:
+            self.plan(pose)
+        last = len(self.waypoints) - 1
+        while self.active < last and np.linalg.norm(self.waypoints[self.active] - pose[:2]) <= self.rules.pass_radius:
+            self.active += 1
+        distance = float(np.linalg.norm(self.waypoints[self.active] - pose[:2]))
+        if self.truncated and self.active == last and distance <= self.rules.pass_radius:
+            self.plan(pose)                      # the far part of a long plan, from here
+            return self.active
+        if distance < self._best - self.rules.min_progress:
+            self._best, self._since_best = distance, 0
+        else:
+            self._since_best += 1
+        # turning on the spot at the goal is not a stall
+        at_goal = np.linalg.norm(pose[:2] - self.goal[:2]) <= self.rules.tolerance.position
+        if self._since_best >= self.rules.stall_ticks and not at_goal:
+            self.replans += 1
+            self.plan(pose)
+        return self.active

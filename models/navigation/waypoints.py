@@ -1,0 +1,39 @@
+"""From a cell path to the waypoints the base drives through.
+
+`thin_by_line_of_sight` keeps a waypoint only where the straight segment from the last kept one
+would leave traversable floor; `plan_waypoints` runs A*
+between the nearest free cells of start and goal and returns the thinned world points.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from models.navigation.astar import GridAStar
+from models.navigation.free_space import FreeSpace
+
+
+def thin_by_line_of_sight(space: FreeSpace, points: np.ndarray) -> np.ndarray:
+    """points (n, 2) along a traversable path -> the subsequence (m, 2) with the first and last
+    point, each kept point the furthest later point in line of sight of the previous one (searched
+    from the end; a path hugging a corner has short blind stretches, so a forward scan that stops
+    at the first blocked point would keep far more waypoints)."""
+    points = np.asarray(points, float)
+    if len(points) <= 2:
+        return points.copy()
+    kept, i = [0], 0
+    while i < len(points) - 1:
+        j = len(points) - 1
+        while j > i + 1 and not space.line_of_sight(points[i], points[j]):
+            j -= 1
+        kept.append(j)
+        i = j
+    return points[kept]
+
+
+def plan_waypoints(planner: GridAStar, start: np.ndarray, goal: np.ndarray) -> np.ndarray:
+    """World waypoints (m, 2) from start (2,) to goal (2,): A* between their nearest free cells,
+    thinned by line of sight; the first row is the start's free cell centre, the last the goal's.
+    Raises NoPathError when they lie in different components."""
+    space = planner.space
+    cells = planner.cells(space.nearest_free_cell(start), space.nearest_free_cell(goal))
+    return thin_by_line_of_sight(space, space.grid.to_world(cells))

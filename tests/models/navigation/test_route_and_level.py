@@ -1,0 +1,92 @@
+"""The route (Move done, stalls, replans) and the navigation level's exact Bayes updates."""
+import numpy as np
+import pytest
+
+from fg_engine import Model, Scheduler
+from fg_engine.events import Event
+from models.navigation import FreeSpace, GridAStar
+from models.navigation.level import (declare_navigation, link_navigation_goal, navigation_transition,
+                                     progress_likelihood, waypoint_states)
+from models.navigation.route import Route, RouteRules
+from models.occupancy import OccupancyGrid
+
+
+def _planner() -> GridAStar:
+    occupied = np.zeros((60, 80), bool)
+    occupied[:30, 40] = True                     # a wall to drive round
+    return GridAStar(FreeSpace(OccupancyGrid((0.0, 0.0), 0.05, occupied)))
+
+
+def test_move_done_within_08_m_and_03_rad():
+    route = Route(_planner())
+    route.set_goal(np.array([3.5, 1.0, 0.5]))
+    assert route.done(np.array([3.5 - 0.79, 1.0, 0.5 + 0.29]))
+    assert not route.done(np.array([3.5 - 0.81, 1.0, 0.5]))
+    assert not route.done(np.array([3.5, 1.0, 0.5 - 0.31]))
+    route.set_goal(np.array([3.5, 1.0, np.nan]))          # any heading
+    assert route.done(np.array([3.0, 1.0, 3.0]))
+
+
+def test_waypoints_advance_and_a_stalled_route_replans():
+    rules = RouteRules(pass_radius=0.3, stall_ticks=5, min_progress=0.05)
+    route = Route(_planner(), rules)
+    route.set_goal(np.array([3.5, 0.5, 0.0]))
+    pose = np.array([0.5, 0.5, 0.0])
+    assert route.observe(pose) == 0 and route.has_plan and route.waypoints.shape[0] >= 2
+    np.testing.assert_allclose(route.waypoints[-1], [3.5, 0.5])
+    first = route.waypoints[0].copy()
+    assert route.observe(np.array([*first, 0.0])) == 1           # reached the first waypoint
+    for _ in range(rules.stall_ticks):                           # no progress towards the next one
+        route.observe(np.array([*first, 0.0]))
+    assert route.replans == 1 and route.active == 0 and not np.allclose(route.waypoints[0], first)
+
+
+def _upper_level(m: Model):
+    with m.level("skill", clock="event"):
+        s = m.categorical("mode", 2)
+        u = m.control("go", ["stay", "move"])
+        m.transition(s, given=(s,), by=u, table=np.stack([np.eye(2)] * 2, axis=-1))
+    return u
+
+
+def test_level_posterior_is_exact_bayes_and_arrival_is_reported():
+    m = Model("nav")
+    go = _upper_level(m)
+    K = 8
+    nav = declare_navigation(m, _planner(), parent="skill", max_waypoints=K, arrived_port="skill.arrived",
+                             rules=RouteRules(pass_radius=0.2))
+    with m.level("arrivals", clock="event"):       # stands in for the skill level's arrival port
+        flag = m.categorical("arrived_flag", 2)
+        m.likelihood("skill.arrived", of=flag, table=np.eye(2))
+    goals = np.array([[np.nan] * 3, [3.5, 0.5, 0.0]])
+    link_navigation_goal(m, go, goals, nav)
+    graph = m.build()
+    scheduler = Scheduler(graph)
+    n = len(waypoint_states(K))
+    A, B = progress_likelihood(n, 1e-4), navigation_transition(K, 0.1, 0.01)
+    graph.observe(nav.pose_port, [0.5, 0.5, 0.0])
+    scheduler.step()
+    assert nav.progress.outcome == n - 1                          # idle: no goal yet
+    go.probs = np.array([0.0, 1.0])
+    graph.links[0].propagate(graph)                               # the control's level chose "move"
+    graph.observe(nav.pose_port, [0.5, 0.5, 0.0])
+    scheduler.step()
+    np.testing.assert_allclose(nav.waypoint.probs, A[0] / A[0].sum())   # uniform prior after a new plan
+    assert nav.goal_table[0].base_position is not None and nav.goal_table[0].face_goal
+    np.testing.assert_allclose(nav.goal_table[0].base_position, nav.route.waypoints[0])
+    q = nav.waypoint.probs.copy()
+    first = nav.route.waypoints[0]
+    graph.observe(nav.pose_port, [*first, 0.0])
+    scheduler.step()
+    assert nav.progress.outcome == 1
+    expected = (B @ q) * A[1]
+    np.testing.assert_allclose(nav.waypoint.probs, expected / expected.sum())
+    events = []
+    for pose in ([3.0, 0.5, 1.0], [3.3, 0.5, 0.1]):               # near but turned, then aligned
+        graph.observe(nav.pose_port, pose)
+        events += scheduler.step()
+    assert nav.progress.outcome == waypoint_states(K).index("arrived")
+    assert nav.waypoint.probs[waypoint_states(K).index("arrived")] > 0.99
+    assert [e.modality for e in events] == ["skill.arrived"] and events[0].observation == 0
+    np.testing.assert_allclose(flag.probs, [1.0, 0.0], atol=1e-12)
+    assert nav.goal_table[K].base_heading == pytest.approx(0.0)   # align: the goal heading

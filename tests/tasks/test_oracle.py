@@ -58,5 +58,6 @@ def test_oracle_reports_the_stage_that_did_not_register(monkeypatch):
     env = SetTableEnv(split="train", index=0)
     result = ScriptedOracle(env).run(seed=0)
     assert not result.success and not any(result.stages.values()) and result.episode_return == 0.0
-    assert 0.25 < env.world.joint(env.episode.stages[0].articulation.joint) <= 0.3
+    # jammed at 0.3 m: physics leaves it within nanometres of it (either side, sleeping or not)
+    assert 0.25 < env.world.joint(env.episode.stages[0].articulation.joint) <= 0.3 + 1e-6
     env.close()

@@ -38,7 +38,7 @@ def _vector_or_none(term: str, value, size: int, allow_nan: bool = False) -> np.
 class GoalGains:
     """Attractor gain per goal term (1/s: the error's decay rate under the attractor alone)."""
 
-    ee: float = 1.0
+    ee: float = 2.0
     ee_orientation: float = 1.0
     base: float = 1.0
     heading: float = 1.0

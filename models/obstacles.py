@@ -1,6 +1,9 @@
 """The obstacle query the controller's repulsors ask, and its first answerer, a list of spheres.
 
-Any object with `nearest(points)` satisfies `ObstacleQuery`: later the perception map does.
+Any object with `nearest(points)` satisfies `ObstacleQuery`: later the perception map does. An
+`ObstacleSource` hands out the query of the moment (`current()`), which a controller's obstacle
+port is fed every tick (models.binding.ObstacleFeed): a source whose obstacles move or grow
+updates what it returns and the controller follows without being rebuilt.
 """
 from __future__ import annotations
 
@@ -40,3 +43,39 @@ class SphereObstacles:
         direction = offsets[rows, best] / np.maximum(centre_distance[rows, best], 1e-12)[:, None]
         closest = self.centres[best] + direction * self.radii[best][:, None]
         return np.maximum(surface_distance[rows, best], 0.0), closest
+
+
+class ObstacleSource(Protocol):
+    def current(self) -> ObstacleQuery:
+        """The obstacles as they are now."""
+        ...
+
+
+class StaticObstacles:
+    """A source that always answers with the same query (e.g. spheres from the privileged scene)."""
+
+    def __init__(self, query: ObstacleQuery) -> None:
+        self.query = query
+
+    def current(self) -> ObstacleQuery:
+        return self.query
+
+
+class MovingSpheres:
+    """Spheres whose centres (m, 3) the owner moves between ticks (`move`); radii fixed (m,)."""
+
+    def __init__(self, centres: np.ndarray, radii: np.ndarray) -> None:
+        self.spheres = SphereObstacles(centres, radii)
+
+    def move(self, centres: np.ndarray) -> None:
+        centres = np.asarray(centres, dtype=float).reshape(-1, 3)
+        if centres.shape != self.spheres.centres.shape or not np.isfinite(centres).all():
+            raise ValueError(f"MovingSpheres: centres must be {self.spheres.centres.shape} finite numbers")
+        self.spheres.centres = centres
+
+    def current(self) -> ObstacleQuery:
+        return self.spheres
+
+
+#: the query of an empty scene (distance inf everywhere)
+NO_OBSTACLES = SphereObstacles(np.zeros((0, 3)), np.zeros(0))

@@ -7,7 +7,7 @@ carries attractors and repulsors; `Proprioception` ties beliefs to sensed joints
 (Clamped), are registered in `fg_engine.defaults.default_rules()`.
 """
 from fg_engine.continuous.dynamics import DynamicsFactor, Force
-from fg_engine.continuous.events import GoalReached, GraspFailed
+from fg_engine.continuous.events import GoalReached, GoalTimeout, Grasped, GraspFailed
 from fg_engine.continuous.factors import Clamp, ContinuousFactor, GaussianFactor, GaussianObservation
 from fg_engine.continuous.flow import ActionFlow, GradientFlow, Hold
 from fg_engine.continuous.forces import Attractor, LimitRepulsor, Rest
@@ -21,5 +21,5 @@ from fg_engine.continuous.variables import Action, AngleBelief, Clamped, Constra
 __all__ = [
     "Action", "ActionFlow", "AngleBelief", "Attractor", "Clamp", "Clamped", "Hold", "Composite", "Constant", "Constrained", "ContinuousFactor",
     "DynamicsFactor", "Force", "GaussNewtonFlow", "GaussianFactor", "GaussianObservation", "GenerativeFunction", "GoalAverage",
-    "GoalReached", "GradientFlow", "GraspFailed", "LimitRepulsor", "Linear", "Rest", "Precision", "Proprioception", "wrap",
+    "GoalReached", "GoalTimeout", "GradientFlow", "Grasped", "GraspFailed", "LimitRepulsor", "Linear", "Rest", "Precision", "Proprioception", "wrap",
 ]

@@ -2,7 +2,8 @@
 
 Attractor: f_a = k (mu* - x) with mu* = N [x; s_1; ...] + n* (N ties x to itself or to other
 variables, n* a fixed set-point). Components where N keeps x as it is feel no pull. With a
-`max_speed` v the pull saturates: f = u min(1, v / |u|), u = k (mu* - x), so that a far goal drags
+`max_speed` v the pull saturates: f = u min(1, v / |u|), u = k w * (mu* - x) (w per-component
+weights, default 1: one attractor can pull position and orientation at their own gains), so that a far goal drags
 the belief at most at speed v (and repulsors near an obstacle can outweigh it).
 LimitRepulsor: per component, f = k zeta (1/gamma - 1/|e|) when |e| < gamma, e = limit - x,
 zeta = -1 at a lower and +1 at an upper limit (so the force points away from the limit).
@@ -20,9 +21,10 @@ from fg_engine.continuous.dynamics import Force
 class Attractor(Force):
     """f = gain (N z + setpoint - x), z = concat(x, sources); N (dim, sum of input dims).
 
-    `gain` and `setpoint` may be changed between ticks (goals switch, links write mu*).
-    Default N = 0 (a fixed set-point). `mask` (dim,) restricts the pull to some components
-    (the others get N = identity and no set-point, i.e. no pull).
+    `gain`, `setpoint` and `weights` (dim,) may be changed between ticks (goals switch, links write
+    mu*). Default N = 0 (a fixed set-point). `mask` (dim,) restricts the pull to some components
+    (the others get N = identity and no set-point, i.e. no pull); `weights` scale each component's
+    pull (f = gain * weights * (mu* - x), before saturation).
     """
 
     def __init__(self, dim: int, gain: float, setpoint: np.ndarray | None = None,
@@ -45,11 +47,17 @@ class Attractor(Force):
         coupling[~self.mask] = 0.0
         coupling[~self.mask, np.flatnonzero(~self.mask)] = 1.0
         self.coupling = coupling
+        self.weights = np.ones(dim)
         self._splits = np.cumsum(self.input_dims)[:-1]
 
     @property
     def active(self) -> bool:
-        return self.gain != 0.0
+        return self.gain != 0.0 and bool(np.any(self.weights != 0.0))
+
+    @property
+    def component_gains(self) -> np.ndarray:
+        """mask * weights (dim,): the per-component factor of the gain (what a fused plan reads)."""
+        return self.mask * self.weights
 
     def goal(self, *inputs: np.ndarray) -> np.ndarray:
         """mu* = N z + n* (n* only on the pulled components)."""
@@ -62,9 +70,10 @@ class Attractor(Force):
         return self.evaluate(*inputs)[1]
 
     def evaluate(self, *inputs: np.ndarray):
-        pull = self.gain * (self.goal(*inputs) - inputs[0])                  # u
-        d_pull = self.gain * self.coupling                                    # du/dz
-        d_pull[:, :self.output_dim] -= self.gain * np.eye(self.output_dim)
+        scale = self.gain * self.weights
+        pull = scale * (self.goal(*inputs) - inputs[0])                      # u
+        d_pull = scale[:, None] * self.coupling                               # du/dz
+        d_pull[:, :self.output_dim] -= np.diag(scale)
         norm = float(np.linalg.norm(pull))
         if norm > self.max_speed:
             unit = pull / norm

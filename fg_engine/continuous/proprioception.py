@@ -10,7 +10,7 @@ which the `ActionFlow` rule descends.
 """
 from __future__ import annotations
 
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -36,7 +36,9 @@ class Proprioception(Observed, ContinuousFactor):
     def __init__(self, name: str, port: str, beliefs: Sequence[Gaussian], action: Action, *,
                  position_precision, velocity_precision, dt: float | None = None,
                  sensitivity: np.ndarray | None = None, periodic: np.ndarray | None = None,
-                 sync_action: bool = False, level: str = "") -> None:
+                 sync_action: bool = False, differenced: bool = False,
+                 action_box: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]] | None = None,
+                 level: str = "") -> None:
         beliefs = tuple(beliefs)
         super().__init__(name, beliefs + (action,), level)
         self.port, self.beliefs, self.action = port, beliefs, action
@@ -61,16 +63,38 @@ class Proprioception(Observed, ContinuousFactor):
         self.sync_action = bool(sync_action)
         if self.sync_action and action.dim != self.n:
             raise ModelError(f"proprioception {name!r}: sync_action needs velocity control (action dim {self.n})")
+        if differenced and dt is None:
+            raise ModelError(f"proprioception {name!r}: differenced velocities need dt")
+        self.differenced, self.dt, self.action_box = bool(differenced), dt, action_box
+        self._previous: np.ndarray | None = None
 
-    def observe(self, value) -> None:
+    def forget(self) -> None:
+        """Drop the previous datum (a new episode): the next differenced velocity is zero."""
+        self._previous = None
+
+    def _read(self, value) -> np.ndarray:
+        if self.differenced:
+            positions = np.asarray(value, float).reshape(-1)
+            if positions.shape != (self.n,):
+                raise ObservationError(f"port {self.port!r}: expected {self.n} positions")
+            previous = positions if self._previous is None else self._previous
+            step = positions - previous
+            step[self.periodic] = wrap(step[self.periodic])
+            self._previous = positions.copy()
+            return np.concatenate([positions, step / self.dt])
         try:
             positions, velocities = value
-            sensed = np.concatenate([np.asarray(positions, float).reshape(-1), np.asarray(velocities, float).reshape(-1)])
+            return np.concatenate([np.asarray(positions, float).reshape(-1), np.asarray(velocities, float).reshape(-1)])
         except (TypeError, ValueError):
             raise ObservationError(f"port {self.port!r}: expected (positions, velocities)") from None
+
+    def observe(self, value) -> None:
+        sensed = self._read(value)
         if sensed.shape != (2 * self.n,) or not np.isfinite(sensed).all():
             raise ObservationError(f"port {self.port!r}: expected {self.n} finite positions and velocities")
         self.sensed = sensed
+        if self.action_box is not None:
+            self.action.low, self.action.high = self.action_box(sensed[:self.n])
         if self.sync_action:
             # The command's state restarts from the velocity the joints actually reached, so a
             # servo that lags its command does not make the action integrate the shortfall.

@@ -1,9 +1,10 @@
-"""HAIF: the continuous hierarchical active inference whole-body controller, declared on fg_engine.
+"""HAIF: the continuous hierarchical active inference controller, declared into a graph.
 
-arm (any serial hinge chain from models.kinematics.KinematicChain), differential-drive base,
-whole-body coupling, goals (attractors) and repulsors (joint limits, obstacles), and the
-controller object that runs one control tick through the fg_engine scheduler. A controller's
-level can sit inside a larger graph (`graph=`, `parent=`): `links.link_ee_goal` averages its
-end-effector goal over a discrete control above it, and `events` reports "goal reached" and
-"grasp failed" (from the holding flag on port `arm.is_holding`) upward.
+`declare_whole_body` (models.haif.whole_body) and `declare_arm` (models.haif.fixed_arm) add a
+controller level, its ports, goal-set target, action variables and events to a graph that
+someone else ticks (the agent); `standalone` wraps either in a graph and scheduler of its own.
+Parts: the arm (any serial hinge chain), the differential-drive base, goals (attractors from a
+models.goals.GoalSet, `goal_target`; linked from above by `links.GoalSetLink`), repulsors (joint
+limits; obstacles through the port `<prefix>.obstacles`), events (`events`) and the fused plan
+of the level's update (`compiled`, used away from obstacles: `schedule`).
 """

@@ -4,10 +4,12 @@ Per joint j (DESIGN.md section 4): intrinsic belief theta_j (AngleBelief, (2, 1)
 its velocity) and extrinsic belief link_j (PoseBelief, (2, 7)); the factor
 link_j ~ N(g_e(theta_j, link_{j-1}), 1/pi_e) with link_{-1} the arm root; the end-effector
 point ee ~ N(g_ee(link_{n-1}), 1/pi_e). Dynamics: theta_j' ~ N(joint goal + limit repulsor),
-ee' ~ N(ee goal + obstacle repulsors), link_j' ~ N(obstacle repulsors) when obstacles are
-given. Sensors: the proprioceptive factor (joint angles and velocities, and the action: joint
-velocity commands). The root is either clamped to its sensed pose (fixed base: port
-`<prefix>.root_pose`) or a belief predicted by the base (models.haif.whole_body).
+ee' ~ N(ee goal + obstacle repulsors), link_j' ~ N(obstacle repulsors); the repulsors ask the
+obstacle port `<prefix>.obstacles` (models.haif.obstacle_force.ObstaclePort), so they exist
+from the start and are zero while nothing is near. Sensors: the proprioceptive factor on port
+`<prefix>.joints` (joint angles and velocities, and the action: joint velocity commands, whose
+box the sensed angles narrow each tick). The root is either clamped to its sensed pose (fixed
+base: port `<prefix>.root_pose`) or a belief predicted by the base (models.haif.whole_body).
 """
 from __future__ import annotations
 
@@ -20,9 +22,8 @@ from fg_engine.continuous import (Action, AngleBelief, Attractor, Clamp, Clamped
                                   Proprioception)
 from models.haif.beliefs import PoseBelief, PoseFactor
 from models.haif.kinematic_functions import FixedOffset, OffsetJoint
-from models.haif.obstacle_force import SegmentRepulsor
+from models.haif.obstacle_force import ObstaclePort, SegmentRepulsor
 from models.kinematics import KinematicChain
-from models.obstacles import ObstacleQuery
 
 DEFAULT_MAX_VELOCITY = 2.0      # rad/s where the chain does not know its joint's limit
 
@@ -59,6 +60,7 @@ class ArmModel:
     proprioception: Proprioception
     joint_goals: list[Attractor]
     ee_goal: Attractor
+    obstacle_port: ObstaclePort
     kinematics: list = field(default_factory=list)       # the g_e functions, root to ee
 
     @property
@@ -68,6 +70,15 @@ class ArmModel:
     @property
     def root_port(self) -> str:
         return f"{self.prefix}.root_pose"
+
+    @property
+    def obstacles_port(self) -> str:
+        return self.obstacle_port.port
+
+    @property
+    def segment_points(self) -> list:
+        """The pose beliefs whose consecutive positions span the arm's segments (links, then ee)."""
+        return self.links + [self.ee]
 
     def angles(self) -> np.ndarray:
         return np.array([t.mean[0, 0] for t in self.thetas])
@@ -95,12 +106,13 @@ class ArmModel:
 
 
 def build_arm(graph: Graph, chain: KinematicChain, level: str, params: ArmParams = ArmParams(), *,
-              prefix: str = "arm", dt: float = 1.0 / 30.0, obstacles: ObstacleQuery | None = None,
-              observe_root: bool = True) -> ArmModel:
+              prefix: str = "arm", dt: float = 1.0 / 30.0, observe_root: bool = True,
+              action_box=None) -> ArmModel:
     """Declare the arm on `level` of `graph` and return its handles.
 
     dt: the control period (the action's sensitivity, velocity control). observe_root: add the
     root-pose sensor (fixed base); the whole-body model instead predicts the root from the base.
+    action_box: sensed angles (n,) -> the action's (low, high) for the tick (Proprioception).
     """
     n = chain.n_joints
     add_v, add_f = graph.add_variable, graph.add_factor
@@ -128,7 +140,8 @@ def build_arm(graph: Graph, chain: KinematicChain, level: str, params: ArmParams
         add_f(Clamp(f"{prefix}.root_sensor", f"{prefix}.root_pose", root, level=level))
     proprioception = add_f(Proprioception(
         f"{prefix}.proprioception", f"{prefix}.joints", thetas, action, position_precision=params.position_precision,
-        velocity_precision=params.velocity_precision, dt=dt, periodic=~limited, sync_action=True, level=level))
+        velocity_precision=params.velocity_precision, dt=dt, periodic=~limited, sync_action=True, action_box=action_box,
+        level=level))
 
     joint_goals = []
     for j in range(n):
@@ -138,18 +151,20 @@ def build_arm(graph: Graph, chain: KinematicChain, level: str, params: ArmParams
                              params.joint_dynamics_precision, level=level))
         joint_goals.append(goal)
 
-    ee_goal = Attractor(7, 0.0, mask=np.arange(7) < 3, max_speed=params.ee_max_speed)
+    # The goal target (models.haif.goal_target) sets its gain and per-component weights.
+    ee_goal = Attractor(7, 0.0, max_speed=params.ee_max_speed)
+    ee_goal.weights[:] = 0.0
+    port = add_f(ObstaclePort(f"{prefix}.obstacle_sensor", f"{prefix}.obstacles", ee, level=level))
     points = links + [ee]
     segment_forces: list[list] = [[] for _ in points]
-    if obstacles is not None:
-        for a in range(len(points) - 1):
-            for own, other in ((a, a + 1), (a + 1, a)):
-                force = SegmentRepulsor(obstacles, params.obstacle_gain, params.obstacle_gamma)
-                segment_forces[own].append((force, (points[other],)))
-        for a in range(len(links)):
-            add_f(DynamicsFactor(f"{prefix}.link_dynamics{a}", links[a], segment_forces[a],
-                                 params.link_dynamics_precision, level=level))
+    for a in range(len(points) - 1):
+        for own, other in ((a, a + 1), (a + 1, a)):
+            force = SegmentRepulsor(port, params.obstacle_gain, params.obstacle_gamma)
+            segment_forces[own].append((force, (points[other],)))
+    for a in range(len(links)):
+        add_f(DynamicsFactor(f"{prefix}.link_dynamics{a}", links[a], segment_forces[a],
+                             params.link_dynamics_precision, level=level))
     add_f(DynamicsFactor(f"{prefix}.ee_dynamics", ee, [(ee_goal, ())] + segment_forces[-1],
                          params.ee_dynamics_precision, level=level))
     return ArmModel(chain, prefix, level, root, thetas, links, ee, action, proprioception, joint_goals, ee_goal,
-                    kinematics)
+                    port, kinematics)

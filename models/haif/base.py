@@ -1,7 +1,8 @@
 """The differential-drive base model: wheel rotations (intrinsic) and planar pose (extrinsic).
 
 g_e of the base (DESIGN.md section 4), with the previous pose (x, y, theta)_{t-1} and wheel
-angles phi_{t-1} the sensed constants of the tick (so dg_e/dmu_e = 0 for the base):
+angles phi_{t-1} the sensed constants of the tick: clamped variables fed by the base-pose and
+wheel ports, inputs of the function like the wheels (so dg_e/dmu_e = 0 for the base belief):
 
     x = x_{t-1} + (r/2)(dphi_R + dphi_L) cos(theta_{t-1}),  y likewise with sin,
     theta = theta_{t-1} + (r/l)(dphi_R - dphi_L),            dphi = phi - phi_{t-1}.
@@ -23,33 +24,29 @@ Z_AXIS = np.array([0.0, 0.0, 1.0])
 
 
 class DiffDrive(GenerativeFunction):
-    """wheels [phi_R, phi_L] (2,) -> next base pose [x, y, theta] (3,)."""
+    """(wheels [phi_R, phi_L] (2,), previous pose (3,), previous wheels (2,)) -> next base pose (3,)."""
 
-    input_dims, output_dim = (2,), 3
+    input_dims, output_dim = (2, 3, 2), 3
 
     def __init__(self, radius: float, separation: float) -> None:
         self.radius, self.separation = float(radius), float(separation)
-        self.previous_pose = np.zeros(3)
-        self.previous_wheels = np.zeros(2)
 
-    def set_previous(self, pose: np.ndarray, wheels: np.ndarray) -> None:
-        self.previous_pose = np.asarray(pose, float).copy()
-        self.previous_wheels = np.asarray(wheels, float).copy()
-
-    def __call__(self, wheels: np.ndarray) -> np.ndarray:
-        d_right, d_left = wheels - self.previous_wheels
-        x, y, theta = self.previous_pose
+    def __call__(self, wheels: np.ndarray, previous_pose: np.ndarray, previous_wheels: np.ndarray) -> np.ndarray:
+        d_right, d_left = wheels - previous_wheels
+        x, y, theta = previous_pose
         forward = 0.5 * self.radius * (d_right + d_left)
         return np.array([x + forward * np.cos(theta), y + forward * np.sin(theta),
                          theta + self.radius / self.separation * (d_right - d_left)])
 
-    def jacobians(self, wheels: np.ndarray) -> list[np.ndarray]:
-        theta = self.previous_pose[2]
+    def jacobians(self, wheels: np.ndarray, previous_pose: np.ndarray, previous_wheels: np.ndarray) -> list[np.ndarray]:
+        theta = previous_pose[2]
+        c, s = np.cos(theta), np.sin(theta)
         half = 0.5 * self.radius
         turn = self.radius / self.separation
-        return [np.array([[half * np.cos(theta), half * np.cos(theta)],
-                          [half * np.sin(theta), half * np.sin(theta)],
-                          [turn, -turn]])]
+        forward = half * float(np.sum(wheels - previous_wheels))
+        d_wheels = np.array([[half * c, half * c], [half * s, half * s], [turn, -turn]])
+        d_pose = np.array([[1.0, 0.0, -forward * s], [0.0, 1.0, forward * c], [0.0, 0.0, 1.0]])
+        return [d_wheels, d_pose, -d_wheels]
 
 
 class BaseToRoot(GenerativeFunction):
@@ -86,7 +83,8 @@ class BasePoseFactor(GaussianFactor):
 
 
 class HeadingGoal(Force):
-    """Attractor on the base pose belief (3,): f = gain [x* - x, y* - y, wrap(theta* - theta)] * mask.
+    """Attractor on the base pose belief (3,): f = gain [x* - x, y* - y, wrap(theta* - theta)] * mask
+    (mask (3,) real weights: the position and heading gains of a goal set).
 
     face_goal: every refresh sets theta* = atan2(y* - y, x* - x) from the current belief (a
     constant of the tick), so the base turns to face the goal while it drives.
@@ -102,7 +100,7 @@ class HeadingGoal(Force):
 
     @property
     def active(self) -> bool:
-        return self.gain != 0.0
+        return self.gain != 0.0 and bool(np.any(self.mask != 0.0))
 
     def refresh(self, pose: np.ndarray) -> None:
         if self.face_goal:

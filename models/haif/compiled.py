@@ -20,7 +20,7 @@ import numpy as np
 from fg_engine.errors import ModelError
 from fg_engine.graph import Graph
 from fg_engine.level import Level
-from fg_engine.scheduler import UpdateRule
+from fg_engine.level import UpdateRule
 from fg_engine.variables import Variable
 from fg_engine.continuous import Action, AngleBelief, Attractor, Clamp, Clamped, Composite, DynamicsFactor, \
     LimitRepulsor, Proprioception, Rest
@@ -29,6 +29,7 @@ from models.haif.beliefs import PoseBelief, PoseFactor
 from models.haif.compiled_kernels import EE_HI, EE_LO, POSE_HI, POSE_LO, fused_tick
 from models.haif.compiled_sparse import mark_block, symbolic_lu
 from models.haif.kinematic_functions import FixedOffset, OffsetJoint
+from models.haif.obstacle_force import ObstaclePort
 
 
 _MEAN, _GAIN = attrgetter("mean"), attrgetter("gain")
@@ -54,12 +55,14 @@ def _rows(v: Variable, graph: Graph) -> list[int]:
 
 class CompiledFlow(UpdateRule):
     """order: the level's Gaussian variables in chain order (base first), the order of the slots
-    of the implicit step's sparse system (little fill-in along a chain)."""
+    of the implicit step's sparse system (little fill-in along a chain). vanishing: force types
+    (obstacle repulsors) left out of the lowering: the plan is exact only while every such force
+    is inactive, which the caller checks before each tick (models.haif.schedule.ObstacleSwitch)."""
 
     def __init__(self, order: list[Variable], step: float, iterations: int, damping: float = 1e-6,
-                 drive=None, to_root=None) -> None:
+                 drive=None, to_root=None, vanishing: tuple[type, ...] = ()) -> None:
         self.order, self.h, self.iterations, self.damping = list(order), float(step), int(iterations), float(damping)
-        self.drive, self.to_root = drive, to_root
+        self.drive, self.to_root, self.vanishing = drive, to_root, tuple(vanishing)
         self.plan: dict | None = None
 
     # --- lowering ----------------------------------------------------------------------------
@@ -82,7 +85,7 @@ class CompiledFlow(UpdateRule):
         slot = lambda v, row=0: slots.get((id(v), row), -1)                 # noqa: E731
         ops = {k: [] for k in ("blocks", "pose_idx", "pose_par", "jd_idx", "jd_static", "jd_goals", "ee_idx", "ee_forces",
                                "base_idx", "base_par", "root_idx", "root_par", "heading_idx", "heading_goals",
-                               "rest_idx", "rest_par", "proprio")}
+                               "rest_idx", "rest_par", "proprio", "drive_inputs")}
         for factor in graph.level_factors(level.name):
             self._lower(factor, ops, off, slot)
         comp, proprio_rows = [], []
@@ -116,7 +119,7 @@ class CompiledFlow(UpdateRule):
             base_idx=arr("base_idx", 4, np.int64), base_par=arr("base_par", 11), root_idx=arr("root_idx", 4, np.int64),
             root_par=arr("root_par", 22), heading_idx=arr("heading_idx", 3, np.int64),
             heading_goals=ops["heading_goals"], heading_par=np.zeros((len(ops["heading_idx"]), 10)),
-            rest_idx=arr("rest_idx", 3, np.int64), rest_par=np.array(ops["rest_par"], float).reshape(-1),
+            drive_inputs=ops["drive_inputs"][:1], rest_idx=arr("rest_idx", 3, np.int64), rest_par=np.array(ops["rest_par"], float).reshape(-1),
             comp=np.array(comp, np.int64).reshape(-1, 5), proprio_factors=ops["proprio"], actions=actions,
             proprio_pi=np.vstack([np.concatenate([f.pi[:f.n] for f in ops["proprio"]]),
                                   np.concatenate([f.pi[f.n:] for f in ops["proprio"]]), [dt for _, _, dt in proprio_rows]]),
@@ -128,8 +131,13 @@ class CompiledFlow(UpdateRule):
 
     def _lower(self, factor, ops, off, slot) -> None:
         name = f"fused plan: factor {factor.name!r}"
-        if isinstance(factor, Clamp):
+        if isinstance(factor, (Clamp, ObstaclePort)):
             return
+        forces = None
+        if isinstance(factor, DynamicsFactor):
+            forces = [f for f in factor.forces if not isinstance(f[0], self.vanishing)]
+            if not forces:
+                return
         if isinstance(factor, Proprioception):
             ops["proprio"].append(factor)
             return
@@ -146,35 +154,37 @@ class CompiledFlow(UpdateRule):
                                                    factor.precision.value]))
         elif isinstance(factor, BasePoseFactor) and factor.function is self.drive:
             wheels = factor.inputs[0]
+            ops["drive_inputs"].append(factor.inputs[1:])
             ops["base_idx"].append([off[id(factor.output)], off[id(wheels)], slot(factor.output), slot(wheels)])
             ops["blocks"].append((_block(slot(factor.output), 3) + _block(slot(wheels), 2),))
-            ops["base_par"].append(np.concatenate([np.zeros(7), factor.precision.value, factor.weights]))
+            ops["base_par"].append(np.concatenate([np.zeros(7), factor.precision.value, factor.weights[:1]]))
         elif isinstance(factor, PoseFactor) and isinstance(factor.function, Composite) \
                 and self.drive is not None and factor.function.inner is self.drive and factor.function.outer is self.to_root:
             wheels = factor.inputs[0]
+            ops["drive_inputs"].append(factor.inputs[1:])
             ops["root_idx"].append([off[id(factor.output)], off[id(wheels)], slot(factor.output), slot(wheels)])
             ops["blocks"].append((_block(slot(factor.output), 7) + _block(slot(wheels), 2),))
             ops["root_par"].append(np.concatenate([np.zeros(7), self.to_root.offset_pos, self.to_root.offset_quat,
-                                                   factor.precision.value, factor.weights]))
-        elif isinstance(factor, DynamicsFactor) and factor.variable.dim == 1 and len(factor.forces) == 2 \
-                and isinstance(factor.forces[0][0], Attractor) and isinstance(factor.forces[1][0], LimitRepulsor):
-            v, goal, limits = factor.variable, factor.forces[0][0], factor.forces[1][0]
+                                                   factor.precision.value, factor.weights[:1]]))
+        elif isinstance(factor, DynamicsFactor) and factor.variable.dim == 1 and len(forces) == 2 \
+                and isinstance(forces[0][0], Attractor) and isinstance(forces[1][0], LimitRepulsor):
+            v, goal, limits = factor.variable, forces[0][0], forces[1][0]
             ops["jd_idx"].append([off[id(v)], slot(v, 0), slot(v, 1)])
             ops["blocks"].append(([slot(v, 0), slot(v, 1)],))
             ops["jd_static"].append([limits.lower[0], limits.upper[0], limits.gain, limits.gamma, factor.precision.value[0]])
             ops["jd_goals"].append(goal)
-        elif isinstance(factor, DynamicsFactor) and factor.variable.dim == 7 and len(factor.forces) == 1 \
-                and isinstance(factor.forces[0][0], Attractor) and not factor.forces[0][1]:
+        elif isinstance(factor, DynamicsFactor) and factor.variable.dim == 7 and len(forces) == 1 \
+                and isinstance(forces[0][0], Attractor) and not forces[0][1]:
             v = factor.variable
             ops["ee_idx"].append([off[id(v)], slot(v, 0), slot(v, 1)])
             ops["blocks"].append((_block(slot(v, 1), 7) + _block(slot(v, 0), 7), EE_LO, EE_HI))
-            ops["ee_forces"].append((factor.forces[0][0], factor.precision.value))
-        elif isinstance(factor, DynamicsFactor) and len(factor.forces) == 1 and isinstance(factor.forces[0][0], HeadingGoal):
+            ops["ee_forces"].append((forces[0][0], factor.precision.value))
+        elif isinstance(factor, DynamicsFactor) and len(forces) == 1 and isinstance(forces[0][0], HeadingGoal):
             v = factor.variable
             ops["heading_idx"].append([off[id(v)], slot(v, 0), slot(v, 1)])
             ops["blocks"].append((_block(slot(v, 0), 3) + _block(slot(v, 1), 3),))
-            ops["heading_goals"].append((factor.forces[0][0], factor.precision.value))
-        elif isinstance(factor, DynamicsFactor) and len(factor.forces) == 1 and isinstance(factor.forces[0][0], Rest) \
+            ops["heading_goals"].append((forces[0][0], factor.precision.value))
+        elif isinstance(factor, DynamicsFactor) and len(forces) == 1 and isinstance(forces[0][0], Rest) \
                 and np.allclose(factor.precision.value, factor.precision.value[0]):
             v = factor.variable
             ops["rest_idx"].append([off[id(v)], v.dim, slot(v, 1)])
@@ -193,9 +203,9 @@ class CompiledFlow(UpdateRule):
             plan["jd_par"][:, 0] = list(map(_GAIN, goals))
             plan["jd_par"][:, 1] = [goal.setpoint[0] for goal in goals]
         for row, (goal, pi) in zip(plan["ee_par"], plan["ee_forces"]):     # every field, every tick
-            np.concatenate([goal.setpoint, goal.mask, pi, (goal.gain, goal.max_speed, goal.active)], out=row)
-        if self.drive is not None:
-            drive = np.concatenate([self.drive.previous_pose, self.drive.previous_wheels,
+            np.concatenate([goal.setpoint, goal.component_gains, pi, (goal.gain, goal.max_speed, goal.active)], out=row)
+        for previous_pose, previous_wheels in plan["drive_inputs"]:     # the sensed constants of the tick
+            drive = np.concatenate([previous_pose.mean[0], previous_wheels.mean[0],
                                     [self.drive.radius, self.drive.separation]])
             plan["base_par"][:, :7] = drive
             plan["root_par"][:, :7] = drive

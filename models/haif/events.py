@@ -1,74 +1,146 @@
 """The controller's upward events, declared on its level (fg_engine's event mechanism).
 
-- goal reached: the sensed end-effector stays within `threshold` of the active ee goal for
-  `ticks` ticks (fg_engine.continuous.GoalReached);
-- grasp failed: a grasp was commanded and, `ticks` ticks later, the holding flag still reads
-  false (fg_engine.continuous.GraspFailed). The holding flag is the robot's `is_holding`
-  reading (1,), fed to the observation port `<prefix>.is_holding` (a `Clamp` onto the level's
-  `Clamped` variable `<prefix>.holding`), e.g. by robots.graph_binding.ObservationBinding.
-Both controllers (ArmController, WholeBodyController) expose `graph`, `LEVEL`, `arm`,
-`sensed_ee` (the ee point at the sensed state) and a `gripper` (GripperState).
+Modalities, prefixed with the controller's port prefix (`EventModalities`):
+- `<prefix>.goal_reached`: every active term of the goal set is within its tolerance (ee
+  position, ee orientation, base position, explicit heading, fixed joints) for `reached_ticks`
+  consecutive ticks, judged on the sensed state (the readings of this tick through the model's
+  own forward kinematics);
+- `<prefix>.timeout`: the goal was not reached within `timeout_ticks`, or its error made no
+  progress for `stall_ticks`: a goal that cannot be reached ends in an event, never in silence;
+- `<prefix>.grasped` / `<prefix>.grasp_failed`: a grasp is commanded (the goal set's gripper
+  > 0) and the holding flag turns true / still reads false `grasp_ticks` ticks later. The flag is
+  the robot's `is_holding` (1,), fed to port `<prefix>.is_holding`.
+Writing a new goal set re-arms all four (models.haif.goal_target.GoalTarget.listeners).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable, NamedTuple
 
 import numpy as np
 
-from fg_engine.continuous import Clamp, Clamped, GoalReached, GraspFailed
+from fg_engine import Graph
+from fg_engine.continuous import Clamp, Clamped, GoalReached, GoalTimeout, Grasped, GraspFailed, wrap
+from fg_engine.errors import ModelError
+from models import quaternion
+from models.goals import GoalSet
+from models.haif.goal_target import GoalTarget
 
 
-@dataclass
-class GripperState:
-    """The gripper command as the level knows it: `commanded` is True from a grasp command (> 0)
-    until a release (< 0); 0 keeps it. Whoever sends the gripper action calls `command`."""
+@dataclass(frozen=True)
+class EventParams:
+    """Tolerances (m, rad) of goal reached, its tick count, the timeout and the grasp check;
+    the observation index each event carries to the level above."""
 
-    commanded: bool = False
+    ee_tolerance: float = 0.02
+    orientation_tolerance: float = 0.1
+    base_tolerance: float = 0.1
+    heading_tolerance: float = 0.1
+    joint_tolerance: float = 0.05
+    reached_ticks: int = 5
+    timeout_ticks: int = 900            # 30 s at 30 Hz
+    stall_ticks: int = 150              # 5 s without the error falling by min_progress
+    min_progress: float = 0.02
+    grasp_ticks: int = 10
+    goal_reached_observation: int = 0
+    timeout_observation: int = 0
+    grasped_observation: int = 0
+    grasp_failed_observation: int = 1
 
-    def command(self, value: float) -> float:
-        """Record the gripper command `value` (> 0 grasp, < 0 release, 0 keep); returns it."""
-        if value > 0.0:
-            self.commanded = True
-        elif value < 0.0:
-            self.commanded = False
-        return float(value)
-
-
-def holding_port(controller) -> str:
-    return f"{controller.arm.prefix}.is_holding"
-
-
-def holding_flag(controller) -> Clamped:
-    """The level's holding flag (dim 1), declared with its port `<prefix>.is_holding` on first use."""
-    name = f"{controller.arm.prefix}.holding"
-    graph = controller.graph
-    if name in graph.variables:
-        return graph.variables[name]
-    flag = graph.add_variable(Clamped(name, dim=1, order=1, level=controller.LEVEL))
-    graph.add_factor(Clamp(f"{name}_sensor", holding_port(controller), flag, level=controller.LEVEL))
-    return flag
+    def __post_init__(self):
+        for name in ("ee_tolerance", "orientation_tolerance", "base_tolerance", "heading_tolerance", "joint_tolerance"):
+            if not getattr(self, name) > 0:
+                raise ModelError(f"EventParams.{name} must be > 0, got {getattr(self, name)}")
+        for name in ("reached_ticks", "timeout_ticks", "stall_ticks", "grasp_ticks"):
+            if getattr(self, name) < 1:
+                raise ModelError(f"EventParams.{name} must be >= 1, got {getattr(self, name)}")
 
 
-def ee_goal_error(controller) -> float:
-    goal = controller.arm.ee_goal
-    if goal.gain == 0.0 or controller.sensed_ee is None:
-        return np.inf
-    return float(np.linalg.norm(controller.sensed_ee - goal.setpoint[:3]))
+@dataclass(frozen=True)
+class EventModalities:
+    """The modality (and port) names of a controller's events."""
+
+    goal_reached: str
+    timeout: str
+    grasped: str
+    grasp_failed: str
+
+    @classmethod
+    def for_prefix(cls, prefix: str) -> "EventModalities":
+        return cls(f"{prefix}.goal_reached", f"{prefix}.timeout", f"{prefix}.grasped", f"{prefix}.grasp_failed")
 
 
-def add_goal_reached(controller, modality: str = "goal_reached", threshold: float = 0.02, ticks: int = 5,
-                     observation: int = 0) -> GoalReached:
-    source = GoalReached(modality, lambda graph: ee_goal_error(controller), threshold, ticks, observation,
-                         source=controller.LEVEL)
-    controller.graph.level(controller.LEVEL).event_sources.append(source)
-    return source
+class SensedState(NamedTuple):
+    """The state the readings of a tick imply: ee_position (3,), ee_quaternion (4,) w-x-y-z,
+    joints (n,), base_pose (3,) or None (fixed base)."""
+
+    ee_position: np.ndarray
+    ee_quaternion: np.ndarray
+    joints: np.ndarray
+    base_pose: np.ndarray | None
 
 
-def add_grasp_failed(controller, modality: str = "grasp_failed", ticks: int = 10, observation: int = 1) -> GraspFailed:
-    """The event fires once per attempt, on the `ticks`-th tick of a commanded grasp (counting the
-    tick the command is recorded in) whose holding flag (port `<prefix>.is_holding`) reads < 0.5."""
-    gripper, flag = controller.gripper, holding_flag(controller)
-    source = GraspFailed(modality, lambda graph: gripper.commanded, lambda graph: flag.mean[0, 0] > 0.5, ticks,
-                         observation, source=controller.LEVEL)
-    controller.graph.level(controller.LEVEL).event_sources.append(source)
-    return source
+def goal_error(goal: GoalSet, sensed: SensedState, params: EventParams) -> float:
+    """max over the goal's active terms of error / tolerance (< 1: reached); inf without a goal.
+
+    A face-the-goal heading is a means of driving, not a goal: only an explicit heading counts."""
+    ratios = []
+    if goal.ee_position is not None:
+        ratios.append(np.linalg.norm(sensed.ee_position - goal.ee_position) / params.ee_tolerance)
+    if goal.ee_orientation is not None:
+        ratios.append(quaternion.angle_between(sensed.ee_quaternion, goal.ee_orientation) / params.orientation_tolerance)
+    if goal.joints is not None and not np.isnan(goal.joints).all():
+        fixed = ~np.isnan(goal.joints)
+        ratios.append(np.max(np.abs(wrap(sensed.joints[fixed] - goal.joints[fixed]))) / params.joint_tolerance)
+    if sensed.base_pose is not None:
+        if goal.base_position is not None:
+            ratios.append(np.linalg.norm(sensed.base_pose[:2] - goal.base_position) / params.base_tolerance)
+        if goal.base_heading is not None:
+            ratios.append(abs(float(wrap(sensed.base_pose[2] - goal.base_heading))) / params.heading_tolerance)
+    return float(max(ratios)) if ratios else np.inf
+
+
+class GoalProgress:
+    """The goal error of the current tick, computed once per datum (forward kinematics is the
+    dearest part of an event check). sensed: () -> (datum key, SensedState | None)."""
+
+    def __init__(self, target: GoalTarget, sensed: Callable[[], tuple[object, SensedState | None]],
+                 params: EventParams) -> None:
+        self.target, self.sensed, self.params = target, sensed, params
+        self._key, self._error = None, np.inf
+
+    def __call__(self, graph: Graph) -> float:
+        key, state_fn = self.sensed()
+        key = (key, self.target.revision)
+        if key != self._key:
+            state = state_fn()
+            self._key = key
+            self._error = np.inf if state is None else goal_error(self.target.goal, state, self.params)
+        return self._error
+
+
+def holding_flag(graph: Graph, level: str, prefix: str) -> tuple[Clamped, str]:
+    """The level's holding flag (dim 1) and its port `<prefix>.is_holding`."""
+    flag = graph.add_variable(Clamped(f"{prefix}.holding", dim=1, order=1, level=level))
+    port = f"{prefix}.is_holding"
+    graph.add_factor(Clamp(f"{prefix}.holding_sensor", port, flag, level=level))
+    return flag, port
+
+
+def declare_events(graph: Graph, level: str, prefix: str, target: GoalTarget, progress: GoalProgress,
+                   holding: Clamped, params: EventParams) -> EventModalities:
+    """Add the four event sources to `level` and re-arm them on every new goal."""
+    names = EventModalities.for_prefix(prefix)
+    reached = GoalReached(names.goal_reached, progress, 1.0, params.reached_ticks, params.goal_reached_observation,
+                          source=level)
+    timeout = GoalTimeout(names.timeout, progress, 1.0, params.timeout_ticks, params.stall_ticks, params.min_progress,
+                          params.timeout_observation, source=level, reached=lambda graph: reached.fired)
+    attempted = lambda graph: target.grasp_commanded             # noqa: E731
+    is_holding = lambda graph: holding.mean[0, 0] > 0.5          # noqa: E731
+    grasped = Grasped(names.grasped, attempted, is_holding, params.grasped_observation, source=level)
+    failed = GraspFailed(names.grasp_failed, attempted, is_holding, params.grasp_ticks,
+                         params.grasp_failed_observation, source=level)
+    sources = [reached, timeout, grasped, failed]
+    graph.level(level).event_sources.extend(sources)
+    target.listeners.extend(sources)
+    return names

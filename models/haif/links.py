@@ -1,34 +1,45 @@
-"""Top-down links into the controller's level (DESIGN.md section 9, on fg_engine's link mechanism).
+"""Top-down link into a controller's level: a goal set averaged over a categorical of the level above.
 
-`link_ee_goal` declares, in the controller's graph, the Bayesian model average of end-effector
-goals mu* = sum_k q(u=k) mu*_k from a categorical (a discrete level's skill or approach control)
-to the controller's end-effector attractor (fg_engine.continuous.GoalAverage). The controller
-must have been declared in the graph that holds the categorical (`ArmController(..., graph=,
-parent=)`), so that one scheduler ticks the discrete level first and then the controller.
+`GoalSetLink` (on fg_engine's link mechanism, DESIGN.md section 9) writes, each time its source
+level has run, mu* = sum_k q(u=k) mu*_k over a table of GoalSets (models.goals.average_goal_sets:
+vector terms q @ table, headings averaged on the circle) into the controller's goal-set target;
+a goal that differs from the current one re-arms the controller's events. The controller must be
+declared in the graph that holds the categorical, so one scheduler ticks the level above first.
 """
 from __future__ import annotations
 
-import numpy as np
+from typing import Sequence
 
 from fg_engine.errors import ShapeError
+from fg_engine.graph import Graph
+from fg_engine.links import Link
 from fg_engine.variables import Categorical
-from fg_engine.continuous import GoalAverage
+from models.goals import GoalSet, average_goal_sets
+from models.haif.goal_target import GoalTarget
 
 
-def link_ee_goal(controller, source: Categorical, targets: np.ndarray, gain: float | None = None,
-                 name: str | None = None) -> GoalAverage:
-    """targets: (k, 3) world positions, row k the goal that state k of `source` stands for.
+class GoalSetLink(Link):
+    """table: one GoalSet per state of `source` (row k: the goal that state k stands for)."""
 
-    gain: the attractor's gain under every state (the controller's `flow.ee_gain` when None), so
-    the goal is active as soon as the source level has run.
-    """
-    targets = np.asarray(targets, float)
-    if targets.shape != (source.size, 3):
-        raise ShapeError(f"ee goal link from {source.name!r}: targets must be ({source.size}, 3), got {targets.shape}")
-    attractor = controller.arm.ee_goal
-    setpoints = np.zeros((source.size, attractor.output_dim))
-    setpoints[:, :3] = targets                                  # the quaternion components are masked out
-    gains = np.full(source.size, controller.flow.ee_gain if gain is None else float(gain))
-    link = GoalAverage(name or f"{source.name}->{controller.arm.prefix}.ee_goal", source, attractor,
-                       controller.LEVEL, setpoints, gains)
-    return controller.graph.add_link(link)
+    def __init__(self, name: str, source: Categorical, target: GoalTarget, target_level: str,
+                 table: Sequence[GoalSet]) -> None:
+        super().__init__(name, source.level, target_level)
+        self.control, self.target, self.table = source, target, list(table)
+        if len(self.table) != source.size:
+            raise ShapeError(f"goal-set link {name!r}: {source.name!r} has {source.size} states but the table "
+                             f"has {len(self.table)} goal sets")
+        average_goal_sets(self.table, [1.0] * len(self.table))          # validates every row now
+
+    def averaged(self) -> GoalSet:
+        """mu* = sum_k q(u=k) mu*_k over the table."""
+        return average_goal_sets(self.table, self.control.probs)
+
+    def propagate(self, graph: Graph) -> None:
+        self.target.write(self.averaged())
+
+
+def link_goal_set(graph: Graph, source: Categorical, handles, table: Sequence[GoalSet],
+                  name: str | None = None) -> GoalSetLink:
+    """Declare a GoalSetLink from `source` to the controller `handles` (whole-body or arm)."""
+    link = GoalSetLink(name or f"{source.name}->{handles.prefix}.goal", source, handles.goal, handles.level, table)
+    return graph.add_link(link)

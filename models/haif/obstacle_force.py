@@ -10,13 +10,55 @@ p = (1 - s) t_own + s t_other and e = c - p, d = |e| (the paper's repulsor, DESI
 and `own` feels (1 - s) F on its position components (the lever rule: the end nearer the
 contact takes more of it). A segment point inside the obstacle (distance 0 from the query) is
 pushed towards the nearest surface point instead (e mirrored for the tick). Inputs: own pose (7,), other pose (7,); output (7,).
+
+`ObstaclePort` is the controller's obstacle input: an observation factor (no energy) on a port
+that an obstacle source fills every tick with an `ObstacleQuery`; it answers `nearest` itself
+(with the latest query; no obstacle before the first datum), so the repulsors declared from the
+start follow whatever the port was last fed (a moving sphere, the map) without a new controller.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from fg_engine.continuous import Force
-from models.obstacles import ObstacleQuery
+from fg_engine.continuous import ContinuousFactor, Force
+from fg_engine.errors import ObservationError
+from fg_engine.observation import Observed
+from models.obstacles import NO_OBSTACLES, ObstacleQuery
+
+
+class ObstaclePort(Observed, ContinuousFactor):
+    """Observation factor on `port` whose datum is an ObstacleQuery; attached to `variable` (a
+    link belief) only so that it sits on the controller's level. No energy, no gradient."""
+
+    kind = "observation"
+
+    def __init__(self, name: str, port: str, variable, *, level: str = "") -> None:
+        super().__init__(name, (variable,), level)
+        self.port, self.query, self._set = port, NO_OBSTACLES, False
+
+    def observe(self, value) -> None:
+        if not callable(getattr(value, "nearest", None)):
+            raise ObservationError(f"port {self.port!r}: expected an obstacle query (an object with nearest(points)), "
+                                   f"got {type(value).__name__}")
+        self.query, self._set = value, True
+
+    @property
+    def has_datum(self) -> bool:
+        return self._set
+
+    @property
+    def empty(self) -> bool:
+        """True when the latest datum is the empty query (no obstacle anywhere)."""
+        return self.query is NO_OBSTACLES
+
+    def nearest(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return self.query.nearest(points)
+
+    def energy(self) -> float:
+        return 0.0
+
+    def linearize(self):
+        return None
 
 
 class SegmentRepulsor(Force):

@@ -1,0 +1,94 @@
+"""The controller's writable goal-set target: one `GoalSet` spread over the level's attractors.
+
+`write(goal)` sets, in one place, every force a goal set drives: the end-effector attractor
+(position and orientation components, each with its gain), the seven joint attractors (a NaN
+joint is free: gain 0), the base-pose goal (position, heading or face-the-goal, each with its
+gain) and the gripper command (a clamped variable the action reader reads). A goal that differs
+from the current one re-arms the level's event sources (goal reached, timeout, grasp events),
+so a new goal close to the old one is reported again; writing the same goal again (a level above
+that runs every tick) changes nothing.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from fg_engine.continuous import Attractor, Clamped
+from models.goals import GoalSet
+from models.haif.base import HeadingGoal
+
+
+def _same_term(a, b) -> bool:
+    if a is None or b is None:
+        return a is b
+    return bool(np.array_equal(np.asarray(a), np.asarray(b), equal_nan=True))
+
+
+def same_goal(a: GoalSet, b: GoalSet) -> bool:
+    """Term-by-term equality (NaN joints equal NaN)."""
+    return (all(_same_term(getattr(a, name), getattr(b, name))
+                for name in ("ee_position", "ee_orientation", "base_position", "base_heading", "joints"))
+            and a.face_goal == b.face_goal and a.gripper == b.gripper and a.gains == b.gains)
+
+
+class GoalTarget:
+    """ee_goal: Attractor (7,) over the ee pose belief (mask all True; its weights carry the gains);
+    joint_goals: one Attractor (1,) per arm joint; base_goal: HeadingGoal or None (fixed base);
+    gripper: Clamped (dim 1) holding the gripper command; ee_belief: the ee PoseBelief (the
+    orientation goal's sign is chosen nearest to it: q and -q are one rotation)."""
+
+    def __init__(self, ee_goal: Attractor, joint_goals: list[Attractor], base_goal: HeadingGoal | None,
+                 gripper: Clamped, ee_belief) -> None:
+        self.ee_goal, self.joint_goals, self.base_goal = ee_goal, list(joint_goals), base_goal
+        self.gripper, self.ee_belief = gripper, ee_belief
+        self.goal = GoalSet()
+        self.revision = 0                  # how many different goals were written
+        self.grasp_commanded = False       # from a grasp (> 0) until a release (< 0); 0 keeps it
+        self.listeners: list = []          # event sources re-armed on a new goal (objects with reset())
+        self._apply(self.goal)
+
+    def write(self, goal: GoalSet) -> bool:
+        """Make `goal` the controller's goal set; True when it differs from the current one."""
+        if not isinstance(goal, GoalSet):
+            raise TypeError(f"goal target takes a GoalSet, got {type(goal).__name__}")
+        if same_goal(goal, self.goal):
+            return False
+        self.goal = goal
+        self.revision += 1
+        self._apply(goal)
+        for listener in self.listeners:
+            listener.reset()
+        return True
+
+    def _apply(self, goal: GoalSet) -> None:
+        gains = goal.gains
+        ee = self.ee_goal
+        ee.gain = 1.0
+        ee.weights[:] = 0.0
+        if goal.ee_position is not None:
+            ee.setpoint[:3], ee.weights[:3] = goal.ee_position, gains.ee
+        if goal.ee_orientation is not None:
+            q = np.array(goal.ee_orientation)
+            ee.setpoint[3:] = -q if float(q @ self.ee_belief.mean[0, 3:]) < 0.0 else q
+            ee.weights[3:] = gains.ee_orientation
+        for j, attractor in enumerate(self.joint_goals):
+            angle = np.nan if goal.joints is None else goal.joints[j]
+            attractor.gain = 0.0 if np.isnan(angle) else gains.joints
+            attractor.setpoint[0] = 0.0 if np.isnan(angle) else angle
+        if self.base_goal is not None:
+            self._apply_base(goal)
+        self.gripper.mean[0, 0] = goal.gripper
+        if goal.gripper > 0.0:
+            self.grasp_commanded = True
+        elif goal.gripper < 0.0:
+            self.grasp_commanded = False
+
+    def _apply_base(self, goal: GoalSet) -> None:
+        base, gains = self.base_goal, goal.gains
+        base.gain, base.face_goal = 1.0, False
+        base.mask[:] = 0.0
+        if goal.base_position is not None:
+            base.setpoint[:2], base.mask[:2] = goal.base_position, gains.base
+            if goal.face_goal:
+                base.face_goal, base.mask[2] = True, gains.heading
+        if goal.base_heading is not None:
+            base.setpoint[2], base.mask[2] = goal.base_heading, gains.heading

@@ -56,8 +56,7 @@ def test_failures_walk_the_approaches_and_success_ends_it():
         order.append(retry.approach())
         assert events == []
     assert order == list(approaches)                             # approach 0, 1, 2 in turn
-    events = scheduler.step([Event(port, "failure")])            # the last one failed too
-    assert retry.approach_state.probs[:3].sum() < 1e-6
+    events = scheduler.step([Event(port, "failure")])            # the last one failed too: exhausted
     # the exhausted event woke the task level in the same tick; its link and "start" restarted the
     # approaches: posterior = normalise(D . A[start]) with D = approach_0
     assert [(e.modality, e.observation) for e in events] == [("task.pick_place_failed", 1),

@@ -95,8 +95,8 @@ def build_model() -> Model:
         m.likelihood("gap", of=(cell, target), table=gap_likelihood())
         m.preference("gap", log_c=-np.arange(len(CELLS), dtype=float))
         m.planner(policy_len=2, gamma=8.0)
-        m.emit(WhenBelief(cell, ["shelf"], 0.9, lambda g: Event("outcome", OUTCOMES.index("picked"), "walk")))
-        m.emit(WhenBelief(cell, ["table"], 0.9, lambda g: Event("outcome", OUTCOMES.index("placed"), "walk")))
+        m.emit(WhenBelief(cell, ["shelf"], 0.9, Event("outcome", OUTCOMES.index("picked"), "walk")))
+        m.emit(WhenBelief(cell, ["table"], 0.9, Event("outcome", OUTCOMES.index("placed"), "walk")))
     m.link_prior(errand, target, TARGET_PRIORS)
     return m
 

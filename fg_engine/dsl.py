@@ -175,10 +175,12 @@ class Model:
         link = BayesianModelAverage(name or f"{u.name}->{s.name}", u, self.graph.factors[f"D[{s.name}]"], table)
         return self.graph.add_link(link)
 
-    def emit(self, source: EventSource) -> EventSource:
-        """Attach an event source to the current level (what it reports upward after running)."""
-        self._level("event source").event_sources.append(source)
-        return source
+    def emit(self, source: EventSource, *, to_caller: bool = False) -> EventSource:
+        """Attach an event source to the current level (what it reports upward after running).
+        Its modalities must be observation ports already declared (on a level above), or, with
+        `to_caller`, they become sinks whose events `Scheduler.step` returns to its caller."""
+        level = self._level("event source")
+        return self.graph.add_event_source(level.name, source, to_caller=to_caller)
 
     def add_variable(self, variable: Variable) -> Variable:
         """Any other variable (e.g. a Gaussian) on the current level."""

@@ -26,6 +26,11 @@ class DuplicateNameError(ModelError):
     """A second declaration under a name already taken."""
 
 
+class UnknownModalityError(UnknownNameError):
+    """An event source (or goal-reached event) registered for a modality that is neither an
+    observation port of the graph nor a sink declared for the scheduler's caller."""
+
+
 class UndeclaredControlError(UnknownNameError):
     """A transition or policy that refers to a control that was not declared as one."""
 

@@ -11,9 +11,10 @@ from typing import Any, Iterable
 import networkx as nx
 
 from fg_engine.clocks import Clock, EveryStep
-from fg_engine.errors import CyclicHierarchyError, DuplicateNameError, ModelError, UnknownNameError
+from fg_engine.errors import (CyclicHierarchyError, DuplicateNameError, ModelError, UnknownModalityError,
+                              UnknownNameError)
 from fg_engine.factor import Factor
-from fg_engine.level import Level
+from fg_engine.level import EventSource, Level
 from fg_engine.links import Link
 from fg_engine.observation import Observed
 from fg_engine.variables import Variable
@@ -30,6 +31,8 @@ class Graph:
         self.links: list[Link] = []
         self._neighbours: dict[str, list[Factor]] = defaultdict(list)
         self._ports: dict[str, list[Factor]] = defaultdict(list)
+        #: modalities whose events leave the graph (returned by Scheduler.step to its caller)
+        self._sinks: list[str] = []
         #: bumped by every declaration; structural queries are cached against it (a tick must not
         #: rebuild the hierarchy or rescan every node)
         self.version = 0
@@ -88,6 +91,34 @@ class Graph:
         self.version += 1
         return link
 
+    def declare_sink(self, modality: str) -> None:
+        """Events of `modality` are for the scheduler's caller (e.g. an agent above a controller's
+        own graph): `Scheduler.step` returns them and nothing inside the graph receives them."""
+        if not isinstance(modality, str) or not modality:
+            raise ModelError(f"a sink needs a non-empty string modality, got {modality!r}")
+        if modality not in self._sinks:
+            self._sinks.append(modality)
+            self.version += 1
+
+    def add_event_source(self, level: str, source: EventSource, *, to_caller: bool = False) -> EventSource:
+        """Attach `source` to `level`. Each modality it emits must be an observation port of this
+        graph or a declared sink; `to_caller=True` declares its modalities as sinks first."""
+        target = self.level(level)
+        if not isinstance(source, EventSource):
+            raise ModelError(f"level {level!r}: {source!r} is not an EventSource")
+        if to_caller:
+            for modality in source.modalities():
+                self.declare_sink(modality)
+        for modality in source.modalities():
+            if modality not in self._ports and modality not in self._sinks:
+                raise UnknownModalityError(
+                    f"event source {type(source).__name__} on level {level!r} emits modality {modality!r}, "
+                    f"which is no observation port of graph {self.name!r} (ports {sorted(self._ports)}) and no "
+                    f"declared sink (sinks {self._sinks}); declare the likelihood first or pass to_caller=True")
+        target.event_sources.append(source)
+        self.version += 1
+        return source
+
     def _check_new_name(self, name: str, what: str) -> None:
         if not isinstance(name, str) or not name:
             raise ModelError(f"a {what} needs a non-empty string name, got {name!r}")
@@ -141,6 +172,13 @@ class Graph:
 
     def ports(self) -> list[str]:
         return list(self._ports)
+
+    def port_factors(self, port: str) -> list[Factor]:
+        """The observation factors bound to `port` (empty for an unknown port)."""
+        return list(self._ports.get(port, ()))
+
+    def sinks(self) -> list[str]:
+        return list(self._sinks)
 
     # --- data and free energy ----------------------------------------------------------------
     def observe(self, port: str, value: Any) -> None:

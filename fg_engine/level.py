@@ -23,8 +23,9 @@ class EventSource(ABC):
         """Events this level emits now (possibly none)."""
 
     def modalities(self) -> tuple[str, ...]:
-        """The modalities this source can emit to, checked against the graph's ports (and declared
-        sinks) when the source is attached; () for a source that cannot say in advance."""
+        """Every modality this source may emit, checked against the graph's ports and declared
+        sinks when the source is attached (`Graph.add_event_source`); () for a source that cannot
+        say in advance (then nothing is checked: declare them wherever the source can)."""
         return ()
 
 

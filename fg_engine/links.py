@@ -18,5 +18,13 @@ class Link(ABC):
     def propagate(self, graph: GraphView) -> None:
         """Write the target level's prior from the source level's current beliefs."""
 
+    def reads(self) -> str | None:
+        """The graph node whose belief this link reads, for exporters; None: its source level."""
+        return None
+
+    def writes(self) -> str | None:
+        """The graph node this link writes, for exporters; None: its target level."""
+        return None
+
     def __repr__(self) -> str:
         return f"{type(self).__name__}({self.name!r}: {self.source} -> {self.target})"

@@ -6,28 +6,33 @@ from typing import Callable, Sequence
 import numpy as np
 
 from fg_engine.events import Event
-from fg_engine.graph import Graph
+from fg_engine.graph_view import GraphView
 from fg_engine.level import EventSource
 from fg_engine.discrete.tensors import log_stable
 from fg_engine.variables import Categorical
 
 
 class WhenBelief(EventSource):
-    """Emits `make_event(graph)` when q(variable in `states`) reaches `threshold`.
+    """Emits `event` when q(variable in `states`) reaches `threshold`.
 
     It fires once on entering that region of belief and re-arms when the belief drops below again,
-    so a level that stays at its goal reports it once.
+    so a level that stays at its goal reports it once. event: the Event to send (its modality is
+    checked when the source is attached), or a function graph -> Event | None built at firing
+    time (its modality cannot be checked in advance).
     """
 
     def __init__(self, variable: Categorical, states: Sequence[str], threshold: float,
-                 make_event: Callable[[Graph], Event | None]) -> None:
+                 event: Event | Callable[[GraphView], Event | None]) -> None:
         self.variable = variable
         self.indices = [variable.index(s) for s in states]
         self.threshold = float(threshold)
-        self.make_event = make_event
+        self.event = event
         self.armed = True
 
-    def poll(self, graph: Graph) -> list[Event]:
+    def modalities(self) -> tuple[str, ...]:
+        return (self.event.modality,) if isinstance(self.event, Event) else ()
+
+    def poll(self, graph: GraphView) -> list[Event]:
         mass = float(self.variable.probs[self.indices].sum())
         if mass < self.threshold:
             self.armed = True
@@ -35,7 +40,7 @@ class WhenBelief(EventSource):
         if not self.armed:
             return []
         self.armed = False
-        event = self.make_event(graph)
+        event = self.event if isinstance(self.event, Event) else self.event(graph)
         return [] if event is None else [event]
 
 
@@ -46,5 +51,8 @@ class ReportPosterior(EventSource):
     def __init__(self, variable: Categorical, modality: str) -> None:
         self.variable, self.modality = variable, modality
 
-    def poll(self, graph: Graph) -> list[Event]:
+    def modalities(self) -> tuple[str, ...]:
+        return (self.modality,)
+
+    def poll(self, graph: GraphView) -> list[Event]:
         return [Event(self.modality, log_stable(np.asarray(self.variable.probs)), source=self.variable.level)]

@@ -21,6 +21,12 @@ class BayesianModelAverage(Link):
         self.control, self.prior = control, prior
         self.priors = np.asarray(priors, dtype=float)
 
+    def reads(self) -> str:
+        return self.control.name
+
+    def writes(self) -> str:
+        return self.prior.name
+
     def averaged(self) -> np.ndarray:
         return self.priors @ self.control.probs
 

@@ -1,7 +1,8 @@
-"""Graphviz DOT text: one cluster per level, nested as the levels are; shapes by node kind."""
+"""Graphviz DOT text: one cluster per level, nested as the levels are; shapes by node kind; links
+dashed blue, events dotted red (from the emitting level's anchor point to the port's factors)."""
 from __future__ import annotations
 
-from fg_engine.export.layout import SHAPES, hierarchy_graph, level_tree
+from fg_engine.export.layout import CALLER, SHAPES, hierarchy_graph, level_tree
 from fg_engine.graph import Graph
 
 
@@ -28,9 +29,13 @@ def to_dot(graph: Graph) -> str:
 
     for top in children.get(None, []):
         emit(top, 1)
+    if CALLER in view:
+        lines.append(f"  {_quote(CALLER)} [shape=plaintext, label={_quote('caller (sink)')}];")
     for a, b, data in view.edges(data=True):
         if data["kind"] == "link":
             lines.append(f"  {_quote(a)} -> {_quote(b)} [style=dashed, color=blue, label={_quote(data['label'])}];")
+        elif data["kind"] == "event":
+            lines.append(f"  {_quote(a)} -> {_quote(b)} [style=dotted, color=red, label={_quote(data['label'])}];")
         else:
             lines.append(f"  {_quote(a)} -> {_quote(b)} [arrowhead=none];")
     lines.append("}")

@@ -1,22 +1,44 @@
-"""The exported graph: the factor graph plus link edges, with what the drawers need per node."""
+"""The exported graph: the factor graph plus link and event edges, with what drawers need per node.
+
+Nodes: every variable and factor (attributes level, type, kind, shape_kind); a level anchor
+`level:<name>` for each level that a link leaves or enters as a whole (a link that names no
+node), `events:<name>` for each level with event sources; `caller` when some event goes to a declared sink. Edges: kind "factor"
+(factor -> variable), "link" (what a link reads -> what it writes) and "event" (the emitting
+level -> each factor bound to the modality's port, or `caller`), the last two with a label.
+"""
 from __future__ import annotations
 
 import networkx as nx
 
 from fg_engine.graph import Graph
-from fg_engine.variables import Control
+from fg_engine.variables import Categorical, Control, Gaussian
 
 #: node kind -> (Graphviz shape, matplotlib marker)
 SHAPES: dict[str, tuple[str, str]] = {
     "state": ("ellipse", "o"),
     "control": ("doublecircle", "8"),
     "gaussian": ("ellipse", "o"),
+    "variable": ("ellipse", "o"),
     "prior": ("invtriangle", "v"),
     "likelihood": ("box", "s"),
     "transition": ("diamond", "D"),
     "planner": ("hexagon", "h"),
     "factor": ("box", "p"),
+    "level": ("point", "."),
+    "sink": ("plaintext", "."),
 }
+
+CALLER = "caller"
+
+
+def anchor(level: str) -> str:
+    """The node standing for a whole level at a link's end."""
+    return f"level:{level}"
+
+
+def emitter(level: str) -> str:
+    """The node standing for a whole level as the source of its events."""
+    return f"events:{level}"
 
 
 def node_kind(graph: Graph, name: str) -> str:
@@ -24,14 +46,22 @@ def node_kind(graph: Graph, name: str) -> str:
         variable = graph.variables[name]
         if isinstance(variable, Control):
             return "control"
-        return "state" if type(variable).__name__ == "Categorical" else "gaussian"
+        if isinstance(variable, Categorical):
+            return "state"
+        return "gaussian" if isinstance(variable, Gaussian) else "variable"
     kind = graph.factors[name].kind
     return kind if kind in SHAPES else "factor"
 
 
+def _add_anchor(out: nx.DiGraph, level: str, name: str | None = None) -> str:
+    name = anchor(level) if name is None else name
+    if name not in out:
+        out.add_node(name, level=level, type="Level", kind="level", shape_kind="level")
+    return name
+
+
 def hierarchy_graph(graph: Graph) -> nx.DiGraph:
-    """Directed view for exports: factor -> variable edges (kind "factor"), and one edge per link
-    from its source variable to the factor it writes (kind "link"). Nodes carry level and kind."""
+    """Directed view for exports (see the module docstring)."""
     base = graph.to_networkx()
     out = nx.DiGraph(name=graph.name)
     for name, data in base.nodes(data=True):
@@ -40,10 +70,23 @@ def hierarchy_graph(graph: Graph) -> nx.DiGraph:
         factor, variable = (a, b) if a in graph.factors else (b, a)
         out.add_edge(factor, variable, kind="factor")
     for link in graph.links:
-        source = getattr(link, "control", None)
-        target = getattr(link, "prior", None)
-        if source is not None and target is not None:
-            out.add_edge(source.name, target.name, kind="link", label=link.name)
+        source = link.reads() if link.reads() in out else _add_anchor(out, link.source)
+        target = link.writes() if link.writes() in out else _add_anchor(out, link.target)
+        out.add_edge(source, target, kind="link", label=link.name)
+    events: dict[tuple[str, str], list[str]] = {}
+    for level in graph.levels.values():
+        for source in level.event_sources:
+            for modality in source.modalities():
+                targets = [f.name for f in graph.port_factors(modality)]
+                if not targets and modality in graph.sinks():
+                    out.add_node(CALLER, level="", type="Caller", kind="sink", shape_kind="sink")
+                    targets = [CALLER]
+                for target in targets:
+                    events.setdefault((_add_anchor(out, level.name, emitter(level.name)), target), []).append(modality)
+    for (start, target), modalities in events.items():
+        counts = {m: modalities.count(m) for m in modalities}
+        label = ", ".join(m if n == 1 else f"{m} x{n}" for m, n in counts.items())
+        out.add_edge(start, target, kind="event", label=f"event {label}")
     return out
 
 

@@ -102,7 +102,7 @@ class TaskEnv(gym.Env):
             self._compile()
         initial_state(self.model, self.data, self.episode)
         start_seed = seed if seed is not None else int(self.np_random.integers(2 ** 32))
-        self._faults = self.faults.seeded(start_seed)
+        self._faults = self.faults.seeded(start_seed, (self.episode.task, self.episode.split, self.episode.index))
         self.robot = self._fresh_robot(self._faults.grasp_refusal)
         self.start_pose = robot_start(self.episode, start_seed)
         self.robot.set_base_pose(*self.start_pose)

@@ -10,13 +10,16 @@
   step; angles are wrapped back to (-pi, pi]. is_holding and the task targets are exact, and so is
   everything privileged (the oracle, the stage metrics see true state).
 
-Each fault draws from its own stream of the episode seed (`Faults.seeded(seed)`), so the same seed
-gives the same faults, and turning one fault on leaves the others' draws unchanged. A fault of 0
-installs no hook at all: the episode is bit-for-bit the fault-free one.
+Each fault draws from its own stream of the episode seed and the episode's identity
+(`Faults.seeded(seed, episode)`: numpy SeedSequence(seed, spawn_key=(stream, crc32("task/split/index")))
+with stream 1 grasp, 2 base, 3 sensor), so the same seed gives the same faults, two episodes run
+with one seed do not share their draws, and turning one fault on leaves the others' draws
+unchanged. A fault of 0 installs no hook at all: the episode is bit-for-bit the fault-free one.
 """
 from __future__ import annotations
 
 import math
+import zlib
 from dataclasses import asdict, dataclass
 from typing import Callable
 
@@ -55,23 +58,26 @@ class Faults:
         """The three options by name (the benchmark row's fault keys)."""
         return asdict(self)
 
-    def seeded(self, seed: int) -> "SeededFaults":
-        """This episode's fault draws, from `seed` (the episode seed)."""
-        return SeededFaults(self, int(seed))
+    def seeded(self, seed: int, episode: tuple[str, str, int]) -> "SeededFaults":
+        """The fault draws of `episode` (task, split, index) run from `seed`."""
+        return SeededFaults(self, int(seed), episode)
 
 
-def _stream(seed: int, fault: str) -> np.random.Generator:
-    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(_STREAMS[fault],)))
+def fault_stream(seed: int, episode: tuple[str, str, int], fault: str) -> np.random.Generator:
+    """The generator of one fault (a key of _STREAMS) in one episode run from `seed`."""
+    task, split, index = episode
+    identity = zlib.crc32(f"{task}/{split}/{int(index)}".encode())
+    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(_STREAMS[fault], identity)))
 
 
 class SeededFaults:
     """One episode's hooks; each is None when its fault is off (nothing is then drawn)."""
 
-    def __init__(self, faults: Faults, seed: int) -> None:
+    def __init__(self, faults: Faults, seed: int, episode: tuple[str, str, int]) -> None:
         self.faults = faults
-        self._grasp_rng = _stream(seed, "grasp_failure")
-        self._base_rng = _stream(seed, "base_noise")
-        self._sensor_rng = _stream(seed, "sensor_noise")
+        self._grasp_rng = fault_stream(seed, episode, "grasp_failure")
+        self._base_rng = fault_stream(seed, episode, "base_noise")
+        self._sensor_rng = fault_stream(seed, episode, "sensor_noise")
 
     @property
     def grasp_refusal(self) -> Callable[[str], bool] | None:

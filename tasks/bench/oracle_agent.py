@@ -118,13 +118,23 @@ class OracleAgent:
         truncated = not terminated and env.steps >= env.episode.max_steps
         return obs, reward, terminated, truncated, info
 
+    def _finish(self) -> None:
+        """Hand the script the result of the runner's last step, so the stage it was in is recorded
+        (when that step ended the episode the script returns; otherwise it is stopped)."""
+        if self._script is not None and not self._first:
+            self._script.resume(self._result(None))
+            self._script.stop()
+            self._script = None
+
     def skill_records(self) -> list[dict]:
+        self._finish()
         return [] if self._oracle is None else list(self._oracle.records)
 
     def config(self) -> dict:
         return {"agent": "oracle", "physical": self.physical}
 
     def close(self) -> None:
+        self._finish()
         if self._script is not None:
             self._script.stop()
             self._script = None

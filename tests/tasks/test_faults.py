@@ -1,5 +1,7 @@
 """Injected faults (tasks.faults): each does what it says, the draws come from the episode seed's
 documented streams, a fault of 0 changes nothing, and the same seed gives the same faults."""
+import zlib
+
 import numpy as np
 import pytest
 
@@ -9,9 +11,10 @@ from tasks.faults import NOISY_KEYS, FaultError, Faults
 from tasks.handle_script import HandleScript
 
 
-def stream(seed, key):
-    """The documented stream of a fault: SeedSequence(seed, spawn_key=(key,))."""
-    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(key,)))
+def stream(seed, key, episode=("TidyHouse", "train", 3)):
+    """The documented stream of a fault: SeedSequence(seed, spawn_key=(key, crc32("task/split/index")))."""
+    identity = zlib.crc32("/".join(map(str, episode)).encode())
+    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(key, identity)))
 
 
 @pytest.mark.parametrize("options", [dict(grasp_failure=1.5), dict(grasp_failure=-0.1), dict(base_noise=-1.0),
@@ -142,3 +145,15 @@ def test_zero_faults_install_no_hook():
     obs = {key: np.ones(3) for key in NOISY_KEYS}
     assert env._faults.perturb_observation(obs) is obs and all(np.array_equal(v, np.ones(3)) for v in obs.values())
     env.close()
+
+
+def test_two_episodes_run_with_one_seed_draw_differently():
+    faults = Faults(grasp_failure=0.5)
+    refusals = []
+    for index in (3, 4):
+        env = TidyHouseEnv(split="train", index=index, faults=faults)
+        env.reset(seed=1)
+        refusals.append(~attempts(env, 40))
+        np.testing.assert_array_equal(refusals[-1], stream(1, 1, ("TidyHouse", "train", index)).random(40) < 0.5)
+        env.close()
+    assert not np.array_equal(*refusals)

@@ -22,6 +22,10 @@ class CandidateSearch(ABC):
         """Component ids (1 or n, k) int64, -1 padded, for points xyz (n, 3); `means` (m, 3) are the
         active components' means and `ids` (m,) their ids."""
 
+    def added(self, means: np.ndarray, ids: np.ndarray, xyz: np.ndarray) -> np.ndarray:
+        """Extra candidates for components added during a frame (joined to the earlier ones)."""
+        return self.candidates(means, ids, xyz)
+
 
 class AllComponents(CandidateSearch):
     """Every active component for every point (one shared row): exact responsibilities."""
@@ -31,12 +35,17 @@ class AllComponents(CandidateSearch):
 
 
 class NearestComponents(CandidateSearch):
-    """The `count` components with the nearest means (a KD-tree, one thread)."""
+    """The `count` components with the nearest means (a KD-tree, one thread); components seeded
+    during a frame add their `added_count` nearest to each point."""
 
-    def __init__(self, count: int = 16) -> None:
-        if int(count) != count or count < 1:
-            raise ModelError(f"NearestComponents needs a positive integer count, got {count!r}")
-        self.count = int(count)
+    def __init__(self, count: int = 16, added_count: int = 4) -> None:
+        for name, value in (("count", count), ("added_count", added_count)):
+            if int(value) != value or value < 1:
+                raise ModelError(f"NearestComponents needs a positive integer {name}, got {value!r}")
+        self.count, self.added_count = int(count), int(added_count)
+
+    def added(self, means: np.ndarray, ids: np.ndarray, xyz: np.ndarray) -> np.ndarray:
+        return NearestComponents(self.added_count).candidates(means, ids, xyz)
 
     def candidates(self, means: np.ndarray, ids: np.ndarray, xyz: np.ndarray) -> np.ndarray:
         ids = np.asarray(ids, dtype=np.int64)

@@ -48,7 +48,7 @@ class StreamingCAVI(UpdateRule):
     component counts as unused; record_elbo: fill FrameReport.elbo_trace (costs an ELBO per half-step)."""
 
     def __init__(self, candidates: CandidateSearch | None = None, *, iterations: int = 1,
-                 reseed_distance: float = 3.0, min_count: float = 1.0, record_elbo: bool = False) -> None:
+                 reseed_distance: float = 4.0, min_count: float = 1.0, record_elbo: bool = False) -> None:
         if int(iterations) != iterations or iterations < 1:
             raise ModelError(f"StreamingCAVI needs iterations >= 1, got {iterations!r}")
         if not reseed_distance > 0 or not min_count >= 0:
@@ -76,19 +76,23 @@ class StreamingCAVI(UpdateRule):
         frame = SufficientStatistics.zeros(mixture.components)
         best = np.empty(len(points))
         q = mixture.posterior()
-        self._e_step(mixture, q, points, frame, best)
-        seeds = self._seed(mixture, points, best)
-        report.seeded = len(seeds)
-        if len(seeds):
+        candidates = self._candidates(q, np.flatnonzero(mixture.in_use), points)
+        self._e_step(mixture, q, points, candidates, frame, best)
+        seeded = self._seed(mixture, points, best)
+        report.seeded = len(seeded)
+        if len(seeded):
+            # redo the E-step with the new components added to every point's candidates
             q = mixture.posterior()
+            candidates = _join(candidates, self.candidates.added(q.means[seeded], seeded, points[:, :3]))
             frame.clear()
-            self._e_step(mixture, q, points, frame, best)
+            self._e_step(mixture, q, points, candidates, frame, best)
         self._record(report, mixture, q, frame)
         for _ in range(1, self.iterations):
             q = mixture.posterior(mixture.stats.plus(frame))
             self._record(report, mixture, q, frame)
             frame.clear()
-            self._e_step(mixture, q, points, frame, best)
+            candidates = self._candidates(q, np.flatnonzero(mixture.in_use), points)
+            self._e_step(mixture, q, points, candidates, frame, best)
             self._record(report, mixture, q, frame)
         mixture.absorb(frame)
         if self.record_elbo:
@@ -96,30 +100,42 @@ class StreamingCAVI(UpdateRule):
         self.last_report = report
         return report
 
+    def _candidates(self, q: MixturePosterior, ids: np.ndarray, points: np.ndarray) -> np.ndarray | None:
+        if len(ids) == 0:
+            return None
+        return self.candidates.candidates(q.means[ids], ids, points[:, :3])
+
     def _e_step(self, mixture: GaussianMixtureMap, q: MixturePosterior, points: np.ndarray,
-                frame: SufficientStatistics, best: np.ndarray) -> None:
-        active = np.flatnonzero(mixture.in_use)
-        if len(active) == 0:
+                candidates: np.ndarray | None, frame: SufficientStatistics, best: np.ndarray) -> None:
+        if candidates is None:
             best[:] = np.inf
             return
-        candidates = self.candidates.candidates(q.means[active], active, points[:, :3])
         assign_and_accumulate(points, np.ascontiguousarray(candidates), q.means, q.expected_precision,
                               q.assignment_constants(mixture.prior), q.colour_means,
                               mixture.prior.colour_precision, *frame.arrays(), best)
 
     def _seed(self, mixture: GaussianMixtureMap, points: np.ndarray, best: np.ndarray) -> np.ndarray:
+        """Seed free components on poorly explained points; returns the seeded component ids."""
         free = np.flatnonzero(~mixture.in_use)
         threshold = self.reseed_distance ** 2
         poor = np.flatnonzero(best > threshold)
         if len(free) == 0 or len(poor) == 0:
-            return poor[:0]
+            return free[:0]
         order = mixture.rng.permutation(poor)
         seed_precision = np.linalg.inv(mixture.prior.covariance)
         seeds = choose_seeds(np.ascontiguousarray(points[:, :3]), order, best, threshold, seed_precision, len(free))
         mixture.seed_components(free[:len(seeds)], points[seeds])
-        return seeds
+        return free[:len(seeds)]
 
     def _record(self, report: FrameReport, mixture: GaussianMixtureMap, q: MixturePosterior,
                 frame: SufficientStatistics) -> None:
         if self.record_elbo:
             report.elbo_trace.append(mixture.elbo(mixture.stats.plus(frame), q))
+
+
+def _join(old: np.ndarray | None, new: np.ndarray | None) -> np.ndarray | None:
+    """Candidates side by side, (1 or n, k1 + k2); a shared row is broadcast to the other's rows."""
+    if old is None or new is None:
+        return new if old is None else old
+    rows = max(len(old), len(new))
+    return np.hstack([np.broadcast_to(old, (rows, old.shape[1])), np.broadcast_to(new, (rows, new.shape[1]))])

@@ -13,7 +13,8 @@ factor advances the route (models.navigation.route) and observes the state it im
 likelihood A = (1 - eps) I + eps / (n - 1) off the diagonal; the transition B moves wp_k to the next
 state with probability `advance` (idle and arrived stay), mixed with `jump` times uniform. A new goal or a replan resets the prior
 to uniform (the old progress says nothing about the new route), so q = normalise(B q . A[o]) at
-every other tick. On entering `arrived` the level emits Event(arrived_port, arrived_observation).
+every other tick. On entering `arrived` the level emits Event(arrived_port, arrived_observation)
+(the port must already be declared on a level above: declare the levels top-down).
 """
 from __future__ import annotations
 
@@ -132,6 +133,12 @@ class NavigationGoalLink(Link):
                              f"got {goals.shape}")
         self.control, self.goals, self.handles = control, goals, handles
 
+    def reads(self) -> str:
+        return self.control.name
+
+    def writes(self) -> str:
+        return self.handles.waypoint.name
+
     def propagate(self, graph: Graph) -> None:
         row = self.goals[int(np.argmax(self.control.probs))]
         self.handles.route.set_goal(None if np.isnan(row[0]) else row)
@@ -170,8 +177,7 @@ def declare_navigation(model_or_graph: Model | Graph, planner: GridAStar, *, lev
                                                  prior, table, np.asarray(arm_joints, float), eps, level))
         progress.rewrite_goals()
         if arrived_port is not None:
-            m.emit(WhenBelief(waypoint, ["arrived"], 0.9,
-                              lambda g: Event(arrived_port, arrived_observation, source=level)))
+            m.emit(WhenBelief(waypoint, ["arrived"], 0.9, Event(arrived_port, arrived_observation, source=level)))
     return NavigationHandles(level, waypoint, progress, route, table)
 
 

@@ -98,8 +98,7 @@ def declare_pick_place(model_or_graph: Model | Graph, approaches: Sequence[Appro
         m.transition(state, given=(state,), table=retry_transition(count, fail))
         m.likelihood(f"{level}.outcome", of=state, table=retry_likelihood(count, eps), outcomes=OUTCOMES)
         if exhausted_port is not None:
-            m.emit(WhenBelief(state, ["exhausted"], 0.5,
-                              lambda g: Event(exhausted_port, exhausted_observation, source=level)))
+            m.emit(WhenBelief(state, ["exhausted"], 0.5, Event(exhausted_port, exhausted_observation, source=level)))
     return PickPlaceHandles(level, state, approaches)
 
 

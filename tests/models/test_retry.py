@@ -13,6 +13,9 @@ class StartRetry(EventSource):
     def poll(self, graph):
         return [Event("pick_place.outcome", "start", source="task")]
 
+    def modalities(self):
+        return ("pick_place.outcome",)
+
 
 def _model(approaches):
     m = Model("retry")
@@ -22,10 +25,10 @@ def _model(approaches):
         m.transition(s, given=(s,), by=u, table=np.stack([np.eye(2)] * 2, axis=-1))
         flag = m.categorical("task.flag", 2)
         m.likelihood("task.pick_place_failed", of=flag, table=np.eye(2))
-        m.emit(StartRetry())
     retry = declare_pick_place(m, approaches, parent="task", fail=0.3, eps=1e-3,
                                exhausted_port="task.pick_place_failed", exhausted_observation=1)
     link_start(m, u, retry)
+    m.graph.add_event_source("task", StartRetry())      # a downward announcement: after the port exists
     return m.build(), retry
 
 

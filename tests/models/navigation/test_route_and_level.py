@@ -53,11 +53,11 @@ def test_level_posterior_is_exact_bayes_and_arrival_is_reported():
     m = Model("nav")
     go = _upper_level(m)
     K = 8
-    nav = declare_navigation(m, _planner(), parent="skill", max_waypoints=K, arrived_port="skill.arrived",
-                             rules=RouteRules(pass_radius=0.2))
     with m.level("arrivals", clock="event"):       # stands in for the skill level's arrival port
         flag = m.categorical("arrived_flag", 2)
         m.likelihood("skill.arrived", of=flag, table=np.eye(2))
+    nav = declare_navigation(m, _planner(), parent="skill", max_waypoints=K, arrived_port="skill.arrived",
+                             rules=RouteRules(pass_radius=0.2))
     goals = np.array([[np.nan] * 3, [3.5, 0.5, 0.0]])
     link_navigation_goal(m, go, goals, nav)
     graph = m.build()

@@ -25,8 +25,7 @@ from fg_engine.exponential.mixture import GaussianMixtureMap
 from fg_engine.exponential.posterior import MixturePosterior
 from fg_engine.exponential.statistics import SufficientStatistics
 from fg_engine.graph import Graph
-from fg_engine.level import Level
-from fg_engine.scheduler import UpdateRule
+from fg_engine.level import Level, UpdateRule
 from fg_engine.variables import Variable
 
 

@@ -3,8 +3,10 @@
 The parent hands a job to an idle worker and waits on all workers' pipes and process sentinels
 until the earliest deadline. A worker that passes its deadline is killed (SIGKILL) and replaced, its
 episode recorded as a timeout; a worker that dies is replaced, its episode recorded with the exit
-code. Workers are spawned (a fresh interpreter, no state shared with the parent) and ask Linux to
-kill them when the parent dies, so killing the runner never leaves workers behind.
+code. Workers fork from a fork server that imported the episode code once (fresh processes that
+share no state with the runner, started in milliseconds), and ask Linux to kill them when their
+parent dies; the fork server exits when the runner does, so killing the runner never leaves
+workers behind.
 """
 from __future__ import annotations
 
@@ -22,7 +24,11 @@ _PR_SET_PDEATHSIG = 1
 STARTUP_GRACE = 300.0        # s a fresh worker may take to import before it starts its first episode
 
 
-def _die_with_parent(parent: int) -> None:
+PRELOAD = ["tasks.bench.jobs", "tasks.episode_runner", "tasks.env", "tasks.bench.oracle_agent"]
+
+
+def _die_with_parent() -> None:
+    parent = os.getppid()
     try:
         ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
     except (OSError, AttributeError):          # not Linux: the closed pipe still ends the worker
@@ -31,8 +37,16 @@ def _die_with_parent(parent: int) -> None:
         os._exit(1)
 
 
-def _worker(connection, parent: int) -> None:
-    _die_with_parent(parent)
+def _context():
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return multiprocessing.get_context("spawn")
+    context = multiprocessing.get_context("forkserver")
+    context.set_forkserver_preload(PRELOAD)
+    return context
+
+
+def _worker(connection) -> None:
+    _die_with_parent()
     signal.signal(signal.SIGINT, signal.SIG_IGN)          # Ctrl-C is the parent's to handle
     while True:
         try:
@@ -48,7 +62,7 @@ def _worker(connection, parent: int) -> None:
 class _Slot:
     def __init__(self, context) -> None:
         self.connection, child = context.Pipe()
-        self.process = context.Process(target=_worker, args=(child, os.getpid()), daemon=True)
+        self.process = context.Process(target=_worker, args=(child,), daemon=True)
         self.process.start()
         child.close()
         self.job: Job | None = None
@@ -80,7 +94,7 @@ class LocalBackend:
         """Run every job; on_row(row) in the parent as each episode ends (in completion order)."""
         if not jobs:
             return
-        context = multiprocessing.get_context("spawn")
+        context = _context()
         pending = deque(jobs)
         slots = [_Slot(context) for _ in range(min(self.workers, len(jobs)))]
         try:

@@ -1,0 +1,109 @@
+"""Opening and closing drawers and the fridge door by moving the handle along the joint's path.
+
+The controller pulls and pushes; nothing writes joint state. Positions come from the privileged
+ArticulationFacts (handle at the current joint position q, slide axis or hinge axis and anchor,
+the front normal pointing into the room); `front_at(q)` turns with a door.
+
+Drawer, open:  approach (ee `standoff` in front of the handle, hand pointing at it) -> grasp (ee at
+the handle, gripper closed; ends when grasped) -> pull (ee to the handle's position at `q_open`:
+a straight line along the slide axis) -> release -> back off (ee `standoff` before the handle).
+Drawer, close: approach the open handle -> push (ee to the handle's position at q = 0, pushing the
+front with the closed hand) -> back off.
+Door, open (the seed paper's PickFromFridge): unfold -> approach -> grasp the handle -> arc (ee to
+the handle's positions at `arc` angles: the circle about the hinge) -> release -> retreat (ready
+posture) -> behind (ee `behind` m behind the free edge of the half-open door) -> push (ee along
+the edge's positions at `push` angles, from behind) -> back off (rest posture).
+Door, close: stand (base in front of the open door's outer face) -> contact (ee `standoff` before
+the outer face at the handle) -> push (ee along the outer face's positions at `close` angles down to
+0) -> back off.
+"""
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from models.agent.facts import ArticulationFacts, JointKind
+from models.goals import GoalSet
+from models.skills.posture import ARM_READY, ARM_REST, hand_pointing
+from models.skills.steps import Signal, Skill, SkillError, Step
+
+FOLDED = GoalSet(joints=ARM_REST)
+
+
+def _kind(art: ArticulationFacts, kind: JointKind, what: str) -> None:
+    if art.kind is not kind:
+        raise SkillError(f"{what} needs a {kind.value}, but {art.name!r} is a {art.kind.value}")
+
+
+def _at_handle(art: ArticulationFacts, q: float, offset: float) -> np.ndarray:
+    """The point `offset` m in front of (+) or behind (-) the handle at joint position q (3,)."""
+    return art.handle_at(q) + offset * art.front_at(q)
+
+
+def _facing(art: ArticulationFacts, q: float) -> np.ndarray:
+    return hand_pointing(-art.front_at(q))
+
+
+def open_drawer(name: str, art: ArticulationFacts, q: float, q_open: float = 0.45,
+                standoff: float = 0.10) -> Skill:
+    _kind(art, JointKind.SLIDE, "open_drawer")
+    hand = _facing(art, q)
+    steps = (
+        Step("approach", GoalSet(ee_position=_at_handle(art, q, standoff), ee_orientation=hand, joints=ARM_READY)),
+        Step("grasp", GoalSet(ee_position=art.handle_at(q), ee_orientation=hand, gripper=1.0),
+             ends_on=Signal.GRASPED, fails_on=(Signal.GRASP_FAILED, Signal.TIMEOUT)),
+        Step("pull", GoalSet(ee_position=art.handle_at(q_open), ee_orientation=hand)),
+        Step("release", GoalSet(ee_position=art.handle_at(q_open), ee_orientation=hand, gripper=-1.0)),
+        Step("back_off", GoalSet(ee_position=_at_handle(art, q_open, standoff), ee_orientation=hand)),
+    )
+    return Skill(name, steps, rest=FOLDED)
+
+
+def close_drawer(name: str, art: ArticulationFacts, q: float, standoff: float = 0.10) -> Skill:
+    _kind(art, JointKind.SLIDE, "close_drawer")
+    hand = _facing(art, q)
+    steps = (
+        Step("approach", GoalSet(ee_position=_at_handle(art, q, standoff), ee_orientation=hand, joints=ARM_READY)),
+        Step("push", GoalSet(ee_position=art.handle_at(0.0), ee_orientation=hand)),
+        Step("back_off", GoalSet(ee_position=_at_handle(art, 0.0, 2 * standoff), ee_orientation=hand)),
+    )
+    return Skill(name, steps, rest=FOLDED)
+
+
+def open_door(name: str, art: ArticulationFacts, q: float, arc: Sequence[float] = (0.3, 0.6, 0.9),
+              push: Sequence[float] = (1.3, 1.8), standoff: float = 0.10, behind: float = 0.08) -> Skill:
+    _kind(art, JointKind.HINGE, "open_door")
+    hand = _facing(art, q)
+    steps = [
+        Step("unfold", GoalSet(joints=ARM_READY)),
+        Step("approach", GoalSet(ee_position=_at_handle(art, q, standoff), ee_orientation=hand, joints=ARM_READY)),
+        Step("grasp", GoalSet(ee_position=art.handle_at(q), ee_orientation=hand, gripper=1.0),
+             ends_on=Signal.GRASPED, fails_on=(Signal.GRASP_FAILED, Signal.TIMEOUT)),
+    ]
+    steps += [Step(f"arc_{k}", GoalSet(ee_position=art.handle_at(a))) for k, a in enumerate(arc)]
+    half = arc[-1]
+    steps += [
+        Step("release", GoalSet(ee_position=art.handle_at(half), gripper=-1.0)),
+        Step("retreat", GoalSet(ee_position=_at_handle(art, half, 2 * standoff), joints=ARM_READY)),
+        Step("behind", GoalSet(ee_position=_at_handle(art, half, -behind), joints=ARM_READY)),
+    ]
+    steps += [Step(f"push_{k}", GoalSet(ee_position=_at_handle(art, a, -behind))) for k, a in enumerate(push)]
+    steps.append(Step("back_off", FOLDED))
+    return Skill(name, tuple(steps), rest=FOLDED)
+
+
+def close_door(name: str, art: ArticulationFacts, q: float, close: Sequence[float] = (1.2, 0.6, 0.0),
+               standoff: float = 0.06, stand_distance: float = 0.75) -> Skill:
+    _kind(art, JointKind.HINGE, "close_door")
+    outside = art.front_at(q)
+    stand_xy = art.handle_at(q)[:2] + stand_distance * outside[:2]
+    steps = [
+        Step("stand", GoalSet(base_position=stand_xy, base_heading=float(np.arctan2(-outside[1], -outside[0])),
+                              joints=ARM_READY)),
+        Step("contact", GoalSet(ee_position=_at_handle(art, q, standoff), ee_orientation=hand_pointing(-outside))),
+    ]
+    steps += [Step(f"push_{k}", GoalSet(ee_position=_at_handle(art, a, standoff))) for k, a in enumerate(close)
+              if a < q]
+    steps.append(Step("back_off", FOLDED))
+    return Skill(name, tuple(steps), rest=FOLDED)

@@ -1,0 +1,88 @@
+"""Pick, Place and Move as goal sequences (the seed paper's appendix, "Whole-body Skills").
+
+Pick: stand (base at the approach's stand pose, arm folded) -> unfold (joint goal) -> pregrasp
+(ee above / before the object, hand oriented for the grasp, rolls level) -> grasp (ee at the object
+centre, gripper closed; ends when grasped, fails when the grasp fails) -> lift (ee `lift` above the
+object centre) -> fold (rest configuration). Its recovery opens the gripper at the pre-grasp point
+and starts over (with the pick & place level's next approach).
+Place mirrors it at the goal: stand -> unfold -> preplace (above / before the goal) -> lower (ee at
+the goal centre plus `drop` m) -> release (gripper open) -> retreat (ee back at the preplace point)
+-> fold. Its recovery returns to the preplace point holding the object.
+Move: one step, the arm folded, ended by the navigation level's arrival (the navigation level
+drives the base).
+Every position is the end-effector point (0.08 m past gripper_link) in the world frame.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from models.goals import GoalSet
+from models.navigation import FreeSpace
+from models.pick_place.approaches import Approach, Grasp
+from models.skills.posture import ARM_READY, ARM_REST, hand_down, hand_pointing
+from models.skills.steps import Signal, Skill, Step
+
+FOLDED = GoalSet(joints=ARM_REST)
+
+
+def front_towards_floor(space: FreeSpace, xy: np.ndarray) -> float:
+    """Heading (rad) from a target xy (2,) to the nearest floor the base can stand on: the `front`
+    of a target on an open surface."""
+    delta = space.nearest_free(xy) - np.asarray(xy, float)[:2]
+    return float(np.arctan2(delta[1], delta[0]))
+
+
+def hand_for(approach: Approach, front: float) -> np.ndarray:
+    """The grasp orientation: pointing down (fingers across the stand direction) or pointing from
+    the stand towards the target."""
+    inwards = -approach.stand_direction(front)
+    if approach.grasp is Grasp.TOP:
+        return hand_down(float(np.arctan2(inwards[1], inwards[0])))
+    return hand_pointing(np.append(inwards, 0.0))
+
+
+def _stand(approach: Approach, point: np.ndarray, front: float) -> GoalSet:
+    pose = approach.stand(point, front)
+    return GoalSet(base_position=pose[:2], base_heading=pose[2], joints=ARM_REST)
+
+
+def pick(name: str, target: np.ndarray, front: float, approach: Approach, lift: float = 0.15) -> Skill:
+    """Pick the object whose centre is `target` (3,), the stand side at heading `front` (rad)."""
+    target = np.asarray(target, float)
+    hand = hand_for(approach, front)
+    pre = approach.pregrasp_point(target, front)
+    steps = (
+        Step("stand", _stand(approach, target, front)),
+        Step("unfold", GoalSet(joints=ARM_READY)),
+        Step("pregrasp", GoalSet(ee_position=pre, ee_orientation=hand, joints=ARM_READY)),
+        Step("grasp", GoalSet(ee_position=target, ee_orientation=hand, gripper=1.0),
+             ends_on=Signal.GRASPED, fails_on=(Signal.GRASP_FAILED, Signal.TIMEOUT)),
+        Step("lift", GoalSet(ee_position=target + np.array([0.0, 0.0, lift]), ee_orientation=hand)),
+        Step("fold", FOLDED),
+    )
+    recovery = Step("back_off", GoalSet(ee_position=pre, ee_orientation=hand, gripper=-1.0))
+    return Skill(name, steps, rest=FOLDED, recovery=recovery)
+
+
+def place(name: str, goal: np.ndarray, front: float, approach: Approach, drop: float = 0.05) -> Skill:
+    """Place the held object with its centre at `goal` (3,), the stand side at heading `front`."""
+    goal = np.asarray(goal, float)
+    hand = hand_for(approach, front)
+    pre = approach.pregrasp_point(goal, front) + np.array([0.0, 0.0, drop])
+    low = goal + np.array([0.0, 0.0, drop])
+    steps = (
+        Step("stand", _stand(approach, goal, front)),
+        Step("unfold", GoalSet(joints=ARM_READY)),
+        Step("preplace", GoalSet(ee_position=pre, ee_orientation=hand, joints=ARM_READY)),
+        Step("lower", GoalSet(ee_position=low, ee_orientation=hand)),
+        Step("release", GoalSet(ee_position=low, ee_orientation=hand, gripper=-1.0)),
+        Step("retreat", GoalSet(ee_position=pre, ee_orientation=hand)),
+        Step("fold", FOLDED),
+    )
+    recovery = Step("back_off", GoalSet(ee_position=pre, ee_orientation=hand))
+    return Skill(name, steps, rest=FOLDED, recovery=recovery)
+
+
+def move(name: str) -> Skill:
+    """Drive to the navigation level's goal with the arm folded; ends on arrival, fails on timeout."""
+    return Skill(name, (Step("navigate", FOLDED, ends_on=Signal.ARRIVED),), rest=FOLDED)

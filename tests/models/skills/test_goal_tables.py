@@ -1,0 +1,98 @@
+"""Each skill's goal table for a fixed target, checked against hand-computed geometry."""
+import numpy as np
+import pytest
+
+from models import quaternion as quat
+from models.agent.facts import ArticulationFacts, JointKind
+from models.pick_place import Approach, Grasp
+from models.skills.articulation import close_door, close_drawer, open_door, open_drawer
+from models.skills.manipulation import move, pick, place
+from models.skills.posture import ARM_REST
+from models.skills.steps import Signal
+
+X = np.array([1.0, 0.0, 0.0])
+
+
+def _rows(skill):
+    return {name.split(".", 1)[1]: goal for name, goal in zip(skill.state_names, skill.goals())}
+
+
+def test_pick_from_the_front_with_a_top_grasp():
+    target = np.array([1.0, 2.0, 0.8])
+    rows = _rows(pick("pick_0", target, front=0.0, approach=Approach(0.0, stand_distance=0.65, pregrasp=0.15)))
+    assert list(rows) == ["stand", "unfold", "pregrasp", "grasp", "lift", "fold", "back_off", "done", "failed"]
+    np.testing.assert_allclose(rows["stand"].base_position, [1.65, 2.0])
+    assert np.cos(rows["stand"].base_heading) == pytest.approx(-1.0)    # facing the target (heading pi)
+    np.testing.assert_allclose(rows["stand"].joints, ARM_REST)
+    np.testing.assert_allclose(rows["pregrasp"].ee_position, [1.0, 2.0, 0.95])
+    np.testing.assert_allclose(rows["grasp"].ee_position, target)
+    assert rows["grasp"].gripper == 1.0 and rows["back_off"].gripper == -1.0
+    np.testing.assert_allclose(rows["lift"].ee_position, [1.0, 2.0, 0.95])
+    np.testing.assert_allclose(quat.rotate(rows["grasp"].ee_orientation, X), [0, 0, -1], atol=1e-12)
+    np.testing.assert_allclose(rows["fold"].joints, ARM_REST)
+    skill = pick("pick_0", target, 0.0, Approach(0.0))
+    assert skill.steps[3].ends_on is Signal.GRASPED and Signal.GRASP_FAILED in skill.steps[3].fails_on
+
+
+def test_side_grasp_and_place_at_an_angle():
+    target = np.array([0.0, 0.0, 1.0])
+    side = Approach(np.pi / 2, stand_distance=0.6, grasp=Grasp.SIDE, pregrasp=0.1)
+    rows = _rows(pick("pick_1", target, front=0.0, approach=side))
+    np.testing.assert_allclose(rows["stand"].base_position, [0.0, 0.6], atol=1e-12)
+    np.testing.assert_allclose(rows["pregrasp"].ee_position, [0.0, 0.1, 1.0], atol=1e-12)
+    np.testing.assert_allclose(quat.rotate(rows["grasp"].ee_orientation, X), [0, -1, 0], atol=1e-12)
+    goal = np.array([2.0, -1.0, 0.75])
+    rows = _rows(place("place_1", goal, front=np.pi, approach=Approach(0.0, pregrasp=0.2), drop=0.05))
+    assert list(rows)[:7] == ["stand", "unfold", "preplace", "lower", "release", "retreat", "fold"]
+    np.testing.assert_allclose(rows["stand"].base_position, [1.35, -1.0])
+    np.testing.assert_allclose(rows["preplace"].ee_position, [2.0, -1.0, 1.0])
+    np.testing.assert_allclose(rows["lower"].ee_position, [2.0, -1.0, 0.8])
+    assert rows["lower"].gripper == 0.0 and rows["release"].gripper == -1.0
+    navigate = move("move_to_pick_1").steps[0]
+    assert navigate.ends_on is Signal.ARRIVED and navigate.goal.base_position is None
+
+
+def _drawer():
+    return ArticulationFacts("drawer_0", JointKind.SLIDE, axis=X, anchor=[2.0, 0.0, 0.5], handle=[2.0, 0.0, 0.5],
+                             front=X, q=0.0, open_at=0.4, closed_at=0.1, upper=0.5)
+
+
+def test_drawer_pull_and_push_follow_the_slide_line():
+    rows = _rows(open_drawer("open_drawer_0", _drawer(), q=0.0, q_open=0.45, standoff=0.1))
+    assert list(rows)[:5] == ["approach", "grasp", "pull", "release", "back_off"]
+    np.testing.assert_allclose(rows["approach"].ee_position, [2.1, 0.0, 0.5])
+    np.testing.assert_allclose(rows["grasp"].ee_position, [2.0, 0.0, 0.5])
+    np.testing.assert_allclose(rows["pull"].ee_position, [2.45, 0.0, 0.5])
+    np.testing.assert_allclose(rows["back_off"].ee_position, [2.55, 0.0, 0.5])
+    np.testing.assert_allclose(quat.rotate(rows["grasp"].ee_orientation, X), -X, atol=1e-12)
+    rows = _rows(close_drawer("close_drawer_0", _drawer(), q=0.45, standoff=0.1))
+    np.testing.assert_allclose(rows["approach"].ee_position, [2.55, 0.0, 0.5])
+    np.testing.assert_allclose(rows["push"].ee_position, [2.0, 0.0, 0.5])
+
+
+def _fridge():
+    # hinge on the z axis through the origin, handle 0.5 m from it, front facing -y (the room);
+    # the door swings out into the room (axis -z)
+    return ArticulationFacts("fridge", JointKind.HINGE, axis=[0, 0, -1], anchor=[0, 0, 0], handle=[0.5, 0, 1.0],
+                             front=[0, -1, 0], q=0.0, open_at=1.42, closed_at=0.15, upper=2.36)
+
+
+def test_door_arc_about_the_hinge_and_push_from_behind():
+    skill = open_door("open_fridge", _fridge(), q=0.0, arc=(0.3, 0.6, 0.9), push=(1.3, 1.8), behind=0.08)
+    rows = _rows(skill)
+    for k, angle in enumerate((0.3, 0.6, 0.9)):
+        p = rows[f"arc_{k}"].ee_position
+        assert np.hypot(p[0], p[1]) == pytest.approx(0.5) and p[2] == pytest.approx(1.0)
+        assert np.arctan2(-p[1], p[0]) == pytest.approx(angle)         # swung out by `angle`
+    for k, angle in enumerate((1.3, 1.8)):
+        # behind the door's free edge: the edge point minus 0.08 m along the outer normal
+        edge = np.array([0.5 * np.cos(angle), -0.5 * np.sin(angle), 1.0])
+        outer = np.array([-np.sin(angle), -np.cos(angle), 0.0])
+        np.testing.assert_allclose(rows[f"push_{k}"].ee_position, edge - 0.08 * outer, atol=1e-12)
+    assert rows["grasp"].gripper == 1.0 and rows["release"].gripper == -1.0
+    rows = _rows(close_door("close_fridge", _fridge(), q=1.8, close=(1.2, 0.6, 0.0), standoff=0.06))
+    assert list(rows)[:6] == ["stand", "contact", "push_0", "push_1", "push_2", "back_off"]
+    np.testing.assert_allclose(rows["push_2"].ee_position, [0.5, -0.06, 1.0], atol=1e-12)
+    outer = np.array([-np.sin(1.8), -np.cos(1.8)])
+    np.testing.assert_allclose(rows["stand"].base_position,
+                               np.array([0.5 * np.cos(1.8), -0.5 * np.sin(1.8)]) + 0.75 * outer, atol=1e-12)

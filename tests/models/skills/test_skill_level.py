@@ -1,0 +1,97 @@
+"""The skill level: exact Bayes step advance on controller events, failures routed to pick_place."""
+import numpy as np
+
+from fg_engine import Event, Model, Scheduler
+from models.pick_place import declare_pick_place, default_approaches, link_start
+from models.skills.level import (SignalPorts, declare_skills, link_approach, link_command, signal_likelihood,
+                                 skill_transition)
+from models.skills.manipulation import move, pick
+from models.skills.steps import Signal
+
+TARGET = np.array([1.0, 2.0, 0.8])
+REPORTS = ["move_to_pick_0:ok", "move_to_pick_0:failed", "pick_0:ok", "pick_0:failed"]
+
+
+def _report(name, success):
+    return [Event("task.report", f"{name}:{'ok' if success else 'failed'}", source="skill")]
+
+
+def _agent():
+    m = Model("agent")
+    with m.level("task", clock="event"):
+        s = m.categorical("task.s", 2)
+        u = m.control("task.skill", ["move_to_pick_0", "pick_0"])
+        m.transition(s, given=(s,), by=u, table=np.stack([np.eye(2)] * 2, axis=-1))
+        heard = m.categorical("task.heard", len(REPORTS))
+        m.likelihood("task.report", of=heard, table=np.eye(len(REPORTS)), outcomes=REPORTS)
+    approaches = default_approaches()
+    retry = declare_pick_place(m, approaches, parent="task")
+    skills = [move("move_to_pick_0"), pick("pick_0", TARGET, 0.0, approaches[0])]
+    handles = declare_skills(m, skills, parent="pick_place", report=_report, retry_port=retry.outcome_port,
+                             retried=["pick_0"], signals=SignalPorts.for_controller("whole_body", "skill.arrived"))
+    link_command(m, u, handles)
+    link_start(m, u, retry)
+    link_approach(m, retry, handles, {"pick_0": lambda a: pick("pick_0", TARGET, 0.0, a)})
+    return m.build(), u, retry, handles, skills
+
+
+def _command(graph, scheduler, u, handles, name):
+    u.probs = np.eye(u.size)[u.index(name)]                 # the task level chose `name`
+    for link in graph.links:
+        if link.source == "task":
+            link.propagate(graph)
+    return scheduler.step([Event(handles.command_port, name), Event("pick_place.outcome", "start")])
+
+
+def test_events_advance_the_steps_by_exact_bayes_and_a_failure_goes_to_pick_place():
+    graph, u, retry, handles, skills = _agent()
+    scheduler = Scheduler(graph)
+    scheduler.step()
+    _command(graph, scheduler, u, handles, "pick_0")
+    step = handles.step
+    np.testing.assert_allclose(step.probs, np.eye(step.size)[step.index("pick_0.stand")], atol=1e-12)
+    B = skill_transition(skills, 0.01, 0.1)
+    A = {s: signal_likelihood(skills, s, 1e-5) for s in Signal}
+    expected_states = []
+    for signal, port in [(Signal.GOAL_REACHED, "whole_body.goal_reached")] * 3 + \
+                        [(Signal.GOAL_REACHED, "whole_body.goal_reached"), (Signal.GRASP_FAILED, "whole_body.grasp_failed")]:
+        q = step.probs.copy()
+        events = scheduler.step([Event(port, 0)])
+        expected = (B @ q) * A[signal]
+        np.testing.assert_allclose(step.probs, expected / expected.sum(), atol=1e-12)
+        expected_states.append(handles.active())
+    # stand -> unfold -> pregrasp -> grasp; a goal reached during the grasp is ignored; a failed
+    # grasp enters the recovery and tells pick_place, which moves to the next approach
+    assert expected_states == ["pick_0.unfold", "pick_0.pregrasp", "pick_0.grasp", "pick_0.grasp", "pick_0.back_off"]
+    assert [(e.modality, e.observation) for e in events] == [("pick_place.outcome", "failure")]
+    assert retry.approach() == default_approaches()[1]
+    retried = pick("pick_0", TARGET, 0.0, default_approaches()[1])
+    first = step.index("pick_0.stand")
+    np.testing.assert_allclose(handles.goal_table[first].base_position, retried.steps[0].goal.base_position)
+    assert not np.allclose(handles.goal_table[first].base_position, skills[1].steps[0].goal.base_position)
+    scheduler.step([Event("whole_body.goal_reached", 0)])            # backed off: start over
+    assert handles.active() == "pick_0.stand"
+
+
+def test_a_successful_pick_reports_to_the_task_and_pick_place():
+    graph, u, retry, handles, _ = _agent()
+    scheduler = Scheduler(graph)
+    scheduler.step()
+    _command(graph, scheduler, u, handles, "pick_0")
+    events = []
+    for port in ["goal_reached"] * 3 + ["grasped", "goal_reached", "goal_reached"]:
+        events = scheduler.step([Event(f"whole_body.{port}", 0)])
+    assert handles.active() == "pick_0.done"
+    assert [(e.modality, e.observation) for e in events] == [("task.report", "pick_0:ok"),
+                                                             ("pick_place.outcome", "success")]
+    # Move: waypoint goal-reached events are ignored, the navigation level's arrival ends it
+    _command(graph, scheduler, u, handles, "move_to_pick_0")
+    scheduler.step([Event("whole_body.goal_reached", 0)])
+    assert handles.active() == "move_to_pick_0.navigate"
+    events = scheduler.step([Event("skill.arrived", 0)])
+    assert handles.active() == "move_to_pick_0.done"
+    assert [(e.modality, e.observation) for e in events] == [("task.report", "move_to_pick_0:ok")]
+    _command(graph, scheduler, u, handles, "move_to_pick_0")
+    events = scheduler.step([Event("whole_body.timeout", 0)])
+    assert handles.active() == "move_to_pick_0.failed"
+    assert [(e.modality, e.observation) for e in events] == [("task.report", "move_to_pick_0:failed")]

@@ -18,6 +18,7 @@ import numpy as np
 
 from fg_engine.interop import reference
 from fg_engine.interop.pymdp import from_arrays
+from fg_engine.lowering import Lowerings
 from fg_engine.interop.random_models import random_pomdp, random_structure
 
 
@@ -53,7 +54,8 @@ def main() -> None:
                    num_controls=structure.num_controls, A_dependencies=structure.A_dependencies,
                    B_dependencies=structure.B_dependencies, policy_len=structure.policy_len,
                    num_policies=structure.num_policies)
-        for name, agent in (("general", from_arrays(**model.arrays())), ("fused", from_arrays(**model.arrays()).compile())):
+        for name, agent in (("general", from_arrays(**model.arrays(), lowerings=Lowerings())),
+                            ("fused", from_arrays(**model.arrays()))):
             worst = differences(agent, theirs, model.observations)
             row[name] = worst
             for key in overall:

@@ -28,6 +28,11 @@ class Factor(ABC):
     def energy(self) -> float:
         """This factor's term of the variational free energy under the current beliefs."""
 
+    def lowering_parts(self) -> tuple[object, ...]:
+        """The parts that refine this factor's kind for `fg_engine.lowering` (e.g. its generative
+        function); none by default."""
+        return ()
+
     def __repr__(self) -> str:
         names = ", ".join(v.name for v in self.variables)
         return f"{type(self).__name__}({self.name!r} over {names})"

@@ -36,6 +36,12 @@ class UpdateRule(ABC):
     def sweep(self, graph: GraphView, level: "Level", variables: list[Variable]) -> None:
         """Update `variables` (all of this rule's family on `level`) in place."""
 
+    def lowered(self, graph: GraphView, level: "Level", variables: list[Variable], lowerings) -> "UpdateRule":
+        """The rule that runs in this one's place on `level`: a fused plan of the same updates for
+        the factors `lowerings` (a `fg_engine.lowering.Lowerings`) can lower, the general updates
+        for the others. The scheduler asks once per graph version. Default: this rule itself."""
+        return self
+
 
 @dataclass(eq=False)
 class Level:

@@ -11,11 +11,12 @@ from typing import Iterable
 
 import numpy as np
 
-from fg_engine.defaults import default_rules
+from fg_engine.defaults import default_lowerings, default_rules
 from fg_engine.errors import ModelError
 from fg_engine.events import Event
 from fg_engine.graph import Graph
 from fg_engine.level import Level, UpdateRule
+from fg_engine.lowering import Lowerings
 from fg_engine.rules import RuleRegistry
 from fg_engine.variables import Variable
 
@@ -25,10 +26,12 @@ __all__ = ["RuleRegistry", "Scheduler", "UpdateRule"]
 class Scheduler:
     """Ticks a graph's levels: top-down on their clocks, then the levels woken by events."""
 
-    def __init__(self, graph: Graph, rules: RuleRegistry | None = None, *,
+    def __init__(self, graph: Graph, rules: RuleRegistry | None = None, *, lowerings: Lowerings | None = None,
                  record_free_energy: bool = True) -> None:
         self.graph = graph
         self.rules = default_rules() if rules is None else rules
+        #: factor kinds run as fused plans (`Lowerings()`: everything on the general rules)
+        self.lowerings = default_lowerings() if lowerings is None else lowerings
         #: False skips the per-run free-energy evaluation (a pymdp-style loop that never reads it)
         self.record_free_energy = record_free_energy
         self.step_count = 0
@@ -70,8 +73,10 @@ class Scheduler:
         """
         return self._run(self.graph.level(name), only)
 
-    def _families(self, level: Level) -> list[tuple[type, list[Variable]]]:
-        """(family, its variables on `level`) in the order the families run."""
+    def _families(self, level: Level) -> list[tuple[type, UpdateRule, list[Variable]]]:
+        """(family, the rule that runs it, its variables on `level`) in the order the families run;
+        each rule lowered to a fused plan where its factors allow (decided here, once per graph
+        version and rule set, before the level's first run)."""
         groups: dict[type, list[Variable]] = defaultdict(list)
         for variable in self.graph.level_variables(level.name):
             family = self.rules.family(variable, level.rules)
@@ -80,17 +85,25 @@ class Scheduler:
                                  f"{type(variable).__name__} on level {level.name!r}")
             groups[family].append(variable)
         order = self.rules.order() + [t for t in level.rules if t not in self.rules.order()]
-        return [(family, groups[family]) for family in order if family in groups]
+        return [(family, self.rules.rule(family, level.rules).lowered(self.graph, level, groups[family], self.lowerings),
+                 groups[family]) for family in order if family in groups]
+
+    def running_rules(self, name: str) -> dict[type, UpdateRule]:
+        """family -> the rule that runs it on level `name` (a fused plan where it lowered)."""
+        return {family: rule for family, rule, _ in self._planned(self.graph.level(name))}
+
+    def _planned(self, level: Level) -> list[tuple[type, UpdateRule, list[Variable]]]:
+        # Rules can be swapped on a level at any time, so the key includes them.
+        key = ("families", level.name, id(self.rules), id(self.lowerings), tuple(self.rules.order()),
+               tuple((t, id(r)) for t, r in level.rules.items()))
+        return self.graph.cached(key, lambda: self._families(level))
 
     def _run(self, level: Level, only: type | None = None) -> list[Event]:
         self._pending.pop(level.name, None)
-        # Rules can be swapped on a level at any time (e.g. compiled), so the key includes them.
-        key = ("families", level.name, id(self.rules), tuple(self.rules.order()),
-               tuple((t, id(r)) for t, r in level.rules.items()))
-        for family, variables in self.graph.cached(key, lambda: self._families(level)):
+        for family, rule, variables in self._planned(level):
             if only is not None and family is not only:
                 continue
-            self.rules.rule(family, level.rules).sweep(self.graph, level, variables)
+            rule.sweep(self.graph, level, variables)
         if self.record_free_energy:
             self.free_energy_history[level.name].append((self.step_count, self.graph.free_energy(level.name)))
         for link in self.graph.links:

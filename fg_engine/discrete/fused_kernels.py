@@ -1,4 +1,4 @@
-"""numba kernels of a compiled discrete level (see `compiled.py` for the packed layout).
+"""numba kernels of a fused discrete plan (see `packing.py` for the packed layout).
 
 Beliefs of all state factors live in one vector `q` (factor f at [start[f], start[f] + size[f])).
 A likelihood m over d factors is a flat table over its joint configurations j, with `idx[j, a]` the
@@ -46,15 +46,22 @@ def softmax_block(x, q, start, size):
 
 
 @njit(cache=True)
+def copy_into(src, dst):
+    """dst[:] = src as a loop (array expressions cost seconds of compile time)."""
+    for i in range(src.shape[0]):
+        dst[i] = src[i]
+
+
+@njit(cache=True)
 def parallel_fixed_point(log_prior, ll, mod_start, mod_len, mod_ndeps, idx, f_start, f_size, factor_of,
                          num_iter, q):
     """pymdp's schedule: q uniform, then num_iter simultaneous updates q = softmax(ln D + messages)."""
     for f in range(f_start.shape[0]):
         for i in range(f_start[f], f_start[f] + f_size[f]):
             q[i] = 1.0 / f_size[f]
-    msg = np.empty_like(q)
+    msg = np.empty(q.shape[0])
     for _ in range(num_iter):
-        msg[:] = log_prior
+        copy_into(log_prior, msg)
         add_messages(q, ll, mod_start, mod_len, mod_ndeps, idx, msg, -1, factor_of)
         for f in range(f_start.shape[0]):
             softmax_block(msg, q, f_start[f], f_size[f])
@@ -65,15 +72,19 @@ def coordinate_ascent(log_prior, ll, mod_start, mod_len, mod_ndeps, idx, f_start
                       max_sweeps, tol, q):
     """Sequential mean-field updates from the current q until the largest change is below tol.
     Returns the number of sweeps run."""
-    msg = np.empty_like(q)
-    old = np.empty_like(q)
+    n = q.shape[0]
+    msg = np.empty(n)
+    old = np.empty(n)
     for sweep in range(max_sweeps):
-        old[:] = q
+        copy_into(q, old)
         for f in range(f_start.shape[0]):
-            msg[:] = log_prior
+            copy_into(log_prior, msg)
             add_messages(q, ll, mod_start, mod_len, mod_ndeps, idx, msg, f, factor_of)
             softmax_block(msg, q, f_start[f], f_size[f])
-        if np.max(np.abs(q - old)) < tol:
+        largest = 0.0
+        for i in range(n):
+            largest = max(largest, abs(q[i] - old[i]))
+        if largest < tol:
             return sweep + 1
     return max_sweeps
 
@@ -110,8 +121,8 @@ def neg_efe(q0, policy_cols, t_target_start, t_target_size, t_par_start, t_par_l
     c_flat[c_start[m] + t * a_nobs[m] + o]: its preferences at step t.
     """
     num_policies, horizon, num_trans = policy_cols.shape
-    q = np.empty_like(q0)
-    qn = np.empty_like(q0)
+    q = np.empty(q0.shape[0])
+    qn = np.empty(q0.shape[0])
     max_len = 1
     max_obs = 1
     for m in range(a_start.shape[0]):
@@ -141,13 +152,13 @@ def neg_efe(q0, policy_cols, t_target_start, t_target_size, t_par_start, t_par_l
             out[p] = g_after[horizon - 1]
             continue
         if t0 == 0:
-            q[:] = q0
+            copy_into(q0, q)
             total = 0.0
         else:
-            q[:] = q_after[t0 - 1]
+            copy_into(q_after[t0 - 1], q)
             total = g_after[t0 - 1]
         for t in range(t0, horizon):
-            qn[:] = q
+            copy_into(q, qn)
             for r in range(num_trans):
                 jpn = t_par_len[r]
                 joint_weights(q, t_dstart[r], t_dsize[r], t_npar[r], w)
@@ -158,7 +169,7 @@ def neg_efe(q0, policy_cols, t_target_start, t_target_size, t_par_start, t_par_l
                     for j in range(jpn):
                         acc += b_flat[row + j] * w[j]
                     qn[t_target_start[r] + s] = acc
-            q[:] = qn
+            copy_into(qn, q)
             for m in range(a_start.shape[0]):
                 jn, no = a_len[m], a_nobs[m]
                 joint_weights(q, a_dstart[m], a_dsize[m], a_ndeps[m], w)
@@ -180,6 +191,6 @@ def neg_efe(q0, policy_cols, t_target_start, t_target_size, t_par_start, t_par_l
                     total += entropy - expected_h
                 if use_utility:
                     total += utility
-            q_after[t] = q
+            copy_into(q, q_after[t])
             g_after[t] = total
         out[p] = total

@@ -10,12 +10,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from fg_engine.errors import ModelError
 from fg_engine.graph import Graph
-from fg_engine.level import Level
+from fg_engine.level import Level, UpdateRule
+from fg_engine.discrete.packing import StateLayout
 from fg_engine.discrete.planner import PolicyPlanner
-from fg_engine.discrete.planning import PlanActions
-from fg_engine.discrete.selection import ActionSelection, MostProbablePolicy
+from fg_engine.discrete.selection import ActionSelection, act
 from fg_engine.discrete.tensors import contract, entropy_rows
 from fg_engine.discrete.transition import Transition
 
@@ -61,11 +60,9 @@ def policy_independent(transitions: list[Transition]) -> set[int]:
 class PackedPlanner:
     """A planner's transitions, likelihoods, preferences and policies in flat arrays."""
 
-    def __init__(self, planner: PolicyPlanner, packed) -> None:
-        self.planner, self.packed = planner, packed
-        if [id(s) for s in planner.states] != [id(s) for s in packed.states]:
-            raise ModelError(f"planner {planner.name!r} reads other states than its level holds")
-        start = lambda v: int(packed.f_start[packed.position[id(v)]])  # noqa: E731
+    def __init__(self, planner: PolicyPlanner, layout: StateLayout) -> None:
+        self.planner, self.layout = planner, layout
+        start = layout.start
         transitions = with_identities(planner)
         column = {id(c): i for i, c in enumerate(planner.controls)}
         P, T = planner.policies.shape[:2]
@@ -150,24 +147,28 @@ class PackedPlanner:
     def neg_efe(self, kernels) -> np.ndarray:
         self._reduce()
         p = self
-        kernels.neg_efe(self.packed.beliefs(), p.policy_cols, p.t_target_start, p.t_target_size, p.t_par_start,
+        kernels.neg_efe(self.layout.beliefs(), p.policy_cols, p.t_target_start, p.t_target_size, p.t_par_start,
                         p.t_par_len, p.t_npar, p.t_dstart, p.t_dsize, p.t_b_start, p.b_flat, p.a_start, p.a_tstride,
                         p.a_nobs, p.a_len, p.a_ndeps, p.a_dstart, p.a_dsize, p.h_start, p.h_tstride, p.h_flat,
                         p.a_flat, p.c_flat, p.c_start, self.planner.use_utility, self.planner.use_states_info_gain, p.out)
         return p.out.copy()
 
 
-class FusedPlanning(PlanActions):
-    """`PlanActions` with the expected free energy of every policy from the fused kernel."""
+class FusedPlanning(UpdateRule):
+    """`PlanActions` with the expected free energy of every packed planner from the fused kernel;
+    `general` planners (those without a lowering) plan on the general path beside them."""
 
-    def __init__(self, planners: list[PackedPlanner], selection: ActionSelection | None = MostProbablePolicy()) -> None:
-        super().__init__(selection)
-        from fg_engine.discrete import fused_kernels
+    def __init__(self, planners: list[PackedPlanner], general: list[PolicyPlanner],
+                 selection: ActionSelection | None) -> None:
+        import fg_engine.discrete.fused_kernels as fused_kernels  # numba is imported on first use only
 
         self.kernels = fused_kernels
-        self.planners = planners
+        self.planners, self.general, self.selection = planners, general, selection
 
     def sweep(self, graph: Graph, level: Level, variables: list) -> None:
         for packed in self.planners:
             packed.planner.set_policy_posterior(packed.neg_efe(self.kernels))
-            self.act(packed.planner)
+            act(self.selection, packed.planner)
+        for planner in self.general:
+            planner.plan()
+            act(self.selection, planner)

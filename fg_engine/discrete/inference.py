@@ -9,7 +9,9 @@ E_{q(others)}[ln f] (mean-field VMP); they differ in the schedule:
   every variable at once from the previous iterate, exactly `num_iter` times.
 
 With one state variable both are exact Bayes in one update. Both run a `TimeAdvance` first unless
-given `time=None` (a caller that advances time itself, like the pymdp facade).
+given `time=None` (a caller that advances time itself, like the pymdp facade). Both lower
+(`lowered`, asked by the scheduler) to a `FusedInference` of the same schedule over the factors
+that have a lowering, the others staying on the general path beside them.
 """
 from __future__ import annotations
 
@@ -20,6 +22,9 @@ import numpy as np
 from fg_engine.factor import MessageFactor
 from fg_engine.graph import Graph
 from fg_engine.level import Level, UpdateRule
+from fg_engine.discrete.fused_inference import FusedInference, FusedParallel, FusedSchedule, FusedSequential
+from fg_engine.discrete.lowering import LogTableLowering
+from fg_engine.discrete.packing import PackedMessages, StateLayout
 from fg_engine.discrete.tensors import softmax
 from fg_engine.discrete.time_advance import TimeAdvance
 from fg_engine.variables import Categorical, Variable
@@ -55,6 +60,21 @@ class StateInference(UpdateRule):
     def infer(self, graph: Graph, variables: list[Variable]) -> None:
         """Update the beliefs of `variables` in place."""
 
+    @abstractmethod
+    def fused_schedule(self) -> FusedSchedule:
+        """This rule's schedule in fused form."""
+
+    def lowered(self, graph: Graph, level: Level, variables: list[Variable], lowerings) -> UpdateRule:
+        layout = StateLayout(variables)
+        factors = list(dict.fromkeys(f for v in variables for f in message_factors(graph, v)))
+        lowered, general = lowerings.split(factors, LogTableLowering)
+        packable = [(f, lw) for f, lw in lowered if layout.holds(f)]
+        if not packable:
+            return self
+        general += [f for f, _ in lowered if not layout.holds(f)]
+        per_state = [[f for f in message_factors(graph, v) if f in general] for v in variables]
+        return FusedInference(PackedMessages(layout, packable), self.fused_schedule(), per_state, self.time)
+
 
 class CoordinateAscent(StateInference):
     """Sequential mean-field updates in declaration order, until the largest belief change is
@@ -64,6 +84,9 @@ class CoordinateAscent(StateInference):
         super().__init__(time)
         self.max_sweeps, self.tol = max_sweeps, tol
         self.sweeps_run = 0
+
+    def fused_schedule(self) -> FusedSchedule:
+        return FusedSequential(self.max_sweeps, self.tol)
 
     def infer(self, graph: Graph, variables: list[Variable]) -> None:
         self.sweeps_run = 0
@@ -89,6 +112,9 @@ class ParallelFixedPoint(StateInference):
     def __init__(self, num_iter: int = 16, time: TimeAdvance | None = TimeAdvance()) -> None:
         super().__init__(time)
         self.num_iter = num_iter
+
+    def fused_schedule(self) -> FusedSchedule:
+        return FusedParallel(self.num_iter)
 
     def infer(self, graph: Graph, variables: list[Variable]) -> None:
         for variable in variables:

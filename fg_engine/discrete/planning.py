@@ -4,8 +4,10 @@ from __future__ import annotations
 from fg_engine.errors import ModelError
 from fg_engine.graph import Graph
 from fg_engine.level import Level, UpdateRule
+from fg_engine.discrete.fused_planner import FusedPlanning
+from fg_engine.discrete.lowering import PlannerLowering
 from fg_engine.discrete.planner import PolicyPlanner
-from fg_engine.discrete.selection import ActionSelection, MostProbablePolicy
+from fg_engine.discrete.selection import ActionSelection, MostProbablePolicy, act
 from fg_engine.variables import Variable
 
 
@@ -17,7 +19,10 @@ def level_planners(graph: Graph, level: Level) -> list[PolicyPlanner]:
 class PlanActions(UpdateRule):
     """q(pi) from expected free energy for every planner on the level; with a `selection`, the
     chosen first-step actions become the controls' values (the actions taken), which the next
-    time advance uses. `selection=None` only plans (the caller acts)."""
+    time advance uses. `selection=None` only plans (the caller acts).
+
+    Lowered (`lowered`), every planner with a lowering is evaluated by the fused kernel and the
+    others on the general path, with the same selection."""
 
     def __init__(self, selection: ActionSelection | None = MostProbablePolicy()) -> None:
         self.selection = selection
@@ -31,8 +36,11 @@ class PlanActions(UpdateRule):
             self.act(planner)
 
     def act(self, planner: PolicyPlanner) -> None:
-        if self.selection is None:
-            return
-        chosen = self.selection.select(planner)
-        for control in planner.controls:
-            control.value = chosen[control.name]
+        act(self.selection, planner)
+
+    def lowered(self, graph: Graph, level: Level, variables: list[Variable], lowerings) -> UpdateRule:
+        planners = level_planners(graph, level)
+        lowered, general = lowerings.split(planners, PlannerLowering)
+        if not lowered:
+            return self
+        return FusedPlanning([lowering.pack(p) for p, lowering in lowered], general, self.selection)

@@ -41,3 +41,12 @@ class MostProbableActions(ActionSelection):
 
     def select(self, planner: PolicyPlanner) -> dict[str, int]:
         return {c.name: int(np.argmax(planner.action_marginal(i))) for i, c in enumerate(planner.controls)}
+
+
+def act(selection: ActionSelection | None, planner: PolicyPlanner) -> None:
+    """Set each control's value (the action taken) to the selection's choice; None: only plan."""
+    if selection is None:
+        return
+    chosen = selection.select(planner)
+    for control in planner.controls:
+        control.value = chosen[control.name]

@@ -9,7 +9,8 @@ The arrays are laid out as pymdp 1.0's, without its batch axis:
 
 The facade declares one level through the same DSL calls a user makes (state `s{f}`, control
 `u{f}`, modality `o{m}`), installs pymdp's schedule on it (parallel fixed point from uniform
-beliefs for exactly `num_iter` sweeps, planning without acting) and runs it with the scheduler.
+beliefs for exactly `num_iter` sweeps, planning without acting) and runs it with the scheduler,
+which runs it as a fused plan (pass `lowerings=Lowerings()` for the general rules).
 This is an adapter, not a second engine.
 """
 from __future__ import annotations
@@ -21,6 +22,7 @@ import numpy as np
 from fg_engine.dsl import Model
 from fg_engine.errors import ModelError, ShapeError
 from fg_engine.graph import Graph
+from fg_engine.lowering import Lowerings
 from fg_engine.scheduler import Scheduler
 from fg_engine.discrete.factors import StatePrior
 from fg_engine.discrete.inference import ParallelFixedPoint
@@ -66,7 +68,7 @@ class PymdpFacade:
     """pymdp's agent loop over a graph: infer_states, infer_policies, sample_action,
     update_empirical_prior. Beliefs live in the graph's variables."""
 
-    def __init__(self, model: Model, num_iter: int = 16) -> None:
+    def __init__(self, model: Model, num_iter: int = 16, lowerings: Lowerings | None = None) -> None:
         if isinstance(num_iter, bool) or not isinstance(num_iter, (int, np.integer)) or num_iter < 1:
             raise ModelError(f"pymdp facade: num_iter must be a positive integer, got {num_iter!r}")
         self.model, self.num_iter = model, int(num_iter)
@@ -74,7 +76,7 @@ class PymdpFacade:
         level = self.graph.level(LEVEL)
         level.rules[Categorical] = ParallelFixedPoint(int(num_iter), time=None)
         level.rules[Control] = PlanActions(selection=None)
-        self.scheduler = Scheduler(self.graph, record_free_energy=False)
+        self.scheduler = Scheduler(self.graph, lowerings=lowerings, record_free_energy=False)
         variables = self.graph.level_variables(LEVEL)
         self.states = [v for v in variables if type(v) is Categorical]
         self.controls = [v for v in variables if isinstance(v, Control)]
@@ -85,10 +87,7 @@ class PymdpFacade:
         self.planner: PolicyPlanner = factors[f"planner[{LEVEL}]"]
 
     def compile(self) -> "PymdpFacade":
-        """Swap the level's rules for the fused plan of the same schedule (numba kernels)."""
-        from fg_engine.discrete.compiled import FusedParallel, compile_level
-
-        compile_level(self.graph, LEVEL, schedule=FusedParallel(self.num_iter), time=None, selection=None)
+        """Kept for older callers: the level already runs as a fused plan by default."""
         return self
 
     @property
@@ -132,10 +131,11 @@ class PymdpFacade:
 
 def from_arrays(A, B, C=None, D=None, E=None, *, A_dependencies=None, B_dependencies=None,
                 num_controls=None, policy_len: int = 1, gamma: float = 1.0, num_iter: int = 16,
-                use_utility: bool = True, use_states_info_gain: bool = True) -> PymdpFacade:
+                use_utility: bool = True, use_states_info_gain: bool = True,
+                lowerings: Lowerings | None = None) -> PymdpFacade:
     """A facade over the DSL model of pymdp-layout arrays (see the module docstring); the two
-    switches are pymdp's Agent options of the same names."""
+    switches are pymdp's Agent options of the same names; lowerings: see `Scheduler`."""
     model = declare(A, B, C, D, E, A_dependencies=A_dependencies, B_dependencies=B_dependencies,
                     num_controls=num_controls, policy_len=policy_len, gamma=gamma, use_utility=use_utility,
                     use_states_info_gain=use_states_info_gain)
-    return PymdpFacade(model, num_iter)
+    return PymdpFacade(model, num_iter, lowerings)

@@ -1,4 +1,6 @@
-"""The fused plan computes what the general rules compute (the general path is the oracle)."""
+"""Fused plans by default compute what the general rules compute (the general path is the oracle).
+
+The general path is the same scheduler with `lowerings=Lowerings()` (nothing lowers)."""
 from __future__ import annotations
 
 import importlib.util
@@ -7,12 +9,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fg_engine import Categorical, Model, Scheduler
-from fg_engine.discrete import ParallelFixedPoint
-from fg_engine.discrete.compiled import FusedParallel, FusedSequential, compile_level
-from fg_engine.errors import ModelError
+from fg_engine import Categorical, MessageFactor, Model, Scheduler
+from fg_engine.discrete import CoordinateAscent, ParallelFixedPoint
+from fg_engine.discrete.factors import TransitionStep
+from fg_engine.discrete.fused_inference import FusedInference
+from fg_engine.discrete.fused_planner import FusedPlanning
+from fg_engine.discrete.tensors import contract
 from fg_engine.interop.pymdp import LEVEL, declare, from_arrays
 from fg_engine.interop.random_models import random_pomdp, random_structure
+from fg_engine.lowering import Lowerings
+from fg_engine.variables import Control
 
 TOL = 1e-12
 
@@ -22,9 +28,9 @@ def pomdps(seed: int, n: int):
     return [random_pomdp(rng, random_structure(rng, max_policies=300), steps=3) for _ in range(n)]
 
 
-def test_fused_facade_matches_the_general_facade() -> None:
+def test_the_facade_runs_fused_by_default_and_matches_the_general_facade() -> None:
     for pomdp in pomdps(7, 12):
-        general, fused = from_arrays(**pomdp.arrays()), from_arrays(**pomdp.arrays()).compile()
+        general, fused = from_arrays(**pomdp.arrays(), lowerings=Lowerings()), from_arrays(**pomdp.arrays())
         for obs in pomdp.observations:
             for a, b in zip(general.infer_states(obs), fused.infer_states(obs), strict=True):
                 np.testing.assert_allclose(a, b, rtol=0, atol=TOL)
@@ -35,18 +41,21 @@ def test_fused_facade_matches_the_general_facade() -> None:
             np.testing.assert_array_equal(action, fused.sample_action())
             general.update_empirical_prior(action)
             fused.update_empirical_prior(action)
+        running = fused.scheduler.running_rules(LEVEL)
+        assert isinstance(running[Categorical], FusedInference) and not running[Categorical].mixed
+        assert isinstance(running[Control], FusedPlanning)
+        assert isinstance(general.scheduler.running_rules(LEVEL)[Categorical], ParallelFixedPoint)
 
 
-@pytest.mark.parametrize("schedule", [FusedParallel(16), FusedSequential()], ids=["parallel", "sequential"])
-def test_fused_scheduler_ticks_match_the_general_rules(schedule) -> None:
+@pytest.mark.parametrize("rule", [lambda: ParallelFixedPoint(16), lambda: CoordinateAscent()], ids=["parallel", "sequential"])
+def test_fused_scheduler_ticks_match_the_general_rules(rule) -> None:
     for pomdp in pomdps(11, 8):
         arrays = pomdp.arrays()
         arrays.pop("num_controls")
         graphs = [declare(**arrays).build() for _ in range(2)]
-        if isinstance(schedule, FusedParallel):
-            graphs[0].level(LEVEL).rules[Categorical] = ParallelFixedPoint(16)
-        compile_level(graphs[1], LEVEL, schedule=schedule)
-        schedulers = [Scheduler(g) for g in graphs]
+        for g in graphs:
+            g.level(LEVEL).rules[Categorical] = rule()
+        schedulers = [Scheduler(graphs[0], lowerings=Lowerings()), Scheduler(graphs[1])]
         for obs in pomdp.observations:
             for g, s in zip(graphs, schedulers):
                 for m, o in enumerate(obs):
@@ -56,41 +65,100 @@ def test_fused_scheduler_ticks_match_the_general_rules(schedule) -> None:
                 np.testing.assert_allclose(v.probs, graphs[1].variables[name].probs, rtol=0, atol=1e-9)
             np.testing.assert_allclose(schedulers[0].free_energy_trace(LEVEL), schedulers[1].free_energy_trace(LEVEL),
                                        rtol=0, atol=1e-9)
+        assert isinstance(schedulers[1].running_rules(LEVEL)[Categorical], FusedInference)
 
 
-def test_fused_two_level_example_runs_the_same_trajectory() -> None:
+def test_two_level_example_runs_the_same_trajectory_fused_by_default() -> None:
     path = Path(__file__).resolve().parents[2] / "examples" / "two_level.py"
     spec = importlib.util.spec_from_file_location("two_level_for_fused", path)
     example = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(example)
     runs = []
-    for fused in (False, True):
+    for lowerings in (Lowerings(), None):  # a modality without datum (gap), a transition without control, events
         graph = example.build_model().build()
-        if fused:  # a modality without datum (gap), a transition without control (target), events
-            compile_level(graph, "errand")
-            compile_level(graph, "walk")
-        scheduler, rng, cell, trace = Scheduler(graph), np.random.default_rng(5), 2, []
+        scheduler, rng, cell, trace = Scheduler(graph, lowerings=lowerings), np.random.default_rng(5), 2, []
         for _ in range(12):
             graph.observe("where", int(rng.choice(5, p=example.position_sensor()[:, cell])))
             events = scheduler.step()
             cell = min(max(cell + [-1, 0, 1][graph.variable("move").value], 0), 4)
             trace.append((cell, len(events), graph.variable("item").probs.copy(), graph.variable("target").probs.copy()))
         runs.append(trace)
+    assert isinstance(scheduler.running_rules("walk")[Categorical], FusedInference)
     for a, b in zip(*runs, strict=True):
         assert a[:2] == b[:2]
         np.testing.assert_allclose(a[2], b[2], rtol=0, atol=1e-9)
         np.testing.assert_allclose(a[3], b[3], rtol=0, atol=1e-9)
 
 
-def test_level_with_a_foreign_message_factor_does_not_compile() -> None:
-    from fg_engine.discrete.factors import TransitionStep
+class Coupling(MessageFactor):
+    """exp(table[a, b]) over two categoricals: a message factor kind with no lowering."""
 
+    kind = "coupling"
+
+    def __init__(self, name: str, a: Categorical, b: Categorical, table: np.ndarray, level: str) -> None:
+        super().__init__(name, (a, b), level)
+        self.table = table
+
+    def log_message(self, target: Categorical) -> np.ndarray:
+        position = self.variables.index(target)
+        return contract(self.table, [v.probs for v in self.variables], keep=position)
+
+    def energy(self) -> float:
+        return -float(contract(self.table, [v.probs for v in self.variables]))
+
+
+def mixed_model(rng: np.random.Generator) -> Model:
+    """Three states with likelihoods (lowered), a coupling between two of them (not lowered)."""
+    m = Model("mixed")
+    with m.level("only"):
+        s = [m.categorical(f"s{i}", n, prior=rng.dirichlet(np.ones(n))) for i, n in enumerate((3, 2, 4))]
+        m.likelihood("o0", of=(s[0], s[1]), table=rng.dirichlet(np.ones(3), size=(3, 2)).transpose(2, 0, 1))
+        m.likelihood("o1", of=s[2], table=rng.dirichlet(np.ones(2), size=4).T)
+        m.add_factor(Coupling("c", s[1], s[2], rng.normal(size=(2, 4)), "only"))
+    return m
+
+
+@pytest.mark.parametrize("rule", [lambda: ParallelFixedPoint(16), lambda: CoordinateAscent()], ids=["parallel", "sequential"])
+def test_a_level_with_an_unlowerable_factor_runs_mixed_and_equals_the_general_path(rule) -> None:
+    rng = np.random.default_rng(3)
+    for trial in range(5):
+        seed = int(rng.integers(1 << 30))
+        graphs = [mixed_model(np.random.default_rng(seed)).build() for _ in range(2)]
+        for g in graphs:
+            g.level("only").rules[Categorical] = rule()
+        schedulers = [Scheduler(graphs[0], lowerings=Lowerings()), Scheduler(graphs[1])]
+        for step in range(4):
+            obs = (int(rng.integers(3)), int(rng.integers(2)))
+            for g, s in zip(graphs, schedulers):
+                g.observe("o0", obs[0])
+                g.observe("o1", obs[1])
+                s.step()
+            for name, v in graphs[0].variables.items():
+                np.testing.assert_allclose(v.probs, graphs[1].variables[name].probs, rtol=0, atol=1e-10)
+        running = schedulers[1].running_rules("only")[Categorical]
+        assert isinstance(running, FusedInference) and running.mixed
+        assert [[f.name for f in fs] for fs in running.general] == [[], ["c"], ["c"]]
+
+
+def chain() -> Model:
     m = Model("unrolled")
     with m.level("time"):
-        s0, s1 = m.categorical("s0", 2), m.categorical("s1", 2)
-        m.add_factor(TransitionStep("step", s1, (s0,), np.eye(2)))
-    with pytest.raises(ModelError, match="step"):
-        compile_level(m.build(), "time")
+        s0, s1 = m.categorical("s0", 2, prior=[0.8, 0.2]), m.categorical("s1", 2)
+        m.add_factor(TransitionStep("step", s1, (s0,), np.array([[0.9, 0.3], [0.1, 0.7]])))
+        m.likelihood("o", of=s1, table=np.array([[0.6, 0.1], [0.4, 0.9]]))
+    return m
+
+
+def test_unrolled_transition_steps_lower_too() -> None:
+    graphs = [chain().build() for _ in range(2)]
+    schedulers = [Scheduler(graphs[0], lowerings=Lowerings()), Scheduler(graphs[1])]
+    for g, s in zip(graphs, schedulers):
+        g.observe("o", 1)
+        s.step()
+    running = schedulers[1].running_rules("time")[Categorical]
+    assert isinstance(running, FusedInference) and not running.mixed
+    for name in ("s0", "s1"):
+        np.testing.assert_allclose(graphs[0].variable(name).probs, graphs[1].variable(name).probs, rtol=0, atol=1e-12)
 
 
 def test_policy_independent_factors_are_contracted_first_and_still_agree() -> None:
@@ -102,9 +170,7 @@ def test_policy_independent_factors_are_contracted_first_and_still_agree() -> No
     rng = np.random.default_rng(4)
     for _ in range(4):
         pomdp = random_pomdp(rng, structure, steps=3)
-        general, fused = from_arrays(**pomdp.arrays()), from_arrays(**pomdp.arrays()).compile()
-        packed = fused.graph.level(LEVEL).rules[type(fused.controls[0])].planners[0]
-        assert [[s.name for s in states] for _, _, states in packed.reductions] == [["s1"], ["s1"], ["s1"]]
+        general, fused = from_arrays(**pomdp.arrays(), lowerings=Lowerings()), from_arrays(**pomdp.arrays())
         for obs in pomdp.observations:
             general.infer_states(obs), fused.infer_states(obs)
             (qa, ga), (qb, gb) = general.infer_policies(), fused.infer_policies()
@@ -112,3 +178,5 @@ def test_policy_independent_factors_are_contracted_first_and_still_agree() -> No
             np.testing.assert_allclose(qa, qb, rtol=0, atol=TOL)
             action = general.sample_action()
             general.update_empirical_prior(action), fused.update_empirical_prior(action)
+        packed = fused.scheduler.running_rules(LEVEL)[Control].planners[0]
+        assert [[s.name for s in states] for _, _, states in packed.reductions] == [["s1"], ["s1"], ["s1"]]

@@ -84,7 +84,7 @@ def _imports(path: Path) -> set[str]:
 
 
 def test_the_engine_core_has_no_import_circle() -> None:
-    core = ["variables", "factor", "events", "clocks", "observation", "graph_view", "level", "links", "graph",
+    core = ["variables", "factor", "events", "clocks", "observation", "graph_view", "level", "links", "graph", "lowering",
             "rules", "defaults", "scheduler", "dsl"]
     imports = nx.DiGraph()
     for name in core:

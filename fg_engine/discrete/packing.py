@@ -1,0 +1,111 @@
+"""Flat buffers of a fused discrete plan (the layout the numba kernels in fused_kernels.py read).
+
+`StateLayout`: the beliefs of a list of categorical states in one vector q (state f at
+[f_start[f], f_start[f] + f_size[f])). `PackedMessages`: the lowered message factors over those
+states: one-variable log-tables summed into `log_prior` (their message is the table itself), every
+other table flattened over its joint configurations j into `ll`, with `idx[j, a]` the position in q
+of dependency a's state in configuration j. Tables are re-read only when a factor's version changes.
+"""
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from fg_engine.factor import Factor
+from fg_engine.variables import Categorical
+
+INT = np.int64
+
+
+def configurations(sizes: list[int], starts: list[int]) -> np.ndarray:
+    """(prod sizes, len sizes): global belief positions of every joint configuration, C order."""
+    if not sizes:
+        return np.zeros((1, 0), dtype=INT)
+    grid = np.indices(sizes).reshape(len(sizes), -1).T
+    return (grid + np.asarray(starts, dtype=INT)).astype(INT)
+
+
+def _stack(tables: list[np.ndarray], width: int) -> np.ndarray:
+    out = np.zeros((sum(len(t) for t in tables), max(width, 1)), dtype=INT)
+    row = 0
+    for t in tables:
+        out[row:row + len(t), :t.shape[1]] = t
+        row += len(t)
+    return out
+
+
+class StateLayout:
+    """Where each state's belief lives in the packed vector q."""
+
+    def __init__(self, states: Sequence[Categorical]) -> None:
+        self.states = list(states)
+        sizes = [s.size for s in self.states]
+        self.f_start = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(INT) if sizes else np.zeros(0, INT)
+        self.f_size = np.asarray(sizes, dtype=INT)
+        self.factor_of = np.repeat(np.arange(len(sizes), dtype=INT), sizes)
+        self.position = {id(s): i for i, s in enumerate(self.states)}
+        self.length = int(self.f_size.sum())
+
+    def holds(self, factor: Factor) -> bool:
+        return all(id(v) in self.position for v in factor.variables)
+
+    def start(self, state: Categorical) -> int:
+        return int(self.f_start[self.position[id(state)]])
+
+    def block(self, f: int) -> slice:
+        return slice(int(self.f_start[f]), int(self.f_start[f] + self.f_size[f]))
+
+    def beliefs(self) -> np.ndarray:
+        return np.concatenate([s.probs for s in self.states]) if self.states else np.zeros(0)
+
+    def write(self, q: np.ndarray) -> None:
+        for f, s in enumerate(self.states):
+            s.probs = q[self.block(f)].copy()
+
+
+class PackedMessages:
+    """The lowered message factors over a layout's states (see the module docstring).
+
+    lowered: (factor, lowering) pairs whose lowering reads the factor's log-table
+    (`fg_engine.discrete.lowering.LogTableLowering`); every factor's variables are in the layout.
+    """
+
+    def __init__(self, layout: StateLayout, lowered: list[tuple[Factor, object]]) -> None:
+        self.layout = layout
+        self.unary = [(f, lw) for f, lw in lowered if len(f.variables) == 1]
+        self.tables = [(f, lw) for f, lw in lowered if len(f.variables) > 1]
+        idx = [configurations([v.size for v in f.variables], [layout.start(v) for v in f.variables])
+               for f, _ in self.tables]
+        self.mod_len = np.asarray([len(t) for t in idx], dtype=INT)
+        self.mod_start = np.concatenate([[0], np.cumsum(self.mod_len)[:-1]]).astype(INT) if idx else np.zeros(0, INT)
+        self.mod_ndeps = np.asarray([len(f.variables) for f, _ in self.tables], dtype=INT)
+        self.idx = _stack(idx, max([t.shape[1] for t in idx], default=1))
+        self.ll = np.zeros(int(self.mod_len.sum()))
+        self.active = np.zeros(len(self.tables), dtype=bool)
+        self.active_len = np.zeros(len(self.tables), dtype=INT)
+        self.log_prior = np.zeros(layout.length)
+        self._seen: dict[int, int] = {}
+
+    def _changed(self, factor: Factor, lowering) -> bool:
+        version = lowering.version(factor)
+        if self._seen.get(id(factor)) == version:
+            return False
+        self._seen[id(factor)] = version
+        return True
+
+    def refresh(self) -> None:
+        """Copy each changed log-table into the buffers (a factor without datum contributes 0)."""
+        if any([self._changed(f, lw) for f, lw in self.unary]):
+            self.log_prior[:] = 0.0
+            for f, lw in self.unary:
+                table = lw.log_table(f)
+                if table is not None:
+                    self.log_prior[self.layout.block(self.layout.position[id(f.variables[0])])] += table
+        for m, (f, lw) in enumerate(self.tables):
+            if self._changed(f, lw):
+                table = lw.log_table(f)
+                start, n = self.mod_start[m], self.mod_len[m]
+                self.ll[start:start + n] = 0.0 if table is None else table.ravel()
+                self.active[m] = table is not None
+                self.active_len[m] = n if table is not None else 0

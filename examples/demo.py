@@ -5,9 +5,12 @@
 1. Two discrete levels on one factor graph (examples/two_level.py): the upper level's action
    posterior becomes the lower level's prior, the lower level's events tick the upper one. Its graph
    is written as .png, .dot and .rrd.
-2. The whole-body HAIF controller on the simulated Fetch: an end-effector target at table height,
-   1.5 m beyond the arm's stationary reach, is reached by driving, turning and reaching at once.
-   A top-down picture of the base and end-effector paths is written.
+2. The whole-body HAIF controller on the simulated Fetch, declared into a graph
+   (models.haif.whole_body.declare_whole_body) and ticked by that graph's scheduler, the robot
+   feeding its observation ports and reading its action variables (robots.graph_binding.RobotInGraph):
+   an end-effector target at table height, 1.5 m beyond the arm's stationary reach, written as
+   the controller's goal set, is reached by driving, turning and reaching at once, and the level
+   reports "goal reached". A top-down picture of the base and end-effector paths is written.
 3. A few benchmark episodes of each task (val split) run by the privileged scripted oracle
    (tasks.oracle: it teleports objects, but the Fetch opens and closes drawers and the fridge by
    pulling their handles), with the benchmark's stage-wise metrics, and a map of each episode.
@@ -66,27 +69,36 @@ def _open_floor():
 
 
 def whole_body(out: Path, max_steps: int = 600) -> dict:
-    from robots.haif import control_tick, whole_body_controller
+    from fg_engine import Graph, Scheduler
+    from models.goals import GoalSet
+    from models.haif.whole_body import declare_whole_body
+    from robots.graph_binding import RobotInGraph
+    from robots.haif import base_geometry
 
     robot = _open_floor()
-    controller = whole_body_controller(robot)
+    graph = Graph("demo")
+    handles = declare_whole_body(graph, "whole_body", "wb", robot.arm_chain(), base_geometry(robot))
+    loop = RobotInGraph(robot, Scheduler(graph, record_free_energy=False), handles.sensors(), handles.actions)
+    handles.reset(robot.observe())
     shoulder = robot.data.xpos[robot.model.body("shoulder_pan_link").id]
     target = np.array([shoulder[0] + ARM_REACH + BEYOND_REACH, shoulder[1] - 0.5, TABLE_HEIGHT])
-    controller.set_ee_goal(target)
-    base_path, ee_path = [], []
+    handles.write_goal(GoalSet(ee_position=target))
+    base_path, ee_path, reached_event = [], [], None
     for step in range(1, max_steps + 1):
-        control_tick(robot, controller)
+        tick = loop.tick()
+        if reached_event is None and any(e.modality == handles.events.goal_reached for e in tick.events):
+            reached_event = step
         obs = robot.observe()
         base_path.append(obs["base_pose"][:2].copy())
         ee_path.append(obs["ee_pos"].copy())
         error = float(np.linalg.norm(obs["ee_pos"] - target))
-        if error < 0.02:
+        if error < 0.02 and reached_event is not None:
             break
     picture = _draw_paths(out / "whole_body.png", np.array(base_path), np.array(ee_path), target)
     x, y, yaw = robot.observe()["base_pose"]
     robot.close()
     return {"part": "whole_body", "target": target.round(3).tolist(), "reached": error < 0.02,
-            "steps": step, "ee_error_m": round(error, 4), "base_travel_m": round(float(np.hypot(x, y)), 3),
+            "steps": step, "goal_reached_event_step": reached_event, "ee_error_m": round(error, 4), "base_travel_m": round(float(np.hypot(x, y)), 3),
             "base_yaw_rad": round(float(yaw), 3), "files": [picture]}
 
 

@@ -1,12 +1,15 @@
 """Reach random targets with the HAIF arm controller on any MJCF arm.
 
 1. Load the MJCF, find the hinge chain from --root (default: the world) to the body or site --ee.
-2. Build the HAIF arm (models.haif) from that KinematicChain.
+2. Declare the HAIF arm (models.haif.fixed_arm.declare_arm) from that KinematicChain, in a graph
+   of its own with its own scheduler (models.haif.standalone).
 3. For each of --targets targets: the target is the position of --ee at a random joint
    configuration inside the limits (+-pi for unlimited joints); the controller only gets the position.
 4. From the home configuration (qpos0 clipped into the limits), run at most 300 control steps at
-   30 Hz: the controller's joint velocities, clipped to the chain's max_velocity (2 rad/s where
-   unknown), are integrated into qpos (no clipping of qpos) and `mj_forward` refreshes the model.
+   30 Hz: the target is the controller's goal set; each step feeds {"joint", "joint_vel"} to its
+   ports and reads the joint velocities from its action variables, clipped to the chain's
+   max_velocity (2 rad/s where unknown), integrated into qpos (no clipping of qpos), then
+   `mj_forward` refreshes the model.
    Success: the ee point within 0.01 m of the target.
 
     python examples/reach.py --mjcf arm.xml --ee tip [--root base] [--targets 50] [--seed 0] [--json]
@@ -21,8 +24,9 @@ import robots  # noqa: F401  (chooses the GL backend before mujoco is imported)
 import mujoco
 import numpy as np
 
+from models.goals import GoalSet
 from models.haif.arm import DEFAULT_MAX_VELOCITY, ArmParams
-from models.haif.controller import ArmController
+from models.haif.standalone import Standalone, standalone_arm
 from robots.chain import extract_chain
 
 DT = 1.0 / 30.0
@@ -52,10 +56,10 @@ class KinematicArm:
         return (self.data.site_xpos[self.site] if self.site >= 0 else self.data.xpos[self.body]).copy()
 
 
-def ideal_actuator_controller(chain) -> ArmController:
+def ideal_actuator_controller(chain) -> Standalone:
     """The HAIF arm for joints that follow their velocity command exactly (this script's kinematic
     arm): a low velocity precision, i.e. a stiff position channel in the action's free energy."""
-    return ArmController(chain, ArmParams(velocity_precision=1e-4))
+    return standalone_arm(chain, arm=ArmParams(velocity_precision=1e-4))
 
 
 def limit_violation(q: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> float:
@@ -80,12 +84,13 @@ def run(mjcf: str, ee: str, root: str | None = None, targets: int = 50, seed: in
         arm.set(rng.uniform(lower, upper))
         target = arm.ee()
         arm.set(home)
-        controller.reset(home)
-        controller.set_ee_goal(target)
+        controller.reset({"joint": home})
+        controller.write_goal(GoalSet(ee_position=target))
         velocity = np.zeros(chain.n_joints)
         error, used = float(np.linalg.norm(arm.ee() - target)), 0
         while error >= TOLERANCE and used < MAX_STEPS:
-            command = np.clip(controller.step(arm.q, velocity), -vmax, vmax)
+            controller.step({"joint": arm.q, "joint_vel": velocity})
+            command = np.clip(controller.arm_command(), -vmax, vmax)
             arm.set(arm.q + command * DT)
             velocity = command
             used += 1

@@ -1,13 +1,18 @@
 """Time one HAIF controller tick against one mink.solve_ik step, same arm, same task, same run.
 
 1. The Fetch (robots.fetch) with its base fixed; the 7 arm joints from torso_lift_link to `ee`.
-2. HAIF: `ArmController.step` (every internal gradient step of the tick, the action update and
-   the observation binding included), driving the arm kinematically towards an ee position.
+2. HAIF: the arm declared into a graph (models.haif.standalone.standalone_arm), one `step`:
+   the observation binding, the scheduler's tick of the level (every internal gradient step, the
+   action update, the events) and the action reader, driving the arm kinematically towards an
+   ee position written as its goal set.
 3. mink: `mink.solve_ik` for a position-only FrameTask on the `ee` site, with the arm's
    configuration and velocity limits and the other dofs frozen (DofFreezingTask), then
    `Configuration.integrate_inplace` (the same kinematic update).
-4. The whole-body tick: `WholeBodyController.step` on the simulated Fetch, arm and base together.
-Prints one JSON line: {"haif_update_ms", "mink_step_ms", "whole_body_tick_ms", ...} (medians).
+4. The whole-body tick: the same `step` of the whole-body declaration on the simulated Fetch, arm
+   and base together, with no obstacle (the fused plan), and with a sphere that stays within the
+   obstacle range of the arm (`whole_body_obstacle_tick_ms`: the general rules run every tick).
+Prints one JSON line: {"haif_update_ms", "mink_step_ms", "whole_body_tick_ms",
+"whole_body_obstacle_tick_ms", ...} (medians).
 
     python examples/benchmarks/haif_step.py [--ticks 300] [--seed 0]
 """
@@ -24,11 +29,13 @@ import mink
 import mujoco
 import numpy as np
 
+from models.goals import GoalSet
 from models.haif.arm import ArmParams
-from models.haif.controller import ArmController
+from models.haif.standalone import standalone_arm
+from models.obstacles import MovingSpheres
 from robots.chain import extract_chain
 from robots.fetch import ARM_JOINTS, ARM_REST, fetch_spec
-from robots.haif import whole_body_controller
+from robots.haif import fetch_whole_body
 from robots.robot import FetchRobot
 
 DT = 1.0 / 30.0
@@ -56,16 +63,16 @@ def time_haif(model, joints, goals, ticks) -> list[float]:
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
     chain = extract_chain(model, "ee", root="torso_lift_link", data=data)
-    controller = ArmController(chain, ArmParams(velocity_precision=1e-4))
+    controller = standalone_arm(chain, arm=ArmParams(velocity_precision=1e-4))
     qpos = model.jnt_qposadr[joints]
     samples, per_goal = [], max(1, ticks // len(goals))
     for goal in goals:
         q, velocity = np.zeros(7), np.zeros(7)
-        controller.reset(q)
-        controller.set_ee_goal(goal)
+        controller.reset({"joint": q})
+        controller.write_goal(GoalSet(ee_position=goal))
         for _ in range(per_goal):
             start = time.perf_counter()
-            velocity = controller.step(q, velocity)
+            velocity = controller.step({"joint": q, "joint_vel": velocity})[2:9]
             samples.append(time.perf_counter() - start)
             q = q + velocity * DT
     data.qpos[qpos] = q
@@ -94,21 +101,26 @@ def time_mink(model, joints, goals, ticks) -> list[float]:
     return samples
 
 
-def time_whole_body(ticks) -> list[float]:
+def time_whole_body(ticks, obstacle: bool = False) -> list[float]:
+    """obstacle: a sphere kept 0.3 m beside the end effector, inside the obstacle range (so the
+    level runs its general rules every tick)."""
     spec = fetch_spec()
     model = spec.compile()
     data = mujoco.MjData(model)
     robot = FetchRobot(model, data)
     robot.set_arm(ARM_REST)
-    controller = whole_body_controller(robot)
-    controller.set_ee_goal(np.array([2.5, 0.5, 0.75]))
+    sphere = MovingSpheres(np.zeros((1, 3)), np.array([0.05])) if obstacle else None
+    controller = fetch_whole_body(robot, obstacles=sphere)
+    controller.write_goal(GoalSet(ee_position=np.array([2.5, 0.5, 0.75])))
     samples = []
     for _ in range(ticks):
         obs = robot.observe()
+        if sphere is not None:
+            sphere.move(obs["ee_pos"][None] + [[0.0, 0.3, 0.0]])
         start = time.perf_counter()
-        forward, turn, arm = controller.step(obs["joint"], obs["joint_vel"], obs["wheel_pos"], obs["base_pose"])
+        action = controller.step(obs)
         samples.append(time.perf_counter() - start)
-        robot.step(np.concatenate([[forward, turn], arm, [0.0]]))
+        robot.step(action)
     return samples
 
 
@@ -126,8 +138,9 @@ def main(argv=None) -> dict:
     haif = time_haif(model, joints, goals, args.ticks)
     peer = time_mink(model, joints, goals, args.ticks)
     whole = time_whole_body(min(args.ticks, 200))
+    near = time_whole_body(min(args.ticks, 200), obstacle=True)
     result = {"haif_update_ms": median_ms(haif), "mink_step_ms": median_ms(peer), "whole_body_tick_ms": median_ms(whole),
-              "ticks": len(haif), "mink_version": metadata.version("mink")}
+              "whole_body_obstacle_tick_ms": median_ms(near), "ticks": len(haif), "mink_version": metadata.version("mink")}
     print(json.dumps(result))
     return result
 

@@ -15,10 +15,12 @@ import numpy as np
 
 from fg_engine import Graph
 from fg_engine.continuous import Clamped
-from models.binding import ActionVariables
+from fg_engine.errors import ModelError
+from models.binding import ActionVariables, SensorPort
 from models.goals import GoalSet
 from models.haif.arm import DEFAULT_MAX_VELOCITY, ArmModel, ArmParams, build_arm
 from models.haif.events import EventModalities, EventParams, GoalProgress, SensedState, declare_events, holding_flag
+from models.haif.fast_kinematics import EEPose
 from models.haif.goal_target import GoalTarget
 from models.haif.schedule import FlowParams, joint_velocity_box
 from models.kinematics import KinematicChain
@@ -44,9 +46,15 @@ class ArmHandles:
     events: EventModalities
     arm: ArmModel
     gripper: Clamped
+    ee_pose: EEPose
 
     def write_goal(self, goal: GoalSet) -> bool:
         return self.goal.write(goal)
+
+    def sensors(self, root_pose: bool = False) -> list[SensorPort]:
+        """Observation keys bound to this arm's ports (`root_pose` (7,) only when the root moves)."""
+        sensors = [SensorPort(("joint", "joint_vel"), self.ports.joints)]
+        return sensors + ([SensorPort("root_pose", self.ports.root_pose)] if root_pose else [])
 
     def reset(self, observation: Mapping[str, np.ndarray]) -> None:
         """Beliefs at rest at the observed `joint` angles (and `root_pose` (7,) if given), no goal."""
@@ -66,7 +74,7 @@ class ArmHandles:
         if sensed is None:
             return None
         n = self.arm.chain.n_joints
-        ee = self.arm.predicted_poses(sensed[:n], self.arm.root.mean[0].copy())[-1]
+        ee = self.ee_pose(sensed[:n], self.arm.root.mean[0])
         return SensedState(ee[:3], ee[3:], sensed[:n].copy(), None)
 
 
@@ -74,19 +82,22 @@ def declare_arm(graph: Graph, level: str, prefix: str, chain: KinematicChain, *,
                 flow: FlowParams = FlowParams(), events: EventParams = EventParams(), parent: str | None = None,
                 dt: float = 1.0 / 30.0) -> ArmHandles:
     """Declare the fixed-base arm controller on a new level `level` (under `parent`) of `graph`."""
+    if flow.obstacle_range < arm.obstacle_gamma:
+        raise ModelError(f"controller {prefix!r}: FlowParams.obstacle_range {flow.obstacle_range} is below the "
+                         f"repulsors' range ArmParams.obstacle_gamma {arm.obstacle_gamma}")
     lv = graph.add_level(level, parent=parent)
     speed = np.where(np.isfinite(chain.max_velocity), chain.max_velocity, DEFAULT_MAX_VELOCITY)
     box = joint_velocity_box(chain, speed, flow.limit_margin, dt)
     model = build_arm(graph, chain, level, arm, prefix=prefix, dt=dt, observe_root=True, action_box=box)
     model.root.mean[0] = np.concatenate([chain.root_pos, chain.root_quat])
     order = [model.root] + [v for pair in zip(model.thetas, model.links) for v in pair] + [model.ee]
-    flow.install(lv, order, model.obstacle_port, model.segment_points, arm.obstacle_gamma)
+    flow.install(lv, order, model.obstacle_port, model.segment_points)
     gripper = graph.add_variable(Clamped(f"{prefix}.gripper", dim=1, order=1, level=level))
     target = GoalTarget(model.ee_goal, model.joint_goals, None, gripper, model.ee)
     holding, holding_port = holding_flag(graph, level, prefix)
     ports = ArmPorts(model.joints_port, model.root_port, holding_port, model.obstacles_port)
     handles = ArmHandles(level, prefix, ports, target, ActionVariables(arm=model.action.name, gripper=gripper.name),
-                         EventModalities.for_prefix(prefix), model, gripper)
+                         EventModalities.for_prefix(prefix), model, gripper, EEPose(chain))
     progress = GoalProgress(target, lambda: (id(model.proprioception.sensed), handles.sensed_state), events)
     declare_events(graph, level, prefix, target, progress, holding, events)
     return handles

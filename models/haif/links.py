@@ -24,7 +24,7 @@ class GoalSetLink(Link):
     def __init__(self, name: str, source: Categorical, target: GoalTarget, target_level: str,
                  table: Sequence[GoalSet]) -> None:
         super().__init__(name, source.level, target_level)
-        self.control, self.target, self.table = source, target, list(table)
+        self.control, self.goal_target, self.table = source, target, list(table)
         if len(self.table) != source.size:
             raise ShapeError(f"goal-set link {name!r}: {source.name!r} has {source.size} states but the table "
                              f"has {len(self.table)} goal sets")
@@ -35,7 +35,10 @@ class GoalSetLink(Link):
         return average_goal_sets(self.table, self.control.probs)
 
     def propagate(self, graph: Graph) -> None:
-        self.target.write(self.averaged())
+        self.goal_target.write(self.averaged())
+
+    def reads(self) -> str | None:
+        return self.control.name
 
 
 def link_goal_set(graph: Graph, source: Categorical, handles, table: Sequence[GoalSet],

@@ -4,9 +4,16 @@ Per tick: GaussNewtonFlow (`iterations` linearly implicit predictive-coding step
 `step`), then ActionFlow on the action variables; or both fused into one compiled plan
 (models.haif.compiled), the default. Obstacle repulsors are declared from the start; the level
 checks once per tick, with one batched query along the arm's segments, whether any obstacle is
-within the repulsors' range gamma. When none is, every repulsor is inactive and the fused plan
-(which leaves them out) is exact; when one is, the level runs on the general rules with the
-smaller step `obstacle_step` (the repulsors' 1/d^4 curvature makes long steps overshoot).
+within `obstacle_range` (at least the repulsors' range gamma). When none is, every repulsor is
+inactive and the fused plan (which leaves them out) is exact; when one is, the level runs on the
+general rules with the smaller step `obstacle_step` (the repulsors' 1/d^4 curvature makes long
+steps overshoot). The range is wider than gamma so that the arm is already on the slower
+general flow when it enters the repulsors' range: on the simulated Fetch driving past a sphere
+(tests/robots/test_whole_body_obstacle.py) a range of 0.3 or 0.6 m let a segment into the sphere,
+1.0 m did not. `obstacle_range=inf` runs the general rules whenever the port holds any obstacle.
+Cost: the general rules take about 10 ms a whole-body tick against about 0.13 ms fused
+(examples/benchmarks/haif_step.py), so a scene with obstacles near the arm is slow until the
+lowering covers the repulsors.
 """
 from __future__ import annotations
 
@@ -32,16 +39,16 @@ class FlowParams:
     limit_margin: float = 2e-4    # rad kept between a joint and its limit by the action box
     fused: bool = True            # run the level as one compiled plan (models.haif.compiled) away from obstacles
     obstacle_step: float = 1.0    # h while an obstacle is within range
+    obstacle_range: float = 1.0   # m: the general rules run while an obstacle is this close to an arm segment
 
-    def install(self, level: Level, order: list, port: ObstaclePort, segment_points: list, gamma: float,
-                **plan) -> None:
+    def install(self, level: Level, order: list, port: ObstaclePort, segment_points: list, **plan) -> None:
         """Set `level`'s rules. order: the Gaussian beliefs in chain order (the fused plan's slots);
         segment_points: the pose beliefs whose consecutive positions span the arm's segments;
         plan: CompiledFlow's extras (drive, to_root)."""
         far = (CompiledFlow(order, self.step, self.iterations, vanishing=(SegmentRepulsor,), **plan) if self.fused
                else GaussNewtonFlow(step=self.step, iterations=self.iterations))
         near = GaussNewtonFlow(step=self.obstacle_step, iterations=self.iterations)
-        level.rules[Gaussian] = ObstacleSwitch(port, segment_points, gamma, far, near)
+        level.rules[Gaussian] = ObstacleSwitch(port, segment_points, self.obstacle_range, far, near)
         level.rules[Action] = Done()
 
 
@@ -59,12 +66,12 @@ def joint_velocity_box(chain: KinematicChain, speed: np.ndarray, margin: float, 
 
 class ObstacleSwitch(UpdateRule):
     """The Gaussian family's rule: `far` (fused plan or general flow) while no obstacle is within
-    `gamma` of the arm's segments, else `near` (general flow); the action flow follows on the
+    `reach` (m) of the arm's segments, else `near` (general flow); the action flow follows on the
     general paths (the fused plan updates the actions itself)."""
 
-    def __init__(self, port: ObstaclePort, points: list, gamma: float, far: UpdateRule, near: UpdateRule,
+    def __init__(self, port: ObstaclePort, points: list, reach: float, far: UpdateRule, near: UpdateRule,
                  samples: int = 9) -> None:
-        self.port, self.points, self.gamma, self.far, self.near = port, list(points), float(gamma), far, near
+        self.port, self.points, self.reach, self.far, self.near = port, list(points), float(reach), far, near
         self.fractions = np.linspace(0.0, 1.0, samples)[:, None]
         self.action_flow = ActionFlow()
         self.last_near = False            # which path the last tick took (for reports and tests)
@@ -75,7 +82,7 @@ class ObstacleSwitch(UpdateRule):
         ends = np.array([p.mean[0, :3] for p in self.points])                       # (k, 3)
         samples = ends[:-1, None, :] + self.fractions[None] * (ends[1:] - ends[:-1])[:, None, :]
         distance, _ = self.port.nearest(samples.reshape(-1, 3))
-        return bool(np.min(distance) < self.gamma)
+        return bool(np.min(distance) < self.reach)
 
     def sweep(self, graph: Graph, level: Level, variables: list[Variable]) -> None:
         self.last_near = self.obstacle_in_range()

@@ -12,26 +12,12 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from fg_engine import Graph, Scheduler
-from models.binding import ActionReader, ObservationBinding, ObstacleFeed, SensorPort
+from models.binding import ActionReader, ActionVariables, ObservationBinding, ObstacleFeed
 from models.goals import GoalSet
 from models.haif.fixed_arm import ArmHandles, declare_arm
 from models.haif.whole_body import BaseGeometry, WholeBodyHandles, declare_whole_body
 from models.kinematics import KinematicChain
 from models.obstacles import ObstacleSource
-
-
-def whole_body_sensors(handles: WholeBodyHandles) -> list[SensorPort]:
-    """The observation dict's keys (DESIGN.md section 9) bound to a whole-body controller's ports."""
-    ports = handles.ports
-    return [SensorPort(("joint", "joint_vel"), ports.joints), SensorPort("wheel_pos", ports.wheels),
-            SensorPort("base_pose", ports.base_pose), SensorPort("is_holding", ports.is_holding)]
-
-
-def arm_sensors(handles: ArmHandles, root_pose: bool = False) -> list[SensorPort]:
-    """The keys bound to a fixed-base arm's ports (`root_pose` (7,) only when the root moves)."""
-    ports = handles.ports
-    sensors = [SensorPort(("joint", "joint_vel"), ports.joints)]
-    return sensors + ([SensorPort("root_pose", ports.root_pose)] if root_pose else [])
 
 
 class Standalone:
@@ -55,13 +41,17 @@ class Standalone:
         self.events = self.scheduler.step()
         return self.reader.read()
 
+    def arm_command(self) -> np.ndarray:
+        """The arm's joint velocity commands (n,) of the last tick, for arms of any joint count."""
+        return self.handles.arm.action.value.copy()
+
 
 def standalone_whole_body(chain: KinematicChain, geometry: BaseGeometry, *, obstacles: ObstacleSource | None = None,
                           level: str = "whole_body", prefix: str = "wb", **params) -> Standalone:
     """A whole-body controller alone; params: declare_whole_body's (arm, base, flow, events, dt)."""
     graph = Graph(f"{prefix}_whole_body")
     handles = declare_whole_body(graph, level, prefix, chain, geometry, **params)
-    readings: Sequence = whole_body_sensors(handles)
+    readings: Sequence = handles.sensors()
     if obstacles is not None:
         readings = list(readings) + [ObstacleFeed(obstacles, handles.ports.obstacles)]
     reader = ActionReader(graph, handles.actions, geometry.wheel_radius, geometry.wheel_separation)
@@ -73,7 +63,9 @@ def standalone_arm(chain: KinematicChain, *, obstacles: ObstacleSource | None = 
     """A fixed-base arm controller alone; params: declare_arm's (arm, flow, events, dt)."""
     graph = Graph(f"{prefix}_arm")
     handles = declare_arm(graph, level, prefix, chain, **params)
-    readings: list = arm_sensors(handles, root_pose)
+    readings: list = handles.sensors(root_pose)
     if obstacles is not None:
         readings.append(ObstacleFeed(obstacles, handles.ports.obstacles))
-    return Standalone(graph, handles, ObservationBinding(graph, readings), ActionReader(graph, handles.actions))
+    # the 10-D action has 7 arm entries; other arms read `arm_command()` instead
+    actions = handles.actions if chain.n_joints == 7 else ActionVariables(gripper=handles.actions.gripper)
+    return Standalone(graph, handles, ObservationBinding(graph, readings), ActionReader(graph, actions))

@@ -26,12 +26,13 @@ import numpy as np
 from fg_engine import Gaussian, Graph
 from fg_engine.continuous import Action, AngleBelief, Clamp, Clamped, Composite, DynamicsFactor, Proprioception, Rest
 from fg_engine.errors import ModelError
-from models.binding import ActionVariables
+from models.binding import ActionVariables, SensorPort
 from models.goals import GoalSet
 from models.haif.arm import DEFAULT_MAX_VELOCITY, ArmModel, ArmParams, build_arm
 from models.haif.base import BasePoseFactor, BaseToRoot, DiffDrive, HeadingGoal
 from models.haif.beliefs import PoseFactor
 from models.haif.events import EventModalities, EventParams, GoalProgress, SensedState, declare_events, holding_flag
+from models.haif.fast_kinematics import EEPose, planar_root
 from models.haif.goal_target import GoalTarget
 from models.haif.schedule import FlowParams, joint_velocity_box
 from models.kinematics import KinematicChain
@@ -100,10 +101,18 @@ class WholeBodyHandles:
     sensed_wheels: Clamped
     base_proprioception: Proprioception
     to_root: BaseToRoot
+    ee_pose: EEPose
 
     def write_goal(self, goal: GoalSet) -> bool:
         """Shorthand for `goal.write(goal)` (True when it is a new goal)."""
         return self.goal.write(goal)
+
+    def sensors(self) -> list[SensorPort]:
+        """The observation dict's keys (DESIGN.md section 9) bound to this controller's ports
+        (obstacles come from an ObstacleFeed, not from the dict)."""
+        ports = self.ports
+        return [SensorPort(("joint", "joint_vel"), ports.joints), SensorPort("wheel_pos", ports.wheels),
+                SensorPort("base_pose", ports.base_pose), SensorPort("is_holding", ports.is_holding)]
 
     def reset(self, observation: Mapping[str, np.ndarray]) -> None:
         """Beliefs at rest at the observed state (keys `joint`, `wheel_pos`, `base_pose`), no goal,
@@ -133,7 +142,7 @@ class WholeBodyHandles:
             return None
         n = self.arm.chain.n_joints
         pose = self.sensed_base_pose.mean[0].copy()
-        ee = self.arm.predicted_poses(sensed[:n], self.to_root(pose))[-1]
+        ee = self.ee_pose(sensed[:n], planar_root(pose, self.to_root.offset_pos, self.to_root.offset_quat))
         return SensedState(ee[:3], ee[3:], sensed[:n].copy(), pose)
 
 
@@ -143,6 +152,9 @@ def declare_whole_body(graph: Graph, level: str, prefix: str, chain: KinematicCh
                        parent: str | None = None, dt: float = 1.0 / 30.0) -> WholeBodyHandles:
     """Declare the whole-body controller on a new level `level` (under `parent`) of `graph`."""
     g = graph
+    if flow.obstacle_range < arm.obstacle_gamma:
+        raise ModelError(f"controller {prefix!r}: FlowParams.obstacle_range {flow.obstacle_range} is below the "
+                         f"repulsors' range ArmParams.obstacle_gamma {arm.obstacle_gamma}")
     lv = g.add_level(level, parent=parent)
     speed = np.where(np.isfinite(chain.max_velocity), chain.max_velocity, DEFAULT_MAX_VELOCITY)
     box = joint_velocity_box(chain, speed, flow.limit_margin, dt)
@@ -176,15 +188,14 @@ def declare_whole_body(graph: Graph, level: str, prefix: str, chain: KinematicCh
     add_f(DynamicsFactor(f"{prefix}.base_dynamics", pose, [(base_goal, ())], base.base_dynamics_precision, level=level))
     arm_order = [v for pair in zip(arm_model.thetas, arm_model.links) for v in pair]
     order = [pose, wheels, arm_model.root] + arm_order + [arm_model.ee]
-    flow.install(lv, order, arm_model.obstacle_port, arm_model.segment_points, arm.obstacle_gamma,
-                 drive=drive, to_root=to_root)
+    flow.install(lv, order, arm_model.obstacle_port, arm_model.segment_points, drive=drive, to_root=to_root)
     target = GoalTarget(arm_model.ee_goal, arm_model.joint_goals, base_goal, gripper, arm_model.ee)
     holding, _ = holding_flag(g, level, prefix)
     actions = ActionVariables(arm=arm_model.action.name, base=wheel_action.name, base_form="wheels",
                               gripper=gripper.name)
     handles = WholeBodyHandles(level, prefix, ports, target, actions, EventModalities.for_prefix(prefix), geometry,
                                arm_model, wheels, pose, wheel_action, gripper, sensed_pose, sensed_wheels,
-                               proprioception, to_root)
+                               proprioception, to_root, EEPose(chain))
     progress = GoalProgress(target, lambda: (id(arm_model.proprioception.sensed), handles.sensed_state), events)
     declare_events(g, level, prefix, target, progress, holding, events)
     return handles

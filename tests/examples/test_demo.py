@@ -27,6 +27,7 @@ def test_demo_runs_every_part_and_writes_its_files(tmp_path, capsys):
     assert two_level["events"] == ["picked", "placed"] and two_level["final_cell"] == "table"
     reach = next(line for line in lines if line["part"] == "whole_body")
     assert reach["reached"] and reach["ee_error_m"] < 0.02 and reach["base_travel_m"] > 1.0
+    assert reach["goal_reached_event_step"] is not None        # the controller level reported it
     oracle = [line for line in lines if line["part"] == "oracle_episodes"]
     assert sorted(line["task"] for line in oracle) == ["PrepareGroceries", "SetTable", "TidyHouse"]
     assert all(line["success_rate"] == 1.0 for line in oracle)

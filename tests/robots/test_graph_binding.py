@@ -9,8 +9,9 @@ from fg_engine.discrete.likelihood import Likelihood
 from fg_engine.variables import Categorical
 from robot_scenes import add_box, build, rest_ee_position
 from robots.fetch import ARM_REST, WHEEL_RADIUS, WHEEL_SEPARATION
-from robots.graph_binding import (ActionReader, ActionVariables, BindingError, CameraPort, ObservationBinding,
-                                  RobotInGraph, SensorPort, holding_index)
+from models.binding import (ActionReader, ActionVariables, BindingError, ObservationBinding, SensorPort,
+                            holding_index)
+from robots.graph_binding import CameraPort, RobotInGraph
 
 CONTROL_DT = 1.0 / 30.0
 SENSOR_DIMS = {"joint": 7, "joint_vel": 7, "wheel_pos": 2, "base_pose": 3, "ee_pos": 3}
@@ -200,6 +201,8 @@ def test_binding_errors_name_what_is_wrong():
         ActionReader(graph, ActionVariables(gripper="holding"))
     with pytest.raises(BindingError, match="base_form"):
         ActionVariables(base_form="mecanum")
+    with pytest.raises(BindingError, match="wheel radius"):
+        ActionReader(graph, ActionVariables(base="wheel_cmd", base_form="wheels"))
     with pytest.raises(BindingError, match="kind"):
         CameraPort("head_camera", "x", kind="thermal")
 
@@ -232,3 +235,29 @@ def test_the_engines_own_continuous_observation_factors_take_the_readings():
     np.testing.assert_allclose(pose.value, [0.4, -0.3, 0.2], atol=1e-12)
     # The factor's energy is 0.5 pi |y - q|^2 at the belief q = 0.
     assert sensor.energy() == pytest.approx(0.5 * 10.0 * float(ARM_REST @ ARM_REST))
+
+
+def test_the_whole_body_controller_closes_the_loop_through_its_ports():
+    """declare_whole_body's ports, fed by the multi-key sensors (joint angles with velocities on one
+    port) of models.binding, and its action variables read into the robot's action: the readings
+    land in the controller's sensors as MuJoCo has them, and an ee goal 0.3 m ahead is reached
+    within 0.02 m (MuJoCo's ee site)."""
+    from models.goals import GoalSet
+    from models.haif.whole_body import declare_whole_body
+    from robots.haif import base_geometry
+
+    _, data, robot = build()
+    graph = Graph("agent")
+    handles = declare_whole_body(graph, "whole_body", "wb", robot.arm_chain(), base_geometry(robot))
+    robot_loop = RobotInGraph(robot, Scheduler(graph, record_free_energy=False), handles.sensors(),
+                              handles.actions)
+    handles.reset(robot.observe())
+    target = robot.observe()["ee_pos"] + np.array([0.3, 0.0, 0.0])
+    handles.write_goal(GoalSet(ee_position=target))
+    for _ in range(150):
+        tick = robot_loop.tick()
+        obs = tick.observation
+        np.testing.assert_array_equal(handles.arm.proprioception.sensed, np.concatenate([obs["joint"], obs["joint_vel"]]))
+        np.testing.assert_array_equal(handles.sensed_base_pose.value, obs["base_pose"])
+        np.testing.assert_array_equal(handles.sensed_wheels.value, obs["wheel_pos"])
+    assert np.linalg.norm(data.site("ee").xpos - target) < 0.02

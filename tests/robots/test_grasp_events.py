@@ -1,7 +1,9 @@
-"""The controller's "grasp failed" event on the simulated Fetch: the robot's `is_holding` reading
-reaches the controller level through robots.graph_binding's observation port, and a grasp
-command with no object within the magic grasp's 0.15 m of the end-effector yields exactly one
-"grasp failed" event, while one with the object within reach yields none (and the robot holds it).
+"""The controller's grasp events on the simulated Fetch: the robot's `is_holding` reading reaches
+the controller level through its observation port (models.binding), the grasp command is the
+goal set's gripper term, read as the action's gripper entry; a grasp with no object within the
+magic grasp's 0.15 m of the end-effector yields exactly one "grasp failed" event (and no
+"grasped"), one with the object within reach exactly one "grasped" (the tick the flag turns) and
+no failure (and the robot holds it).
 The distances are measured on MuJoCo's own state at the tick of the command. The controller's
 level sits under an event-clocked discrete level (fg_engine's DSL) whose likelihood has the
 "grasp_failed" modality: the event ticks it and its posterior becomes normalise(D * A[o, :])."""
@@ -10,14 +12,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fg_engine import Model
-from models.haif.arm import ArmParams
-from models.haif.events import add_grasp_failed, holding_port
-from models.haif.whole_body import WholeBodyController
+from fg_engine import Model, Scheduler
+from models.binding import ActionReader, ObservationBinding
+from models.goals import GoalSet
+from models.haif.events import EventParams
+from models.haif.whole_body import declare_whole_body
 from robot_scenes import add_box, build, rest_ee_position
-from robots.graph_binding import ObservationBinding, SensorPort
 from robots.grasp import GRASP_RADIUS
-from robots.haif import base_params
+from robots.haif import base_geometry
 
 HALF = 0.03                      # cube half size
 GRASP_TICK, FAILED_AFTER, TICKS = 10, 4, 20
@@ -30,7 +32,7 @@ def skill_level() -> Model:
     m = Model("grasping")
     with m.level("skill", clock="event"):
         hand = m.categorical("hand", ["empty", "holding"], prior=D)
-        m.likelihood("grasp_failed", of=hand, table=A, outcomes=["ok", "failed"])
+        m.likelihood("wb.grasp_failed", of=hand, table=A, outcomes=["ok", "failed"])
     return m
 
 
@@ -49,23 +51,29 @@ def cube_on_pedestal(offset):
 def test_grasp_failed_event_from_the_holding_flag(distance, fails):
     model, data, robot = build(cube_on_pedestal([0.0, distance, 0.0]), graspable=("obj_0",))
     graph = skill_level().build()
-    controller = WholeBodyController(robot.arm_chain(), base_params(robot), ArmParams(ee_max_speed=0.3),
-                                     graph=graph, parent="skill")
-    obs = robot.observe()
-    controller.reset(obs["joint"], obs["wheel_pos"], obs["base_pose"])
-    controller.set_joint_goal(robot.observe()["joint"])                 # the arm holds where it is
-    add_grasp_failed(controller, "grasp_failed", ticks=FAILED_AFTER)
-    binding = ObservationBinding(controller.graph, [SensorPort("is_holding", holding_port(controller))])
-    hand, failed, gap = graph.variables["hand"], [], None
+    geometry = base_geometry(robot)
+    handles = declare_whole_body(graph, "whole_body", "wb", robot.arm_chain(), geometry, parent="skill",
+                                 events=EventParams(grasp_ticks=FAILED_AFTER))
+    binding = ObservationBinding(graph, handles.sensors())
+    reader = ActionReader(graph, handles.actions, geometry.wheel_radius, geometry.wheel_separation)
+    scheduler = Scheduler(graph)
+    handles.reset(robot.observe())
+    hold = robot.observe()["joint"]                                       # the arm holds where it is
+    hand, failed, grasped, gap, grippers = graph.variables["hand"], [], [], None, []
     for tick in range(TICKS):
         obs = robot.observe()
-        binding.feed(obs)
         if tick == GRASP_TICK:
             gap = float(np.linalg.norm(data.body("obj_0").xipos - obs["ee_pos"]))
-        gripper = controller.gripper.command(1.0 if tick == GRASP_TICK else 0.0)
-        forward, turn, arm = controller.step(obs["joint"], obs["joint_vel"], obs["wheel_pos"], obs["base_pose"])
-        failed += [(tick, event.observation) for event in controller.events if event.modality == "grasp_failed"]
-        robot.step(np.concatenate([[forward, turn], arm, [gripper]]))
+        handles.write_goal(GoalSet(joints=hold, gripper=1.0 if tick >= GRASP_TICK else 0.0))
+        binding.feed(obs)
+        events = scheduler.step()
+        failed += [(tick, event.observation) for event in events if event.modality == handles.events.grasp_failed]
+        grasped += [tick for event in events if event.modality == handles.events.grasped]
+        action = reader.read()
+        grippers.append(action[9])
+        robot.step(action)
+    assert grippers == [0.0] * GRASP_TICK + [1.0] * (TICKS - GRASP_TICK)   # the goal set's gripper term
+    assert grasped == ([] if fails else [GRASP_TICK + 1])               # the flag is read the tick after
     assert (gap > GRASP_RADIUS) is fails                                # the scene is what the case claims
     assert (robot.held is None) is fails
     # counting the tick of the command, the FAILED_AFTER-th tick with the hand still empty

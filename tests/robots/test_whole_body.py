@@ -1,29 +1,36 @@
 """Whole-body HAIF on the simulated Fetch (robots.robot.FetchRobot, the base driving under its own
 servos, never teleported): an end-effector target at table height 1.5 m beyond the arm's
-stationary reach is reached within 0.02 m in at most 600 control steps, and the Move goal drives
-the base through waypoints while the arm holds its travel configuration."""
+stationary reach is reached within 0.02 m in at most 600 control steps, and base goals written
+waypoint by waypoint (as the navigation level does: the active waypoint, faced, advanced within
+0.3 m) drive the base through them while the arm holds its travel configuration."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
+from models.goals import GoalSet
 from robot_scenes import build
-from robots.haif import control_tick, whole_body_controller
+from robots.haif import fetch_whole_body
 
 TABLE_HEIGHT = 0.75
+
+
+def tick(robot, controller):
+    robot.step(controller.step(robot.observe()))
 
 
 def stationary_reach(controller, rng, samples=3000):
     """Largest horizontal distance from the shoulder (first joint) to the ee point over random
     configurations inside the limits, base at the origin."""
-    chain = controller.chain
+    handles = controller.handles
+    chain = handles.arm.chain
     lower = np.where(np.isfinite(chain.lower), chain.lower, -np.pi)
     upper = np.where(np.isfinite(chain.upper), chain.upper, np.pi)
     base = np.zeros(3)
-    shoulder = controller.arm.predicted_poses(np.zeros(chain.n_joints), controller.to_root(base))[0][:3]
+    shoulder = handles.arm.predicted_poses(np.zeros(chain.n_joints), handles.to_root(base))[0][:3]
     best = 0.0
     for q in rng.uniform(lower, upper, size=(samples, chain.n_joints)):
-        ee = controller.ee_position(q, base)
+        ee = handles.ee_position(q, base)
         best = max(best, float(np.linalg.norm(ee[:2] - shoulder[:2])))
     return best, shoulder
 
@@ -31,20 +38,20 @@ def stationary_reach(controller, rng, samples=3000):
 @pytest.mark.parametrize("direction", [0.0, np.pi / 2], ids=["front", "beside"])
 def test_target_beyond_reach_is_reached_by_driving_and_turning(direction):
     _, _, robot = build()
-    controller = whole_body_controller(robot)
+    controller = fetch_whole_body(robot)
     reach, shoulder = stationary_reach(controller, np.random.default_rng(0))
     heading = np.array([np.cos(direction), np.sin(direction)])
     target = np.array([*(shoulder[:2] + (reach + 1.5) * heading), TABLE_HEIGHT])
-    controller.set_ee_goal(target)
+    controller.write_goal(GoalSet(ee_position=target))
     error, steps = np.inf, 0
     while error >= 0.02 and steps < 600:
-        control_tick(robot, controller)
+        tick(robot, controller)
         steps += 1
         error = float(np.linalg.norm(robot.observe()["ee_pos"] - target))
     assert error < 0.02
     held = []
     for _ in range(30):                                  # and it stays there (no oscillation through the target)
-        control_tick(robot, controller)
+        tick(robot, controller)
         held.append(float(np.linalg.norm(robot.observe()["ee_pos"] - target)))
     assert max(held) < 0.02
     x, y, yaw = robot.observe()["base_pose"]
@@ -55,14 +62,16 @@ def test_target_beyond_reach_is_reached_by_driving_and_turning(direction):
 
 def test_move_goal_follows_waypoints_with_the_arm_held():
     _, _, robot = build()
-    controller = whole_body_controller(robot)
+    controller = fetch_whole_body(robot)
     travel = robot.observe()["joint"].copy()
-    controller.set_joint_goal(travel)
     waypoints = np.array([[1.5, 0.0], [1.5, 1.5], [0.5, 2.0]])
-    controller.set_waypoints(waypoints, radius=0.3)
-    passed, worst_arm = [], 0.0
+    passed, worst_arm, active = [], 0.0, 0
     for _ in range(600):
-        control_tick(robot, controller)
+        obs = robot.observe()
+        if active < len(waypoints) - 1 and np.linalg.norm(obs["base_pose"][:2] - waypoints[active]) < 0.3:
+            active += 1
+        controller.write_goal(GoalSet(base_position=waypoints[active], face_goal=True, joints=travel))
+        robot.step(controller.step(obs))
         obs = robot.observe()
         worst_arm = max(worst_arm, float(np.max(np.abs(obs["joint"] - travel))))
         near = np.linalg.norm(waypoints - obs["base_pose"][:2], axis=1) < 0.3

@@ -1,6 +1,6 @@
 """Whole-body reaching past an obstacle on the simulated Fetch (the base drives under its own
 servos): the ee target at table height lies 1.5 m beyond the arm's stationary reach (1.17 m from
-the shoulder), and a sphere (given to the controller through the ObstacleQuery protocol, not in
+the shoulder), and a sphere (fed to the controller's obstacle port by an obstacle source, not in
 the MuJoCo scene) sits on the path the end-effector takes without it. With the obstacle's
 repulsors no arm segment (consecutive joint origins, MuJoCo's xanchor, and on to the ee site)
 comes within the sphere's radius, the target is reached within 0.02 m in at most 600 steps and
@@ -10,16 +10,17 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from models.goals import GoalSet
 from models.haif.arm import ArmParams
-from models.haif.controller import FlowParams
-from models.obstacles import SphereObstacles
+from models.haif.schedule import FlowParams
+from models.obstacles import SphereObstacles, StaticObstacles
 from robot_scenes import build
-from robots.haif import control_tick, whole_body_controller
+from robots.haif import fetch_whole_body
 
 RADIUS = 0.07
 BEYOND_REACH = 1.17 + 1.5                  # m ahead of the start ee point (see test_whole_body.py)
 TABLE_HEIGHT = 0.75
-# With repulsors the level runs on the general rules; their implicit step (FlowParams.obstacle_step)
+# Near the sphere the level runs on the general rules; their implicit step (FlowParams.obstacle_step)
 # is 8 here: the default 1 suits the fixed-base arm but leaves the whole body short of the target
 # after 600 steps, and 20 thrashed.
 FLOW = FlowParams(obstacle_step=8.0)
@@ -41,14 +42,14 @@ def run(centre: np.ndarray | None, steps: int = 600, hold: int = 30):
     site = model.site("ee").id
     obs = robot.observe()
     target = np.array([obs["ee_pos"][0] + BEYOND_REACH, obs["ee_pos"][1], TABLE_HEIGHT])
-    query = None if centre is None else SphereObstacles(centre[None], np.array([RADIUS]))
-    controller = whole_body_controller(robot, ArmParams(ee_max_speed=0.3), FLOW, obstacles=query)
-    controller.set_ee_goal(target)
+    source = None if centre is None else StaticObstacles(SphereObstacles(centre[None], np.array([RADIUS])))
+    controller = fetch_whole_body(robot, obstacles=source, arm=ArmParams(ee_max_speed=0.3), flow=FLOW)
+    controller.write_goal(GoalSet(ee_position=target))
     path, closest, violation, error, held = [], np.inf, 0.0, np.inf, []
 
     def tick():
         nonlocal closest, violation
-        control_tick(robot, controller)
+        robot.step(controller.step(robot.observe()))
         path.append(data.site_xpos[site].copy())
         if centre is not None:
             closest = min(closest, segment_clearance(np.vstack([data.xanchor[joints], path[-1]]), centre))

@@ -41,6 +41,9 @@ def test_functions_and_forces():
     attractor = Attractor(4, 1.7, rng.normal(size=4), rng.normal(size=(4, 7)), source_dims=(3,),
                           mask=np.array([True, False, True, True]))
     check_function(attractor, [rng.normal(size=4), rng.normal(size=3)])
+    weighted = Attractor(7, 1.3, rng.normal(size=7), max_speed=0.4)      # a goal set's ee attractor:
+    weighted.weights[:] = [2.0, 2.0, 2.0, 0.5, 0.5, 0.5, 0.5]            # position and orientation gains
+    check_function(weighted, [rng.normal(size=7) * 0.1])
     saturated = Attractor(3, 2.0, rng.normal(size=3) * 5, max_speed=0.3)
     x = rng.normal(size=3)
     check_function(saturated, [x])
@@ -52,6 +55,15 @@ def test_functions_and_forces():
 def test_attractor_mask_leaves_other_components_alone():
     force = Attractor(3, 2.0, np.array([1.0, 5.0, -1.0]), mask=np.array([True, False, True]))
     np.testing.assert_allclose(force(np.array([0.0, 0.3, 0.0])), [2.0, 0.0, -2.0])
+
+
+def test_attractor_weights_scale_each_component_and_zero_weights_switch_it_off():
+    force = Attractor(3, 2.0, np.array([1.0, 5.0, -1.0]))
+    force.weights[:] = [0.5, 0.0, 3.0]
+    np.testing.assert_allclose(force(np.array([0.0, 0.3, 0.0])), [1.0, 0.0, -6.0])
+    assert force.active
+    force.weights[:] = 0.0
+    assert not force.active
 
 
 def test_limit_repulsor_points_away_from_the_limit():

@@ -58,3 +58,62 @@ def test_grasp_failed_reports_once_when_the_hand_stays_empty():
     state["holding"] = True
     out += [len(source.poll(graph)) for _ in range(3)]          # holding: no failure
     assert out == [0, 0, 0, 0, 1, 0, 0, 0, 0, 0]
+
+
+def test_goal_timeout_fires_once_on_a_stall_or_the_deadline_and_never_after_reaching():
+    from fg_engine.continuous import GoalTimeout
+    graph, errors, reached = Graph(), iter([]), {"yes": False}
+    source = GoalTimeout("timeout", lambda g: next(errors), threshold=1.0, max_ticks=10, stall_ticks=3,
+                         min_progress=0.1, reached=lambda g: reached["yes"])
+    errors = iter([5.0, 4.0, 3.9, 3.8, 3.7, 3.0, 2.9])           # falls, then < 10 % for 3 ticks
+    assert [len(source.poll(graph)) for _ in range(5)] == [0, 0, 0, 0, 1]
+    errors = iter([1.5] * 3)
+    assert [len(source.poll(graph)) for _ in range(3)] == [0, 0, 0]   # fired: silent until reset
+    source.reset()
+    errors = iter(50.0 * 0.8 ** np.arange(12))                      # steady progress: the deadline
+    assert [len(source.poll(graph)) for _ in range(12)] == [0] * 9 + [1, 0, 0]
+    source.reset()
+    reached["yes"] = True
+    errors = iter([9.0] * 20)
+    assert sum(len(source.poll(graph)) for _ in range(20)) == 0      # reached: no timeout
+    source.reset()
+    reached["yes"] = False
+    errors = iter([np.inf] * 20)
+    assert sum(len(source.poll(graph)) for _ in range(20)) == 0      # no goal: no timeout
+
+
+def test_grasped_reports_once_per_attempt_when_the_flag_turns():
+    from fg_engine.continuous import Grasped
+    graph = Graph()
+    state = {"commanded": False, "holding": False}
+    source = Grasped("grasped", lambda g: state["commanded"], lambda g: state["holding"])
+    out = [len(source.poll(graph))]
+    state["commanded"] = True
+    out += [len(source.poll(graph)) for _ in range(2)]
+    state["holding"] = True
+    out += [len(source.poll(graph)) for _ in range(3)]
+    state["commanded"], state["holding"] = False, False          # released
+    out += [len(source.poll(graph))]
+    state["commanded"], state["holding"] = True, True            # a new attempt that holds at once
+    out += [len(source.poll(graph))]
+    assert out == [0, 0, 0, 1, 0, 0, 0, 1]
+
+
+def test_differenced_proprioception_and_the_action_box():
+    """Positions only: velocity = (p - p_prev) / dt, zero on the first datum and after forget();
+    the action box follows the sensed positions."""
+    from fg_engine.continuous import Action, Proprioception
+    x = Gaussian("x", dim=2, order=2)
+    a = Action("a", dim=2)
+    box = lambda p: (-np.abs(p), np.abs(p) + 1.0)              # noqa: E731
+    sensor = Proprioception("p", "wheels", (x,), a, position_precision=1.0, velocity_precision=1.0, dt=0.5,
+                            differenced=True, action_box=box)
+    sensor.observe(np.array([1.0, 2.0]))
+    np.testing.assert_array_equal(sensor.sensed, [1.0, 2.0, 0.0, 0.0])
+    sensor.observe(np.array([1.5, 1.0]))
+    np.testing.assert_array_equal(sensor.sensed, [1.5, 1.0, 1.0, -2.0])
+    np.testing.assert_array_equal(a.low, [-1.5, -1.0])
+    np.testing.assert_array_equal(a.high, [2.5, 2.0])
+    sensor.forget()
+    sensor.observe(np.array([3.0, 3.0]))
+    np.testing.assert_array_equal(sensor.sensed[2:], [0.0, 0.0])

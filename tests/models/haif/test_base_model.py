@@ -1,5 +1,6 @@
 """The differential-drive base model and the arm-root prediction: finite-difference Jacobians
-(shared harness) and the kinematics against robots.base_drive's wheel odometry."""
+(shared harness), the kinematics against robots.base_drive's wheel odometry, and the events'
+one-call root and ee pose against the g_e composition."""
 from __future__ import annotations
 
 import sys
@@ -21,18 +22,14 @@ from robots.fetch import WHEEL_RADIUS, WHEEL_SEPARATION  # noqa: E402
 RNG = np.random.default_rng(5)
 
 
-def drive_from(pose, wheels):
-    drive = DiffDrive(WHEEL_RADIUS, WHEEL_SEPARATION)
-    drive.set_previous(pose, wheels)
-    return drive
-
-
 def test_jacobians_of_base_functions_and_factors():
-    drive = drive_from(np.array([0.3, -0.2, 0.7]), np.array([1.0, -2.0]))
-    check_function(drive, [np.array([1.4, -1.7])])
+    """Every input of the drive, the sensed previous pose and wheels included (clamped in the model)."""
+    drive = DiffDrive(WHEEL_RADIUS, WHEEL_SEPARATION)
+    previous = [np.array([0.3, -0.2, 0.7]), np.array([1.0, -2.0])]
+    check_function(drive, [np.array([1.4, -1.7])] + previous)
     to_root = BaseToRoot(np.array([-0.08, 0.02, 0.53]), quat.normalize(RNG.normal(size=4)))
     check_function(to_root, [np.array([0.4, 1.1, -2.3])])
-    check_function(Composite(to_root, drive), [np.array([1.4, -1.7])])
+    check_function(Composite(to_root, drive), [np.array([1.4, -1.7])] + previous)
     goal = HeadingGoal()
     goal.gain, goal.setpoint[:] = 1.5, [2.0, 1.0, 0.0]
     goal.face_goal = True
@@ -43,10 +40,13 @@ def test_jacobians_of_base_functions_and_factors():
     wheels = Gaussian("wheels", dim=2, order=2, mean=RNG.normal(size=(2, 2)))
     pose = Gaussian("pose", dim=3, order=2, mean=RNG.normal(size=(2, 3)))
     pose.mean[0, 2] = 3.1                                            # near the wrap
-    check_factor(BasePoseFactor("g_base", pose, (wheels,), drive, 50.0))
+    sensed_pose = Gaussian("sensed_pose", dim=3, order=1, mean=previous[0][None])
+    sensed_wheels = Gaussian("sensed_wheels", dim=2, order=1, mean=previous[1][None])
+    inputs = (wheels, sensed_pose, sensed_wheels)
+    check_factor(BasePoseFactor("g_base", pose, inputs, drive, 50.0))
     root = PoseBelief("root")
-    root.mean[0] = Composite(to_root, drive)(wheels.mean[0]) + 0.01 * RNG.normal(size=7)
-    check_factor(PoseFactor("g_root", root, (wheels,), Composite(to_root, drive), 20.0))
+    root.mean[0] = Composite(to_root, drive)(wheels.mean[0], *previous) + 0.01 * RNG.normal(size=7)
+    check_factor(PoseFactor("g_root", root, inputs, Composite(to_root, drive), 20.0))
     check_factor(DynamicsFactor("base_goal", pose, [(goal, ())], 1.0))
 
 
@@ -56,5 +56,29 @@ def test_diff_drive_matches_wheel_odometry_for_straight_and_turning_moves():
     start = np.array([0.5, -1.0, 0.4])
     for end in (start + [0.3 * np.cos(0.4), 0.3 * np.sin(0.4), 0.0], start + [0.0, 0.0, 0.6]):
         right, left = wheel_increments(*start, *end)
-        predicted = drive_from(start, np.zeros(2))(np.array([right, left]))
+        predicted = DiffDrive(WHEEL_RADIUS, WHEEL_SEPARATION)(np.array([right, left]), start, np.zeros(2))
         np.testing.assert_allclose(predicted, end, atol=1e-12)
+
+
+def test_one_call_root_and_ee_pose_equal_the_g_e_composition():
+    import sys as _sys
+    from pathlib import Path as _Path
+    _sys.path.insert(0, str(_Path(__file__).resolve().parent))
+    from arms import ARMS, compiled
+    from fg_engine import Graph
+    from models.haif.arm import build_arm
+    from models.haif.fast_kinematics import EEPose, planar_root
+    from robots.chain import extract_chain
+
+    offset, offset_q = np.array([-0.08, 0.02, 0.53]), quat.normalize(RNG.normal(size=4))
+    for pose in RNG.normal(size=(5, 3)) * [1.0, 1.0, 3.0]:
+        np.testing.assert_allclose(planar_root(pose, offset, offset_q), BaseToRoot(offset, offset_q)(pose), atol=1e-12)
+    for name in sorted(ARMS):
+        model, data, ee, root = compiled(name)
+        chain = extract_chain(model, ee, root=root, data=data)
+        graph = Graph()
+        graph.add_level("l")
+        arm, fast = build_arm(graph, chain, "l"), EEPose(chain)
+        for _ in range(5):
+            angles, root_pose = RNG.uniform(-2, 2, 7), np.r_[RNG.normal(size=3), quat.normalize(RNG.normal(size=4))]
+            np.testing.assert_allclose(fast(angles, root_pose), arm.predicted_poses(angles, root_pose)[-1], atol=1e-12)

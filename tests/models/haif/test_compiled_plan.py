@@ -1,4 +1,6 @@
-"""The fused compiled plan of the arm level computes exactly what the general rules compute."""
+"""The fused compiled plan of a controller level computes exactly what the general rules compute
+(arm and whole body, goals changing between ticks), and the obstacle repulsors, declared from the
+start, leave the fused plan in charge until an obstacle comes within their range."""
 from __future__ import annotations
 
 import numpy as np
@@ -6,33 +8,42 @@ import pytest
 
 from arms import compiled
 from fg_engine.errors import ModelError
+from models.goals import GoalGains, GoalSet
 from models.haif.arm import ArmParams
 from models.haif.compiled import CompiledFlow
-from models.haif.controller import ArmController, FlowParams
-from models.obstacles import SphereObstacles
+from models.haif.schedule import FlowParams
+from models.haif.standalone import standalone_arm, standalone_whole_body
+from models.haif.whole_body import BaseGeometry
+from models.obstacles import MovingSpheres
 from robots.chain import extract_chain
+
+
+def far_rule(controller):
+    return controller.graph.level(controller.handles.level).rules[next(iter(
+        controller.graph.level(controller.handles.level).rules))].far
 
 
 @pytest.mark.parametrize("name", ["fetch", "skewed"])
 def test_fused_plan_equals_general_flow(name):
     model, data, ee, root = compiled(name)
     chain = extract_chain(model, ee, root=root, data=data)
-    general, fused = (ArmController(chain, ArmParams(velocity_precision=1e-4), FlowParams(fused=f)) for f in (False, True))
-    assert any(isinstance(rule, CompiledFlow) for rule in fused.graph.level("haif").rules.values())
+    general, fused = (standalone_arm(chain, arm=ArmParams(velocity_precision=1e-4), flow=FlowParams(fused=f))
+                      for f in (False, True))
+    assert isinstance(far_rule(fused), CompiledFlow) and not isinstance(far_rule(general), CompiledFlow)
     q = np.zeros(7)
-    target = general.ee_position(np.array([0.5, 0.3, 0.2, -0.6, 0.1, 0.7, 0.2]))
+    target = general.handles.ee_position(np.array([0.5, 0.3, 0.2, -0.6, 0.1, 0.7, 0.2]))
     for controller in (general, fused):
-        controller.reset(q)
-        controller.set_ee_goal(target)
-        controller.set_joint_goal(np.full(7, 0.1), gain=0.3)
+        controller.reset({"joint": q})
+        controller.write_goal(GoalSet(ee_position=target, joints=np.full(7, 0.1), gains=GoalGains(joints=0.3)))
     velocity = np.zeros(7)
     for tick in range(25):
         if tick == 15:                                          # goals switch mid-run: the plan follows
             for controller in (general, fused):
-                controller.set_joint_goal(None)
-        command = general.step(q, velocity)
-        np.testing.assert_allclose(fused.step(q, velocity), command, atol=1e-10)
-        for a, b in zip(general.arm.links + [general.arm.ee], fused.arm.links + [fused.arm.ee]):
+                controller.write_goal(GoalSet(ee_position=target))
+        command = general.step({"joint": q, "joint_vel": velocity})[2:9]
+        np.testing.assert_allclose(fused.step({"joint": q, "joint_vel": velocity})[2:9], command, atol=1e-10)
+        arm_g, arm_f = general.handles.arm, fused.handles.arm
+        for a, b in zip(arm_g.links + [arm_g.ee], arm_f.links + [arm_f.ee]):
             np.testing.assert_allclose(b.mean, a.mean, atol=1e-10)
         q, velocity = q + command / 30.0, command
 
@@ -40,46 +51,71 @@ def test_fused_plan_equals_general_flow(name):
 def test_fused_plan_refuses_factors_it_cannot_lower():
     model, data, ee, root = compiled("fetch")
     chain = extract_chain(model, ee, root=root, data=data)
-    spheres = SphereObstacles(np.zeros((1, 3)), np.ones(1))
-    controller = ArmController(chain, flow=FlowParams(fused=False), obstacles=spheres)
-    arm = controller.arm
+    controller = standalone_arm(chain, flow=FlowParams(fused=False))
+    arm = controller.handles.arm
     rule = CompiledFlow([arm.root] + [v for pair in zip(arm.thetas, arm.links) for v in pair] + [arm.ee], 100.0, 2)
     with pytest.raises(ModelError, match="no lowering for factor 'arm.link_dynamics0'"):
-        rule._build(controller.graph, controller.graph.level("haif"))
+        rule._build(controller.graph, controller.graph.level("arm"))
 
 
 def test_fused_whole_body_plan_equals_general_flow():
     """Base, arm-root coupling, base goal (facing), wheels' rest prior and both actions, fused
     and general, fed the same kinematically integrated state."""
-    from models.haif.whole_body import BaseParams, WholeBodyController
     from robots.base_drive import wheel_increments
     from robots.fetch import WHEEL_RADIUS, WHEEL_SEPARATION
 
     model, data, ee, root = compiled("fetch")
     chain = extract_chain(model, ee, root=root, data=data)
-    base = BaseParams(WHEEL_RADIUS, WHEEL_SEPARATION, tuple(chain.root_pos), tuple(chain.root_quat))
-    general, fused = (WholeBodyController(chain, base, ArmParams(ee_max_speed=0.3), FlowParams(fused=f))
-                      for f in (False, True))
-    assert any(isinstance(rule, CompiledFlow) for rule in fused.graph.level("haif").rules.values())
+    geometry = BaseGeometry(WHEEL_RADIUS, WHEEL_SEPARATION, tuple(chain.root_pos), tuple(chain.root_quat))
+    general, fused = (standalone_whole_body(chain, geometry, flow=FlowParams(fused=f)) for f in (False, True))
+    assert isinstance(far_rule(fused), CompiledFlow)
     q, wheels, pose = np.zeros(7), np.zeros(2), np.zeros(3)
-    for controller in (general, fused):
-        controller.reset(q, wheels, pose)
-        controller.set_ee_goal(np.array([1.8, 0.6, 0.7]))
+    obs = lambda: {"joint": q, "joint_vel": velocity, "wheel_pos": wheels, "base_pose": pose,   # noqa: E731
+                   "is_holding": np.zeros(1)}
     velocity = np.zeros(7)
+    for controller in (general, fused):
+        controller.reset(obs())
+        controller.write_goal(GoalSet(ee_position=[1.8, 0.6, 0.7]))
     for tick in range(30):
         if tick == 12:                                   # switch to a Move-style goal: base + arm held
             for controller in (general, fused):
-                controller.set_ee_goal(None)
-                controller.set_joint_goal(q)
-                controller.set_base_goal(0.5, 1.5)
-        out_general = general.step(q, velocity, wheels, pose)
-        out_fused = fused.step(q, velocity, wheels, pose)
-        np.testing.assert_allclose(out_fused[:2], out_general[:2], atol=1e-9)
-        np.testing.assert_allclose(out_fused[2], out_general[2], atol=1e-9)
-        forward, turn, velocity = out_general
+                controller.write_goal(GoalSet(base_position=[0.5, 1.5], face_goal=True, joints=q))
+        out_general = general.step(obs())
+        out_fused = fused.step(obs())
+        np.testing.assert_allclose(out_fused, out_general, atol=1e-9)
+        forward, turn, velocity = out_general[0], out_general[1], out_general[2:9]
         new = pose + np.array([forward * np.cos(pose[2]), forward * np.sin(pose[2]), turn]) / 30.0
         wheels = wheels + np.array(wheel_increments(*pose, *new))
         pose, q = new, q + velocity / 30.0
-    for a, b in zip([general.pose, general.wheels, general.arm.root, general.arm.ee],
-                    [fused.pose, fused.wheels, fused.arm.root, fused.arm.ee]):
+    g, f = general.handles, fused.handles
+    for a, b in zip([g.pose, g.wheels, g.arm.root, g.arm.ee], [f.pose, f.wheels, f.arm.root, f.arm.ee]):
         np.testing.assert_allclose(b.mean, a.mean, atol=1e-9)
+
+
+def test_obstacle_port_switches_to_the_general_rules_only_in_range_and_follows_a_moving_sphere():
+    """One controller, never rebuilt: a sphere far away leaves the fused plan running and the
+    repulsion zero; moved onto the arm's path through the port's source, the level runs the
+    general rules and the ee belief is pushed (its velocity differs from the obstacle-free twin's)."""
+    model, data, ee, root = compiled("fetch")
+    chain = extract_chain(model, ee, root=root, data=data)
+    spheres = MovingSpheres(np.array([[10.0, 10.0, 10.0]]), np.array([0.07]))
+    params = dict(arm=ArmParams(velocity_precision=1e-4, ee_max_speed=0.2))
+    with_sphere, free = standalone_arm(chain, obstacles=spheres, **params), standalone_arm(chain, **params)
+    q = np.zeros(7)
+    target = free.handles.ee_position(np.array([0.8, 0, 0, 0, 0, 0, 0]))
+    for controller in (with_sphere, free):
+        controller.reset({"joint": q})
+        controller.write_goal(GoalSet(ee_position=target))
+    rule = with_sphere.graph.level("arm").rules[next(iter(with_sphere.graph.level("arm").rules))]
+    obs = {"joint": q, "joint_vel": np.zeros(7)}
+    np.testing.assert_array_equal(with_sphere.step(obs), free.step(obs))        # far: identical, fused
+    assert not rule.last_near
+    ee_now = with_sphere.handles.arm.ee.mean[0, :3].copy()
+    spheres.move(ee_now[None] + [[0.0, 0.0, 0.1]])                             # 0.1 m above the ee belief
+    pushed, plain = with_sphere.step(obs), free.step(obs)
+    assert rule.last_near
+    repulsor = with_sphere.graph.factors["arm.ee_dynamics"].forces[1][0]
+    assert repulsor.active and np.linalg.norm(repulsor.point - spheres.current().centres[0]) < 0.1
+    assert np.abs(pushed - plain).max() > 1e-6
+    # the push points away from the sphere: the ee belief ends lower than the free twin's
+    assert with_sphere.handles.arm.ee.mean[0, 2] < free.handles.arm.ee.mean[0, 2]

@@ -14,11 +14,14 @@ import numpy as np
 import pytest
 
 from arms import compiled
-from fg_engine import Model
+from fg_engine import Model, Scheduler
+from models.binding import ActionReader, ObservationBinding
+from models.goals import GoalSet
 from models.haif.arm import ArmParams
-from models.haif.controller import ArmController, FlowParams
-from models.haif.events import add_goal_reached
-from models.haif.links import link_ee_goal
+from models.haif.events import EventParams
+from models.haif.fixed_arm import declare_arm
+from models.haif.links import link_goal_set
+from models.haif.schedule import FlowParams
 from robots.chain import extract_chain
 
 # hand: where the hand is; approach: which goal the controller is sent to.
@@ -56,8 +59,8 @@ def approach_model() -> Model:
         hand = m.categorical("hand", ["away", "at_a", "at_b"], prior=D)
         approach = m.control("approach", ["to_a", "to_b"])
         m.transition(hand, given=(hand,), by=(approach,), table=B)
-        m.likelihood("goal_reached", of=hand, table=A, outcomes=["reached", "not_reached"])
-        m.preference("goal_reached", log_c=C)
+        m.likelihood("arm.goal_reached", of=hand, table=A, outcomes=["reached", "not_reached"])
+        m.preference("arm.goal_reached", log_c=C)
         m.planner(policy_len=1, gamma=GAMMA)
     return m
 
@@ -81,23 +84,28 @@ def test_discrete_level_sets_the_averaged_goal_and_goal_reached_updates_it_by_ba
 
     m = approach_model()
     graph = m.build()
-    controller = ArmController(chain, ArmParams(velocity_precision=1e-4), FlowParams(fused=fused),
-                               graph=graph, parent="task")
+    controller = declare_arm(graph, "arm", "arm", chain, arm=ArmParams(velocity_precision=1e-4),
+                             flow=FlowParams(fused=fused), parent="task",
+                             events=EventParams(ee_tolerance=THRESHOLD, reached_ticks=TICKS,
+                                                goal_reached_observation=REACHED))
     hand, approach = graph.variables["hand"], graph.variables["approach"]
-    link_ee_goal(controller, approach, targets)
-    add_goal_reached(controller, "goal_reached", threshold=THRESHOLD, ticks=TICKS, observation=REACHED)
-    assert [level.name for level in graph.levels_top_down()] == ["task", "haif"]
+    link_goal_set(graph, approach, controller, [GoalSet(ee_position=t) for t in targets])
+    assert [level.name for level in graph.levels_top_down()] == ["task", "arm"]
+    binding, reader = ObservationBinding(graph, controller.sensors()), ActionReader(graph, controller.actions)
+    scheduler = Scheduler(graph)
 
     q, velocity = np.zeros(7), np.zeros(7)
-    controller.reset(q)
+    controller.reset({"joint": q})
     qs, goal, under = D.copy(), None, 0
     discrete_ticks, belief_distances = [], []
     for tick in range(400):
         qs_before, q_u_before, taken = hand.probs.copy(), approach.probs.copy(), approach.value
         sensed = ee_point(model, data, qpos, body, q)
-        velocity = controller.step(q, velocity)
+        binding.feed({"joint": q, "joint_vel": velocity})
+        events = scheduler.step()
+        velocity = reader.read()[2:9]
         q = q + velocity / 30.0
-        reached = [e for e in controller.events if e.modality == "goal_reached"]
+        reached = [e for e in events if e.modality == "arm.goal_reached"]
         if tick == 0 or reached:
             if tick == 0:
                 expected_qs = D                                            # no datum yet: the prior
@@ -111,6 +119,7 @@ def test_discrete_level_sets_the_averaged_goal_and_goal_reached_updates_it_by_ba
             np.testing.assert_allclose(approach.probs, q_u, rtol=0, atol=1e-10)
             goal = q_u @ targets
             np.testing.assert_allclose(controller.arm.ee_goal.setpoint[:3], goal, rtol=0, atol=1e-12)
+            np.testing.assert_allclose(controller.goal.goal.ee_position, goal, rtol=0, atol=1e-12)
             assert min(np.linalg.norm(goal - targets, axis=1)) > 0.05     # a true average, not one target
             discrete_ticks.append(tick)
             belief_distances.append([])

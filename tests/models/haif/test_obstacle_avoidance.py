@@ -1,6 +1,6 @@
 """A sphere on the end-effector's straight path: without obstacle repulsion the arm passes
-through it; with it (the sphere given through the ObstacleQuery protocol) no arm segment enters
-the sphere and the target is still reached. The sphere sits at the midpoint of the straight line from the
+through it; with it (the sphere fed to the controller's obstacle port by an obstacle source) no
+arm segment enters the sphere and the target is still reached. The sphere sits at the midpoint of the straight line from the
 start to the target. Segments: consecutive joint origins (MuJoCo's xanchor) and on to the
 end-effector point; kinematic arm as in examples/reach.py."""
 from __future__ import annotations
@@ -11,9 +11,10 @@ import numpy as np
 import pytest
 
 from arms import compiled
+from models.goals import GoalSet
 from models.haif.arm import ArmParams
-from models.haif.controller import ArmController
-from models.obstacles import SphereObstacles
+from models.haif.standalone import standalone_arm
+from models.obstacles import SphereObstacles, StaticObstacles
 from robots.chain import extract_chain
 
 RADIUS = 0.07
@@ -42,13 +43,13 @@ def run(obstacles, target_q, steps=300):
     target = place(np.asarray(target_q, float))
     start = place(home)
     centre = 0.5 * (start + target)
-    query = SphereObstacles(centre[None], np.array([RADIUS])) if obstacles else None
-    controller = ArmController(chain, ArmParams(ee_max_speed=0.2, velocity_precision=1e-4), obstacles=query)
-    controller.reset(home)
-    controller.set_ee_goal(target)
+    source = StaticObstacles(SphereObstacles(centre[None], np.array([RADIUS]))) if obstacles else None
+    controller = standalone_arm(chain, arm=ArmParams(ee_max_speed=0.2, velocity_precision=1e-4), obstacles=source)
+    controller.reset({"joint": home})
+    controller.write_goal(GoalSet(ee_position=target))
     velocity, closest, violation = np.zeros(7), np.inf, 0.0
     for _ in range(steps):
-        command = controller.step(data.qpos[qpos], velocity)
+        command = controller.step({"joint": data.qpos[qpos], "joint_vel": velocity})[2:9]
         ee_pos = place(data.qpos[qpos] + command / 30.0)
         velocity = command
         closest = min(closest, segment_clearance(np.vstack([data.xanchor[joints], ee_pos]), centre))

@@ -1,0 +1,59 @@
+"""The ee pose from sensed angles in one numba call: the same g_e composition as
+models.haif.kinematic_functions (OffsetJoint per joint, then FixedOffset), without heap arrays
+per link. The events judge goals on it every tick (the numpy composition cost most of a tick);
+tests compare it with the g_e chain (and so with MuJoCo)."""
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from models.haif.compiled_ops import _qmul_t
+from models.kinematics import KinematicChain
+
+
+@numba.njit(cache=True, inline="always")
+def _rotate(qw, qx, qy, qz, vx, vy, vz):
+    # v + 2 w (u x v) + 2 u x (u x v)
+    cx, cy, cz = qy * vz - qz * vy, qz * vx - qx * vz, qx * vy - qy * vx
+    dx, dy, dz = qy * cz - qz * cy, qz * cx - qx * cz, qx * cy - qy * cx
+    return vx + 2.0 * (qw * cx + dx), vy + 2.0 * (qw * cy + dy), vz + 2.0 * (qw * cz + dz)
+
+
+@numba.njit(cache=True)
+def chain_ee_pose(offset_pos, offset_quat, axis, ee_pos, ee_quat, angles, root):
+    """Pose (7,) [t, q w-x-y-z] of the ee point: root (7,), angles (n,), chain arrays (n, 3|4)."""
+    tx, ty, tz = root[0], root[1], root[2]
+    qw, qx, qy, qz = root[3], root[4], root[5], root[6]
+    for j in range(angles.shape[0]):
+        rx, ry, rz = _rotate(qw, qx, qy, qz, offset_pos[j, 0], offset_pos[j, 1], offset_pos[j, 2])
+        tx, ty, tz = tx + rx, ty + ry, tz + rz
+        half = 0.5 * angles[j]
+        s = np.sin(half)
+        aw, ax, ay, az = _qmul_t(offset_quat[j, 0], offset_quat[j, 1], offset_quat[j, 2], offset_quat[j, 3],
+                                 np.cos(half), s * axis[j, 0], s * axis[j, 1], s * axis[j, 2])
+        qw, qx, qy, qz = _qmul_t(qw, qx, qy, qz, aw, ax, ay, az)
+    rx, ry, rz = _rotate(qw, qx, qy, qz, ee_pos[0], ee_pos[1], ee_pos[2])
+    qw, qx, qy, qz = _qmul_t(qw, qx, qy, qz, ee_quat[0], ee_quat[1], ee_quat[2], ee_quat[3])
+    return np.array([tx + rx, ty + ry, tz + rz, qw, qx, qy, qz])
+
+
+@numba.njit(cache=True)
+def planar_root(pose, offset_pos, offset_quat):
+    """The arm root pose (7,) of a base at pose (3,) [x, y, yaw] (models.haif.base.BaseToRoot)."""
+    half = 0.5 * pose[2]
+    zw, zz = np.cos(half), np.sin(half)
+    rx, ry, rz = _rotate(zw, 0.0, 0.0, zz, offset_pos[0], offset_pos[1], offset_pos[2])
+    qw, qx, qy, qz = _qmul_t(zw, 0.0, 0.0, zz, offset_quat[0], offset_quat[1], offset_quat[2], offset_quat[3])
+    return np.array([pose[0] + rx, pose[1] + ry, rz, qw, qx, qy, qz])
+
+
+class EEPose:
+    """chain -> callable (angles (n,), root (7,)) -> ee pose (7,)."""
+
+    def __init__(self, chain: KinematicChain) -> None:
+        self.arrays = tuple(np.ascontiguousarray(a, dtype=float) for a in
+                            (chain.offset_pos, chain.offset_quat, chain.axis, chain.ee_pos, chain.ee_quat))
+
+    def __call__(self, angles: np.ndarray, root: np.ndarray) -> np.ndarray:
+        return chain_ee_pose(*self.arrays, np.ascontiguousarray(angles, dtype=float),
+                             np.ascontiguousarray(root, dtype=float))

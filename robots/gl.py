@@ -5,7 +5,9 @@ value the user set, else probes EGL (headless, default) and then OSMesa with cty
 importing mujoco, and sets MUJOCO_GL (and PyOpenGL's PYOPENGL_PLATFORM) accordingly. If mujoco
 was imported first, MUJOCO_GL is left alone and `gl_context` still opens the probed backend
 directly. When neither works, MUJOCO_GL is set to "disable" so physics still runs, and any render
-raises RenderBackendError naming both backends and why each failed.
+raises RenderBackendError naming both backends and why each failed. A backend the user chose
+(MUJOCO_GL=egl or osmesa) is probed before its context is made, and a context that fails to open
+is a RenderBackendError too, naming both backends (never PyOpenGL's NullFunctionError).
 """
 from __future__ import annotations
 
@@ -24,6 +26,7 @@ class RenderBackendError(RuntimeError):
 
 BACKEND: str | None = None           # "egl", "osmesa", a user-set value, or "disable"
 PROBE_ERRORS: dict[str, str] = {}
+_WORKING: set[str] = set()           # backends a probe found usable (probed once per process)
 
 
 def _egl_works() -> str | None:
@@ -85,6 +88,7 @@ def choose_backend(environ=os.environ, modules=sys.modules) -> str:
                 environ["MUJOCO_GL"] = backend
             environ.setdefault("PYOPENGL_PLATFORM", backend)
             BACKEND = backend
+            _WORKING.add(backend)
             return backend
         PROBE_ERRORS[backend] = reason
     if not too_late:
@@ -101,15 +105,37 @@ def require_rendering() -> None:
                                  "install libegl1 (EGL) or libosmesa6 (OSMesa), or set MUJOCO_GL")
 
 
+_PROBES = {"egl": _egl_works, "osmesa": _osmesa_works}
+
+
+def _both_backends(failed: str, why: str) -> RenderBackendError:
+    """The error for backend `failed` (why: its reason), with what the other backend says."""
+    parts = [f"{failed}: {why}"]
+    for name, probe in _PROBES.items():
+        if name != failed:
+            reason = PROBE_ERRORS.get(name) or probe()
+            parts.append(f"{name}: {reason}" if reason else f"{name}: works here (set MUJOCO_GL={name})")
+    return RenderBackendError(f"offscreen rendering with MUJOCO_GL={failed} failed ({'; '.join(parts)}); "
+                              "install libegl1 (EGL) or libosmesa6 (OSMesa), or set MUJOCO_GL")
+
+
 def gl_context(width: int, height: int):
     """An offscreen GL context of the chosen backend, made current. EGL and OSMesa contexts come from
     mujoco.egl / mujoco.osmesa directly, so they work even when mujoco was imported before robots
     (and took its own default); any other user-set MUJOCO_GL uses mujoco.GLContext."""
     require_rendering()
-    if BACKEND in ("egl", "osmesa"):
+    if BACKEND in _PROBES and BACKEND not in _WORKING:
+        reason = PROBE_ERRORS.get(BACKEND) or _PROBES[BACKEND]()
+        if reason:                               # a user's choice that cannot work: say so before PyOpenGL does
+            raise _both_backends(BACKEND, reason)
+        _WORKING.add(BACKEND)
         context_class = importlib.import_module(f"mujoco.{BACKEND}").GLContext
     else:
         context_class = importlib.import_module("mujoco").GLContext
-    context = context_class(width, height)
-    context.make_current()
+    try:
+        context = context_class(width, height)
+        context.make_current()
+    except Exception as error:                   # e.g. PyOpenGL's NullFunctionError
+        first = (str(error).strip().splitlines() or [""])[0]
+        raise _both_backends(str(BACKEND), f"{type(error).__name__}: {first}") from None
     return context

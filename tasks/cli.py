@@ -57,7 +57,10 @@ def build_parser(argv: list[str]) -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     parser = build_parser(argv)
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exit_:                     # --help, --version, or a usage error already printed
+        return int(exit_.code or 0)
     if getattr(args, "handler", None) is None:
         parser.print_help()
         return 2

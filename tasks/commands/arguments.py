@@ -44,9 +44,15 @@ def task(text: str) -> str:
 
 
 def task_or_all(text: str) -> tuple[str, ...]:
-    from tasks import ENV_IDS
+    """All tasks for `all`, else the one task named."""
+    from tasks import ENV_IDS, task_name
 
-    return tuple(ENV_IDS) if text.strip().lower() == "all" else (task(text),)
+    if text.strip().lower() == "all":
+        return tuple(ENV_IDS)
+    name = task_name(text)
+    if name is None:
+        raise argparse.ArgumentTypeError(f"unknown task {text!r} (choose from {', '.join(ENV_IDS)} or all)")
+    return (name,)
 
 
 def split(text: str) -> str:

@@ -2,14 +2,16 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
+
+from tasks.commands import arguments as types
 
 ROBOTS = ("fetch",)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("robot", choices=ROBOTS, help="which robot to write")
-    parser.add_argument("--out", type=Path, required=True, help="output MJCF path (e.g. fetch.xml)")
+    parser.add_argument("--out", type=types.output_file(".xml", ".mjcf"), required=True,
+                        help="output MJCF path, .xml or .mjcf (its folder is created)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -19,7 +21,6 @@ def run(args: argparse.Namespace) -> int:
 
     xml = fetch_spec().to_xml()
     mujoco.MjModel.from_xml_string(xml)          # refuse to write something MuJoCo cannot load
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(xml)
+    types.prepare_output(args.out).write_text(xml)
     print(f"wrote {args.out} ({len(xml)} bytes)")
     return 0

@@ -17,9 +17,7 @@ def test_no_command_prints_help_and_returns_2(capsys):
 
 
 def test_unknown_command_is_an_argparse_error(capsys):
-    with pytest.raises(SystemExit) as exc:
-        main(["no-such-command"])
-    assert exc.value.code == 2
+    assert main(["no-such-command"]) == 2
     assert "no-such-command" in capsys.readouterr().err
 
 

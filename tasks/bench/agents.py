@@ -82,3 +82,6 @@ def parse_agents(text: str) -> tuple[str, ...]:
     for spec in specs:
         resolve(spec)
     return specs
+
+
+resolve_agent = resolve          # the name tasks.commands.episode imports

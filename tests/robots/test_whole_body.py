@@ -80,3 +80,22 @@ def test_move_goal_follows_waypoints_with_the_arm_held():
             break
     assert passed == [0, 1, 2]                           # every waypoint, in order
     assert worst_arm < 0.1                               # the arm held its travel configuration (rad)
+
+
+def test_a_heading_goal_turns_the_base_on_the_spot_and_reports_it():
+    """Base heading alone (position and arm free): MuJoCo's base yaw ends within 0.1 rad of the
+    goal, the base stays within 0.1 m of where it stood, and the level reports goal reached."""
+    _, _, robot = build()
+    controller = fetch_whole_body(robot)
+    start = robot.observe()["base_pose"].copy()
+    controller.write_goal(GoalSet(base_heading=1.2, joints=robot.observe()["joint"]))
+    reached = None
+    for step in range(300):
+        tick(robot, controller)
+        if reached is None and any(e.modality == "wb.goal_reached" for e in controller.events):
+            reached = step
+            break
+    x, y, yaw = robot.observe()["base_pose"]
+    assert reached is not None
+    assert abs(np.angle(np.exp(1j * (yaw - 1.2)))) < 0.1
+    assert np.hypot(x - start[0], y - start[1]) < 0.1

@@ -1,7 +1,7 @@
 """The `pick_place` level: the retry model of the seed paper (its figure 2c).
 
     retry = declare_pick_place(model, approaches=default_approaches(), parent="task",
-                               exhausted_port="task.pick_place_failed")
+                               exhausted_port="task.wake")
     # task level: link_start(model, task_control, retry) and, each time it chooses, the event
     # Event(retry.outcome_port, "start"); the skill level reports "success" / "failure"
 

@@ -9,7 +9,7 @@ Place mirrors it at the goal: stand -> unfold -> preplace (above / before the go
 the goal centre plus `drop` m) -> release (gripper open) -> retreat (ee back at the preplace point)
 -> fold. Its recovery returns to the preplace point holding the object.
 Move: one step, the arm folded, ended by the navigation level's arrival (the navigation level
-drives the base).
+drives the base). Wait: hold the folded arm until the controller's timeout.
 Every position is the end-effector point (0.08 m past gripper_link) in the world frame.
 """
 from __future__ import annotations
@@ -81,6 +81,11 @@ def place(name: str, goal: np.ndarray, front: float, approach: Approach, drop: f
     )
     recovery = Step("back_off", GoalSet(ee_position=pre, ee_orientation=hand))
     return Skill(name, steps, rest=FOLDED, recovery=recovery)
+
+
+def wait(name: str = "wait") -> Skill:
+    """Hold the folded arm until the controller's timeout, then report (the task level looks again)."""
+    return Skill(name, (Step("hold", FOLDED, ends_on=Signal.TIMEOUT, fails_on=()),), rest=FOLDED)
 
 
 def move(name: str) -> Skill:

@@ -8,9 +8,12 @@
 
 States `<level>.robot_at` (elsewhere, pick_i, place_i), `<level>.object_i` (at_start, held,
 at_goal), `<level>.hand` (empty, holding_i), `<level>.door_<name>` (closed, open); control
-`<level>.skill` over TaskStructure.skills. Tables and preferences: models.task.tables. The
-planner enumerates every sequence of `policy_len` skills ((4N + 2J) ** policy_len policies: 400
-for TidyHouse, 144 for SetTable at policy_len 2) and picks the first skill of the best one. The
+`<level>.skill` over TaskStructure.skills (4 per target, open / close per articulation, wait).
+Tables and preferences: models.task.tables. The planner enumerates every sequence of
+`policy_len` skills ((4N + 2J + 1) ** policy_len policies: 441 for TidyHouse, 169 for SetTable at
+policy_len 2) and picks the first skill of the best one; the policy prior charges a small effort
+per skill other than wait. The port `<level>.wake` only wakes the level (pick & place retries
+exhausted, a wait over). The
 level is event-clocked: it runs at the start and on every skill outcome, so after a failure it
 plans again from the observed state (a failed place leaves the object held; a dropped object is
 at_start again and is picked again).
@@ -24,8 +27,9 @@ import numpy as np
 from fg_engine import Event, EventSource, Graph, Model
 from fg_engine.variables import Categorical, Control
 from models.skills.model_binding import as_model
-from models.task.structure import ACCESS_OUTCOMES, DOOR_STATES, OBJECT_STATES, TaskStructure
-from models.task.tables import (Preferences, SkillOdds, access_likelihood, door_transition, hand_likelihood,
+from fg_engine.discrete.policies import enumerate_policies
+from models.task.structure import ACCESS_OUTCOMES, DOOR_STATES, OBJECT_STATES, WAIT, TaskStructure
+from models.task.tables import (Preferences, SkillOdds, access_likelihood, door_transition, effort_prior, hand_likelihood,
                                 hand_transition, noisy_identity, object_doors, object_preference,
                                 object_transition, robot_transition)
 
@@ -47,8 +51,10 @@ class TaskHandles:
 
     def outcome_events(self, skill: str, success: bool) -> list[Event]:
         """What a skill's outcome says about the task's states, as events for its ports."""
-        kind, _, tail = skill.rpartition("_")
         src = f"skill:{skill}"
+        if skill == WAIT:
+            return [Event(self.ports["wake"], "wake", src)]
+        kind, _, tail = skill.rpartition("_")
         if kind in ("move_to_pick", "move_to_place"):
             where = f"{kind[len('move_to_'):]}_{tail}" if success else "elsewhere"
             return [Event(self.ports["robot_at"], where, src)]
@@ -66,8 +72,13 @@ class TaskHandles:
 def declare_task(model_or_graph: Model | Graph, structure: TaskStructure, *, level: str = "task",
                  parent: str | None = None, policy_len: int = 2, gamma: float = 8.0,
                  odds: SkillOdds = SkillOdds(), prefs: Preferences = Preferences(), eps: float = 1e-6,
-                 use_states_info_gain: bool = True) -> TaskHandles:
-    """Declare the task level; see the module docstring."""
+                 use_states_info_gain: bool = False) -> TaskHandles:
+    """Declare the task level; see the module docstring.
+
+    The planner scores policies by utility (risk) only unless `use_states_info_gain`: with the
+    privileged observations every state is seen almost exactly (A near the identity, ambiguity
+    about 0), so pymdp's state information gain reduces to the entropy of the predicted states
+    and would reward skills for their chance of failing (a done task would keep moving about)."""
     m = as_model(model_or_graph)
     ts = structure
     ports: dict[str, str] = {}
@@ -105,10 +116,12 @@ def declare_task(model_or_graph: Model | Graph, structure: TaskStructure, *, lev
             m.likelihood(ports[f"door_{art.name}"], of=door, table=noisy_identity(2, eps), outcomes=DOOR_STATES)
             if art.close_at_end:
                 m.preference(ports[f"door_{art.name}"], log_c=[0.0, -prefs.door])
-        ports["retry_exhausted"] = f"{level}.retry_exhausted"   # a wake-up: it carries no information
-        m.likelihood(ports["retry_exhausted"], of=hand, table=np.ones((1, len(ts.hand_states))),
-                     outcomes=("exhausted",))
-        m.planner(policy_len=policy_len, gamma=gamma, use_states_info_gain=use_states_info_gain)
+        # a wake-up (retries exhausted, a wait over): it carries no information
+        ports["wake"] = f"{level}.wake"
+        m.likelihood(ports["wake"], of=hand, table=np.ones((1, len(ts.hand_states))), outcomes=("wake",))
+        policies = enumerate_policies([len(ts.skills)], policy_len)
+        m.planner(policy_len=policy_len, gamma=gamma, use_states_info_gain=use_states_info_gain,
+                  policy_prior=effort_prior(policies, ts.skills.index(WAIT), gamma * prefs.effort))
     return TaskHandles(level, ts, skill, robot, hand, objects, doors, ports)
 
 

@@ -9,6 +9,8 @@ from models.agent.facts import TaskFacts
 
 OBJECT_STATES = ("at_start", "held", "at_goal")
 DOOR_STATES = ("closed", "open")
+#: the skill that changes nothing (chosen once the task is done; see Preferences.effort)
+WAIT = "wait"
 #: outcomes of a target's access modality (a target that starts inside an articulation)
 ACCESS_OUTCOMES = ("waiting_closed", "waiting_open", "out")
 
@@ -60,7 +62,8 @@ class TaskStructure:
     def skills(self) -> tuple[str, ...]:
         per_target = tuple(f"{s}_{i}" for i in range(len(self.targets))
                            for s in ("move_to_pick", "pick", "move_to_place", "place"))
-        return per_target + tuple(f"{s}_{a.name}" for a in self.articulations for s in ("open", "close"))
+        doors = tuple(f"{s}_{a.name}" for a in self.articulations for s in ("open", "close"))
+        return per_target + doors + (WAIT,)
 
     def places_of(self, j: int) -> tuple[str, ...]:
         """robot_at states from which articulation j is opened and closed (its targets' stands)."""

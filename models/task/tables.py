@@ -51,11 +51,24 @@ def leaky(B: np.ndarray, leak: float) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Preferences:
+    """Raw log-preferences (see the module docstring); effort: the policy prior's cost per skill
+    other than wait, in utility units: ln E(pi) = -gamma * effort * (number of such skills in pi),
+    so that a task that is done waits instead of wandering (it only breaks ties)."""
+
     held: float = 3.0
     goal: float = 6.0
     door: float = 1.0
     access: float = 1.5
     order: float = 0.01
+    effort: float = 0.05
+
+
+def effort_prior(policies: np.ndarray, wait: int, cost: float) -> np.ndarray:
+    """E over policies (P, T, 1): proportional to exp(-cost * count of non-wait skills)."""
+    busy = (policies[:, :, 0] != wait).sum(axis=1)
+    logits = -cost * busy
+    E = np.exp(logits - logits.max())
+    return E / E.sum()
 
 
 def noisy_identity(n: int, eps: float) -> np.ndarray:

@@ -44,8 +44,8 @@ def _run(structure, steps, outcome=None):
 @pytest.mark.parametrize("structure, order", [(SET_TABLE, SET_TABLE_ORDER), (TIDY_HOUSE, TIDY_HOUSE_ORDER),
                                               (PREPARE_GROCERIES, PREPARE_ORDER)])
 def test_skills_follow_the_stage_order(structure, order):
-    chosen, task, _ = _run(structure, len(order))
-    assert chosen == order
+    chosen, task, _ = _run(structure, len(order) + 2)
+    assert chosen == order + ["wait", "wait"]                           # done: it waits
     assert all(o.probs[2] > 0.95 for o in task.objects)    # at its goal (the leak blurs unobserved ones)
     closing = [d for d, a in zip(task.doors, structure.articulations) if a.close_at_end]
     assert all(d.probs[0] > 0.95 for d in closing)
@@ -57,7 +57,7 @@ def test_policy_counts_stay_in_the_hundreds():
         m = Model(name)
         declare_task(m, structure)
         counts[name] = m.graph.factors["planner[task]"].num_policies
-    assert counts == {"SetTable": 12 ** 2, "TidyHouse": 20 ** 2, "PrepareGroceries": 14 ** 2}
+    assert counts == {"SetTable": 13 ** 2, "TidyHouse": 21 ** 2, "PrepareGroceries": 15 ** 2}   # skills + wait
 
 
 def test_a_failed_skill_is_planned_again():

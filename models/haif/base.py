@@ -87,7 +87,10 @@ class HeadingGoal(Force):
     (mask (3,) real weights: the position and heading gains of a goal set).
 
     face_goal: every refresh sets theta* = atan2(y* - y, x* - x) from the current belief (a
-    constant of the tick), so the base turns to face the goal while it drives.
+    constant of the tick), so the base turns to face the goal while it drives; within
+    `face_radius` (m) of the goal the last heading is kept (the direction of a vanishing offset
+    is noise, and chasing it spins the base on the spot), or, for a goal set that starts there
+    (`fresh`), the belief's own heading.
     """
 
     input_dims, output_dim = (3,), 3
@@ -97,6 +100,8 @@ class HeadingGoal(Force):
         self.setpoint = np.zeros(3)
         self.mask = np.array([1.0, 1.0, 1.0])
         self.face_goal = False
+        self.face_radius = 0.15
+        self.fresh = True
 
     @property
     def active(self) -> bool:
@@ -104,7 +109,12 @@ class HeadingGoal(Force):
 
     def refresh(self, pose: np.ndarray) -> None:
         if self.face_goal:
-            self.setpoint[2] = np.arctan2(self.setpoint[1] - pose[1], self.setpoint[0] - pose[0])
+            dx, dy = self.setpoint[0] - pose[0], self.setpoint[1] - pose[1]
+            if dx * dx + dy * dy > self.face_radius ** 2:
+                self.setpoint[2] = np.arctan2(dy, dx)
+            elif self.fresh:
+                self.setpoint[2] = pose[2]
+            self.fresh = False
 
     def __call__(self, pose: np.ndarray) -> np.ndarray:
         error = self.setpoint - pose

@@ -89,6 +89,6 @@ class GoalTarget:
         if goal.base_position is not None:
             base.setpoint[:2], base.mask[:2] = goal.base_position, gains.base
             if goal.face_goal:
-                base.face_goal, base.mask[2] = True, gains.heading
+                base.face_goal, base.fresh, base.mask[2] = True, True, gains.heading
         if goal.base_heading is not None:
             base.setpoint[2], base.mask[2] = goal.base_heading, gains.heading

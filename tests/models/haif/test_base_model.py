@@ -82,3 +82,15 @@ def test_one_call_root_and_ee_pose_equal_the_g_e_composition():
         for _ in range(5):
             angles, root_pose = RNG.uniform(-2, 2, 7), np.r_[RNG.normal(size=3), quat.normalize(RNG.normal(size=4))]
             np.testing.assert_allclose(fast(angles, root_pose), arm.predicted_poses(angles, root_pose)[-1], atol=1e-12)
+
+
+def test_face_the_goal_heading_is_kept_near_the_goal():
+    goal = HeadingGoal()
+    goal.gain, goal.setpoint[:], goal.face_goal = 1.0, [1.0, 1.0, 0.0], True
+    goal.refresh(np.array([0.5, 0.5, 2.0]))                          # fresh, within 0.15 m? no: 0.71 m away
+    assert np.isclose(goal.setpoint[2], np.pi / 4)
+    goal.refresh(np.array([0.95, 1.05, -1.0]))                       # within face_radius: heading kept
+    assert np.isclose(goal.setpoint[2], np.pi / 4)
+    goal.fresh = True                                                # a new goal set written right at it
+    goal.refresh(np.array([1.05, 0.95, -1.0]))
+    assert goal.setpoint[2] == -1.0                                  # the base's own heading

@@ -93,6 +93,9 @@ class GoalTimeout(EventSource):
         self.observation, self.source, self.reached = observation, source, reached
         self.reset()
 
+    def modalities(self) -> tuple[str, ...]:
+        return (self.modality,)
+
     def reset(self) -> None:
         self.count, self.fired, self.best, self.best_at = 0, False, np.inf, 0
 
@@ -126,6 +129,9 @@ class Grasped(EventSource):
         self.modality, self.attempted, self.holding = modality, attempted, holding
         self.observation, self.source = observation, source
         self.fired = False
+
+    def modalities(self) -> tuple[str, ...]:
+        return (self.modality,)
 
     def reset(self) -> None:
         self.fired = False

@@ -10,7 +10,9 @@ Modalities, prefixed with the controller's port prefix (`EventModalities`):
 - `<prefix>.grasped` / `<prefix>.grasp_failed`: a grasp is commanded (the goal set's gripper
   > 0) and the holding flag turns true / still reads false `grasp_ticks` ticks later. The flag is
   the robot's `is_holding` (1,), fed to port `<prefix>.is_holding`.
-Writing a new goal set re-arms all four (models.haif.goal_target.GoalTarget.listeners).
+Writing a new goal set re-arms all four (models.haif.goal_target.GoalTarget.listeners). A modality
+that a level already declared in the graph observes (a likelihood on that port) is delivered to
+it and wakes it; the others are declared sinks: `Scheduler.step` returns them to its caller.
 """
 from __future__ import annotations
 
@@ -141,6 +143,8 @@ def declare_events(graph: Graph, level: str, prefix: str, target: GoalTarget, pr
     failed = GraspFailed(names.grasp_failed, attempted, is_holding, params.grasp_ticks,
                          params.grasp_failed_observation, source=level)
     sources = [reached, timeout, grasped, failed]
-    graph.level(level).event_sources.extend(sources)
+    for source in sources:
+        # a modality no level of this graph observes goes to the scheduler's caller (a sink)
+        graph.add_event_source(level, source, to_caller=source.modality not in graph.ports())
     target.listeners.extend(sources)
     return names

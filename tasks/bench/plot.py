@@ -26,8 +26,8 @@ def plot_stages(summary: dict, out: Path) -> Path:
         for k, (agent, cell) in enumerate(agents.items()):
             rates = [cell["stages"].get(s, 0.0) for s in stages[:-1]] + [cell["success"]]
             intervals = [cell["stages_ci"].get(s, [0.0, 0.0]) for s in stages[:-1]] + [cell["success_ci"]]
-            low = [r - i[0] for r, i in zip(rates, intervals)]
-            high = [i[1] - r for r, i in zip(rates, intervals)]
+            low = [max(0.0, r - i[0]) for r, i in zip(rates, intervals)]      # >= 0 despite rounding at 0 and 1
+            high = [max(0.0, i[1] - r) for r, i in zip(rates, intervals)]
             x = np.arange(len(stages)) + (k - (len(agents) - 1) / 2) * width
             axis.bar(x, rates, width, color=colours[agent], label=agent,
                      yerr=[low, high], capsize=2, error_kw={"linewidth": 0.8})

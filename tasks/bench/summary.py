@@ -20,7 +20,8 @@ def wilson(successes: int, n: int, z: float = Z95) -> list[float]:
     denominator = 1.0 + z * z / n
     centre = (p + z * z / (2 * n)) / denominator
     half = z * math.sqrt(p * (1.0 - p) / n + z * z / (4 * n * n)) / denominator
-    return [max(0.0, centre - half), min(1.0, centre + half)]
+    low = 0.0 if successes == 0 else max(0.0, centre - half)          # exact at the ends (no rounding)
+    return [low, 1.0 if successes == n else min(1.0, centre + half)]
 
 
 def _seed_se(rows: list[dict]) -> float | None:

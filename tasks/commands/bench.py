@@ -118,6 +118,11 @@ def run(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     try:
         backend.run(todo, on_row)
+    except KeyboardInterrupt:
+        progress.close()
+        print(f"aif bench: interrupted; {len(store.rows)} episodes are saved in {store.path}, "
+              "run the same command again to resume", file=sys.stderr)
+        return 130
     finally:
         progress.close()
         store.close()

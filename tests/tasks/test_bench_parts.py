@@ -84,6 +84,7 @@ def test_wilson_interval_is_scipys():
     for k, n in [(0, 5), (3, 10), (10, 10), (47, 100)]:
         expected = binomtest(k, n).proportion_ci(method="wilson")
         np.testing.assert_allclose(wilson(k, n), [expected.low, expected.high], rtol=0, atol=1e-12)
+    assert wilson(0, 7)[0] == 0.0 and wilson(30, 30)[1] == 1.0 and wilson(300, 300)[1] == 1.0
 
 
 def _row(task, index, seed, success, stages):

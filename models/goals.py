@@ -164,7 +164,7 @@ def average_goal_sets(table: list[GoalSet], weights) -> GoalSet:
     face_goal holds when rows with face_goal carry more than half the weight (then no explicit
     heading). Orientation:
     sign-aligned normalised mean. Joints: per joint over the rows that fix it (NaN = free).
-    Gripper and gains: q @ values.
+    Gripper and gains: q @ values. When one row holds all the weight, that row itself is returned.
     """
     if not table:
         raise GoalSetError("goal-set table is empty")
@@ -172,6 +172,9 @@ def average_goal_sets(table: list[GoalSet], weights) -> GoalSet:
         if not isinstance(goal, GoalSet):
             raise GoalSetError(f"goal-set table row {k} is a {type(goal).__name__}, not a GoalSet")
     q = _weights(weights, len(table))
+    nonzero = np.flatnonzero(q)
+    if len(nonzero) == 1:                   # one state holds all the belief: its goal, as it is
+        return table[int(nonzero[0])]
     headed = [(w, g.base_heading) for w, g in zip(q, table) if g.base_heading is not None and w > 0]
     face_weight = sum(w for w, g in zip(q, table) if g.face_goal)
     face_goal = face_weight > 0.5
@@ -186,6 +189,6 @@ def average_goal_sets(table: list[GoalSet], weights) -> GoalSet:
         base_heading=heading,
         face_goal=face_goal,
         joints=_joint_mean(table, q),
-        gripper=float(q @ np.array([g.gripper for g in table])),
+        gripper=float(np.clip(q @ np.array([g.gripper for g in table]), -1.0, 1.0)),   # rounding may pass 1
         gains=GoalGains(*gains),
     )

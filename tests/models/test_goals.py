@@ -75,3 +75,11 @@ def test_weights_validated():
         average_goal_sets([GoalSet()], [0.0])
     with pytest.raises(GoalSetError, match="row 1"):
         average_goal_sets([GoalSet(), "x"], [0.5, 0.5])
+
+
+def test_averages_stay_valid_under_rounding_and_a_sure_state_gives_its_row():
+    table = [GoalSet(gripper=1.0, ee_position=[0.1, 0.2, 0.3]) for _ in range(6)]
+    assert average_goal_sets(table, np.full(6, 1 / 6)).gripper == 1.0      # q @ g rounds to 1 + 2e-16
+    weights = np.zeros(6)
+    weights[4] = 0.3
+    assert average_goal_sets(table, weights) is table[4]

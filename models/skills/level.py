@@ -40,6 +40,7 @@ from fg_engine.discrete.links import BayesianModelAverage
 from fg_engine.errors import ModelError
 from fg_engine.variables import Categorical, Control
 from models.goals import GoalSet
+from models.haif.events import EventParams
 from models.pick_place import Approach, PickPlaceHandles
 from models.skills.model_binding import as_model
 from models.skills.steps import Signal, Skill, SkillError
@@ -53,9 +54,13 @@ class SignalPorts:
 
     @classmethod
     def for_controller(cls, prefix: str = "whole_body", arrived: str = "skill.arrived",
-                       index: int = 0) -> "SignalPorts":
-        ports = {s: (f"{prefix}.{s.value}", index) for s in Signal if s is not Signal.ARRIVED}
-        ports[Signal.ARRIVED] = (arrived, index)
+                       params: EventParams = EventParams(), arrived_index: int = 0) -> "SignalPorts":
+        """The whole-body controller's event ports `<prefix>.<signal>` with the observation
+        indices of its EventParams, and the navigation level's arrival port."""
+        index = {Signal.GOAL_REACHED: params.goal_reached_observation, Signal.GRASPED: params.grasped_observation,
+                 Signal.GRASP_FAILED: params.grasp_failed_observation, Signal.TIMEOUT: params.timeout_observation}
+        ports = {s: (f"{prefix}.{s.value}", index[s]) for s in index}
+        ports[Signal.ARRIVED] = (arrived, arrived_index)
         return cls(ports)
 
 

@@ -56,7 +56,7 @@ def test_events_advance_the_steps_by_exact_bayes_and_a_failure_goes_to_pick_plac
     for signal, port in [(Signal.GOAL_REACHED, "whole_body.goal_reached")] * 3 + \
                         [(Signal.GOAL_REACHED, "whole_body.goal_reached"), (Signal.GRASP_FAILED, "whole_body.grasp_failed")]:
         q = step.probs.copy()
-        events = scheduler.step([Event(port, 0)])
+        events = scheduler.step([Event(port, 1 if signal is Signal.GRASP_FAILED else 0)])   # EventParams' indices
         expected = (B @ q) * A[signal]
         np.testing.assert_allclose(step.probs, expected / expected.sum(), atol=1e-12)
         expected_states.append(handles.active())

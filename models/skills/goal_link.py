@@ -1,0 +1,45 @@
+"""The one goal-set link into the whole-body controller, composed from the skill and navigation
+levels (the controller's goal target takes one GoalSet and a second link would overwrite it).
+
+    link_controller_goals(graph, skills, navigation, whole_body_handles)
+
+Each tick the navigation level runs (it runs every step, after the skill level), the link writes:
+while q(navigation idle) >= 0.5, the skill level's goal, average_goal_sets(skills.goal_table,
+q(step)); otherwise the navigation level's, average_goal_sets(navigation.goal_table,
+q(waypoint)) (the active waypoint with the arm folded). Both tables are read live: replans and
+the approach link rewrite them in place. A skill chosen in a tick is written at the next tick's
+navigation run; writing an unchanged goal changes nothing.
+"""
+from __future__ import annotations
+
+from fg_engine import Graph
+from models.goals import GoalSet, average_goal_sets
+from models.haif.links import GoalSetLink
+from models.navigation.level import NavigationHandles
+from models.skills.level import SkillHandles
+
+
+class ControllerGoalLink(GoalSetLink):
+    """navigation.waypoint -> the controller's goal target; see the module docstring."""
+
+    def __init__(self, name: str, skills: SkillHandles, navigation: NavigationHandles, controller) -> None:
+        super().__init__(name, navigation.waypoint, controller.goal, controller.level, navigation.goal_table)
+        self.skills, self.navigation = skills, navigation
+        self.idle = navigation.waypoint.index("idle")
+
+    def averaged(self) -> GoalSet:
+        waypoint = self.navigation.waypoint
+        if waypoint.probs[self.idle] >= 0.5:
+            return average_goal_sets(self.skills.goal_table, self.skills.step.probs)
+        return average_goal_sets(self.navigation.goal_table, waypoint.probs)
+
+    def reads(self) -> str:
+        return self.navigation.waypoint.name
+
+
+def link_controller_goals(graph: Graph, skills: SkillHandles, navigation: NavigationHandles, controller,
+                          name: str | None = None) -> ControllerGoalLink:
+    """controller: the whole-body (or arm) declaration's handles (`goal`, `level`, `prefix`)."""
+    link = ControllerGoalLink(name or f"{navigation.level}+{skills.level}->{controller.prefix}.goal",
+                              skills, navigation, controller)
+    return graph.add_link(link)

@@ -1,0 +1,50 @@
+"""The composed goal link: the skill's goal while navigation is idle, the waypoint's while moving."""
+from types import SimpleNamespace
+
+import numpy as np
+
+from fg_engine import Event, Model, Scheduler
+from models.goals import average_goal_sets
+from models.navigation import FreeSpace, GridAStar
+from models.navigation.level import declare_navigation
+from models.occupancy import OccupancyGrid
+from models.pick_place import Approach
+from models.skills.goal_link import link_controller_goals
+from models.skills.level import declare_skills
+from models.skills.manipulation import move, pick
+
+
+class RecordingTarget:
+    def __init__(self):
+        self.written = []
+
+    def write(self, goal):
+        self.written.append(goal)
+        return True
+
+
+def test_the_link_writes_the_skill_goal_or_the_waypoint():
+    m = Model("agent")
+    skills = declare_skills(m, [move("move_to_pick_0"), pick("pick_0", np.array([3.0, 1.0, 0.8]), 0.0, Approach())])
+    nav = declare_navigation(m, GridAStar(FreeSpace(OccupancyGrid((0.0, 0.0), 0.05, np.zeros((40, 80), bool)))),
+                             parent="skill", arrived_port="skill.arrived", max_waypoints=4)
+    graph = m.graph
+    graph.add_level("whole_body", parent="navigation")
+    target = RecordingTarget()
+    link_controller_goals(graph, skills, nav, SimpleNamespace(goal=target, level="whole_body", prefix="wb"))
+    scheduler = Scheduler(graph)
+    graph.observe(nav.pose_port, [0.5, 0.5, 0.0])
+    graph.factors[f"D[{skills.step.name}]"].reset(np.eye(skills.step.size)[skills.first_state("pick_0")])  # link_command's prior
+    scheduler.step([Event(skills.command_port, "pick_0")])
+    assert skills.active() == "pick_0.stand"
+    graph.observe(nav.pose_port, [0.5, 0.5, 0.0])
+    scheduler.step()                                  # navigation idle: the skill's goal
+    expected = average_goal_sets(skills.goal_table, skills.step.probs)
+    np.testing.assert_allclose(target.written[-1].base_position, expected.base_position)
+    np.testing.assert_allclose(target.written[-1].base_position, [3.65, 1.0], atol=1e-3)
+    nav.route.set_goal(np.array([3.0, 1.5, 0.0]))     # a move: the active waypoint, arm folded
+    for _ in range(2):
+        graph.observe(nav.pose_port, [0.5, 0.5, 0.0])
+        scheduler.step()
+    np.testing.assert_allclose(target.written[-1].base_position, nav.route.waypoints[0], atol=1e-3)
+    assert target.written[-1].face_goal and target.written[-1].ee_position is None

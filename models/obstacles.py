@@ -45,6 +45,44 @@ class SphereObstacles:
         return np.maximum(surface_distance[rows, best], 0.0), closest
 
 
+class BoxObstacles:
+    """Oriented boxes: centres (m, 3), half extents (m, 3), rotations (m, 3, 3) (world from box
+    frame), m may be 0 (e.g. models.agent.facts.TaskFacts' obstacle boxes). A point inside a box
+    is at distance 0 and its closest point is the nearest point of the box's surface."""
+
+    def __init__(self, centres: np.ndarray, halves: np.ndarray, rotations: np.ndarray) -> None:
+        self.centres = np.asarray(centres, dtype=float).reshape(-1, 3)
+        self.halves = np.asarray(halves, dtype=float).reshape(-1, 3)
+        self.rotations = np.asarray(rotations, dtype=float).reshape(-1, 3, 3)
+        if not (len(self.centres) == len(self.halves) == len(self.rotations)):
+            raise ValueError(f"BoxObstacles: {len(self.centres)} centres, {len(self.halves)} half extents and "
+                             f"{len(self.rotations)} rotations")
+        if (self.halves < 0).any() or not (np.isfinite(self.halves).all() and np.isfinite(self.centres).all()):
+            raise ValueError("BoxObstacles: half extents must be finite and >= 0, centres finite")
+        if not np.allclose(np.einsum("mij,mkj->mik", self.rotations, self.rotations), np.eye(3), atol=1e-6):
+            raise ValueError("BoxObstacles: rotations must be orthonormal")
+
+    def nearest(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        points = np.asarray(points, dtype=float).reshape(-1, 3)
+        if len(self.centres) == 0:
+            return np.full(len(points), np.inf), np.full((len(points), 3), np.nan)
+        local = np.einsum("mji,nmj->nmi", self.rotations, points[:, None, :] - self.centres[None])   # (n, m, 3)
+        clamped = np.clip(local, -self.halves[None], self.halves[None])
+        outside = np.linalg.norm(local - clamped, axis=2)                                            # (n, m)
+        # inside: push to the nearest face (the axis with the least depth)
+        depth = self.halves[None] - np.abs(local)                                                    # (n, m, 3)
+        axis = np.argmin(depth, axis=2)
+        surface = local.copy()
+        n_idx, m_idx = np.indices(axis.shape)
+        surface[n_idx, m_idx, axis] = np.where(local[n_idx, m_idx, axis] >= 0, 1.0, -1.0) * self.halves[m_idx, axis]
+        inside = outside <= 0.0
+        closest_local = np.where(inside[..., None], surface, clamped)
+        best = np.argmin(outside, axis=1)
+        rows = np.arange(len(points))
+        closest = self.centres[best] + np.einsum("nij,nj->ni", self.rotations[best], closest_local[rows, best])
+        return outside[rows, best], closest
+
+
 class ObstacleSource(Protocol):
     def current(self) -> ObstacleQuery:
         """The obstacles as they are now."""

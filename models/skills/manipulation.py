@@ -27,8 +27,10 @@ FOLDED = GoalSet(joints=ARM_REST)
 
 def front_towards_floor(space: FreeSpace, xy: np.ndarray) -> float:
     """Heading (rad) from a target xy (2,) to the nearest floor the base can stand on: the `front`
-    of a target on an open surface."""
+    of a target on an open surface (0 when the target stands over such floor itself)."""
     delta = space.nearest_free(xy) - np.asarray(xy, float)[:2]
+    if np.linalg.norm(delta) < space.grid.resolution:
+        return 0.0
     return float(np.arctan2(delta[1], delta[0]))
 
 

@@ -9,9 +9,8 @@ from models.navigation import FreeSpace, GridAStar
 from models.navigation.level import declare_navigation, link_navigation_goal
 from models.occupancy import OccupancyGrid
 from models.pick_place import declare_pick_place, default_approaches, link_start
-from models.skills.articulation import close_drawer, open_drawer
+from models.skills.catalog import skill_catalog
 from models.skills.level import SignalPorts, declare_skills, link_approach, link_command
-from models.skills.manipulation import move, pick, place, wait
 from models.task.level import announce, declare_task
 from models.task.structure import from_facts
 
@@ -33,30 +32,24 @@ def _facts() -> TaskFacts:
 
 
 def _agent_levels(facts: TaskFacts):
+    """The wiring the agent uses, top-down (a port must exist before its emitter is declared)."""
     m = Model("agent")
-    task = declare_task(m, from_facts(facts))
+    structure = from_facts(facts)
+    space = FreeSpace(facts.floor)
+    task = declare_task(m, structure)
     approaches = default_approaches()
     retry = declare_pick_place(m, approaches, parent="task", exhausted_port=task.ports["wake"], exhausted_observation=0)
-    target, art = facts.targets[0], facts.articulations[0]
-    front_pick, front_place = np.pi, 0.0               # the drawer faces -x; the table is approached from +x
-    builders = {"pick_0": lambda a: pick("pick_0", target.start, front_pick, a),
-                "place_0": lambda a: place("place_0", target.goal, front_place, a)}
-    skill_list = [move("move_to_pick_0"), builders["pick_0"](approaches[0]), move("move_to_place_0"),
-                  builders["place_0"](approaches[0]), open_drawer("open_drawer", art, art.q),
-                  close_drawer("close_drawer", art, 0.45), wait()]
-    skills = declare_skills(m, skill_list, parent="pick_place", report=task.outcome_events,
-                            retry_port=retry.outcome_port, retried=["pick_0", "place_0"],
+    catalog = skill_catalog(facts, structure, space, approaches)
+    skills = declare_skills(m, catalog.skills, parent="pick_place", report=task.outcome_events,
+                            retry_port=retry.outcome_port, retried=catalog.retried,
                             signals=SignalPorts.for_controller("whole_body", arrived="skill.arrived"))
-    nav = declare_navigation(m, GridAStar(FreeSpace(facts.floor)), parent="skill", arrived_port="skill.arrived")
-    stands = {"move_to_pick_0": approaches[0].stand(target.start, front_pick),
-              "move_to_place_0": approaches[0].stand(target.goal, front_place)}
-    goals = np.array([stands.get(s, [np.nan] * 3) for s in task.skill.states])
+    nav = declare_navigation(m, GridAStar(space), parent="skill", arrived_port="skill.arrived")
     link_command(m, task.skill, skills)
     link_start(m, task.skill, retry)
-    link_approach(m, retry, skills, builders)
-    link_navigation_goal(m, task.skill, goals, nav)
+    link_approach(m, retry, skills, catalog.builders)
+    link_navigation_goal(m, task.skill, catalog.navigation_goals, nav)
     announce(m, task, skills.command_port, retry.outcome_port)
-    return m.build(), task, skills, nav, goals
+    return m.build(), task, skills, nav, catalog.navigation_goals
 
 
 def test_a_drawer_episode_through_all_levels():

@@ -1,0 +1,82 @@
+"""Every skill of an episode from its privileged TaskFacts, in the task level's control order.
+
+    catalog = skill_catalog(facts, structure, FreeSpace(facts.floor), default_approaches())
+    skills = declare_skills(model, catalog.skills, retried=catalog.retried, ...)
+    link_approach(model, retry, skills, catalog.builders)
+    link_navigation_goal(model, task.skill, catalog.navigation_goals, navigation)
+
+A target's `front` (the side the robot works from) is its articulation's front when it lies
+inside one, else the direction to the nearest floor the base can stand on. Moves go to the first
+approach's stand pose. Drawers are opened from their current joint position and closed from
+`drawer_open`; the door is opened from its current position and closed from `door_open` (or its
+current position when it starts open).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable, Sequence
+
+import numpy as np
+
+from models.agent.facts import JointKind, TaskFacts
+from models.navigation import FreeSpace
+from models.pick_place.approaches import Approach
+from models.skills.articulation import close_door, close_drawer, open_door, open_drawer
+from models.skills.manipulation import front_towards_floor, move, pick, place, wait
+from models.skills.steps import Skill, SkillError
+from models.task.structure import WAIT, TaskStructure
+
+
+@dataclass
+class SkillCatalog:
+    """skills: one per task control state, in its order; builders: pick_i / place_i as functions of
+    the approach; retried: their names; navigation_goals (n_skills, 3): stand pose (x, y, heading)
+    of each move, NaN rows for the other skills."""
+
+    skills: list[Skill]
+    builders: dict[str, Callable[[Approach], Skill]]
+    retried: list[str]
+    navigation_goals: np.ndarray
+
+
+def _heading(vector: np.ndarray) -> float:
+    return float(np.arctan2(vector[1], vector[0]))
+
+
+def skill_catalog(facts: TaskFacts, structure: TaskStructure, space: FreeSpace, approaches: Sequence[Approach],
+                  drawer_open: float = 0.45, door_open: float = 1.8) -> SkillCatalog:
+    if len(structure.targets) != len(facts.targets):
+        raise SkillError(f"structure has {len(structure.targets)} targets, facts {len(facts.targets)}")
+    arts = {a.name: a for a in facts.articulations}
+    first = approaches[0]
+
+    def front(point: np.ndarray, inside: str | None) -> float:
+        return _heading(arts[inside].front) if inside is not None else front_towards_floor(space, point[:2])
+
+    builders: dict[str, Callable[[Approach], Skill]] = {}
+    goals: dict[str, np.ndarray] = {}
+    for i, t in enumerate(facts.targets):
+        f_pick, f_place = front(t.start, t.start_inside), front(t.goal, t.goal_inside)
+        builders[f"pick_{i}"] = lambda a, t=t, f=f_pick, i=i: pick(f"pick_{i}", t.start, f, a)
+        builders[f"place_{i}"] = lambda a, t=t, f=f_place, i=i: place(f"place_{i}", t.goal, f, a)
+        goals[f"move_to_pick_{i}"] = first.stand(t.start, f_pick)
+        goals[f"move_to_place_{i}"] = first.stand(t.goal, f_place)
+    skills = []
+    for name in structure.skills:
+        kind, _, rest = name.partition("_")
+        if name in builders:
+            skills.append(builders[name](first))
+        elif name in goals:
+            skills.append(move(name))
+        elif name == WAIT:
+            skills.append(wait(name))
+        else:                                              # open_<articulation>, close_<articulation>
+            art = arts[rest]
+            if art.kind is JointKind.SLIDE:
+                skills.append(open_drawer(name, art, art.q) if kind == "open" else close_drawer(name, art, drawer_open))
+            else:
+                opened = max(door_open, art.q)
+                skills.append(open_door(name, art, art.q) if kind == "open" else close_door(name, art, opened))
+    table = np.array([goals.get(name, [np.nan] * 3) for name in structure.skills], float)
+    retried = [n for n in structure.skills if n in builders]
+    return SkillCatalog(skills, builders, retried, table)

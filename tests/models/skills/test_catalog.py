@@ -1,0 +1,37 @@
+"""The skill catalog of an episode: control order, fronts and the moves' stand poses."""
+import numpy as np
+import pytest
+
+from models.agent.facts import ArticulationFacts, JointKind, TargetFacts, TaskFacts
+from models.navigation import FreeSpace
+from models.occupancy import OccupancyGrid
+from models.pick_place import default_approaches
+from models.skills.catalog import skill_catalog
+from models.task.structure import from_facts
+
+X = np.array([1.0, 0.0, 0.0])
+
+
+def test_catalog_follows_the_task_controls():
+    occupied = np.zeros((80, 120), bool)
+    occupied[50:70, 10:30] = True                       # a table, x 0.5..1.5, y 2.5..3.5
+    drawer = ArticulationFacts("drawer", JointKind.SLIDE, axis=-X, anchor=[5.5, 2.0, 0.6], handle=[5.5, 2.0, 0.6],
+                               front=-X, q=0.0, open_at=0.4, closed_at=0.1, upper=0.5)
+    bowl = TargetFacts("bowl", [5.7, 2.0, 0.55], [1.0, 2.6, 0.8], "drawer", "table", start_inside="drawer")
+    facts = TaskFacts("T", OccupancyGrid((0.0, 0.0), 0.05, occupied), (bowl,), (drawer,), ())
+    structure = from_facts(facts)
+    space = FreeSpace(facts.floor)
+    approaches = default_approaches()
+    catalog = skill_catalog(facts, structure, space, approaches)
+    assert [k.name for k in catalog.skills] == list(structure.skills)
+    assert catalog.retried == ["pick_0", "place_0"]
+    goals = dict(zip(structure.skills, catalog.navigation_goals))
+    np.testing.assert_allclose(goals["move_to_pick_0"], [5.7 - 0.65, 2.0, 0.0], atol=1e-12)   # before the drawer
+    # the table's goal: the nearest standable floor is straight below it (-y), so the stand is there
+    free = space.nearest_free(np.array([1.0, 2.6]))
+    front = np.arctan2(free[1] - 2.6, free[0] - 1.0)
+    assert front == pytest.approx(-np.pi / 2, abs=0.1)
+    np.testing.assert_allclose(goals["move_to_place_0"][:2], [1.0 + 0.65 * np.cos(front), 2.6 + 0.65 * np.sin(front)])
+    assert all(np.isnan(goals[s]).all() for s in structure.skills if not s.startswith("move_to"))
+    pull = catalog.skills[structure.skills.index("open_drawer")].steps[2]
+    np.testing.assert_allclose(pull.goal.ee_position, [5.05, 2.0, 0.6])                      # 0.45 m out

@@ -20,28 +20,31 @@ from tasks.commands import arguments as types
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--task", type=types.task_or_all, default="all",
+    parser.add_argument("--task", metavar="T", type=types.task_or_all, default="all",
                         help="TidyHouse, PrepareGroceries, SetTable (or tidy_house, ...) or all (default)")
-    parser.add_argument("--split", type=types.split, default="val", help="train, val (default) or test")
-    parser.add_argument("--episodes", type=types.positive_int, default=100, help="episode indices 0..N-1 (100)")
-    parser.add_argument("--seeds", type=types.positive_int, default=1, help="seeds 0..K-1 per episode (1)")
-    parser.add_argument("--agent", default="aif,baseline",
-                        help="comma list of aif, aif-noretry, aif-noreplan, baseline, oracle, or module:factory")
-    parser.add_argument("--workers", type=types.positive_int, default=os.cpu_count() or 1,
+    parser.add_argument("--split", metavar="S", type=types.split, default="val", help="train, val (default) or test")
+    parser.add_argument("--episodes", metavar="N", type=types.positive_int, default=100,
+                        help="episode indices 0..N-1 (100)")
+    parser.add_argument("--seeds", metavar="K", type=types.positive_int, default=1, help="seeds 0..K-1 per episode (1)")
+    parser.add_argument("--agent", metavar="LIST", default="aif,baseline",
+                        help="comma list of aif, aif-noretry, aif-noreplan, baseline, oracle, or module:factory "
+                             "(default aif,baseline)")
+    parser.add_argument("--workers", metavar="W", type=types.positive_int, default=os.cpu_count() or 1,
                         help="worker processes or Ray tasks in flight (default: all cores)")
-    parser.add_argument("--out", type=Path, required=True, help="output folder (created; re-run to resume)")
+    parser.add_argument("--out", metavar="DIR", type=Path, required=True,
+                        help="output folder (created; re-run to resume)")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON, the last line of stdout")
-    parser.add_argument("--max-steps", type=types.positive_int, default=None,
+    parser.add_argument("--max-steps", metavar="N", type=types.positive_int, default=None,
                         help="control steps per episode at most (default: the task's)")
-    parser.add_argument("--episode-timeout", type=types.positive_seconds, default=900.0,
+    parser.add_argument("--episode-timeout", metavar="S", type=types.positive_seconds, default=900.0,
                         help="seconds an episode may run before it is recorded as failed (900)")
     parser.add_argument("--backend", choices=("local", "ray"), default="local", help="local processes or Ray tasks")
-    parser.add_argument("--address", default=None, help="a Ray cluster's address (with --backend ray)")
-    parser.add_argument("--grasp-failure", type=types.probability, default=0.0,
+    parser.add_argument("--address", metavar="ADDR", default=None, help="a Ray cluster's address (with --backend ray)")
+    parser.add_argument("--grasp-failure", metavar="P", type=types.probability, default=0.0,
                         help="probability that an object grasp attempt is refused")
-    parser.add_argument("--base-noise", type=types.deviation, default=0.0,
+    parser.add_argument("--base-noise", metavar="S", type=types.deviation, default=0.0,
                         help="std of noise on the base's speed (m/s) and turn rate (rad/s)")
-    parser.add_argument("--sensor-noise", type=types.deviation, default=0.0,
+    parser.add_argument("--sensor-noise", metavar="S", type=types.deviation, default=0.0,
                         help="std of noise on proprioception (SI units)")
 
 

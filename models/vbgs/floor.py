@@ -1,11 +1,11 @@
 """The map projected onto the floor: a 2-D OccupancyGrid for navigation.
 
-A cell is occupied when its centre (x, y) lies under some component's `factor`-sigma ellipsoid
-within the height band [low, high]: with d = (x, y) - m_xy, the ellipsoid's slice at (x, y) is
-z in z_c +- h, z_c = m_z + S_zxy S_xy^-1 d, h = sqrt((factor^2 - d^T S_xy^-1 d) (S_zz - S_zxy S_xy^-1 S_xyz)),
-and the cell is occupied if that interval meets the band. A component whose ellipsoid meets the
-band but covers no cell centre marks the cell under its mean. Only components that absorbed at
-least `min_count` points count (a few stray points are not an obstacle).
+A cell is occupied when some component's `factor`-sigma ellipsoid {p : (p - m)^T S^-1 (p - m) <=
+factor^2} meets the cell's column within the height band, the box [cell] x [low, high]: the
+minimum of the convex quadratic over that box is found exactly (every face, edge and corner of the
+box and its inside: the unconstrained minimiser on each, kept when it lies on that piece) and
+compared with factor^2. Only components that absorbed at least `min_count` points count (a few
+stray points are not an obstacle).
 """
 from __future__ import annotations
 
@@ -17,40 +17,69 @@ from models.occupancy import GridError, OccupancyGrid
 
 
 @numba.njit(cache=True)
+def box_minimum(mean, precision, lo, hi):
+    """min over the box lo <= p <= hi (3,) of (p - mean)^T precision (p - mean)."""
+    best = np.inf
+    p = np.empty(3)
+    for state in range(27):                       # per coordinate: 0 free, 1 at lo, 2 at hi
+        code = state
+        free = np.zeros(3, dtype=np.bool_)
+        for i in range(3):
+            s = code % 3
+            code //= 3
+            free[i] = s == 0
+            p[i] = lo[i] if s == 1 else hi[i]
+        n_free = free.sum()
+        if n_free > 0:
+            index = np.flatnonzero(free)
+            a = np.empty((n_free, n_free))
+            b = np.empty(n_free)
+            for r in range(n_free):
+                b[r] = 0.0
+                for j in range(3):
+                    if not free[j]:
+                        b[r] -= precision[index[r], j] * (p[j] - mean[j])
+                for c in range(n_free):
+                    a[r, c] = precision[index[r], index[c]]
+            offset = np.linalg.solve(a, b)
+            inside = True
+            for r in range(n_free):
+                value = mean[index[r]] + offset[r]
+                if value < lo[index[r]] or value > hi[index[r]]:
+                    inside = False
+                p[index[r]] = value
+            if not inside:
+                continue
+        d = p - mean
+        q = d @ precision @ d
+        if q < best:
+            best = q
+    return best
+
+
+@numba.njit(cache=True)
 def _rasterise(means, covariances, factor, low, high, x0, y0, resolution, occupied):
     ny, nx = occupied.shape
     limit = factor * factor
+    lo, hi = np.empty(3), np.empty(3)
+    lo[2], hi[2] = low, high
     for k in range(means.shape[0]):
-        sxx, sxy, syy = covariances[k, 0, 0], covariances[k, 0, 1], covariances[k, 1, 1]
-        det = sxx * syy - sxy * sxy
-        ixx, ixy, iyy = syy / det, -sxy / det, sxx / det
-        # regression of z on (x, y) and the conditional variance
-        gx = ixx * covariances[k, 2, 0] + ixy * covariances[k, 2, 1]
-        gy = ixy * covariances[k, 2, 0] + iyy * covariances[k, 2, 1]
-        conditional = covariances[k, 2, 2] - (gx * covariances[k, 0, 2] + gy * covariances[k, 1, 2])
-        lo_x = int(np.floor((means[k, 0] - factor * np.sqrt(sxx) - x0) / resolution))
-        hi_x = int(np.floor((means[k, 0] + factor * np.sqrt(sxx) - x0) / resolution))
-        lo_y = int(np.floor((means[k, 1] - factor * np.sqrt(syy) - y0) / resolution))
-        hi_y = int(np.floor((means[k, 1] + factor * np.sqrt(syy) - y0) / resolution))
-        covered = False
-        for iy in range(max(lo_y, 0), min(hi_y, ny - 1) + 1):
-            for ix in range(max(lo_x, 0), min(hi_x, nx - 1) + 1):
-                dx = x0 + (ix + 0.5) * resolution - means[k, 0]
-                dy = y0 + (iy + 0.5) * resolution - means[k, 1]
-                d2 = ixx * dx * dx + 2.0 * ixy * dx * dy + iyy * dy * dy
-                if d2 > limit:
+        reach = factor * np.sqrt(np.diag(covariances[k]))
+        if means[k, 2] - reach[2] > high or means[k, 2] + reach[2] < low:
+            continue
+        precision = np.linalg.inv(covariances[k])
+        ix0 = max(int(np.floor((means[k, 0] - reach[0] - x0) / resolution)), 0)
+        ix1 = min(int(np.floor((means[k, 0] + reach[0] - x0) / resolution)), nx - 1)
+        iy0 = max(int(np.floor((means[k, 1] - reach[1] - y0) / resolution)), 0)
+        iy1 = min(int(np.floor((means[k, 1] + reach[1] - y0) / resolution)), ny - 1)
+        for iy in range(iy0, iy1 + 1):
+            for ix in range(ix0, ix1 + 1):
+                if occupied[iy, ix]:
                     continue
-                covered = True
-                centre = means[k, 2] + gx * dx + gy * dy
-                half = np.sqrt((limit - d2) * max(conditional, 0.0))
-                if centre - half <= high and centre + half >= low:
+                lo[0], hi[0] = x0 + ix * resolution, x0 + (ix + 1) * resolution
+                lo[1], hi[1] = y0 + iy * resolution, y0 + (iy + 1) * resolution
+                if box_minimum(means[k], precision, lo, hi) <= limit:
                     occupied[iy, ix] = True
-        if not covered:
-            half = factor * np.sqrt(covariances[k, 2, 2])
-            ix = int(np.floor((means[k, 0] - x0) / resolution))
-            iy = int(np.floor((means[k, 1] - y0) / resolution))
-            if 0 <= ix < nx and 0 <= iy < ny and means[k, 2] - half <= high and means[k, 2] + half >= low:
-                occupied[iy, ix] = True
 
 
 def floor_grid(mixture: PlugInMixture, origin: tuple[float, float], shape: tuple[int, int], resolution: float = 0.05,

@@ -1,13 +1,14 @@
-"""The map's floor projection against a brute-force oracle: dense samples of each ellipsoid
-clipped to the height band, binned into the same cells."""
+"""The map's floor projection: the box minimum against scipy's bounded minimiser, and the grid
+against an oracle that minimises each ellipsoid's quadratic over each cell's column (L-BFGS-B)."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.optimize import minimize
 
 from fg_engine.exponential import PlugInMixture
 from models.occupancy import GridError
-from models.vbgs.floor import floor_grid
+from models.vbgs.floor import box_minimum, floor_grid
 
 
 def _mixture(means, covariances, counts):
@@ -16,33 +17,51 @@ def _mixture(means, covariances, counts):
                          np.full((k, 3), 0.5), 0.01, np.asarray(counts, float))
 
 
-def _brute_force(means, covariances, origin, shape, resolution, band, factor, rng):
-    """Cells whose centre column meets an ellipsoid inside the band, by sampling each column."""
-    occupied = np.zeros(shape, dtype=bool)
-    iy, ix = np.indices(shape)
-    centres = np.stack([origin[0] + (ix + 0.5) * resolution, origin[1] + (iy + 0.5) * resolution], axis=-1)
-    heights = np.linspace(band[0], band[1], 3000)
+def _random_covariances(rng, k, low=0.01, high=0.3):
+    rotations = np.linalg.qr(rng.normal(size=(k, 3, 3)))[0]
+    variances = rng.uniform(low, high, size=(k, 3)) ** 2
+    return np.einsum("kij,kj,klj->kil", rotations, variances, rotations)
+
+
+def _scipy_box_minimum(mean, precision, lo, hi):
+    start = np.clip(mean, lo, hi)
+    result = minimize(lambda p: (p - mean) @ precision @ (p - mean), start, jac=lambda p: 2 * precision @ (p - mean),
+                      method="L-BFGS-B", bounds=list(zip(lo, hi)), options={"ftol": 1e-15, "gtol": 1e-12})
+    return result.fun
+
+
+def test_box_minimum_matches_scipy():
+    rng = np.random.default_rng(0)
+    for covariance in _random_covariances(rng, 40, 0.005, 0.5):
+        mean = rng.uniform(-1, 1, 3)
+        lo = rng.uniform(-1, 1, 3)
+        hi = lo + rng.uniform(0.01, 0.5, 3)
+        precision = np.linalg.inv(covariance)
+        assert box_minimum(mean, precision, lo, hi) == pytest.approx(_scipy_box_minimum(mean, precision, lo, hi),
+                                                                     rel=1e-6, abs=1e-9)
+
+
+def test_projection_matches_per_cell_minimisation():
+    rng = np.random.default_rng(1)
+    covariances = _random_covariances(rng, 5, 0.02, 0.3)
+    covariances[0] = np.diag([0.002, 0.3, 0.2]) ** 2                    # a thin wall patch, thinner than a cell
+    means = np.column_stack([rng.uniform(0.3, 1.7, 5), rng.uniform(0.3, 1.2, 5), [0.5, 0.0, 1.0, 1.8, 2.3]])
+    origin, shape, resolution, band, factor = (0.0, 0.0), (30, 40), 0.05, (0.05, 1.5), 2.0
+    grid = floor_grid(_mixture(means, covariances, [10] * 5), origin, shape, resolution, band, factor)
+    oracle = np.zeros(shape, dtype=bool)
     for mean, cov in zip(means, covariances):
         precision = np.linalg.inv(cov)
-        xyz = np.concatenate([np.broadcast_to(centres[..., None, :], shape + (len(heights), 2)),
-                              np.broadcast_to(heights[:, None], shape + (len(heights), 1))], axis=-1) - mean
-        inside = np.einsum("...i,ij,...j->...", xyz, precision, xyz) <= factor ** 2
-        occupied |= inside.any(axis=-1)
-    return occupied
-
-
-def test_projection_matches_sampled_columns():
-    rng = np.random.default_rng(0)
-    rotations = np.linalg.qr(rng.normal(size=(5, 3, 3)))[0]
-    variances = rng.uniform(0.05, 0.3, size=(5, 3)) ** 2
-    covariances = np.einsum("kij,kj,klj->kil", rotations, variances, rotations)
-    means = np.column_stack([rng.uniform(0.3, 1.7, 5), rng.uniform(0.3, 1.2, 5), [0.0, 0.5, 1.0, 1.8, 2.3]])
-    origin, shape, resolution, band = (0.0, 0.0), (30, 40), 0.05, (0.05, 1.5)
-    grid = floor_grid(_mixture(means, covariances, [10] * 5), origin, shape, resolution, band, factor=2.0)
-    oracle = _brute_force(means, covariances, origin, shape, resolution, band, 2.0, rng)
-    # the sampled oracle resolves heights to 0.5 mm: cells may differ only where an ellipsoid just grazes a band edge
-    assert (grid.occupied != oracle).sum() <= 2
+        reach = factor * np.sqrt(np.diag(cov))                          # the ellipsoid's bounding box
+        xs = np.arange(shape[1])[(np.arange(shape[1]) + 1) * resolution >= mean[0] - reach[0]]
+        ys = np.arange(shape[0])[(np.arange(shape[0]) + 1) * resolution >= mean[1] - reach[1]]
+        for iy in ys[ys * resolution <= mean[1] + reach[1]]:
+            for ix in xs[xs * resolution <= mean[0] + reach[0]]:
+                lo = np.array([origin[0] + ix * resolution, origin[1] + iy * resolution, band[0]])
+                value = _scipy_box_minimum(mean, precision, lo, lo + [resolution, resolution, band[1] - band[0]])
+                oracle[iy, ix] |= value <= factor ** 2
+    assert (grid.occupied == oracle).all()
     assert grid.occupied.sum() > 50
+    assert grid.occupied[:, int(means[0, 0] / resolution)].sum() >= 10   # the thin patch still occupies its cells
 
 
 def test_components_outside_the_band_or_with_few_points_are_not_obstacles():
@@ -54,7 +73,7 @@ def test_components_outside_the_band_or_with_few_points_are_not_obstacles():
     assert grid.occupied[20, 20] and not grid.occupied[10, 10]
 
 
-def test_a_component_smaller_than_a_cell_marks_the_cell_under_its_mean():
+def test_a_component_smaller_than_a_cell_marks_its_cell():
     grid = floor_grid(_mixture([[0.512, 0.512, 0.5]], [np.eye(3) * 1e-6], [50]), (0.0, 0.0), (20, 20), 0.05)
     assert grid.occupied.sum() == 1 and grid.occupied[10, 10]
 

@@ -66,21 +66,22 @@ class BoxObstacles:
         points = np.asarray(points, dtype=float).reshape(-1, 3)
         if len(self.centres) == 0:
             return np.full(len(points), np.inf), np.full((len(points), 3), np.nan)
-        local = np.einsum("mji,nmj->nmi", self.rotations, points[:, None, :] - self.centres[None])   # (n, m, 3)
-        clamped = np.clip(local, -self.halves[None], self.halves[None])
-        outside = np.linalg.norm(local - clamped, axis=2)                                            # (n, m)
-        # inside: push to the nearest face (the axis with the least depth)
-        depth = self.halves[None] - np.abs(local)                                                    # (n, m, 3)
-        axis = np.argmin(depth, axis=2)
-        surface = local.copy()
-        n_idx, m_idx = np.indices(axis.shape)
-        surface[n_idx, m_idx, axis] = np.where(local[n_idx, m_idx, axis] >= 0, 1.0, -1.0) * self.halves[m_idx, axis]
-        inside = outside <= 0.0
-        closest_local = np.where(inside[..., None], surface, clamped)
-        best = np.argmin(outside, axis=1)
+        local = np.matmul(points[None] - self.centres[:, None], self.rotations)                    # (m, n, 3) box frames
+        clamped = np.clip(local, -self.halves[:, None], self.halves[:, None])
+        gap = local - clamped
+        outside = np.sqrt(np.einsum("mnk,mnk->mn", gap, gap))                                      # (m, n)
+        best = np.argmin(outside, axis=0)
         rows = np.arange(len(points))
-        closest = self.centres[best] + np.einsum("nij,nj->ni", self.rotations[best], closest_local[rows, best])
-        return outside[rows, best], closest
+        closest_local = clamped[best, rows]
+        inside = outside[best, rows] <= 0.0
+        if inside.any():                    # to the nearest face: the axis with the least depth
+            p_local, halves = local[best[inside], rows[inside]], self.halves[best[inside]]
+            axis = np.argmin(halves - np.abs(p_local), axis=1)
+            k = np.arange(len(axis))
+            p_local[k, axis] = np.where(p_local[k, axis] >= 0, 1.0, -1.0) * halves[k, axis]
+            closest_local[inside] = p_local
+        closest = self.centres[best] + np.einsum("nij,nj->ni", self.rotations[best], closest_local)
+        return outside[best, rows], closest
 
 
 class ObstacleSource(Protocol):

@@ -9,10 +9,12 @@
    configuration and velocity limits and the other dofs frozen (DofFreezingTask), then
    `Configuration.integrate_inplace` (the same kinematic update).
 4. The whole-body tick: the same `step` of the whole-body declaration on the simulated Fetch, arm
-   and base together, with no obstacle (the fused plan), and with a sphere that stays within the
-   obstacle range of the arm (`whole_body_obstacle_tick_ms`: the general rules run every tick).
+   and base together, with no obstacle (the fused plan), with 20 boxes fed to the obstacle port
+   but more than 3 m away (`whole_body_far_boxes_tick_ms`: fused plan, plus the range check), and
+   with a sphere that stays within the obstacle range of the arm (`whole_body_obstacle_tick_ms`:
+   the general rules run every tick).
 Prints one JSON line: {"haif_update_ms", "mink_step_ms", "whole_body_tick_ms",
-"whole_body_obstacle_tick_ms", ...} (medians).
+"whole_body_far_boxes_tick_ms", "whole_body_obstacle_tick_ms", ...} (medians).
 
     python examples/benchmarks/haif_step.py [--ticks 300] [--seed 0]
 """
@@ -32,7 +34,7 @@ import numpy as np
 from models.goals import GoalSet
 from models.haif.arm import ArmParams
 from models.haif.standalone import standalone_arm
-from models.obstacles import MovingSpheres
+from models.obstacles import BoxObstacles, MovingSpheres, StaticObstacles
 from robots.chain import extract_chain
 from robots.fetch import ARM_JOINTS, ARM_REST, fetch_spec
 from robots.haif import fetch_whole_body
@@ -101,16 +103,23 @@ def time_mink(model, joints, goals, ticks) -> list[float]:
     return samples
 
 
-def time_whole_body(ticks, obstacle: bool = False) -> list[float]:
+def far_boxes(count: int = 20, seed: int = 0) -> StaticObstacles:
+    """`count` 0.6 m cubes 5 to 10 m ahead of the robot (never within the obstacle range)."""
+    rng = np.random.default_rng(seed)
+    centres = np.column_stack([rng.uniform(5, 10, count), rng.uniform(-5, 5, count), np.full(count, 0.4)])
+    return StaticObstacles(BoxObstacles(centres, np.full((count, 3), 0.3), np.tile(np.eye(3), (count, 1, 1))))
+
+
+def time_whole_body(ticks, obstacle: bool = False, source=None) -> list[float]:
     """obstacle: a sphere kept 0.3 m beside the end effector, inside the obstacle range (so the
-    level runs its general rules every tick)."""
+    level runs its general rules every tick); source: another obstacle source to feed."""
     spec = fetch_spec()
     model = spec.compile()
     data = mujoco.MjData(model)
     robot = FetchRobot(model, data)
     robot.set_arm(ARM_REST)
     sphere = MovingSpheres(np.zeros((1, 3)), np.array([0.05])) if obstacle else None
-    controller = fetch_whole_body(robot, obstacles=sphere)
+    controller = fetch_whole_body(robot, obstacles=sphere or source)
     controller.write_goal(GoalSet(ee_position=np.array([2.5, 0.5, 0.75])))
     samples = []
     for _ in range(ticks):
@@ -138,9 +147,10 @@ def main(argv=None) -> dict:
     haif = time_haif(model, joints, goals, args.ticks)
     peer = time_mink(model, joints, goals, args.ticks)
     whole = time_whole_body(min(args.ticks, 200))
+    boxes = time_whole_body(min(args.ticks, 200), source=far_boxes())
     near = time_whole_body(min(args.ticks, 200), obstacle=True)
     result = {"haif_update_ms": median_ms(haif), "mink_step_ms": median_ms(peer), "whole_body_tick_ms": median_ms(whole),
-              "whole_body_obstacle_tick_ms": median_ms(near), "ticks": len(haif), "mink_version": metadata.version("mink")}
+              "whole_body_far_boxes_tick_ms": median_ms(boxes), "whole_body_obstacle_tick_ms": median_ms(near), "ticks": len(haif), "mink_version": metadata.version("mink")}
     print(json.dumps(result))
     return result
 

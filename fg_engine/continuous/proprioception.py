@@ -67,6 +67,7 @@ class Proprioception(Observed, ContinuousFactor):
             raise ModelError(f"proprioception {name!r}: differenced velocities need dt")
         self.differenced, self.dt, self.action_box = bool(differenced), dt, action_box
         self._previous: np.ndarray | None = None
+        self.data_count = 0                          # data received so far (readers cache per datum)
 
     def forget(self) -> None:
         """Drop the previous datum (a new episode): the next differenced velocity is zero."""
@@ -93,6 +94,7 @@ class Proprioception(Observed, ContinuousFactor):
         if sensed.shape != (2 * self.n,) or not np.isfinite(sensed).all():
             raise ObservationError(f"port {self.port!r}: expected {self.n} finite positions and velocities")
         self.sensed = sensed
+        self.data_count += 1
         if self.action_box is not None:
             self.action.low, self.action.high = self.action_box(sensed[:self.n])
         if self.sync_action:

@@ -196,6 +196,7 @@ def declare_whole_body(graph: Graph, level: str, prefix: str, chain: KinematicCh
     handles = WholeBodyHandles(level, prefix, ports, target, actions, EventModalities.for_prefix(prefix), geometry,
                                arm_model, wheels, pose, wheel_action, gripper, sensed_pose, sensed_wheels,
                                proprioception, to_root, EEPose(chain))
-    progress = GoalProgress(target, lambda: (id(arm_model.proprioception.sensed), handles.sensed_state), events)
+    datum = lambda: (arm_model.proprioception.data_count, tuple(sensed_pose.mean[0]))      # noqa: E731
+    progress = GoalProgress(target, lambda: (datum(), handles.sensed_state), events)
     declare_events(g, level, prefix, target, progress, holding, events)
     return handles

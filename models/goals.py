@@ -155,16 +155,25 @@ def _joint_mean(table: list[GoalSet], q: np.ndarray) -> np.ndarray | None:
         return np.where(total > 0, mean / np.where(total > 0, total, 1.0), np.nan)
 
 
+def _term_gains(table: list[GoalSet], q: np.ndarray) -> np.ndarray:
+    """Per term, sum_k q_k gain_k over the rows that define it (a row without the term adds no
+    force): the averaged attractor sum_k q_k k_k (mu*_k - mu) = (sum q_k k_k)(mean mu* - mu)."""
+    present = np.array([[g.ee_position is not None, g.ee_orientation is not None, g.base_position is not None,
+                         g.has_heading_goal, g.joints is not None] for g in table], dtype=float)
+    return (q[:, None] * present * np.stack([g.gains.as_array() for g in table])).sum(0)
+
+
 def average_goal_sets(table: list[GoalSet], weights) -> GoalSet:
     """Bayesian model average of a table of k goal sets under weights q (k,) (normalised here).
 
     Vector terms: mu* = sum_k q_k mu*_k over the rows that define the term (weights renormalised
     over those rows; None where no row with weight > 0 defines it), so when every row defines a
-    term the result is exactly q @ table. Headings: circular mean of the explicit headings;
+    term the result is exactly q @ table. Gains: per term sum_k q_k gain_k over the rows that
+    define it, so a term that only improbable rows define pulls with a negligible gain. Headings: circular mean of the explicit headings;
     face_goal holds when rows with face_goal carry more than half the weight (then no explicit
     heading). Orientation:
     sign-aligned normalised mean. Joints: per joint over the rows that fix it (NaN = free).
-    Gripper and gains: q @ values. When one row holds all the weight, that row itself is returned.
+    Gripper: q @ values. When one row holds all the weight, that row itself is returned.
     """
     if not table:
         raise GoalSetError("goal-set table is empty")
@@ -181,7 +190,7 @@ def average_goal_sets(table: list[GoalSet], weights) -> GoalSet:
     heading = None
     if headed and not face_goal:
         heading = circular_mean(np.array([h for _, h in headed]), np.array([w for w, _ in headed]))
-    gains = q @ np.stack([g.gains.as_array() for g in table])
+    gains = _term_gains(table, q)
     return GoalSet(
         ee_position=_mean_of_present([g.ee_position for g in table], q),
         ee_orientation=_quaternion_mean([g.ee_orientation for g in table], q),

@@ -24,7 +24,8 @@ class GoalSetLink(Link):
     def __init__(self, name: str, source: Categorical, target: GoalTarget, target_level: str,
                  table: Sequence[GoalSet]) -> None:
         super().__init__(name, source.level, target_level)
-        self.control, self.goal_target, self.table = source, target, list(table)
+        # the table is kept by reference: levels that replan rewrite their rows in place
+        self.control, self.goal_target, self.table = source, target, table
         if len(self.table) != source.size:
             raise ShapeError(f"goal-set link {name!r}: {source.name!r} has {source.size} states but the table "
                              f"has {len(self.table)} goal sets")

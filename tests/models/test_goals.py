@@ -83,3 +83,15 @@ def test_averages_stay_valid_under_rounding_and_a_sure_state_gives_its_row():
     weights = np.zeros(6)
     weights[4] = 0.3
     assert average_goal_sets(table, weights) is table[4]
+
+
+def test_a_term_only_improbable_rows_define_pulls_with_their_weight():
+    """BMA of attractor forces: rows without the term add no force, so the averaged gain is the
+    weight of the rows that define it (a stale 1e-5 belief in a 'stand' step must not drive the base)."""
+    stand = GoalSet(base_position=[3.0, 1.0], joints=np.zeros(7), gains=GoalGains(base=2.0, joints=1.0))
+    reach = GoalSet(ee_position=[0.5, 0.0, 0.8], joints=np.ones(7), gains=GoalGains(ee=4.0, joints=3.0))
+    mean = average_goal_sets([stand, reach], [1e-5, 1 - 1e-5])
+    np.testing.assert_allclose(mean.base_position, [3.0, 1.0])
+    assert mean.gains.base == pytest.approx(2e-5, rel=1e-9)
+    assert mean.gains.ee == pytest.approx(4.0 * (1 - 1e-5), rel=1e-9)
+    assert mean.gains.joints == pytest.approx(1e-5 * 1.0 + (1 - 1e-5) * 3.0, rel=1e-9)

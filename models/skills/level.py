@@ -8,7 +8,7 @@
     # down: skills.goal_table (one GoalSet per state) is the table the whole-body goal link averages
 
 State `<level>.step` over every skill's states (`Skill.state_names`: its steps, its recovery, done,
-failed). Event-clocked: it runs on the task level's command (port `<level>.command`, outcomes the
+failed), then `idle` (the start, before the first command: absorbing, holding `idle_goal`). Event-clocked: it runs on the task level's command (port `<level>.command`, outcomes the
 skill names) and on each signal (one port per Signal, `SignalPorts`).
 
     B[s' | step j]: stays with `stay`, fails (into the recovery, else failed) with `fail` when the
@@ -43,7 +43,11 @@ from models.goals import GoalSet
 from models.haif.events import EventParams
 from models.pick_place import Approach, PickPlaceHandles
 from models.skills.model_binding import as_model
+from models.skills.posture import ARM_REST
 from models.skills.steps import Signal, Skill, SkillError
+
+#: the skill level's initial state: no skill chosen yet
+IDLE = "idle"
 
 
 @dataclass(frozen=True)
@@ -188,8 +192,8 @@ class SkillHandles:
 def declare_skills(model_or_graph: Model | Graph, skills: Sequence[Skill], *, level: str = "skill",
                    parent: str | None = None, signals: SignalPorts = SignalPorts.for_controller(),
                    report: Callable[[str, bool], Sequence[Event]] | None = None, retry_port: str | None = None,
-                   retried: Sequence[str] = (), stay: float = 0.01, fail: float = 0.1,
-                   eps: float = 1e-5) -> SkillHandles:
+                   retried: Sequence[str] = (), stay: float = 1e-3, fail: float = 0.1,
+                   eps: float = 1e-6, idle_goal: GoalSet = GoalSet(joints=ARM_REST)) -> SkillHandles:
     """Declare the skill level (event-clocked); see the module docstring. `retried`: names of the
     skills whose recoveries and successes are reported to `retry_port`."""
     skills = tuple(skills)
@@ -197,15 +201,19 @@ def declare_skills(model_or_graph: Model | Graph, skills: Sequence[Skill], *, le
     if not skills or len(set(names)) != len(names):
         raise SkillError(f"declare_skills needs skills with unique names, got {names}")
     m = as_model(model_or_graph)
-    states = [s for k in skills for s in k.state_names]
-    table = [g for k in skills for g in k.goals()]
-    first = np.eye(len(states))[states.index(skills[0].state_names[-2])]          # starts "done"
+    # a last state `idle` (the start: no skill yet; absorbing, it ignores every signal) holds `idle_goal`
+    states = [s for k in skills for s in k.state_names] + [IDLE]
+    table = [g for k in skills for g in k.goals()] + [idle_goal]
+    n = len(states)
+    B = np.zeros((n, n))
+    B[:-1, :-1], B[-1, -1] = skill_transition(skills, stay, fail), 1.0
+    A_command = np.hstack([command_likelihood(skills, eps), np.full((len(skills), 1), 1.0 / len(skills))])
     with m.level(level, clock="event", parent=parent):
-        step = m.categorical(f"{level}.step", states, prior=first)
-        m.transition(step, given=(step,), table=skill_transition(skills, stay, fail))
-        m.likelihood(f"{level}.command", of=step, table=command_likelihood(skills, eps), outcomes=names)
+        step = m.categorical(f"{level}.step", states, prior=np.eye(n)[-1])
+        m.transition(step, given=(step,), table=B)
+        m.likelihood(f"{level}.command", of=step, table=A_command, outcomes=names)
         for signal, (port, index) in signals.ports.items():
-            occurred = signal_likelihood(skills, signal, eps)
+            occurred = np.append(signal_likelihood(skills, signal, eps), 1.0 - eps)
             A = np.stack([1.0 - occurred, occurred]) if index == 1 else np.stack([occurred, 1.0 - occurred])
             if index not in (0, 1):
                 raise ModelError(f"signal {signal.value!r}: observation index must be 0 or 1, got {index}")

@@ -34,6 +34,8 @@ def test_the_link_writes_the_skill_goal_or_the_waypoint():
     link_controller_goals(graph, skills, nav, SimpleNamespace(goal=target, level="whole_body", prefix="wb"))
     scheduler = Scheduler(graph)
     graph.observe(nav.pose_port, [0.5, 0.5, 0.0])
+    assert scheduler.step() == [] and skills.active() == "idle"         # no command yet: idle, silent
+    np.testing.assert_allclose(target.written[-1].joints, skills.goal_table[-1].joints)   # the rest posture
     graph.factors[f"D[{skills.step.name}]"].reset(np.eye(skills.step.size)[skills.first_state("pick_0")])  # link_command's prior
     scheduler.step([Event(skills.command_port, "pick_0")])
     assert skills.active() == "pick_0.stand"

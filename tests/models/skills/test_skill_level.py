@@ -46,12 +46,14 @@ def _command(graph, scheduler, u, handles, name):
 def test_events_advance_the_steps_by_exact_bayes_and_a_failure_goes_to_pick_place():
     graph, u, retry, handles, skills = _agent()
     scheduler = Scheduler(graph)
-    scheduler.step()
+    assert scheduler.step() == []                              # the start reports nothing
     _command(graph, scheduler, u, handles, "pick_0")
     step = handles.step
     np.testing.assert_allclose(step.probs, np.eye(step.size)[step.index("pick_0.stand")], atol=1e-12)
-    B = skill_transition(skills, 0.01, 0.1)
-    A = {s: signal_likelihood(skills, s, 1e-5) for s in Signal}
+    n = step.size                                             # the skills' states, then idle
+    B = np.zeros((n, n))
+    B[:-1, :-1], B[-1, -1] = skill_transition(skills, 1e-3, 0.1), 1.0
+    A = {s: np.append(signal_likelihood(skills, s, 1e-6), 1.0 - 1e-6) for s in Signal}
     expected_states = []
     for signal, port in [(Signal.GOAL_REACHED, "whole_body.goal_reached")] * 3 + \
                         [(Signal.GOAL_REACHED, "whole_body.goal_reached"), (Signal.GRASP_FAILED, "whole_body.grasp_failed")]:

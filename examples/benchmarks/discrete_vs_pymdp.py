@@ -1,11 +1,15 @@
 """Discrete agent cycle (infer_states + infer_policies + sample_action): fg_engine vs pymdp 1.0.
 
-One JSON line per model size, all measured in this run on this machine:
-  ours_ms           the pymdp facade on the graph, general scheduler path (per-factor messages)
-  ours_compiled_ms  the same graph with its level schedule compiled into a fused plan
-  pymdp_jit_ms      pymdp's three calls inside one equinox.filter_jit function (after warm-up)
-  pymdp_eager_ms    pymdp's three calls without jit (as a user calls them)
-Medians over repetitions; float64 everywhere. Run: python examples/benchmarks/discrete_vs_pymdp.py
+Both sides at their best, measured in this run on this machine, float64 everywhere:
+  ours_ms               the pymdp facade as a user builds it (`from_arrays`, no compile call: the
+                        level runs its fused plan by default), deterministic selection
+  ours_sampled_ms       the same, the policy drawn from q(pi) (`sample_action(rng)`)
+  pymdp_jit_ms          pymdp's three calls in one pure function of (agent, observation, key)
+                        under plain `jax.jit`, after warm-up, `block_until_ready`, deterministic
+  pymdp_jit_sampled_ms  the same with action_selection="stochastic" (one key per batch row)
+  ours_first_call_s     the first cycle of a fresh facade in this process (numba kernels loaded
+                        from the on-disk cache, or compiled if the cache is empty)
+Medians over repetitions. Run: python examples/benchmarks/discrete_vs_pymdp.py
 """
 from __future__ import annotations
 
@@ -19,6 +23,7 @@ SIZES = [
     dict(num_states=[4, 3], num_obs=[5, 4], num_controls=[4, 2], policy_len=2),
     dict(num_states=[10, 8, 6], num_obs=[12, 10, 8], num_controls=[3, 3, 1], policy_len=2),
     dict(num_states=[20], num_obs=[20], num_controls=[5], policy_len=4),
+    dict(num_states=[6, 6], num_obs=[7, 7], num_controls=[6, 6], policy_len=3),
 ]
 
 
@@ -32,74 +37,90 @@ def model_for(size: dict, seed: int = 0):
     return random_pomdp(np.random.default_rng(seed), structure, steps=1)
 
 
-def median_ms(fn, repeats: int, budget_s: float = 5.0) -> float:
+def median_ms(fn, repeats: int, budget_s: float = 4.0) -> float:
     times = []
     start = time.perf_counter()
     for _ in range(repeats):
         t0 = time.perf_counter()
         fn()
         times.append(time.perf_counter() - t0)
-        if time.perf_counter() - start > budget_s and len(times) >= 3:
+        if time.perf_counter() - start > budget_s and len(times) >= 5:
             break
     return 1e3 * float(np.median(times))
 
 
-def ours(model, compiled: bool):
+def ours(model, seed: int = 0):
+    """(deterministic cycle, sampled cycle, first-cycle seconds, the facade)."""
     from fg_engine.interop.pymdp import from_arrays
 
     agent = from_arrays(**model.arrays())
-    if compiled:
-        agent.compile()
-    obs = model.observations[0]
+    obs, rng = model.observations[0], np.random.default_rng(seed)
 
     def cycle():
         agent.infer_states(obs)
         agent.infer_policies()
-        agent.sample_action()
-    return cycle, agent
+        return agent.sample_action()
+
+    def sampled():
+        agent.infer_states(obs)
+        agent.infer_policies()
+        return agent.sample_action(rng)
+
+    t0 = time.perf_counter()
+    cycle()
+    return cycle, sampled, time.perf_counter() - t0, agent
 
 
-def pymdp_cycles(model):
+def pymdp_cycles(model, seed: int = 0):
+    """(deterministic cycle, sampled cycle, q_pi of the deterministic agent), each jitted and warm."""
     import jax
+    import jax.random as jr
 
     from fg_engine.interop import reference
 
-    agent = reference.make_agent(model)
     obs = reference.observation(model.observations[0])
 
-    def three(agent, obs):
+    def cycle(agent, obs, key):
         qs = agent.infer_states(obs, agent.D)
-        q_pi, neg_efe = agent.infer_policies(qs)
-        return agent.sample_action(q_pi), q_pi
+        q_pi, _ = agent.infer_policies(qs)
+        keys = jr.split(key, agent.batch_size)          # one key per batch row
+        return agent.sample_action(q_pi, rng_key=keys), q_pi
 
-    import equinox as eqx
-    jitted = eqx.filter_jit(three)
-    jax.block_until_ready(jitted(agent, obs))
-    return (lambda: jax.block_until_ready(jitted(agent, obs))), (lambda: jax.block_until_ready(three(agent, obs))), jitted, agent, obs
+    jitted = jax.jit(cycle)
+    runs = []
+    for selection in ("deterministic", "stochastic"):
+        agent = reference.make_agent(model, action_selection=selection)
+        key = jr.PRNGKey(seed)
+        jax.block_until_ready(jitted(agent, obs, key))          # warm-up: trace and compile
+
+        def run(agent=agent, state={"key": key}):
+            state["key"], sub = jr.split(state["key"])
+            return jax.block_until_ready(jitted(agent, obs, sub))
+        run()
+        runs.append((run, agent))
+    q_pi = np.asarray(jitted(runs[0][1], obs, jr.PRNGKey(seed))[1])[0]
+    return runs[0][0], runs[1][0], q_pi
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=2000)
-    parser.add_argument("--eager-repeats", type=int, default=5)
+    parser.add_argument("--sizes", type=int, nargs="*", default=list(range(len(SIZES))), help="indices into SIZES")
     args = parser.parse_args()
-    for size in SIZES:
+    for index in args.sizes:
+        size = SIZES[index]
         model = model_for(size)
-        general, agent = ours(model, compiled=False)
-        fused, fused_agent = ours(model, compiled=True)
-        jit_cycle, eager_cycle, jitted, pagent, pobs = pymdp_cycles(model)
-        general(); fused()
-        _, q_pi_theirs = jitted(pagent, pobs)
-        agree = max(float(np.abs(agent.planner.q_pi - np.asarray(q_pi_theirs)[0]).max()),
-                    float(np.abs(fused_agent.planner.q_pi - np.asarray(q_pi_theirs)[0]).max()))
-        row = dict(size, num_policies=int(agent.planner.num_policies),
-                   ours_ms=round(median_ms(general, args.repeats), 4),
-                   ours_compiled_ms=round(median_ms(fused, args.repeats), 4),
-                   pymdp_jit_ms=round(median_ms(jit_cycle, args.repeats), 4),
-                   pymdp_eager_ms=round(median_ms(eager_cycle, args.eager_repeats, budget_s=30.0), 2),
-                   max_abs_q_pi_difference=agree)
-        row["compiled_speedup_vs_jit"] = round(row["pymdp_jit_ms"] / row["ours_compiled_ms"], 2)
-        row["compiled_speedup_vs_eager"] = round(row["pymdp_eager_ms"] / row["ours_compiled_ms"], 1)
+        cycle, sampled, first_s, agent = ours(model)
+        theirs, theirs_sampled, q_pi = pymdp_cycles(model)
+        row = dict(size, policies=int(agent.planner.num_policies),
+                   ours_ms=round(median_ms(cycle, args.repeats), 4),
+                   ours_sampled_ms=round(median_ms(sampled, args.repeats), 4),
+                   pymdp_jit_ms=round(median_ms(theirs, args.repeats), 4),
+                   pymdp_jit_sampled_ms=round(median_ms(theirs_sampled, args.repeats), 4),
+                   ours_first_call_s=round(first_s, 3),
+                   max_abs_q_pi_difference=float(np.abs(agent.planner.q_pi - q_pi).max()))
+        row["ours_over_pymdp"] = round(row["ours_ms"] / row["pymdp_jit_ms"], 3)
+        row["ours_over_pymdp_sampled"] = round(row["ours_sampled_ms"] / row["pymdp_jit_sampled_ms"], 3)
         print(json.dumps(row), flush=True)
 
 

@@ -38,7 +38,8 @@ def _lowered_message(kernels, packed: PackedMessages, q: np.ndarray, f: int, out
     """ln prior + packed messages for state f (out: a scratch vector of q's length)."""
     p = packed
     out[:] = p.log_prior
-    kernels.add_messages(q, p.ll, p.mod_start, p.active_len, p.mod_ndeps, p.idx, out, f, p.layout.factor_of)
+    kernels.add_messages(q, p.ll, p.mod_start, p.active_len, p.mod_ndeps, p.dstart, p.dsize, out, f, p.layout.factor_of,
+                         p.wpre, p.wpost)
     return out[p.layout.block(f)]
 
 
@@ -51,8 +52,8 @@ class FusedParallel(FusedSchedule):
     def run(self, kernels, packed: PackedMessages) -> np.ndarray:
         p, lay = packed, packed.layout
         q = np.empty(lay.length)
-        kernels.parallel_fixed_point(p.log_prior, p.ll, p.mod_start, p.active_len, p.mod_ndeps, p.idx,
-                                     lay.f_start, lay.f_size, lay.factor_of, self.num_iter, q)
+        kernels.parallel_fixed_point(p.log_prior, p.ll, p.mod_start, p.active_len, p.mod_ndeps, p.dstart, p.dsize,
+                                     lay.f_start, lay.f_size, lay.factor_of, self.num_iter, q, p.wpre, p.wpost)
         return q
 
     def run_mixed(self, kernels, packed: PackedMessages, general: list[list[MessageFactor]]) -> None:
@@ -63,7 +64,8 @@ class FusedParallel(FusedSchedule):
         for _ in range(self.num_iter):
             q = lay.beliefs()
             msg[:] = p.log_prior
-            kernels.add_messages(q, p.ll, p.mod_start, p.active_len, p.mod_ndeps, p.idx, msg, -1, lay.factor_of)
+            kernels.add_messages(q, p.ll, p.mod_start, p.active_len, p.mod_ndeps, p.dstart, p.dsize, msg, -1,
+                                 lay.factor_of, p.wpre, p.wpost)
             updated = []
             for f, state in enumerate(lay.states):
                 total = msg[lay.block(f)].copy()
@@ -84,8 +86,8 @@ class FusedSequential(FusedSchedule):
     def run(self, kernels, packed: PackedMessages) -> np.ndarray:
         p, lay = packed, packed.layout
         q = lay.beliefs()
-        kernels.coordinate_ascent(p.log_prior, p.ll, p.mod_start, p.active_len, p.mod_ndeps, p.idx,
-                                  lay.f_start, lay.f_size, lay.factor_of, self.max_sweeps, self.tol, q)
+        kernels.coordinate_ascent(p.log_prior, p.ll, p.mod_start, p.active_len, p.mod_ndeps, p.dstart, p.dsize,
+                                  lay.f_start, lay.f_size, lay.factor_of, self.max_sweeps, self.tol, q, p.wpre, p.wpost)
         return q
 
     def run_mixed(self, kernels, packed: PackedMessages, general: list[list[MessageFactor]]) -> None:

@@ -1,9 +1,10 @@
 """numba kernels of a fused discrete plan (see `packing.py` for the packed layout).
 
 Beliefs of all state factors live in one vector `q` (factor f at [start[f], start[f] + size[f])).
-A likelihood m over d factors is a flat table over its joint configurations j, with `idx[j, a]` the
-position in `q` of dependency a's state in configuration j. Transitions are packed the same way
-over their parents. The kernels are generic (compiled once per dtype signature, cached on disk).
+A table m over d factors is flat in C order over their joint configurations; `dstart[m, b]`,
+`dsize[m, b]` locate dependency b's block in `q`. Transitions are packed the same way over their
+parents. The kernels are generic (compiled once per dtype signature, cached on disk) and written
+as plain loops: array expressions would cost seconds of compile time on a fresh machine.
 """
 from __future__ import annotations
 
@@ -13,23 +14,50 @@ from numba import njit
 MINVAL = float(np.finfo(float).eps)
 
 
+@njit(cache=True, fastmath=True)
+def joint_weights(q, starts, sizes, first, count, w):
+    """w[j] = prod_b q[starts[b] + i_b(j)] over the C-order configurations j of dependencies
+    first .. first + count - 1, built by successive outer products (sequential memory access, no
+    index table). Returns the number of configurations."""
+    n = 1
+    w[0] = 1.0
+    for b in range(first, first + count):
+        size, start = sizes[b], starts[b]
+        for k in range(n - 1, -1, -1):
+            base = w[k]
+            for i in range(size - 1, -1, -1):
+                w[k * size + i] = base * q[start + i]
+        n *= size
+    return n
+
+
 @njit(cache=True)
-def add_messages(q, ll, mod_start, mod_len, mod_ndeps, idx, out, target, factor_of):
-    """out[i] += sum over likelihoods of E_{q(other deps)}[ln A(o, .)] at each belief entry i.
-    target >= 0 restricts to the entries of that factor."""
+def add_messages(q, ll, mod_start, mod_len, mod_ndeps, dstart, dsize, out, target, factor_of, wpre, wpost):
+    """out[i] += sum over tables m of E_{q(other deps)}[ln T_m] at each belief entry i of each
+    dependency (target >= 0: only the entries of that factor). mod_len[m] = 0 skips table m.
+
+    For dependency a the table splits as (pre, i_a, post) in C order, so its message is
+    sum_pre w_pre sum_post T[pre, i, post] w_post with w the joint weights of the deps before and
+    after a: d passes over the table instead of a product over the other deps per entry."""
     for m in range(mod_start.shape[0]):
-        nd = mod_ndeps[m]
-        for j in range(mod_start[m], mod_start[m] + mod_len[m]):
-            value = ll[j]
-            for a in range(nd):
-                ia = idx[j, a]
-                if target >= 0 and factor_of[ia] != target:
-                    continue
-                w = value
-                for b in range(nd):
-                    if b != a:
-                        w *= q[idx[j, b]]
-                out[ia] += w
+        if mod_len[m] == 0:
+            continue
+        nd, base = mod_ndeps[m], mod_start[m]
+        for a in range(nd):
+            start_a, n_a = dstart[m, a], dsize[m, a]
+            if target >= 0 and factor_of[start_a] != target:
+                continue
+            n_pre = joint_weights(q, dstart[m], dsize[m], 0, a, wpre)
+            n_post = joint_weights(q, dstart[m], dsize[m], a + 1, nd - a - 1, wpost)
+            for pre in range(n_pre):
+                w = wpre[pre]
+                row = base + pre * n_a * n_post
+                for i in range(n_a):
+                    acc = 0.0
+                    r = row + i * n_post
+                    for post in range(n_post):
+                        acc += ll[r + post] * wpost[post]
+                    out[start_a + i] += w * acc
 
 
 @njit(cache=True)
@@ -53,8 +81,8 @@ def copy_into(src, dst):
 
 
 @njit(cache=True)
-def parallel_fixed_point(log_prior, ll, mod_start, mod_len, mod_ndeps, idx, f_start, f_size, factor_of,
-                         num_iter, q):
+def parallel_fixed_point(log_prior, ll, mod_start, mod_len, mod_ndeps, dstart, dsize, f_start, f_size, factor_of,
+                         num_iter, q, wpre, wpost):
     """pymdp's schedule: q uniform, then num_iter simultaneous updates q = softmax(ln D + messages)."""
     for f in range(f_start.shape[0]):
         for i in range(f_start[f], f_start[f] + f_size[f]):
@@ -62,14 +90,14 @@ def parallel_fixed_point(log_prior, ll, mod_start, mod_len, mod_ndeps, idx, f_st
     msg = np.empty(q.shape[0])
     for _ in range(num_iter):
         copy_into(log_prior, msg)
-        add_messages(q, ll, mod_start, mod_len, mod_ndeps, idx, msg, -1, factor_of)
+        add_messages(q, ll, mod_start, mod_len, mod_ndeps, dstart, dsize, msg, -1, factor_of, wpre, wpost)
         for f in range(f_start.shape[0]):
             softmax_block(msg, q, f_start[f], f_size[f])
 
 
 @njit(cache=True)
-def coordinate_ascent(log_prior, ll, mod_start, mod_len, mod_ndeps, idx, f_start, f_size, factor_of,
-                      max_sweeps, tol, q):
+def coordinate_ascent(log_prior, ll, mod_start, mod_len, mod_ndeps, dstart, dsize, f_start, f_size, factor_of,
+                      max_sweeps, tol, q, wpre, wpost):
     """Sequential mean-field updates from the current q until the largest change is below tol.
     Returns the number of sweeps run."""
     n = q.shape[0]
@@ -79,7 +107,7 @@ def coordinate_ascent(log_prior, ll, mod_start, mod_len, mod_ndeps, idx, f_start
         copy_into(q, old)
         for f in range(f_start.shape[0]):
             copy_into(log_prior, msg)
-            add_messages(q, ll, mod_start, mod_len, mod_ndeps, idx, msg, f, factor_of)
+            add_messages(q, ll, mod_start, mod_len, mod_ndeps, dstart, dsize, msg, f, factor_of, wpre, wpost)
             softmax_block(msg, q, f_start[f], f_size[f])
         largest = 0.0
         for i in range(n):
@@ -90,19 +118,52 @@ def coordinate_ascent(log_prior, ll, mod_start, mod_len, mod_ndeps, idx, f_start
 
 
 @njit(cache=True, fastmath=True)
-def joint_weights(q, starts, sizes, nd, w):
-    """w[j] = prod_b q[starts[b] + i_b(j)] over the C-order configurations j of nd factors,
-    built by successive outer products (sequential memory access, no index table). Returns the count."""
-    n = 1
-    w[0] = 1.0
-    for b in range(nd):
-        size, start = sizes[b], starts[b]
-        for k in range(n - 1, -1, -1):
-            base = w[k]
-            for i in range(size - 1, -1, -1):
-                w[k * size + i] = base * q[start + i]
-        n *= size
-    return n
+def reduce_free(q0, free_r, t_target_start, t_target_size, t_par_len, t_npar, t_dstart, t_dsize, t_b_start,
+                b_flat, r_mod, r_nobs, r_table_start, r_table_flat, r_h_start, r_h_flat, r_map_start, r_len,
+                config_of, r_fdstart, r_fdsize, r_nfree, a_start, a_tstride, a_len, h_start, h_tstride,
+                horizon, a_flat, h_flat):
+    """Per step t, roll the policy-independent transitions free_r forward (their only action is 0)
+    and contract each reduced modality i (r_mod[i]) over its policy-independent states:
+    A[o, k] = sum_f A_full[o, config_of[k * F + f]] w[f] over the F joint configurations f of its
+    free states (w their joint weights, from their blocks r_fdstart, r_fdsize of the rolled q),
+    likewise its column entropies, into a_flat / h_flat at step t."""
+    n = q0.shape[0]
+    q, qn = np.empty(n), np.empty(n)
+    copy_into(q0, q)
+    width = 1
+    for k in range(free_r.shape[0]):
+        width = max(width, t_par_len[free_r[k]])
+    for i in range(r_mod.shape[0]):
+        width = max(width, r_len[i])
+    w = np.empty(width)
+    for t in range(horizon):
+        copy_into(q, qn)
+        for k in range(free_r.shape[0]):
+            r = free_r[k]
+            jpn = joint_weights(q, t_dstart[r], t_dsize[r], 0, t_npar[r], w)
+            for s in range(t_target_size[r]):
+                acc = 0.0
+                row = t_b_start[r] + s * jpn
+                for j in range(jpn):
+                    acc += b_flat[row + j] * w[j]
+                qn[t_target_start[r] + s] = acc
+        copy_into(qn, q)
+        for i in range(r_mod.shape[0]):
+            m, cols, ms, kept = r_mod[i], r_len[i], r_map_start[i], a_len[r_mod[i]]
+            nf = joint_weights(q, r_fdstart[i], r_fdsize[i], 0, r_nfree[i], w)
+            dest, hdest = a_start[m] + t * a_tstride[m], h_start[m] + t * h_tstride[m]
+            for k in range(kept):
+                at = ms + k * nf
+                for o in range(r_nobs[i]):
+                    row = r_table_start[i] + o * cols
+                    acc = 0.0
+                    for f in range(nf):
+                        acc += r_table_flat[row + config_of[at + f]] * w[f]
+                    a_flat[dest + o * kept + k] = acc
+                acc = 0.0
+                for f in range(nf):
+                    acc += r_h_flat[r_h_start[i] + config_of[at + f]] * w[f]
+                h_flat[hdest + k] = acc
 
 
 @njit(cache=True, fastmath=True)
@@ -161,7 +222,7 @@ def neg_efe(q0, policy_cols, t_target_start, t_target_size, t_par_start, t_par_l
             copy_into(q, qn)
             for r in range(num_trans):
                 jpn = t_par_len[r]
-                joint_weights(q, t_dstart[r], t_dsize[r], t_npar[r], w)
+                joint_weights(q, t_dstart[r], t_dsize[r], 0, t_npar[r], w)
                 base = t_b_start[r] + policy_cols[p, t, r] * t_target_size[r] * jpn
                 for s in range(t_target_size[r]):
                     acc = 0.0
@@ -172,7 +233,7 @@ def neg_efe(q0, policy_cols, t_target_start, t_target_size, t_par_start, t_par_l
             copy_into(qn, q)
             for m in range(a_start.shape[0]):
                 jn, no = a_len[m], a_nobs[m]
-                joint_weights(q, a_dstart[m], a_dsize[m], a_ndeps[m], w)
+                joint_weights(q, a_dstart[m], a_dsize[m], 0, a_ndeps[m], w)
                 expected_h = 0.0
                 h0 = h_start[m] + t * h_tstride[m]
                 for j in range(jn):

@@ -12,10 +12,10 @@ import numpy as np
 
 from fg_engine.graph import Graph
 from fg_engine.level import Level, UpdateRule
-from fg_engine.discrete.packing import StateLayout
+from fg_engine.discrete.packing import StateLayout, dependency_table
 from fg_engine.discrete.planner import PolicyPlanner
 from fg_engine.discrete.selection import ActionSelection, act
-from fg_engine.discrete.tensors import contract, entropy_rows
+from fg_engine.discrete.tensors import entropy_rows
 from fg_engine.discrete.transition import Transition
 
 INT = np.int64
@@ -23,16 +23,6 @@ INT = np.int64
 
 def _offsets(lengths: list[int]) -> np.ndarray:
     return np.concatenate([[0], np.cumsum(lengths)[:-1]]).astype(INT) if lengths else np.zeros(0, dtype=INT)
-
-
-def _dependency_table(groups: list[list[tuple[int, int]]]) -> tuple[np.ndarray, np.ndarray]:
-    """(starts, sizes), each (len(groups), max deps): the belief block of each dependency."""
-    width = max([len(g) for g in groups] + [1])
-    starts, sizes = np.zeros((len(groups), width), dtype=INT), np.ones((len(groups), width), dtype=INT)
-    for i, group in enumerate(groups):
-        for b, (start, size) in enumerate(group):
-            starts[i, b], sizes[i, b] = start, size
-    return starts, sizes
 
 
 def with_identities(planner: PolicyPlanner) -> list[Transition]:
@@ -55,6 +45,15 @@ def policy_independent(transitions: list[Transition]) -> set[int]:
                 free.discard(id(t.target))
                 changed = True
     return free
+
+
+def _configurations_by_kept(likelihood, free_axes: list[int]) -> np.ndarray:
+    """(kept configurations * free configurations,): the C-order configuration index of the
+    likelihood's states for each (kept part k, free part f), k major, each part in C order."""
+    sizes = [v.size for v in likelihood.variables]
+    kept_axes = [i for i in range(len(sizes)) if i not in free_axes]
+    grid = np.indices(sizes).transpose(*[1 + i for i in kept_axes], *[1 + i for i in free_axes], 0)
+    return np.ravel_multi_index(tuple(grid.reshape(-1, len(sizes)).T), sizes).astype(INT)
 
 
 class PackedPlanner:
@@ -81,7 +80,7 @@ class PackedPlanner:
         self.t_par_len = np.asarray([int(np.prod([p.size for p in t.parents], dtype=INT)) for t in transitions], dtype=INT)
         self.t_par_start = _offsets(list(self.t_par_len))
         self.t_npar = np.asarray([len(t.parents) for t in transitions], dtype=INT)
-        self.t_dstart, self.t_dsize = _dependency_table([[(start(p), p.size) for p in t.parents] for t in transitions])
+        self.t_dstart, self.t_dsize = dependency_table([[(start(p), p.size) for p in t.parents] for t in transitions])
         self.b_flat = np.concatenate(b_parts)
         self.t_b_start = _offsets([len(b) for b in b_parts])
         self._pack_likelihoods(transitions, start, T)
@@ -100,13 +99,13 @@ class PackedPlanner:
             j = int(np.prod([v.size for v in keep], dtype=INT))
             reduced = bool(axes)
             if reduced:
-                self.reductions.append((m, axes, [lk.variables[i] for i in axes]))
+                self.reductions.append((m, axes, [lk.variables[i] for i in axes], _configurations_by_kept(lk, axes)))
             a_stride.append(lk.num_outcomes * j if reduced else 0)
             h_stride.append(j if reduced else 0)
             a_sizes.append(lk.num_outcomes * j * (T if reduced else 1))
             h_sizes.append(j * (T if reduced else 1))
         self.a_len = np.asarray([int(np.prod([v.size for v in k], dtype=INT)) for k in kept], dtype=INT)
-        self.a_dstart, self.a_dsize = _dependency_table([[(start(v), v.size) for v in k] for k in kept])
+        self.a_dstart, self.a_dsize = dependency_table([[(start(v), v.size) for v in k] for k in kept])
         self.a_ndeps = np.asarray([len(k) for k in kept], dtype=INT)
         self.a_nobs = np.asarray([lk.num_outcomes for lk in likelihoods], dtype=INT)
         self.a_start, self.h_start = _offsets(a_sizes), _offsets(h_sizes)
@@ -122,30 +121,39 @@ class PackedPlanner:
                    for lk, o in zip(likelihoods, outcomes)]
         self.c_flat = np.concatenate([c.ravel() for c in c_parts]) if c_parts else np.zeros(0)
         self.c_start = _offsets([c.size for c in c_parts])
+        self._pack_reductions(transitions, start, free)
 
-    def _reduce(self) -> None:
+    def _pack_reductions(self, transitions: list[Transition], start, free: set[int]) -> None:
+        """Flat arrays of the reductions for `fused_kernels.reduce_free`."""
+        likelihoods = self.planner.likelihoods
+        self.free_r = np.asarray([r for r, t in enumerate(transitions) if id(t.target) in free], dtype=INT)
+        red = self.reductions
+        self.r_mod = np.asarray([m for m, *_ in red], dtype=INT)
+        self.r_nobs = np.asarray([likelihoods[m].num_outcomes for m, *_ in red], dtype=INT)
+        self.r_len = np.asarray([likelihoods[m].table[0].size for m, *_ in red], dtype=INT)
+        tables = [likelihoods[m].table.ravel() for m, *_ in red]
+        entropies = [self.entropies[m].ravel() for m, *_ in red]
+        self.r_table_flat = np.concatenate(tables) if tables else np.zeros(0)
+        self.r_h_flat = np.concatenate(entropies) if entropies else np.zeros(0)
+        self.r_table_start, self.r_h_start = _offsets([t.size for t in tables]), _offsets([h.size for h in entropies])
+        self.r_map_start = _offsets(list(self.r_len))
+        self.config_of = np.concatenate([c for *_, c in red]) if red else np.zeros(0, INT)
+        self.r_fdstart, self.r_fdsize = dependency_table([[(start(s), s.size) for s in states] for _, _, states, *_ in red])
+        self.r_nfree = np.asarray([len(states) for _, _, states, *_ in red], dtype=INT)
+
+    def _reduce(self, kernels) -> None:
         """Roll the policy-independent states forward and contract their likelihoods, per step."""
         if not self.reductions:
             return
-        beliefs = {id(s): s.probs for s in self.planner.states}
-        likelihoods = self.planner.likelihoods
-        for t in range(self.horizon):
-            predicted = {}
-            for tr in self.free_transitions:
-                table = tr.slice({c.name: 0 for c in tr.controls})
-                predicted[id(tr.target)] = contract(table, [None] + [beliefs[id(p)] for p in tr.parents], keep=0)
-            beliefs.update(predicted)
-            for m, axes, states in self.reductions:
-                a, h = likelihoods[m].table, self.entropies[m]
-                for axis, s in sorted(zip(axes, states), key=lambda x: -x[0]):
-                    a = np.tensordot(a, beliefs[id(s)], axes=([axis + 1], [0]))
-                    h = np.tensordot(h, beliefs[id(s)], axes=([axis], [0]))
-                a0, h0 = self.a_start[m] + t * self.a_tstride[m], self.h_start[m] + t * self.h_tstride[m]
-                self.a_flat[a0:a0 + a.size] = a.ravel()
-                self.h_flat[h0:h0 + h.size] = np.ravel(h)
+        p = self
+        kernels.reduce_free(self.layout.beliefs(), p.free_r, p.t_target_start, p.t_target_size, p.t_par_len, p.t_npar,
+                            p.t_dstart, p.t_dsize, p.t_b_start, p.b_flat, p.r_mod, p.r_nobs, p.r_table_start,
+                            p.r_table_flat, p.r_h_start, p.r_h_flat, p.r_map_start, p.r_len, p.config_of,
+                            p.r_fdstart, p.r_fdsize, p.r_nfree, p.a_start, p.a_tstride, p.a_len, p.h_start,
+                            p.h_tstride, p.horizon, p.a_flat, p.h_flat)
 
     def neg_efe(self, kernels) -> np.ndarray:
-        self._reduce()
+        self._reduce(kernels)
         p = self
         kernels.neg_efe(self.layout.beliefs(), p.policy_cols, p.t_target_start, p.t_target_size, p.t_par_start,
                         p.t_par_len, p.t_npar, p.t_dstart, p.t_dsize, p.t_b_start, p.b_flat, p.a_start, p.a_tstride,

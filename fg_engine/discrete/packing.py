@@ -3,8 +3,9 @@
 `StateLayout`: the beliefs of a list of categorical states in one vector q (state f at
 [f_start[f], f_start[f] + f_size[f])). `PackedMessages`: the lowered message factors over those
 states: one-variable log-tables summed into `log_prior` (their message is the table itself), every
-other table flattened over its joint configurations j into `ll`, with `idx[j, a]` the position in q
-of dependency a's state in configuration j. Tables are re-read only when a factor's version changes.
+other table flattened in C order over its joint configurations into `ll`, with `dstart[m, b]`,
+`dsize[m, b]` the block in q of its dependency b. Tables are re-read only when a factor's version
+changes.
 """
 from __future__ import annotations
 
@@ -18,21 +19,14 @@ from fg_engine.variables import Categorical
 INT = np.int64
 
 
-def configurations(sizes: list[int], starts: list[int]) -> np.ndarray:
-    """(prod sizes, len sizes): global belief positions of every joint configuration, C order."""
-    if not sizes:
-        return np.zeros((1, 0), dtype=INT)
-    grid = np.indices(sizes).reshape(len(sizes), -1).T
-    return (grid + np.asarray(starts, dtype=INT)).astype(INT)
-
-
-def _stack(tables: list[np.ndarray], width: int) -> np.ndarray:
-    out = np.zeros((sum(len(t) for t in tables), max(width, 1)), dtype=INT)
-    row = 0
-    for t in tables:
-        out[row:row + len(t), :t.shape[1]] = t
-        row += len(t)
-    return out
+def dependency_table(groups: list[list[tuple[int, int]]]) -> tuple[np.ndarray, np.ndarray]:
+    """(starts, sizes), each (len(groups), max deps): the belief block of each dependency."""
+    width = max([len(g) for g in groups] + [1])
+    starts, sizes = np.zeros((len(groups), width), dtype=INT), np.ones((len(groups), width), dtype=INT)
+    for i, group in enumerate(groups):
+        for b, (start, size) in enumerate(group):
+            starts[i, b], sizes[i, b] = start, size
+    return starts, sizes
 
 
 class StateLayout:
@@ -75,13 +69,14 @@ class PackedMessages:
         self.layout = layout
         self.unary = [(f, lw) for f, lw in lowered if len(f.variables) == 1]
         self.tables = [(f, lw) for f, lw in lowered if len(f.variables) > 1]
-        idx = [configurations([v.size for v in f.variables], [layout.start(v) for v in f.variables])
-               for f, _ in self.tables]
-        self.mod_len = np.asarray([len(t) for t in idx], dtype=INT)
-        self.mod_start = np.concatenate([[0], np.cumsum(self.mod_len)[:-1]]).astype(INT) if idx else np.zeros(0, INT)
+        self.mod_len = np.asarray([int(np.prod([v.size for v in f.variables])) for f, _ in self.tables], dtype=INT)
+        self.mod_start = np.concatenate([[0], np.cumsum(self.mod_len)[:-1]]).astype(INT) if self.tables else np.zeros(0, INT)
         self.mod_ndeps = np.asarray([len(f.variables) for f, _ in self.tables], dtype=INT)
-        self.idx = _stack(idx, max([t.shape[1] for t in idx], default=1))
+        self.dstart, self.dsize = dependency_table([[(layout.start(v), v.size) for v in f.variables]
+                                                    for f, _ in self.tables])
         self.ll = np.zeros(int(self.mod_len.sum()))
+        #: scratch for the joint weights of the deps before and after a message's target
+        self.wpre, self.wpost = np.empty(int(max(self.mod_len, default=1))), np.empty(int(max(self.mod_len, default=1)))
         self.active = np.zeros(len(self.tables), dtype=bool)
         self.active_len = np.zeros(len(self.tables), dtype=INT)
         self.log_prior = np.zeros(layout.length)

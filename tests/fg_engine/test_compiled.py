@@ -179,4 +179,4 @@ def test_policy_independent_factors_are_contracted_first_and_still_agree() -> No
             action = general.sample_action()
             general.update_empirical_prior(action), fused.update_empirical_prior(action)
         packed = fused.scheduler.running_rules(LEVEL)[Control].planners[0]
-        assert [[s.name for s in states] for _, _, states in packed.reductions] == [["s1"], ["s1"], ["s1"]]
+        assert [[s.name for s in states] for _, _, states, *_ in packed.reductions] == [["s1"], ["s1"], ["s1"]]

@@ -10,10 +10,10 @@ States of `<level>.waypoint`: wp0 .. wp{K-1} (drive to waypoint k, facing it), `
 0.8 m of the goal: turn to its heading), `arrived` (Move done: within 0.8 m and 0.3 rad), `idle`
 (no goal). Each tick the base pose enters through the port `<level>.base_pose`; the observation
 factor advances the route (models.navigation.route) and observes the state it implies with
-likelihood A = (1 - eps) I + eps / (n - 1) off the diagonal; the transition B moves wp_k to the next
-state with probability `advance` (idle and arrived stay), mixed with `jump` times uniform. A new goal or a replan resets the prior
-to uniform (the old progress says nothing about the new route), so q = normalise(B q . A[o]) at
-every other tick. On entering `arrived` the level emits Event(arrived_port, arrived_observation)
+likelihood A = (1 - eps) I + eps / (n - 1) off the diagonal; the transition B moves wp_k to the
+next state with probability `advance` (idle and arrived stay), mixed with `jump` times uniform.
+A new goal or a replan resets the prior to uniform (the old progress says nothing about the new
+route), so q = normalise(B q . A[o]) at every other tick. On entering `arrived` the level emits Event(arrived_port, arrived_observation)
 (the port must already be declared on a level above: declare the levels top-down).
 """
 from __future__ import annotations
@@ -185,4 +185,5 @@ def link_navigation_goal(model_or_graph: Model | Graph, control: Control, goals:
                          handles: NavigationHandles, name: str | None = None) -> NavigationGoalLink:
     """Declare the goal link from `control` (a level above) to the navigation level."""
     m = as_model(model_or_graph)
-    return m.graph.add_link(NavigationGoalLink(name or f"{control.name}->{handles.level}.goal", control, goals, handles))
+    link = NavigationGoalLink(name or f"{control.name}->{handles.level}.goal", control, goals, handles)
+    return m.graph.add_link(link)

@@ -29,8 +29,8 @@ from fg_engine.variables import Categorical, Control
 from models.skills.model_binding import as_model
 from fg_engine.discrete.policies import enumerate_policies
 from models.task.structure import ACCESS_OUTCOMES, DOOR_STATES, OBJECT_STATES, WAIT, TaskStructure
-from models.task.tables import (Preferences, SkillOdds, access_likelihood, door_transition, effort_prior, hand_likelihood,
-                                hand_transition, noisy_identity, object_doors, object_preference,
+from models.task.tables import (Preferences, SkillOdds, access_likelihood, door_transition, effort_prior,
+                                hand_likelihood, hand_transition, noisy_identity, object_doors, object_preference,
                                 object_transition, robot_transition)
 
 

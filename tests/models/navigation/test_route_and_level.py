@@ -3,7 +3,6 @@ import numpy as np
 import pytest
 
 from fg_engine import Model, Scheduler
-from fg_engine.events import Event
 from models.navigation import FreeSpace, GridAStar
 from models.navigation.level import (declare_navigation, link_navigation_goal, navigation_transition,
                                      progress_likelihood, waypoint_states)

@@ -36,7 +36,8 @@ def test_the_link_writes_the_skill_goal_or_the_waypoint():
     graph.observe(nav.pose_port, [0.5, 0.5, 0.0])
     assert scheduler.step() == [] and skills.active() == "idle"         # no command yet: idle, silent
     np.testing.assert_allclose(target.written[-1].joints, skills.goal_table[-1].joints)   # the rest posture
-    graph.factors[f"D[{skills.step.name}]"].reset(np.eye(skills.step.size)[skills.first_state("pick_0")])  # link_command's prior
+    first = np.eye(skills.step.size)[skills.first_state("pick_0")]
+    graph.factors[f"D[{skills.step.name}]"].reset(first)                 # what link_command's prior does
     scheduler.step([Event(skills.command_port, "pick_0")])
     assert skills.active() == "pick_0.stand"
     graph.observe(nav.pose_port, [0.5, 0.5, 0.0])

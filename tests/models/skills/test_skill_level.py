@@ -55,8 +55,8 @@ def test_events_advance_the_steps_by_exact_bayes_and_a_failure_goes_to_pick_plac
     B[:-1, :-1], B[-1, -1] = skill_transition(skills, 1e-3, 0.1), 1.0
     A = {s: np.append(signal_likelihood(skills, s, 1e-6), 1.0 - 1e-6) for s in Signal}
     expected_states = []
-    for signal, port in [(Signal.GOAL_REACHED, "whole_body.goal_reached")] * 3 + \
-                        [(Signal.GOAL_REACHED, "whole_body.goal_reached"), (Signal.GRASP_FAILED, "whole_body.grasp_failed")]:
+    reached, failed = (Signal.GOAL_REACHED, "whole_body.goal_reached"), (Signal.GRASP_FAILED, "whole_body.grasp_failed")
+    for signal, port in [reached] * 4 + [failed]:
         q = step.probs.copy()
         events = scheduler.step([Event(port, 1 if signal is Signal.GRASP_FAILED else 0)])   # EventParams' indices
         expected = (B @ q) * A[signal]

@@ -53,7 +53,8 @@ def test_skills_follow_the_stage_order(structure, order):
 
 def test_policy_counts_stay_in_the_hundreds():
     counts = {}
-    for name, structure in (("SetTable", SET_TABLE), ("TidyHouse", TIDY_HOUSE), ("PrepareGroceries", PREPARE_GROCERIES)):
+    named = (("SetTable", SET_TABLE), ("TidyHouse", TIDY_HOUSE), ("PrepareGroceries", PREPARE_GROCERIES))
+    for name, structure in named:
         m = Model(name)
         declare_task(m, structure)
         counts[name] = m.graph.factors["planner[task]"].num_policies

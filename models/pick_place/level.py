@@ -1,7 +1,8 @@
 """The `pick_place` level: the retry model of the seed paper (its figure 2c).
 
-    retry = declare_pick_place(model, approaches=default_approaches(), parent="task",
-                               exhausted_port="task.wake")
+    retry = declare_pick_place(model, approaches=default_approaches(), parent="task")
+    ...declare the skill level...
+    report_exhausted(model, retry, "skill.give_up")     # no approach left: the skill fails
     # task level: link_start(model, task_control, retry) and, each time it chooses, the event
     # Event(retry.outcome_port, "start"); the skill level reports "success" / "failure"
 
@@ -16,7 +17,9 @@ use (or how the attempt ended). Outcomes of the modality `<level>.outcome`: star
 So each failure moves the belief to the next approach, q = normalise(B q . A[failure]), and a
 success ends the attempt. The task level's link sets the prior to approach_0 each time it runs,
 and its "start" event consumes that prior (posterior = normalise(D . A[start])). On entering
-`exhausted` the level emits Event(exhausted_port, exhausted_observation) to the task level.
+`exhausted` the level emits Event(exhausted_port, exhausted_observation): to the skill level's
+give-up port (`report_exhausted`, after the skill level is declared), which fails the skill and so
+reports the failure to the task level with what it means for the task's states.
 `handles.approach()` is the most probable approach (the level's action, which the skill level's
 approach link turns into goal parameters).
 """
@@ -100,6 +103,15 @@ def declare_pick_place(model_or_graph: Model | Graph, approaches: Sequence[Appro
         if exhausted_port is not None:
             m.emit(WhenBelief(state, ["exhausted"], 0.5, Event(exhausted_port, exhausted_observation, source=level)))
     return PickPlaceHandles(level, state, approaches)
+
+
+def report_exhausted(model_or_graph: Model | Graph, handles: PickPlaceHandles, port: str,
+                     observation: int = 0) -> WhenBelief:
+    """Attach the exhausted report to a port declared after this level (e.g. the skill level's
+    give-up port, SignalPorts' Signal.GIVE_UP)."""
+    m = as_model(model_or_graph)
+    source = WhenBelief(handles.approach_state, ["exhausted"], 0.5, Event(port, observation, source=handles.level))
+    return m.graph.add_event_source(handles.level, source)
 
 
 def link_start(model_or_graph: Model | Graph, control: Control, handles: PickPlaceHandles,

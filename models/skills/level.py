@@ -59,13 +59,16 @@ class SignalPorts:
 
     @classmethod
     def for_controller(cls, prefix: str = "whole_body", arrived: str = "skill.arrived",
-                       params: EventParams = EventParams(), arrived_index: int = 0) -> "SignalPorts":
+                       params: EventParams = EventParams(), arrived_index: int = 0,
+                       give_up: str = "skill.give_up") -> "SignalPorts":
         """The whole-body controller's event ports `<prefix>.<signal>` with the observation
-        indices of its EventParams, and the navigation level's arrival port."""
+        indices of its EventParams, the navigation level's arrival port and the pick & place
+        level's give-up port (observation 0)."""
         index = {Signal.GOAL_REACHED: params.goal_reached_observation, Signal.GRASPED: params.grasped_observation,
                  Signal.GRASP_FAILED: params.grasp_failed_observation, Signal.TIMEOUT: params.timeout_observation}
         ports = {s: (f"{prefix}.{s.value}", index[s]) for s in index}
         ports[Signal.ARRIVED] = (arrived, arrived_index)
+        ports[Signal.GIVE_UP] = (give_up, 0)
         return cls(ports)
 
 

@@ -4,7 +4,8 @@ Pick: stand (base at the approach's stand pose, arm folded) -> unfold (joint goa
 (ee above / before the object, hand oriented for the grasp, rolls level) -> grasp (ee at the object
 centre, gripper closed; ends when grasped, fails when the grasp fails) -> lift (ee `lift` above the
 object centre) -> fold (rest configuration). Its recovery opens the gripper at the pre-grasp point
-and starts over (with the pick & place level's next approach).
+and starts over (with the pick & place level's next approach); it fails the skill when the pick &
+place level gives up (no approach left) or on a timeout.
 Place mirrors it at the goal: stand -> unfold -> preplace (above / before the goal) -> lower (ee at
 the goal centre plus `drop` m) -> release (gripper open) -> retreat (ee back at the preplace point)
 -> fold. Its recovery returns to the preplace point holding the object.
@@ -23,6 +24,8 @@ from models.skills.posture import ARM_READY, ARM_REST, hand_down, hand_pointing
 from models.skills.steps import Signal, Skill, Step
 
 FOLDED = GoalSet(joints=ARM_REST)
+#: a recovery fails (and so the skill) on a timeout or when the pick & place level gives up
+GIVE_UP = (Signal.TIMEOUT, Signal.GIVE_UP)
 
 
 def front_towards_floor(space: FreeSpace, xy: np.ndarray) -> float:
@@ -62,7 +65,7 @@ def pick(name: str, target: np.ndarray, front: float, approach: Approach, lift: 
         Step("lift", GoalSet(ee_position=target + np.array([0.0, 0.0, lift]), ee_orientation=hand)),
         Step("fold", FOLDED),
     )
-    recovery = Step("back_off", GoalSet(ee_position=pre, ee_orientation=hand, gripper=-1.0))
+    recovery = Step("back_off", GoalSet(ee_position=pre, ee_orientation=hand, gripper=-1.0), fails_on=GIVE_UP)
     return Skill(name, steps, rest=FOLDED, recovery=recovery)
 
 
@@ -81,7 +84,7 @@ def place(name: str, goal: np.ndarray, front: float, approach: Approach, drop: f
         Step("retreat", GoalSet(ee_position=pre, ee_orientation=hand)),
         Step("fold", FOLDED),
     )
-    recovery = Step("back_off", GoalSet(ee_position=pre, ee_orientation=hand))
+    recovery = Step("back_off", GoalSet(ee_position=pre, ee_orientation=hand), fails_on=GIVE_UP)
     return Skill(name, steps, rest=FOLDED, recovery=recovery)
 
 

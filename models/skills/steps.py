@@ -14,13 +14,15 @@ from models.goals import GoalSet
 
 
 class Signal(Enum):
-    """What ends or fails a step: the controller's events and the navigation level's arrival."""
+    """What ends or fails a step: the controller's events, the navigation level's arrival and the
+    pick & place level's give-up."""
 
     GOAL_REACHED = "goal_reached"
     GRASPED = "grasped"
     GRASP_FAILED = "grasp_failed"
     TIMEOUT = "timeout"
     ARRIVED = "arrived"
+    GIVE_UP = "give_up"              # the pick & place level ran out of approaches
 
 
 class SkillError(ValueError):

@@ -2,7 +2,7 @@
 import numpy as np
 
 from fg_engine import Event, Model, Scheduler
-from models.pick_place import declare_pick_place, default_approaches, link_start
+from models.pick_place import declare_pick_place, default_approaches, link_start, report_exhausted
 from models.skills.level import (SignalPorts, declare_skills, link_approach, link_command, signal_likelihood,
                                  skill_transition)
 from models.skills.manipulation import move, pick
@@ -29,6 +29,7 @@ def _agent():
     skills = [move("move_to_pick_0"), pick("pick_0", TARGET, 0.0, approaches[0])]
     handles = declare_skills(m, skills, parent="pick_place", report=_report, retry_port=retry.outcome_port,
                              retried=["pick_0"], signals=SignalPorts.for_controller("whole_body", "skill.arrived"))
+    report_exhausted(m, retry, "skill.give_up")
     link_command(m, u, handles)
     link_start(m, u, retry)
     link_approach(m, retry, handles, {"pick_0": lambda a: pick("pick_0", TARGET, 0.0, a)})
@@ -97,3 +98,25 @@ def test_a_successful_pick_reports_to_the_task_and_pick_place():
     events = scheduler.step([Event("whole_body.timeout", 0)])
     assert handles.active() == "move_to_pick_0.failed"
     assert [(e.modality, e.observation) for e in events] == [("task.report", "move_to_pick_0:failed")]
+
+
+def test_when_every_approach_failed_the_skill_fails_and_the_task_hears_it():
+    graph, u, retry, handles, _ = _agent()
+    scheduler = Scheduler(graph)
+    scheduler.step()
+    _command(graph, scheduler, u, handles, "pick_0")
+    approaches = []
+    for attempt in range(len(default_approaches())):
+        for _ in range(3):                                             # stand, unfold, pregrasp
+            scheduler.step([Event("whole_body.goal_reached", 0)])
+        assert handles.active() == "pick_0.grasp"
+        approaches.append(retry.approach())
+        events = scheduler.step([Event("whole_body.grasp_failed", 1)])
+        if handles.active() == "pick_0.back_off":
+            assert [e.observation for e in events] == ["failure"]
+            scheduler.step([Event("whole_body.goal_reached", 0)])     # backed off: next approach
+    assert approaches == list(default_approaches())                  # each approach once, in order
+    # the last failure exhausted pick_place, which gave up: the skill failed and told the task
+    assert handles.active() == "pick_0.failed"
+    assert [(e.modality, e.observation) for e in events] == [
+        ("pick_place.outcome", "failure"), ("skill.give_up", 0), ("task.report", "pick_0:failed")]

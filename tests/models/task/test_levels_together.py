@@ -8,7 +8,7 @@ from models.agent.facts import ArticulationFacts, JointKind, TargetFacts, TaskFa
 from models.navigation import FreeSpace, GridAStar
 from models.navigation.level import declare_navigation, link_navigation_goal
 from models.occupancy import OccupancyGrid
-from models.pick_place import declare_pick_place, default_approaches, link_start
+from models.pick_place import declare_pick_place, default_approaches, link_start, report_exhausted
 from models.skills.catalog import skill_catalog
 from models.skills.level import SignalPorts, declare_skills, link_approach, link_command
 from models.task.level import announce, declare_task
@@ -38,11 +38,12 @@ def _agent_levels(facts: TaskFacts):
     space = FreeSpace(facts.floor)
     task = declare_task(m, structure)
     approaches = default_approaches()
-    retry = declare_pick_place(m, approaches, parent="task", exhausted_port=task.ports["wake"], exhausted_observation=0)
+    retry = declare_pick_place(m, approaches, parent="task")
     catalog = skill_catalog(facts, structure, space, approaches)
     skills = declare_skills(m, catalog.skills, parent="pick_place", report=task.outcome_events,
                             retry_port=retry.outcome_port, retried=catalog.retried,
                             signals=SignalPorts.for_controller("whole_body", arrived="skill.arrived"))
+    report_exhausted(m, retry, "skill.give_up")
     nav = declare_navigation(m, GridAStar(space), parent="skill", arrived_port="skill.arrived")
     link_command(m, task.skill, skills)
     link_start(m, task.skill, retry)

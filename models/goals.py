@@ -142,7 +142,9 @@ def _quaternion_mean(quats: list, q: np.ndarray) -> np.ndarray | None:
 
 
 def _joint_mean(table: list[GoalSet], q: np.ndarray) -> np.ndarray | None:
-    """Per joint: weighted mean over the rows that fix it; NaN (free) where none does."""
+    """Per joint: weighted mean over the rows that fix it; NaN (free) where the rows that fix it
+    carry less than half the weight (the joints share one gain, so a joint only improbable rows
+    fix must not be held at full gain)."""
     rows = [(w, g.joints) for w, g in zip(q, table) if g.joints is not None and w > 0]
     if not rows:
         return None
@@ -152,7 +154,7 @@ def _joint_mean(table: list[GoalSet], q: np.ndarray) -> np.ndarray | None:
     total = (w * fixed).sum(0)
     mean = (w * np.where(fixed, values, 0.0)).sum(0)
     with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(total > 0, mean / np.where(total > 0, total, 1.0), np.nan)
+        return np.where(total >= 0.5, mean / np.where(total > 0, total, 1.0), np.nan)
 
 
 def _term_gains(table: list[GoalSet], q: np.ndarray) -> np.ndarray:

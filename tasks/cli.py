@@ -17,7 +17,9 @@ import sys
 # subcommand -> (module, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
     "bench": ("tasks.commands.bench", "run benchmark episodes of agents, in parallel, resumable"),
+    "episode": ("tasks.commands.episode", "run one episode with an agent and print its stage table"),
     "graph": ("tasks.commands.graph", "export a model's factor graph (.dot, .png or .rrd)"),
+    "map": ("tasks.commands.map", "draw the perception map growing over a scripted look-around"),
     "robot": ("tasks.commands.robot", "write a robot-only MJCF (e.g. `aif robot fetch --out fetch.xml`)"),
     "scene": ("tasks.commands.scene", "draw a top-down map of an episode"),
 }

@@ -32,9 +32,9 @@ class AgentEntry:
 
 
 AGENTS: dict[str, AgentEntry] = {
-    "aif": AgentEntry("models.agent", "make_agent", {}, "the hierarchical active-inference agent"),
-    "aif-noretry": AgentEntry("models.agent", "make_agent", {"retry": False}, "aif, retry model off"),
-    "aif-noreplan": AgentEntry("models.agent", "make_agent", {"replan": False}, "aif, task level does not re-plan"),
+    "aif": AgentEntry("robots.fetch_agent", "make_agent", {}, "the hierarchical active-inference agent"),
+    "aif-noretry": AgentEntry("robots.fetch_agent", "make_agent", {"retry": False}, "aif, retry model off"),
+    "aif-noreplan": AgentEntry("robots.fetch_agent", "make_agent", {"replan": False}, "aif, task level does not re-plan"),
     "baseline": AgentEntry("tasks.baseline", "make_baseline", {}, "sense-plan-act with mink inverse kinematics"),
     "oracle": AgentEntry("tasks.bench.oracle_agent", "make_oracle", {}, "privileged scripted oracle (teleports)"),
     "oracle-physical": AgentEntry("tasks.bench.oracle_agent", "make_oracle", {"physical": True},

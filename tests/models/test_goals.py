@@ -58,8 +58,11 @@ def test_free_joints_and_missing_terms():
     a = GoalSet(joints=[0.0, np.nan, 1.0, np.nan, 0, 0, 0], ee_position=[1, 0, 0])
     b = GoalSet(joints=[1.0, 2.0, np.nan, np.nan, 0, 0, 0])
     mean = average_goal_sets([a, b], [0.25, 0.75])
-    np.testing.assert_allclose(mean.joints[:3], [0.75, 2.0, 1.0])
-    assert np.isnan(mean.joints[3])
+    np.testing.assert_allclose(mean.joints[:2], [0.75, 2.0])
+    # joint 2: only a quarter of the belief fixes it, so it is free (one gain serves every joint);
+    # joint 3 is free in both rows
+    assert np.isnan(mean.joints[2]) and np.isnan(mean.joints[3])
+    assert average_goal_sets([a, b], [0.5, 0.5]).joints[2] == pytest.approx(1.0)
     np.testing.assert_allclose(mean.ee_position, [1, 0, 0])  # only row a defines it
     assert mean.base_position is None
 

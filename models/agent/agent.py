@@ -1,0 +1,119 @@
+"""The agent: `reset(obs, info)` declares the episode's generative model, `step(obs)` is one tick.
+
+    agent = ActiveInferenceAgent(chain, geometry)       # a robot's arm chain and base geometry
+    agent.reset(obs, info)                               # info["facts"]: models.agent.facts.TaskFacts
+    action = agent.step(obs)                             # (10,) [V, omega, 7 arm velocities, gripper]
+
+One tick: the observation dict enters the graph only through its observation ports (the
+controller's sensors, the navigation level's base pose, the obstacle feed), the one `Scheduler`
+runs every level that is due (the controller every tick, the discrete levels on their events), and
+the action is read from the controller's action variables. Nothing else updates a level.
+"""
+from __future__ import annotations
+
+from collections import Counter
+
+import numpy as np
+
+from fg_engine import Scheduler
+from models.agent.hierarchy import CONTROLLER, AgentConfig, AgentLevels, build_agent_graph
+from models.binding import ActionReader, ObservationBinding, ObstacleFeed, SensorPort
+from models.haif.whole_body import BaseGeometry
+from models.kinematics import KinematicChain
+from models.obstacles import ObstacleSource, StaticObstacles, SphereObstacles
+
+
+class AgentError(RuntimeError):
+    """The agent was stepped before reset, or reset without the facts it needs."""
+
+
+#: a task-level report's observation that means its skill succeeded, per skill kind
+_SUCCESS = {"move": lambda o: o != "elsewhere", "pick": lambda o: o in ("held", "holding"),
+            "place": lambda o: o in ("at_goal", "empty"), "open": lambda o: o == "open",
+            "close": lambda o: o == "closed", "wait": lambda o: True}
+
+
+def _kind(skill: str) -> str:
+    return skill.split("_")[0]
+
+
+def skill_outcome(event) -> tuple[str, bool] | None:
+    """(skill, success) of a skill's report to the task level (source "skill:<name>"), else None."""
+    source = str(event.source or "")
+    if not source.startswith("skill:"):
+        return None
+    skill = source[len("skill:"):]
+    return skill, bool(_SUCCESS[_kind(skill)](str(event.observation)))
+
+
+class ActiveInferenceAgent:
+    def __init__(self, chain: KinematicChain, geometry: BaseGeometry, config: AgentConfig = AgentConfig(),
+                 obstacles: ObstacleSource | None = None, **controller) -> None:
+        self.chain, self.geometry, self.settings = chain, geometry, config
+        self.obstacles = obstacles or StaticObstacles(SphereObstacles(np.zeros((0, 3)), np.zeros(0)))
+        self.controller_params = controller
+        self.levels: AgentLevels | None = None
+        self.scheduler: Scheduler | None = None
+
+    # --- the two calls of the agent protocol ---------------------------------------------------
+    def reset(self, obs: dict, info: dict) -> None:
+        if "facts" not in info:
+            raise AgentError("reset needs info['facts'] (models.agent.facts.TaskFacts), as tasks' environments give")
+        self.levels = build_agent_graph(info["facts"], self.chain, self.geometry, self.settings,
+                                        **self.controller_params)
+        graph, controller = self.levels.graph, self.levels.controller
+        self.scheduler = Scheduler(graph)
+        sensors = controller.sensors() + [SensorPort("base_pose", self.levels.navigation.pose_port),
+                                          ObstacleFeed(self.obstacles, controller.ports.obstacles)]
+        self.binding = ObservationBinding(graph, sensors)
+        self.reader = ActionReader(graph, controller.actions, self.geometry.wheel_radius, self.geometry.wheel_separation)
+        controller.reset(obs)
+        self.steps = 0
+        self._history: list[tuple[str, int]] = []        # (skill, step it was chosen)
+        self._outcomes: list[tuple[str, bool, int]] = []  # (skill, success, step)
+
+    def step(self, obs: dict) -> np.ndarray:
+        if self.scheduler is None:
+            raise AgentError("call reset(obs, info) before step(obs)")
+        self.binding.feed(obs)
+        events = self.scheduler.step()
+        self.steps += 1
+        self._note(events)
+        return self.reader.read()
+
+    # --- what the benchmark and the recorder read ----------------------------------------------
+    def _note(self, events) -> None:
+        """Record skill choices (the task level's command events) and outcomes (its reports)."""
+        for event in events:
+            if event.modality == self.levels.skills.command_port:
+                self._history.append((str(event.observation), self.steps))
+            outcome = skill_outcome(event)
+            if outcome is not None and (not self._outcomes or self._outcomes[-1][::2] != (outcome[0], self.steps)):
+                self._outcomes.append((*outcome, self.steps))      # one record per report (a pick sends two events)
+
+    def skill_records(self) -> list[dict]:
+        """Per skill kind (move, pick, place, open, close): attempts, successes and steps spent."""
+        attempts, successes, steps = Counter(), Counter(), Counter()
+        chosen = self._history + [("end", self.steps)]
+        for (skill, start), (_, end) in zip(chosen, chosen[1:]):
+            attempts[_kind(skill)] += 1
+            steps[_kind(skill)] += end - start
+        for skill, success, _ in self._outcomes:
+            successes[_kind(skill)] += int(success)
+        return [{"skill": kind, "attempts": attempts[kind], "success": successes[kind], "steps": steps[kind]}
+                for kind in sorted(attempts) if kind != "wait"]
+
+    def config(self) -> dict:
+        """The agent's configuration (provenance of benchmark rows)."""
+        return {"agent": "aif", **self.settings.as_dict()}
+
+    def telemetry(self) -> dict:
+        """What a recording shows: the active skill and step, goals, the route, free energy per level."""
+        levels = self.levels
+        goal = levels.controller.goal.goal
+        route = levels.navigation.route
+        free_energy = {name: history[-1][1] for name, history in self.scheduler.free_energy_history.items() if history}
+        return {"skill": f"{levels.task.chosen()} / {levels.skills.active()}",
+                "goal_ee": goal.ee_position, "goal_base": goal.base_position,
+                "plan_path": getattr(route, "waypoints", None), "free_energy": free_energy,
+                "graph": levels.graph}

@@ -1,0 +1,94 @@
+"""The agent's whole generative model, declared into ONE graph, top-down:
+
+    task        the task POMDP (models.task): which skill next, re-planned on every outcome
+    pick_place  the retry model (models.pick_place): the approach of the next pick or place
+    skill       the active step of the chosen skill's goal sequence (models.skills)
+    navigation  A* waypoints to the chosen Move's stand pose (models.navigation)
+    whole_body  the HAIF whole-body controller (models.haif), whose ports the robot feeds
+
+Links down: task skill -> skill level's first step (and pick_place's start, navigation's goal);
+pick_place approach -> the retried skills' goal rows; skill step and navigation waypoint -> the
+controller's goal set (models.skills.goal_link: the waypoint while driving, the skill's step else). Events up: controller -> skill level (goal
+reached, grasped, grasp failed, timeout), navigation arrival -> skill level, skill outcomes ->
+task level and pick_place.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from fg_engine import Graph, Model
+from models.agent.facts import TaskFacts
+from models.haif.events import EventParams
+from models.haif.whole_body import BaseGeometry, WholeBodyHandles, declare_whole_body
+from models.kinematics import KinematicChain
+from models.navigation import FreeSpace, GridAStar
+from models.navigation.level import NavigationHandles, declare_navigation, link_navigation_goal
+from models.pick_place import Approach, PickPlaceHandles, declare_pick_place, default_approaches, link_start
+from models.skills.catalog import SkillCatalog, skill_catalog
+from models.skills.goal_link import link_controller_goals
+from models.skills.level import SignalPorts, SkillHandles, declare_skills, link_approach, link_command
+from models.task.level import TaskHandles, announce, declare_task
+from models.task.structure import from_facts
+
+CONTROLLER = "whole_body"
+PLAN_MARGIN = 0.15            # m of clearance beyond the footprint on planned routes
+
+
+@dataclass(frozen=True)
+class AgentConfig:
+    """retry: the pick & place retry model in the loop (off: every pick and place uses the first
+    approach and fails outright); replan: the task level re-plans after a failure (off: it keeps
+    to the benchmark's stage order and gives up on a failed skill)."""
+
+    retry: bool = True
+    replan: bool = True
+    approaches: tuple[Approach, ...] = field(default_factory=default_approaches)
+    policy_len: int = 2
+
+    def as_dict(self) -> dict:
+        return {"retry": self.retry, "replan": self.replan, "approaches": len(self.approaches),
+                "policy_len": self.policy_len}
+
+
+@dataclass(eq=False)
+class AgentLevels:
+    graph: Graph
+    facts: TaskFacts
+    task: TaskHandles
+    retry: PickPlaceHandles
+    skills: SkillHandles
+    navigation: NavigationHandles
+    controller: WholeBodyHandles
+    catalog: SkillCatalog
+
+
+def build_agent_graph(facts: TaskFacts, chain: KinematicChain, geometry: BaseGeometry,
+                      config: AgentConfig = AgentConfig(), **controller) -> AgentLevels:
+    """Declare every level of the agent for the episode described by `facts`.
+
+    controller: declare_whole_body's keyword parameters (arm, base, flow, events)."""
+    m = Model("agent")
+    structure = from_facts(facts)
+    task = declare_task(m, structure, policy_len=config.policy_len)
+    retry = declare_pick_place(m, config.approaches, parent="task", exhausted_port=task.ports["wake"],
+                               exhausted_observation=0)
+    catalog = skill_catalog(facts, structure, FreeSpace(facts.floor), config.approaches)
+    events = controller.get("events", EventParams())
+    skills = declare_skills(m, catalog.skills, parent="pick_place", report=task.outcome_events,
+                            retry_port=retry.outcome_port if config.retry else None,
+                            retried=catalog.retried if config.retry else (),
+                            signals=SignalPorts.for_controller(CONTROLLER, arrived="skill.arrived", params=events))
+    # routes keep PLAN_MARGIN more clearance than the footprint: the base swings out while it turns
+    planning = FreeSpace(facts.floor, margin_cells=PLAN_MARGIN / facts.floor.resolution)
+    navigation = declare_navigation(m, GridAStar(planning), parent="skill", arrived_port="skill.arrived")
+    link_command(m, task.skill, skills)
+    link_start(m, task.skill, retry)
+    if config.retry:
+        link_approach(m, retry, skills, catalog.builders)
+    link_navigation_goal(m, task.skill, catalog.navigation_goals, navigation)
+    controller_handles = declare_whole_body(m.graph, CONTROLLER, CONTROLLER, chain, geometry, parent="navigation",
+                                            **controller)
+    link_controller_goals(m.graph, skills, navigation, controller_handles)
+    announce(m, task, skills.command_port, retry.outcome_port)
+    graph = m.build()
+    return AgentLevels(graph, facts, task, retry, skills, navigation, controller_handles, catalog)

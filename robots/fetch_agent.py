@@ -1,0 +1,13 @@
+"""The hierarchical active-inference agent for the simulated Fetch: models.agent's agent given the
+Fetch's arm chain and base geometry (from the URDF table; no scene is compiled)."""
+from __future__ import annotations
+
+from models.agent.agent import ActiveInferenceAgent
+from models.agent.hierarchy import AgentConfig
+from robots.haif import fetch_chain, fetch_geometry
+
+
+def make_agent(retry: bool = True, replan: bool = True, **controller) -> ActiveInferenceAgent:
+    """The `aif` agent of `aif episode` / `aif bench` (aif-noretry: retry=False; aif-noreplan:
+    replan=False). controller: models.haif.whole_body.declare_whole_body's parameters."""
+    return ActiveInferenceAgent(fetch_chain(), fetch_geometry(), AgentConfig(retry=retry, replan=replan), **controller)

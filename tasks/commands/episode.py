@@ -1,0 +1,70 @@
+"""`aif episode --task T --split S --index I [--seed K] [--agent A] [--max-steps N] [--record out.rrd]
+[--json]`: one episode through the Gymnasium environment, judged by the benchmark's stage metrics.
+
+Prints the stage table; with --json the last line is the episode's row (DESIGN.md section 9).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+
+from tasks.commands import arguments as types
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--task", metavar="T", type=types.task, required=True,
+                        help="TidyHouse, PrepareGroceries or SetTable (or tidy_house, ...)")
+    parser.add_argument("--split", metavar="S", type=types.split, default="val",
+                        help="train (floor plans 0-2), val (3, default) or test (4)")
+    parser.add_argument("--index", metavar="I", type=types.non_negative_int, default=0, help="episode index (0)")
+    parser.add_argument("--seed", metavar="K", type=types.non_negative_int, default=0,
+                        help="seed of the robot's start pose and of the faults (0)")
+    parser.add_argument("--agent", default="aif", help="aif, baseline, oracle or module:factory (default aif)")
+    parser.add_argument("--max-steps", metavar="N", type=types.positive_int, default=None,
+                        help="stop after N control steps")
+    parser.add_argument("--record", metavar="FILE", type=types.output_file(".rrd"), default=None,
+                        help="write a rerun recording (.rrd)")
+    parser.add_argument("--json", action="store_true", help="print the episode's row as JSON on the last line")
+    parser.add_argument("--grasp-failure", metavar="P", type=types.probability, default=0.0,
+                        help="probability that a grasp of an object is refused")
+    parser.add_argument("--base-noise", metavar="S", type=types.deviation, default=0.0,
+                        help="std of the noise on the base's motion")
+    parser.add_argument("--sensor-noise", metavar="S", type=types.deviation, default=0.0,
+                        help="std of the noise on proprioception")
+
+
+def stage_table(row: dict) -> str:
+    """The row's stages as an aligned two-column table."""
+    width = max([len(name) for name in row["stages"]] + [5])
+    lines = [f"{'stage'.ljust(width)}  done"]
+    lines += [f"{name.ljust(width)}  {'yes' if done else 'no'}" for name, done in row["stages"].items()]
+    verdict = "success" if row["success"] else f"failure ({row['failure'] or 'stages incomplete'})"
+    lines.append(f"{row['task']} {row['split']} #{row['index']} seed {row['seed']} [{row['agent']}]: {verdict}, "
+                 f"{row['steps']} steps, {row['wall_s']:.1f} s")
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    from tasks.bench.agents import resolve_agent
+    from tasks.episode_runner import run_episode
+    from tasks.faults import Faults
+
+    faults = Faults(grasp_failure=args.grasp_failure, base_noise=args.base_noise, sensor_noise=args.sensor_noise)
+    agent = resolve_agent(args.agent)()
+    recorder = None
+    if args.record is not None:
+        from tasks.recording import EpisodeRecorder
+
+        recorder = EpisodeRecorder(str(types.prepare_output(args.record)))
+    try:
+        row = run_episode(agent, args.task, args.split, args.index, args.seed, max_steps=args.max_steps,
+                          faults=faults, observer=recorder)
+    finally:
+        if recorder is not None:
+            recorder.close()
+    print(stage_table(row))
+    if args.record is not None:
+        print(f"wrote {args.record}")
+    if args.json:
+        print(json.dumps(row))
+    return 0

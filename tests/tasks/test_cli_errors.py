@@ -37,7 +37,7 @@ CASES = [
     (["robot", "kuka", "--out", "kuka.xml"], "aif robot: error: argument robot: invalid choice: 'kuka' (choose from 'fetch')"),
     (["graph", "--model", "nope", "--out", "g.dot"],
      "aif graph: error: argument --model: invalid choice: 'nope' (choose from 'pymdp_random', 'two_level')"),
-    (["cook"], "aif: error: argument COMMAND: invalid choice: 'cook' (choose from 'bench', 'graph', 'robot', 'scene')"),
+    (["cook"], "aif: error: argument COMMAND: invalid choice: 'cook' (choose from 'bench', 'episode', 'graph', 'map', 'robot', 'scene')"),
     (["bench", "--task", "Cook", "--out", "b"],
      "aif bench: error: argument --task: unknown task 'Cook' (choose from TidyHouse, PrepareGroceries, SetTable or all)"),
     (["bench", "--split", "dev", "--out", "b"],
@@ -129,3 +129,14 @@ def test_missing_osmesa_is_a_render_error_not_null_function_error():
     assert done.returncode == 1 and "NullFunctionError" not in done.stderr
     assert last.startswith("robots.gl.RenderBackendError: offscreen rendering with MUJOCO_GL=osmesa failed (osmesa: ")
     assert "egl: " in last
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["episode", "--task", "Cooking"], "aif episode: error: argument --task: unknown task 'Cooking'"),
+    (["episode", "--task", "SetTable", "--index", "-1"], "aif episode: error: argument --index: "),
+    (["episode", "--task", "SetTable", "--record", "out.mp4"], "aif episode: error: argument --record: unsupported suffix"),
+    (["episode", "--task", "SetTable", "--agent", "nobody"], "aif episode: error: unknown agent 'nobody'"),
+])
+def test_episode_mistakes_are_one_line_and_exit_2(argv, message, capsys):
+    status, lines = outcome(argv, capsys)
+    assert status == 2 and len(lines) == 1 and lines[0].startswith(message)

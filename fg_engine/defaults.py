@@ -20,6 +20,8 @@ from fg_engine.discrete.likelihood import Likelihood
 from fg_engine.discrete.lowering import LogTableLowering, PlannerLowering
 from fg_engine.discrete.planner import PolicyPlanner
 from fg_engine.discrete.planning import PlanActions
+from fg_engine.exponential.cavi import StreamingCAVI
+from fg_engine.exponential.mixture import GaussianMixtureMap
 from fg_engine.lowering import Lowerings
 from fg_engine.rules import RuleRegistry
 from fg_engine.variables import Categorical, Control, Gaussian
@@ -28,13 +30,14 @@ from fg_engine.variables import Categorical, Control, Gaussian
 def default_rules() -> RuleRegistry:
     """Coordinate ascent for categorical states, expected-free-energy planning with deterministic
     selection for controls, gradient flow for Gaussians, the action flow for actions, holding for
-    clamped variables (the more specific types win)."""
+    clamped variables, streaming CAVI for Gaussian-mixture maps (the more specific types win)."""
     return (RuleRegistry()
             .register(Categorical, CoordinateAscent())
             .register(Control, PlanActions())
             .register(Gaussian, GradientFlow())
             .register(Action, ActionFlow())
-            .register(Clamped, Hold()))
+            .register(Clamped, Hold())
+            .register(GaussianMixtureMap, StreamingCAVI()))
 
 
 def default_lowerings() -> Lowerings:

@@ -12,6 +12,7 @@ import pytest
 from fg_engine import Categorical, Graph, RuleRegistry, Scheduler, UpdateRule, Variable, default_rules
 from fg_engine.continuous import ActionFlow, GradientFlow, Hold
 from fg_engine.continuous.variables import Action, Clamped
+from fg_engine.exponential import GaussianMixtureMap, StreamingCAVI
 from fg_engine.discrete import CoordinateAscent, PlanActions
 from fg_engine.variables import Control, Gaussian
 
@@ -33,9 +34,9 @@ class CountUp(UpdateRule):
 
 def test_default_rules_name_every_family_in_order_and_are_fresh_each_time() -> None:
     rules = default_rules()
-    assert rules.order() == [Categorical, Control, Gaussian, Action, Clamped]
+    assert rules.order() == [Categorical, Control, Gaussian, Action, Clamped, GaussianMixtureMap]
     kinds = [type(rules.rule(t, {})) for t in rules.order()]
-    assert kinds == [CoordinateAscent, PlanActions, GradientFlow, ActionFlow, Hold]
+    assert kinds == [CoordinateAscent, PlanActions, GradientFlow, ActionFlow, Hold, StreamingCAVI]
     assert default_rules().rule(Categorical, {}) is not rules.rule(Categorical, {})
 
 

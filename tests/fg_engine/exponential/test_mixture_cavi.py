@@ -111,12 +111,11 @@ def test_memory_is_fixed_by_the_number_of_components():
 def test_the_scheduler_runs_the_rule_on_the_port_frames():
     points, _, _ = known_mixture(np.random.default_rng(2), points_per_component=200)
     graph = Graph("perception")
-    level = graph.add_level("map")
+    graph.add_level("map")
     mixture = graph.add_variable(GaussianMixtureMap("map_mixture", level="map", components=8,
                                                         prior=MixturePrior(covariance=np.eye(3) * 0.09)))
     graph.add_factor(PointCloudObservation("head_points", mixture, port="head_camera"))
-    level.rules[GaussianMixtureMap] = StreamingCAVI(AllComponents())
-    scheduler = Scheduler(graph)
+    scheduler = Scheduler(graph)                   # the default registry holds StreamingCAVI for the map
     graph.observe("head_camera", points)
     scheduler.run_level("map")
     assert mixture.frames == 1 and mixture.stats.counts.sum() == pytest.approx(len(points))

@@ -3,8 +3,8 @@
 `GaussianMixtureMap` (a variable: K components, Dirichlet weights, Normal-Wishart over position,
 fixed-precision Gaussian over colour; sufficient statistics instead of points), its port
 `PointCloudObservation` (frames of points (n, 6)), and its update rule `StreamingCAVI` (one CAVI
-pass per frame, re-seeding of unused components). A level that holds a map names the rule:
-`level.rules[GaussianMixtureMap] = StreamingCAVI(...)`.
+pass per frame, re-seeding of unused components), registered in `fg_engine.defaults.default_rules()`;
+a level can configure its own: `level.rules[GaussianMixtureMap] = StreamingCAVI(...)`.
 """
 from fg_engine.exponential.candidates import AllComponents, CandidateSearch, NearestComponents
 from fg_engine.exponential.cavi import FrameReport, StreamingCAVI

@@ -1,0 +1,88 @@
+"""The agent on a real episode: every level and the robot's ports are in its one graph, a skill the
+task level chooses is the skill level's state (and the controller's goal) within the same tick,
+and the scheduler's step is the only place levels are updated."""
+import robots  # noqa: F401
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import tasks  # noqa: F401
+from models.goals import average_goal_sets
+from robots.fetch_agent import make_agent
+
+LEVELS = {"task", "pick_place", "skill", "navigation", "whole_body"}
+PORTS = {"whole_body.arm.joints", "whole_body.wheels", "whole_body.base_pose", "whole_body.is_holding",
+         "whole_body.arm.obstacles", "navigation.base_pose"}
+
+
+@pytest.fixture(scope="module")
+def episode():
+    env = gym.make("aif/SetTable-v0", split="val", index=0)
+    obs, info = env.reset(seed=0)
+    yield env, obs, info
+    env.close()
+
+
+def test_the_graph_holds_every_level_and_the_robots_ports(episode):
+    _, obs, info = episode
+    agent = make_agent()
+    agent.reset(obs, info)
+    graph = agent.levels.graph
+    assert set(graph.levels) == LEVELS
+    assert PORTS <= set(graph.ports())
+    parents = {name: graph.level(name).parent for name in LEVELS}
+    assert parents == {"task": None, "pick_place": "task", "skill": "pick_place", "navigation": "skill",
+                       "whole_body": "navigation"}
+    fed = {reading.port for reading in agent.binding.sensors}
+    assert PORTS <= fed                               # the observation dict reaches every robot port
+
+
+def test_a_chosen_skill_is_the_level_below_within_one_tick(episode):
+    _, obs, info = episode
+    agent = make_agent()
+    agent.reset(obs, info)
+    agent.step(obs)
+    levels = agent.levels
+    chosen = levels.task.chosen()
+    assert chosen == "move_to_pick_0"                # SetTable: go to the drawer first
+    assert levels.skills.active() == f"{chosen}.navigate"
+    route = levels.navigation.route
+    np.testing.assert_allclose(route.goal, levels.catalog.navigation_goals[levels.task.skill.index(chosen)])
+    # the route is planned at the navigation level's next run; from then on the controller's goal
+    # is the navigation level's averaged waypoint goal
+    agent.step(obs)
+    assert route.has_plan
+    expected = average_goal_sets(levels.navigation.goal_table, levels.navigation.waypoint.probs)
+    np.testing.assert_allclose(levels.controller.goal.goal.base_position, expected.base_position)
+
+
+def test_levels_are_updated_only_inside_the_schedulers_step(episode):
+    env, _, _ = episode
+    obs, info = env.reset(seed=0)
+    agent = make_agent()
+    agent.reset(obs, info)
+    scheduler = agent.scheduler
+    calls = {"step": 0, "runs": 0, "outside": 0}
+    inside = [False]
+    step, run = scheduler.step, scheduler._run
+
+    def counted_step(*args, **kwargs):
+        calls["step"] += 1
+        inside[0] = True
+        try:
+            return step(*args, **kwargs)
+        finally:
+            inside[0] = False
+
+    def counted_run(*args, **kwargs):
+        calls["runs"] += 1
+        calls["outside"] += not inside[0]
+        return run(*args, **kwargs)
+
+    scheduler.step, scheduler._run = counted_step, counted_run
+    controls = 60
+    for _ in range(controls):
+        obs, *_ = env.step(agent.step(obs))
+    assert calls["step"] == controls and calls["outside"] == 0
+    assert calls["runs"] >= 2 * controls              # navigation and whole_body every tick, the rest on events

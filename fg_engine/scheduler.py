@@ -46,6 +46,8 @@ class Scheduler:
 
     def step(self, events: Iterable[Event] = ()) -> list[Event]:
         """One control tick. Returns the events emitted this tick (all of them, in order)."""
+        if self.step_count == 0:
+            self.plan()
         for event in events:
             self.deliver(event)
         emitted: list[Event] = []
@@ -87,6 +89,13 @@ class Scheduler:
         order = self.rules.order() + [t for t in level.rules if t not in self.rules.order()]
         return [(family, self.rules.rule(family, level.rules).lowered(self.graph, level, groups[family], self.lowerings),
                  groups[family]) for family in order if family in groups]
+
+    def plan(self) -> None:
+        """Decide now, for every level, which rules run and lower them to fused plans (compiling
+        their kernels), so that a level first woken late does not pause or fail mid-run. `step`
+        calls it at its first tick; later declarations are planned again at the level's next run."""
+        for level in self.graph.levels_top_down():
+            self._planned(level)
 
     def running_rules(self, name: str) -> dict[type, UpdateRule]:
         """family -> the rule that runs it on level `name` (a fused plan where it lowered)."""

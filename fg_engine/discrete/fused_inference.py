@@ -119,6 +119,11 @@ class FusedInference(UpdateRule):
         self.kernels = fused_kernels
         self.packed, self.schedule, self.time = packed, schedule, time
         self.general = general if general is not None else [[] for _ in packed.layout.states]
+        # Compile (or load) the kernels this plan uses now, at planning, not at a later tick.
+        if self.mixed:
+            _lowered_message(self.kernels, packed, packed.layout.beliefs(), 0, np.empty(packed.layout.length))
+        else:
+            self.schedule.run(self.kernels, packed)
 
     @property
     def mixed(self) -> bool:

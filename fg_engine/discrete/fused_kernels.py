@@ -14,7 +14,7 @@ from numba import njit
 MINVAL = float(np.finfo(float).eps)
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True)
 def joint_weights(q, starts, sizes, first, count, w):
     """w[j] = prod_b q[starts[b] + i_b(j)] over the C-order configurations j of dependencies
     first .. first + count - 1, built by successive outer products (sequential memory access, no

@@ -172,6 +172,8 @@ class FusedPlanning(UpdateRule):
 
         self.kernels = fused_kernels
         self.planners, self.general, self.selection = planners, general, selection
+        for packed in planners:                    # compile (or load) the kernels now, not at a later tick
+            packed.neg_efe(self.kernels)
 
     def sweep(self, graph: Graph, level: Level, variables: list) -> None:
         for packed in self.planners:

@@ -180,3 +180,31 @@ def test_policy_independent_factors_are_contracted_first_and_still_agree() -> No
             general.update_empirical_prior(action), fused.update_empirical_prior(action)
         packed = fused.scheduler.running_rules(LEVEL)[Control].planners[0]
         assert [[s.name for s in states] for _, _, states, *_ in packed.reductions] == [["s1"], ["s1"], ["s1"]]
+
+
+def test_every_level_is_planned_at_the_first_tick_even_one_that_runs_later() -> None:
+    """A level woken only by a later event is lowered (and its kernels compiled) at step 0."""
+    from fg_engine import OnEvent
+    from fg_engine.defaults import default_lowerings
+
+    class Recording(Lowerings):
+        def __init__(self) -> None:
+            super().__init__()
+            self.asked: set[str] = set()
+            self.inner = default_lowerings()
+
+        def find(self, factor):
+            self.asked.add(factor.level)
+            return self.inner.find(factor)
+
+    m = Model("late")
+    with m.level("late", clock=OnEvent(at_start=False)):
+        m.likelihood("seen", of=m.categorical("x", 2), table=np.eye(2))
+    with m.level("now", parent="late"):
+        m.categorical("y", 2)
+    graph, lowerings = m.build(), Recording()
+    scheduler = Scheduler(graph, lowerings=lowerings)
+    scheduler.step()
+    assert lowerings.asked == {"late", "now"}
+    assert isinstance(scheduler.running_rules("late")[Categorical], FusedInference)
+    np.testing.assert_allclose(graph.variable("x").probs, [0.5, 0.5])   # planned, not run

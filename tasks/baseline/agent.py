@@ -1,0 +1,127 @@
+"""The classical baseline: sense, plan, act, with the active-inference agent's navigation and
+skills but no inference.
+
+    agent = BaselineAgent()
+    agent.reset(obs, info)               # info["facts"]: models.agent.facts.TaskFacts
+    action = agent.step(obs)             # (10,) [V, omega, 7 arm velocities, gripper]
+
+Sense: the IK model's state is set from the observation (base pose, arm angles; the ee pose is its
+forward kinematics). Plan: the fixed stage-order sequence of skills (tasks.baseline.sequencer).
+Act: a Move drives the base by pure pursuit on the A* route with the arm held folded; every other
+step's goal set is solved by mink's differential IK (tasks.baseline.ik). A step ends by the
+advance rule (tasks.baseline.advance); a failed step fails its skill, and the sequencer goes on
+with the next skill (first approach only: no retry, no recovery). When the plan is through, the
+robot holds still.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from models.navigation import FreeSpace, GridAStar
+from models.navigation.route import Route
+from models.skills.steps import Signal
+from robots.action import make_action
+from tasks.baseline.advance import AdvanceRule, Outcome, Reading, StepMonitor
+from tasks.baseline.ik import FetchIK, IKParams
+from tasks.baseline.pursuit import PurePursuit, PursuitParams
+from tasks.baseline.sequencer import PlannedSkill, plan_skills
+
+
+class BaselineError(RuntimeError):
+    """Stepped before reset, or reset without the privileged facts."""
+
+
+class BaselineAgent:
+    name = "baseline"
+
+    def __init__(self, ik: IKParams = IKParams(), pursuit: PursuitParams = PursuitParams(),
+                 rule: AdvanceRule = AdvanceRule()) -> None:
+        self.ik_params, self.pursuit_params, self.rule = ik, pursuit, rule
+        self.ik = FetchIK(ik)
+        self.plan: list[PlannedSkill] | None = None
+
+    def config(self) -> dict:
+        return {"agent": "baseline", "ik": vars(self.ik_params).copy(), "pursuit": vars(self.pursuit_params).copy(),
+                "advance": vars(self.rule).copy(), "approach": "default_approaches()[0]", "retry": False}
+
+    # --- the agent protocol ----------------------------------------------------------------------
+    def reset(self, obs: dict, info: dict) -> None:
+        if "facts" not in info:
+            raise BaselineError("reset needs info['facts'] (models.agent.facts.TaskFacts)")
+        space = FreeSpace(info["facts"].floor)
+        self.route = Route(GridAStar(space))
+        self.pursuit = PurePursuit(self.route, self.pursuit_params)
+        self.plan = plan_skills(info["facts"], space)
+        self.records: list[dict] = []
+        self.skill_index = -1
+        self._next_skill()
+
+    def step(self, obs: dict) -> np.ndarray:
+        if self.plan is None:
+            raise BaselineError("call reset(obs, info) before step(obs)")
+        self.ik.sync(obs)
+        while self.skill_index < len(self.plan):
+            outcome = self.monitor.update(self._reading(obs))
+            if outcome is Outcome.RUNNING:
+                break
+            self._advance(outcome)
+        if self.skill_index >= len(self.plan):
+            return make_action()
+        self.records[-1]["steps"] += 1
+        return self._act(obs)
+
+    def skill_records(self) -> list[dict]:
+        """{skill, attempts (always 1: no retry), success, steps} per skill begun, and `failed_step`
+        (the step that failed) for failed ones."""
+        return [dict(r) for r in getattr(self, "records", [])]
+
+    # --- sequencing ------------------------------------------------------------------------------
+    @property
+    def current(self) -> PlannedSkill:
+        return self.plan[self.skill_index]
+
+    @property
+    def current_step(self):
+        return self.current.skill.steps[self.step_index]
+
+    def _next_skill(self) -> None:
+        self.skill_index += 1
+        if self.skill_index >= len(self.plan):
+            self.route.set_goal(None)
+            return
+        planned = self.current
+        self.records.append({"skill": planned.skill.name, "attempts": 1, "success": False, "steps": 0})
+        self.route.set_goal(planned.navigation_goal)
+        self._start_step(0)
+
+    def _start_step(self, index: int) -> None:
+        self.step_index = index
+        self.monitor = StepMonitor(self.current_step, self.rule, arrived=self.route.done)
+
+    def _advance(self, outcome: Outcome) -> None:
+        """A step ended: the next step, or the skill's end (success or failure) and the next skill."""
+        if outcome is Outcome.DONE and self.step_index + 1 < len(self.current.skill.steps):
+            self._start_step(self.step_index + 1)
+            return
+        self.records[-1]["success"] = outcome is Outcome.DONE
+        if outcome is Outcome.FAILED:
+            self.records[-1]["failed_step"] = self.current_step.name
+        self._next_skill()
+
+    # --- sensing and acting ----------------------------------------------------------------------
+    def _reading(self, obs: dict) -> Reading:
+        position, orientation = self.ik.ee_pose()
+        return Reading(position, orientation, np.asarray(obs["base_pose"], float), np.asarray(obs["joint"], float),
+                       bool(np.asarray(obs["is_holding"]).reshape(-1)[0] > 0.5))
+
+    def _act(self, obs: dict) -> np.ndarray:
+        step = self.current_step
+        action = self.ik.action(step.goal)
+        if step.ends_on is Signal.ARRIVED:             # a Move: the route drives the base, IK holds the arm
+            action[0], action[1] = self.pursuit.command(obs["base_pose"])
+        return action
+
+
+def make_baseline(**options) -> BaselineAgent:
+    """The agent table's factory (`--agent baseline`)."""
+    return BaselineAgent(**options)

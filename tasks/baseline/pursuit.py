@@ -1,0 +1,79 @@
+"""Pure pursuit along the navigation route: the Move skill's base command.
+
+The route is models.navigation.route.Route (the same A* waypoints, waypoint advance, stall
+replanning and Move-done rule as the active-inference agent's navigation level). Each tick the
+base steers at the point `lookahead` metres ahead along the remaining polyline: curvature
+kappa = 2 sin(alpha) / L for the point at bearing alpha and distance L, V = speed (scaled by
+cos alpha, and down to the goal), omega = V kappa (at most `max_turn`); a bearing past `turn_in_place` rad turns on the
+spot first. Within `stop_radius` of the goal it turns to the goal's heading.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from models.navigation.route import Route, wrap
+from robots.action import MAX_FORWARD_SPEED, MAX_TURN_RATE
+
+
+@dataclass(frozen=True)
+class PursuitParams:
+    lookahead: float = 0.6
+    speed: float = 0.8
+    turn_in_place: float = 0.3
+    turn_gain: float = 2.0
+    max_turn: float = 1.0
+    stop_radius: float = 0.25
+    slow_radius: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not (self.lookahead > 0 and 0 < self.speed <= MAX_FORWARD_SPEED and self.turn_gain > 0
+                and 0 < self.max_turn <= MAX_TURN_RATE):
+            raise ValueError(f"PursuitParams need lookahead > 0, 0 < speed <= {MAX_FORWARD_SPEED}, "
+                             f"turn_gain > 0, 0 < max_turn <= {MAX_TURN_RATE}, got {self}")
+
+
+def lookahead_point(position: np.ndarray, path: np.ndarray, distance: float) -> np.ndarray:
+    """The first point (2,) of the polyline `path` (m, 2) at `distance` from `position` (2,),
+    searched from the path's start (the position's projection is the path's first segment); the
+    path's end when all of it is closer."""
+    previous = np.asarray(position, float)
+    for point in np.asarray(path, float):
+        if np.linalg.norm(point - position) >= distance:
+            # solve |previous + s (point - previous) - position| = distance for s in [0, 1]
+            d, f = point - previous, previous - position
+            a, b, c = d @ d, 2 * f @ d, f @ f - distance ** 2
+            s = (-b + np.sqrt(max(b * b - 4 * a * c, 0.0))) / (2 * a) if a > 0 else 1.0
+            return previous + np.clip(s, 0.0, 1.0) * d
+        previous = point
+    return previous
+
+
+class PurePursuit:
+    """(V, omega) for the base pose (3,) along `route` (whose goal the caller has set)."""
+
+    def __init__(self, route: Route, params: PursuitParams = PursuitParams()) -> None:
+        self.route, self.params = route, params
+
+    def command(self, pose: np.ndarray) -> tuple[float, float]:
+        route, p = self.route, self.params
+        pose = np.asarray(pose, float)
+        active = route.observe(pose)
+        if route.goal is None or not route.has_plan:
+            return 0.0, 0.0
+        to_goal = float(np.linalg.norm(route.goal[:2] - pose[:2]))
+        if to_goal <= p.stop_radius:
+            heading = route.goal[2]
+            if np.isnan(heading):
+                return 0.0, 0.0
+            return 0.0, float(np.clip(p.turn_gain * wrap(heading - pose[2]), -p.max_turn, p.max_turn))
+        target = lookahead_point(pose[:2], route.waypoints[active:], p.lookahead)
+        offset = target - pose[:2]
+        alpha = wrap(np.arctan2(offset[1], offset[0]) - pose[2])
+        if abs(alpha) > p.turn_in_place:
+            return 0.0, float(np.clip(p.turn_gain * alpha, -p.max_turn, p.max_turn))
+        speed = p.speed * np.cos(alpha) * min(1.0, max(to_goal, 0.2) / p.slow_radius)
+        distance = max(float(np.linalg.norm(offset)), 1e-6)
+        omega = speed * 2.0 * np.sin(alpha) / distance
+        return float(speed), float(np.clip(omega, -p.max_turn, p.max_turn))

@@ -1,0 +1,86 @@
+"""The fixed task sequencer: the benchmark's stage list, in order, as a list of skills.
+
+The skills are the active-inference agent's own goal sequences (models.skills.catalog: pick /
+place / move from models.skills.manipulation with the first default approach, the articulation
+skills from models.skills.articulation), chosen by stage instead of by planning:
+- pick target i: move_to_pick_i, pick_i;   place target i: move_to_place_i, place_i;
+- open / close an articulation: a move to the stand of the target it holds (for an open the next
+  stage's target inside it, for a close the last one), then open_<name> / close_<name>.
+A Move whose stand the base already stands at ends at once (the Move-done rule), so no Move is
+skipped by hand.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from models.agent.facts import StageFacts, StageKind, TaskFacts
+from models.navigation import FreeSpace
+from models.pick_place.approaches import default_approaches
+from models.skills.catalog import skill_catalog
+from models.skills.steps import Skill
+from models.task.structure import from_facts
+
+
+class SequenceError(ValueError):
+    """A stage the sequencer cannot turn into skills."""
+
+
+@dataclass(frozen=True)
+class PlannedSkill:
+    """skill: the goal sequence; stage: the benchmark stage it serves; navigation_goal (3,) x, y,
+    heading of a Move (None for the others)."""
+
+    skill: Skill
+    stage: str
+    navigation_goal: np.ndarray | None = None
+
+
+def _stand_of(facts: TaskFacts, stages: tuple[StageFacts, ...], k: int, articulation: str) -> str:
+    """robot_at place ("pick_i" / "place_i") from which stage k opens or closes `articulation`."""
+    def place(stage: StageFacts) -> str | None:
+        if stage.target is None:
+            return None
+        target = facts.targets[stage.target]
+        if stage.kind is StageKind.PICK and target.start_inside == articulation:
+            return f"pick_{stage.target}"
+        if stage.kind is StageKind.PLACE and target.goal_inside == articulation:
+            return f"place_{stage.target}"
+        return None
+    order = list(stages[k + 1:]) + list(reversed(stages[:k]))
+    if stages[k].kind is StageKind.CLOSE:
+        order = list(reversed(stages[:k])) + list(stages[k + 1:])
+    for stage in order:
+        found = place(stage)
+        if found is not None:
+            return found
+    for i, target in enumerate(facts.targets):          # no stage names its target: any target inside it
+        if target.start_inside == articulation:
+            return f"pick_{i}"
+        if target.goal_inside == articulation:
+            return f"place_{i}"
+    raise SequenceError(f"stage {stages[k].name!r}: no target lies inside {articulation!r}, so there is no stand")
+
+
+def plan_skills(facts: TaskFacts, space: FreeSpace) -> list[PlannedSkill]:
+    """The skills, in order, that carry out facts.stages one after the other."""
+    structure = from_facts(facts)
+    catalog = skill_catalog(facts, structure, space, default_approaches())
+    by_name = {skill.name: (skill, goal) for skill, goal in zip(catalog.skills, catalog.navigation_goals)}
+
+    def planned(name: str, stage: StageFacts) -> PlannedSkill:
+        if name not in by_name:
+            raise SequenceError(f"stage {stage.name!r} needs skill {name!r}, which the catalog lacks")
+        skill, goal = by_name[name]
+        return PlannedSkill(skill, stage.name, None if np.isnan(goal).all() else goal.copy())
+
+    plan: list[PlannedSkill] = []
+    for k, stage in enumerate(facts.stages):
+        if stage.kind in (StageKind.PICK, StageKind.PLACE):
+            where = f"{stage.kind.value}_{stage.target}"
+            plan += [planned(f"move_to_{where}", stage), planned(where, stage)]
+        else:
+            where = _stand_of(facts, facts.stages, k, stage.articulation)
+            plan += [planned(f"move_to_{where}", stage), planned(f"{stage.kind.value}_{stage.articulation}", stage)]
+    return plan

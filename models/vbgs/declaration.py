@@ -24,6 +24,9 @@ from models.vbgs.camera import CameraFrame
 from models.vbgs.ellipsoids import EllipsoidObstacles
 from models.vbgs.floor import floor_grid
 
+#: the map's default prior: components start as 0.05 m blobs (cells are 0.05 m)
+DEFAULT_PRIOR = MixturePrior(covariance=np.eye(3) * 0.05 ** 2)
+
 #: points (n, 6) -> bool (n,), True for points to leave out
 PointFilter = Callable[[np.ndarray], np.ndarray]
 
@@ -74,15 +77,17 @@ class MapHandles:
 
 def declare_map(graph: Graph, level: str = "map", *, every: int = 15, parent: str | None = None,
                 cameras: Sequence[str] = ("head_camera", "arm_camera"), prefix: str = "",
-                components: int = 1000, prior: MixturePrior | None = None, seed: int | np.random.Generator = 0,
+                components: int = 4000, prior: MixturePrior | None = None, seed: int | np.random.Generator = 0,
                 rule: StreamingCAVI | None = None, exclude: PointFilter | None = None) -> MapHandles:
-    """Declare the map level. Ports are named `prefix + camera`; the map variable `level + ".mixture"`."""
+    """Declare the map level. Ports are named `prefix + camera`; the map variable `level + ".mixture"`.
+    Defaults: K = 4000 components with a prior component standard deviation of 0.05 m (a scripted
+    look-around of an apartment uses about 2700 to 3200 of them; examples/vbgs_survey.py)."""
     if not cameras:
         raise ModelError(f"map level {level!r} needs at least one camera port")
     clock = EveryN(every)
     lv = graph.add_level(level, clock=clock, parent=parent)
     mixture = graph.add_variable(GaussianMixtureMap(f"{level}.mixture", level=level, components=components,
-                                                    prior=prior or MixturePrior(), seed=seed))
+                                                    prior=prior or DEFAULT_PRIOR, seed=seed))
     ports = tuple(f"{prefix}{camera}" for camera in cameras)
     for port in ports:
         graph.add_factor(CameraPort(f"{level}.{port}.points", mixture, port, exclude))

@@ -84,20 +84,21 @@ def test_the_level_absorbs_frames_on_its_own_clock():
 
 def test_a_seen_box_is_an_obstacle_and_occupies_its_floor_cells():
     graph = Graph("agent")
-    handles = declare_map(graph, every=1, components=300)
+    handles = declare_map(graph, every=1, components=3000)
     scheduler = Scheduler(graph)
     for angle in np.linspace(-0.6, 0.6, 8):
         graph.observe("head_camera", _box_frame([1.3 - 1.5 * np.cos(angle), 1.5 * np.sin(angle), 1.2]))
         scheduler.step()
+    assert handles.mixture.in_use.sum() < 3000                          # capacity to spare (a full map stretches)
     distance, _ = handles.obstacles().nearest(np.array([[1.3, 0.0, 1.6], [1.3, 0.0, 0.4], [-1.0, 2.0, 0.4]]))
     assert 0.5 < distance[0] < 0.85                                     # 0.8 m above the box top
     # the box centre is 0.3 m from its nearest face; the map holds the faces as ellipsoids of some
     # thickness, so the centre is nearer than that to an obstacle (or inside one)
     assert distance[1] < 0.3
     assert distance[2] > 1.0
-    # a component with few points keeps the prior's thickness (sigma^2 >= nu0 * 0.01 / (nu0 + n)): a
-    # floor patch of under ~75 points reaches 0.05 m at 2 sigma, so such patches are not counted here
-    grid = handles.floor(origin=(-1.0, -1.5), shape=(60, 60), min_count=100)
+    # a component with few points keeps the prior's thickness (sigma^2 >= nu0 0.05^2 / (nu0 + n)): a
+    # floor patch of under ~15 points reaches 0.05 m at 2 sigma, so such patches are not counted here
+    grid = handles.floor(origin=(-1.0, -1.5), shape=(60, 60), min_count=20)
     centres = grid.to_world(np.stack(np.indices(grid.shape), axis=-1))
     footprint = (np.abs(centres[..., 0] - 1.3) < 0.3) & (np.abs(centres[..., 1]) < 0.3)
     near = (np.abs(centres[..., 0] - 1.3) < 0.5) & (np.abs(centres[..., 1]) < 0.5)      # 2-sigma ellipsoids bulge out of the faces

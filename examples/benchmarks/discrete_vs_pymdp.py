@@ -9,12 +9,19 @@ Both sides at their best, measured in this run on this machine, float64 everywhe
   pymdp_jit_sampled_ms  the same with action_selection="stochastic" (one key per batch row)
   ours_first_call_s     the first cycle of a fresh facade in this process (numba kernels loaded
                         from the on-disk cache, or compiled if the cache is empty)
-Medians over repetitions. Run: python examples/benchmarks/discrete_vs_pymdp.py
+Medians over repetitions. Then two lines for the first cycle in a fresh process (the size
+[10,8,6], numba's on-disk cache in a new temporary folder: emptied, then warm), wall and CPU
+seconds (CPU time tells what the compilation costs on a core of its own on a shared machine).
+Run: python examples/benchmarks/discrete_vs_pymdp.py
 """
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import subprocess
+import sys
+import tempfile
 import time
 
 import numpy as np
@@ -102,6 +109,34 @@ def pymdp_cycles(model, seed: int = 0):
     return runs[0][0], runs[1][0], q_pi
 
 
+FIRST_CYCLE = """
+import json, sys, time
+import numpy as np
+sys.path.insert(0, {here!r})
+from discrete_vs_pymdp import SIZES, model_for
+from fg_engine.interop.pymdp import from_arrays
+model = model_for(SIZES[{index}])
+agent = from_arrays(**model.arrays())
+wall, cpu = time.perf_counter(), time.process_time()
+agent.infer_states(model.observations[0]); agent.infer_policies(); agent.sample_action(np.random.default_rng(0))
+print(json.dumps(dict(wall=time.perf_counter() - wall, cpu=time.process_time() - cpu)))
+"""
+
+
+def first_cycles(index: int = 1) -> list[dict]:
+    """The first cycle of a fresh process on an emptied numba cache, then on the warm one."""
+    rows = []
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        code = FIRST_CYCLE.format(here=os.path.dirname(os.path.abspath(__file__)), index=index)
+        for state in ("emptied", "warm"):
+            done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+            times = json.loads(done.stdout.strip().splitlines()[-1])
+            rows.append(dict(first_cycle=SIZES[index], numba_cache=state, ours_first_call_s=round(times["wall"], 3),
+                             ours_first_call_cpu_s=round(times["cpu"], 3)))
+    return rows
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=2000)
@@ -121,6 +156,8 @@ def main() -> None:
                    max_abs_q_pi_difference=float(np.abs(agent.planner.q_pi - q_pi).max()))
         row["ours_over_pymdp"] = round(row["ours_ms"] / row["pymdp_jit_ms"], 3)
         row["ours_over_pymdp_sampled"] = round(row["ours_sampled_ms"] / row["pymdp_jit_sampled_ms"], 3)
+        print(json.dumps(row), flush=True)
+    for row in first_cycles():
         print(json.dumps(row), flush=True)
 
 

@@ -117,10 +117,15 @@ def _weights(weights, count: int) -> np.ndarray:
     return q / q.sum()
 
 
+#: a term of the averaged goal exists when the rows that define it carry at least this much belief
+MAJORITY = 0.5
+
+
 def _mean_of_present(values: list, q: np.ndarray) -> np.ndarray | None:
-    """Weighted mean over the table rows that define the term (weights renormalised)."""
+    """Weighted mean over the table rows that define the term (weights renormalised); None unless
+    those rows carry at least MAJORITY of the belief (a goal that improbable states hold is none)."""
     rows = [(w, v) for w, v in zip(q, values) if v is not None and w > 0]
-    if not rows:
+    if not rows or sum(w for w, _ in rows) < MAJORITY:
         return None
     w = np.array([r[0] for r in rows])
     return (w[:, None] * np.stack([r[1] for r in rows])).sum(0) / w.sum()
@@ -134,7 +139,7 @@ def circular_mean(angles: np.ndarray, weights: np.ndarray) -> float:
 def _quaternion_mean(quats: list, q: np.ndarray) -> np.ndarray | None:
     """Sign-aligned weighted mean, renormalised: q and -q are the same rotation."""
     rows = [(w, v) for w, v in zip(q, quats) if v is not None and w > 0]
-    if not rows:
+    if not rows or sum(w for w, _ in rows) < MAJORITY:
         return None
     reference = rows[0][1]
     total = sum(w * (v if v @ reference >= 0 else -v) for w, v in rows)
@@ -154,7 +159,7 @@ def _joint_mean(table: list[GoalSet], q: np.ndarray) -> np.ndarray | None:
     total = (w * fixed).sum(0)
     mean = (w * np.where(fixed, values, 0.0)).sum(0)
     with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(total >= 0.5, mean / np.where(total > 0, total, 1.0), np.nan)
+        return np.where(total >= MAJORITY, mean / np.where(total > 0, total, 1.0), np.nan)
 
 
 def _term_gains(table: list[GoalSet], q: np.ndarray) -> np.ndarray:
@@ -169,8 +174,9 @@ def average_goal_sets(table: list[GoalSet], weights) -> GoalSet:
     """Bayesian model average of a table of k goal sets under weights q (k,) (normalised here).
 
     Vector terms: mu* = sum_k q_k mu*_k over the rows that define the term (weights renormalised
-    over those rows; None where no row with weight > 0 defines it), so when every row defines a
-    term the result is exactly q @ table. Gains: per term sum_k q_k gain_k over the rows that
+    over those rows; None unless they carry at least MAJORITY of the belief: the goal of states
+    the level barely believes in is no goal, and it would keep goal-reached from ever firing), so
+    when every row defines a term the result is exactly q @ table. Gains: per term sum_k q_k gain_k over the rows that
     define it, so a term that only improbable rows define pulls with a negligible gain. Headings: circular mean of the explicit headings;
     face_goal holds when rows with face_goal carry more than half the weight (then no explicit
     heading). Orientation:
@@ -187,8 +193,10 @@ def average_goal_sets(table: list[GoalSet], weights) -> GoalSet:
     if len(nonzero) == 1:                   # one state holds all the belief: its goal, as it is
         return table[int(nonzero[0])]
     headed = [(w, g.base_heading) for w, g in zip(q, table) if g.base_heading is not None and w > 0]
+    if sum(w for w, _ in headed) < MAJORITY:
+        headed = []
     face_weight = sum(w for w, g in zip(q, table) if g.face_goal)
-    face_goal = face_weight > 0.5
+    face_goal = face_weight > MAJORITY
     heading = None
     if headed and not face_goal:
         heading = circular_mean(np.array([h for _, h in headed]), np.array([w for w, _ in headed]))

@@ -13,6 +13,8 @@ from __future__ import annotations
 import time
 import traceback as tb
 
+import robots  # noqa: F401  (chooses the GL backend before mujoco is imported)
+
 import gymnasium as gym
 import mujoco
 import numpy as np

@@ -11,8 +11,6 @@ the action is read from the controller's action variables. Nothing else updates 
 """
 from __future__ import annotations
 
-from collections import Counter
-
 import numpy as np
 
 from fg_engine import Scheduler
@@ -47,6 +45,8 @@ def skill_outcome(event) -> tuple[str, bool] | None:
 
 
 class ActiveInferenceAgent:
+    name = "aif"
+
     def __init__(self, chain: KinematicChain, geometry: BaseGeometry, config: AgentConfig = AgentConfig(),
                  obstacles: ObstacleSource | None = None, **controller) -> None:
         self.chain, self.geometry, self.settings = chain, geometry, config
@@ -62,7 +62,8 @@ class ActiveInferenceAgent:
         self.levels = build_agent_graph(info["facts"], self.chain, self.geometry, self.settings,
                                         **self.controller_params)
         graph, controller = self.levels.graph, self.levels.controller
-        self.scheduler = Scheduler(graph)
+        # free energy is computed on demand (telemetry), not recorded every tick: it costs a third of a tick
+        self.scheduler = Scheduler(graph, record_free_energy=False)
         sensors = controller.sensors() + [SensorPort("base_pose", self.levels.navigation.pose_port),
                                           ObstacleFeed(self.obstacles, controller.ports.obstacles)]
         self.binding = ObservationBinding(graph, sensors)
@@ -92,16 +93,18 @@ class ActiveInferenceAgent:
                 self._outcomes.append((*outcome, self.steps))      # one record per report (a pick sends two events)
 
     def skill_records(self) -> list[dict]:
-        """Per skill kind (move, pick, place, open, close): attempts, successes and steps spent."""
-        attempts, successes, steps = Counter(), Counter(), Counter()
+        """One record per skill the task level chose (e.g. pick_0), in first-chosen order:
+        attempts (times chosen), success (its last outcome), steps (spent in it)."""
+        records: dict[str, dict] = {}
         chosen = self._history + [("end", self.steps)]
         for (skill, start), (_, end) in zip(chosen, chosen[1:]):
-            attempts[_kind(skill)] += 1
-            steps[_kind(skill)] += end - start
+            record = records.setdefault(skill, {"skill": skill, "attempts": 0, "success": False, "steps": 0})
+            record["attempts"] += 1
+            record["steps"] += end - start
         for skill, success, _ in self._outcomes:
-            successes[_kind(skill)] += int(success)
-        return [{"skill": kind, "attempts": attempts[kind], "success": successes[kind], "steps": steps[kind]}
-                for kind in sorted(attempts) if kind != "wait"]
+            if skill in records:
+                records[skill]["success"] = success
+        return [r for name, r in records.items() if _kind(name) != "wait"]
 
     def config(self) -> dict:
         """The agent's configuration (provenance of benchmark rows)."""
@@ -112,7 +115,7 @@ class ActiveInferenceAgent:
         levels = self.levels
         goal = levels.controller.goal.goal
         route = levels.navigation.route
-        free_energy = {name: history[-1][1] for name, history in self.scheduler.free_energy_history.items() if history}
+        free_energy = {name: levels.graph.free_energy(name) for name in levels.graph.levels}
         return {"skill": f"{levels.task.chosen()} / {levels.skills.active()}",
                 "goal_ee": goal.ee_position, "goal_base": goal.base_position,
                 "plan_path": getattr(route, "waypoints", None), "free_energy": free_energy,

@@ -32,6 +32,9 @@ from models.task.structure import from_facts
 
 CONTROLLER = "whole_body"
 PLAN_MARGIN = 0.15            # m of clearance beyond the footprint on planned routes
+#: the controller's goal-reached tolerances in the agent: a stand need not be closer than 0.2 m (the
+#: whole body reaches the rest of the way), the hand must be within 2 cm
+AGENT_EVENTS = EventParams(base_tolerance=0.2, heading_tolerance=0.15)
 
 
 @dataclass(frozen=True)
@@ -73,7 +76,8 @@ def build_agent_graph(facts: TaskFacts, chain: KinematicChain, geometry: BaseGeo
     retry = declare_pick_place(m, config.approaches, parent="task", exhausted_port=task.ports["wake"],
                                exhausted_observation=0)
     catalog = skill_catalog(facts, structure, FreeSpace(facts.floor), config.approaches)
-    events = controller.get("events", EventParams())
+    controller.setdefault("events", AGENT_EVENTS)
+    events = controller["events"]
     skills = declare_skills(m, catalog.skills, parent="pick_place", report=task.outcome_events,
                             retry_port=retry.outcome_port if config.retry else None,
                             retried=catalog.retried if config.retry else (),

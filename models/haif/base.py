@@ -91,6 +91,11 @@ class HeadingGoal(Force):
     `face_radius` (m) of the goal the last heading is kept (the direction of a vanishing offset
     is noise, and chasing it spins the base on the spot), or, for a goal set that starts there
     (`fresh`), the belief's own heading.
+
+    final_heading: a goal pose (position and heading) for a base that cannot move sideways: while
+    the base is farther than `drive_radius` (m) from the goal position it faces the goal and drives
+    there, then it turns to final_heading (and keeps it until it is pushed back beyond twice the
+    radius: hysteresis, so the two headings do not alternate at the boundary).
     """
 
     input_dims, output_dim = (3,), 3
@@ -102,12 +107,21 @@ class HeadingGoal(Force):
         self.face_goal = False
         self.face_radius = 0.15
         self.fresh = True
+        self.final_heading: float | None = None
+        self.drive_radius = 0.1
+        self._arrived = False
 
     @property
     def active(self) -> bool:
         return self.gain != 0.0 and bool(np.any(self.mask != 0.0))
 
     def refresh(self, pose: np.ndarray) -> None:
+        if self.final_heading is not None:
+            dx, dy = self.setpoint[0] - pose[0], self.setpoint[1] - pose[1]
+            distance = float(np.hypot(dx, dy))
+            self._arrived = distance <= (2.0 if self._arrived else 1.0) * self.drive_radius
+            self.setpoint[2] = self.final_heading if self._arrived else np.arctan2(dy, dx)
+            return
         if self.face_goal:
             dx, dy = self.setpoint[0] - pose[0], self.setpoint[1] - pose[1]
             if dx * dx + dy * dy > self.face_radius ** 2:

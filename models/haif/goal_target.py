@@ -84,7 +84,7 @@ class GoalTarget:
 
     def _apply_base(self, goal: GoalSet) -> None:
         base, gains = self.base_goal, goal.gains
-        base.gain, base.face_goal = 1.0, False
+        base.gain, base.face_goal, base.final_heading = 1.0, False, None
         base.mask[:] = 0.0
         if goal.base_position is not None:
             base.setpoint[:2], base.mask[:2] = goal.base_position, gains.base
@@ -92,3 +92,5 @@ class GoalTarget:
                 base.face_goal, base.fresh, base.mask[2] = True, True, gains.heading
         if goal.base_heading is not None:
             base.setpoint[2], base.mask[2] = goal.base_heading, gains.heading
+            if goal.base_position is not None:          # a pose: drive there facing it, then turn
+                base.final_heading, base._arrived = goal.base_heading, False

@@ -63,8 +63,9 @@ def test_free_joints_and_missing_terms():
     # joint 3 is free in both rows
     assert np.isnan(mean.joints[2]) and np.isnan(mean.joints[3])
     assert average_goal_sets([a, b], [0.5, 0.5]).joints[2] == pytest.approx(1.0)
-    np.testing.assert_allclose(mean.ee_position, [1, 0, 0])  # only row a defines it
+    assert mean.ee_position is None            # only row a (a quarter of the belief) defines it
     assert mean.base_position is None
+    np.testing.assert_allclose(average_goal_sets([a, b], [0.5, 0.5]).ee_position, [1, 0, 0])
 
 
 def test_orientation_mean_is_sign_invariant():
@@ -88,13 +89,15 @@ def test_averages_stay_valid_under_rounding_and_a_sure_state_gives_its_row():
     assert average_goal_sets(table, weights) is table[4]
 
 
-def test_a_term_only_improbable_rows_define_pulls_with_their_weight():
-    """BMA of attractor forces: rows without the term add no force, so the averaged gain is the
-    weight of the rows that define it (a stale 1e-5 belief in a 'stand' step must not drive the base)."""
+def test_a_term_only_improbable_rows_define_is_no_goal_and_gains_follow_the_belief():
+    """A stale 1e-5 belief in a 'stand' step must not drive the base (nor block goal reached);
+    rows without a term add no force, so a term's gain is the weight of the rows defining it."""
     stand = GoalSet(base_position=[3.0, 1.0], joints=np.zeros(7), gains=GoalGains(base=2.0, joints=1.0))
     reach = GoalSet(ee_position=[0.5, 0.0, 0.8], joints=np.ones(7), gains=GoalGains(ee=4.0, joints=3.0))
     mean = average_goal_sets([stand, reach], [1e-5, 1 - 1e-5])
-    np.testing.assert_allclose(mean.base_position, [3.0, 1.0])
-    assert mean.gains.base == pytest.approx(2e-5, rel=1e-9)
+    assert mean.base_position is None and mean.gains.base == pytest.approx(2e-5, rel=1e-9)
     assert mean.gains.ee == pytest.approx(4.0 * (1 - 1e-5), rel=1e-9)
+    half = average_goal_sets([stand, GoalSet(base_position=[1.0, 1.0], gains=GoalGains(base=1.0))], [0.6, 0.4])
+    np.testing.assert_allclose(half.base_position, [2.2, 1.0])
+    assert half.gains.base == pytest.approx(0.6 * 2.0 + 0.4 * 1.0)
     assert mean.gains.joints == pytest.approx(1e-5 * 1.0 + (1 - 1e-5) * 3.0, rel=1e-9)

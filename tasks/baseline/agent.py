@@ -92,6 +92,8 @@ class BaselineAgent:
         planned = self.current
         self.records.append({"skill": planned.skill.name, "attempts": 1, "success": False, "steps": 0})
         self.route.set_goal(planned.navigation_goal)
+        if planned.navigation_goal is not None:
+            self.pursuit.start(self.ik.base_pose)
         self._start_step(0)
 
     def _start_step(self, index: int) -> None:

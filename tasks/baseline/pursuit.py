@@ -5,7 +5,10 @@ replanning and Move-done rule as the active-inference agent's navigation level).
 base steers at the point `lookahead` metres ahead along the remaining polyline: curvature
 kappa = 2 sin(alpha) / L for the point at bearing alpha and distance L, V = speed (scaled by
 cos alpha, and down to the goal), omega = V kappa (at most `max_turn`); a bearing past `turn_in_place` rad turns on the
-spot first. Within `stop_radius` of the goal it turns to the goal's heading.
+spot first. Within `stop_radius` of the goal it turns to the goal's heading. Two rules keep the
+folded arm (its hand 0.7 m before the base centre) off the furniture: a Move that starts closer than `turn_clearance`
+to obstacles backs off first (straight, until that clear or `backoff` m), and the route's
+end is approached through a dock point `approach` m before the goal along the goal heading.
 """
 from __future__ import annotations
 
@@ -26,6 +29,11 @@ class PursuitParams:
     max_turn: float = 1.0
     stop_radius: float = 0.25
     slow_radius: float = 1.0
+    approach: float = 0.6
+    dock_radius: float = 0.2
+    backoff: float = 0.4
+    turn_clearance: float = 0.75
+    backoff_speed: float = 0.25
 
     def __post_init__(self) -> None:
         if not (self.lookahead > 0 and 0 < self.speed <= MAX_FORWARD_SPEED and self.turn_gain > 0
@@ -51,14 +59,53 @@ def lookahead_point(position: np.ndarray, path: np.ndarray, distance: float) -> 
 
 
 class PurePursuit:
-    """(V, omega) for the base pose (3,) along `route` (whose goal the caller has set)."""
+    """(V, omega) for the base pose (3,) along `route`. Call `start(pose)` when a Move begins
+    (after setting the route's goal)."""
 
     def __init__(self, route: Route, params: PursuitParams = PursuitParams()) -> None:
         self.route, self.params = route, params
+        self._backing_from: np.ndarray | None = None
+        self._docked = False
+
+    def start(self, pose: np.ndarray) -> None:
+        """A new Move: back off first when the base stands too close to furniture to turn and the
+        floor behind it is clearer (the folded arm reaches past the footprint)."""
+        pose = np.asarray(pose, float)
+        space = self.route.planner.space
+        behind = pose[:2] - self.params.backoff * np.array([np.cos(pose[2]), np.sin(pose[2])])
+        crowded = space.clearance_at(pose[:2]) < self.params.turn_clearance
+        self._backing_from = pose[:2].copy() if crowded and space.clearance_at(behind) > space.clearance_at(pose[:2]) else None
+        self._docked = False
+
+    def path(self, pose: np.ndarray, active: int) -> np.ndarray:
+        """The polyline (m, 2) still to drive: the route's waypoints from the active one, the last
+        replaced by a dock point `approach` m before the goal along its heading until the base has
+        been within `dock_radius` of it (when the floor allows it), so the base arrives facing its
+        goal heading instead of turning on the spot beside furniture."""
+        route, p = self.route, self.params
+        remaining = route.waypoints[active:]
+        heading = route.goal[2]
+        if self._docked or np.isnan(heading) or p.approach <= 0:
+            return remaining
+        dock = route.goal[:2] - p.approach * np.array([np.cos(heading), np.sin(heading)])
+        if np.linalg.norm(dock - pose[:2]) <= p.dock_radius:
+            self._docked = True
+            return remaining
+        space = route.planner.space
+        before = remaining[-2] if len(remaining) > 1 else pose[:2]
+        if not (space.is_traversable(dock) and space.line_of_sight(before, dock)):
+            return remaining
+        return np.vstack([remaining[:-1], dock])           # to the dock itself first: no corner cut
 
     def command(self, pose: np.ndarray) -> tuple[float, float]:
         route, p = self.route, self.params
         pose = np.asarray(pose, float)
+        if self._backing_from is not None:
+            space = route.planner.space
+            if space.clearance_at(pose[:2]) >= p.turn_clearance or np.linalg.norm(pose[:2] - self._backing_from) >= p.backoff:
+                self._backing_from = None
+            else:
+                return -p.backoff_speed, 0.0
         active = route.observe(pose)
         if route.goal is None or not route.has_plan:
             return 0.0, 0.0
@@ -68,7 +115,7 @@ class PurePursuit:
             if np.isnan(heading):
                 return 0.0, 0.0
             return 0.0, float(np.clip(p.turn_gain * wrap(heading - pose[2]), -p.max_turn, p.max_turn))
-        target = lookahead_point(pose[:2], route.waypoints[active:], p.lookahead)
+        target = lookahead_point(pose[:2], self.path(pose, active), p.lookahead)
         offset = target - pose[:2]
         alpha = wrap(np.arctan2(offset[1], offset[0]) - pose[2])
         if abs(alpha) > p.turn_in_place:

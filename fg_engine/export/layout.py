@@ -23,12 +23,17 @@ SHAPES: dict[str, tuple[str, str]] = {
     "likelihood": ("box", "s"),
     "transition": ("diamond", "D"),
     "planner": ("hexagon", "h"),
+    "observation": ("house", "P"),
+    "gaussian_factor": ("parallelogram", "d"),
+    "dynamics": ("triangle", "^"),
     "factor": ("box", "p"),
     "level": ("point", "."),
     "sink": ("plaintext", "."),
 }
 
 CALLER = "caller"
+#: node kinds of variables; a factor whose `kind` says one of these is drawn as "<kind>_factor"
+VARIABLE_KINDS = ("state", "control", "gaussian", "variable")
 
 
 def anchor(level: str) -> str:
@@ -50,6 +55,7 @@ def node_kind(graph: Graph, name: str) -> str:
             return "state"
         return "gaussian" if isinstance(variable, Gaussian) else "variable"
     kind = graph.factors[name].kind
+    kind = f"{kind}_factor" if kind in VARIABLE_KINDS else kind
     return kind if kind in SHAPES else "factor"
 
 

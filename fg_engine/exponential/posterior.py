@@ -103,7 +103,8 @@ def normal_wishart_kl(q: MixturePosterior, prior: MixturePrior, prior_means: np.
     diff = q.means - prior_means
     mahalanobis = np.einsum("ki,kij,kj->k", diff, w, diff)
     trace_prior = np.einsum("ij,kji->k", prior.scale, w)
-    log_b_prior = _log_wishart_normaliser(np.full(len(q.nu), np.linalg.slogdet(prior.scale)[1]), np.full(len(q.nu), nu0))
+    k = len(q.nu)
+    log_b_prior = _log_wishart_normaliser(np.full(k, np.linalg.slogdet(prior.scale)[1]), np.full(k, nu0))
     log_b_q = _log_wishart_normaliser(q.log_det_scale, q.nu)
     e_log_p = (0.5 * (DIM * np.log(beta0 / (2 * np.pi)) + e_log_det - DIM * beta0 / q.beta - beta0 * q.nu * mahalanobis)
                + log_b_prior + 0.5 * (nu0 - DIM - 1) * e_log_det - 0.5 * q.nu * trace_prior)
@@ -128,10 +129,12 @@ def colour_kl(q: MixturePosterior, prior: MixturePrior, prior_colours: np.ndarra
 def expected_log_joint_of_points(q: MixturePosterior, prior: MixturePrior, stats: SufficientStatistics) -> float:
     """sum_nk r_nk rho_nk from the statistics alone (rho: E[ln pi_k] + E[ln N(x_n)] + E[ln N(c_n)])."""
     m, s, t = q.means, stats.sum_x, stats.sum_xx
-    scatter = t - np.einsum("ki,kj->kij", m, s) - np.einsum("ki,kj->kij", s, m) + stats.counts[:, None, None] * np.einsum("ki,kj->kij", m, m)
+    outer = lambda a, b: np.einsum("ki,kj->kij", a, b)
+    scatter = t - outer(m, s) - outer(s, m) + stats.counts[:, None, None] * outer(m, m)   # sum r (x - m)(x - m)^T
     quadratic = np.einsum("kij,kji->k", q.expected_precision, scatter)
-    colour = stats.sum_cc - 2 * np.sum(q.colour_means * stats.sum_c, axis=1) + stats.counts * np.sum(q.colour_means ** 2, axis=1)
-    per_component = (stats.counts * q.assignment_constants(prior) - 0.5 * quadratic - 0.5 * prior.colour_precision * colour)
+    colour = (stats.sum_cc - 2 * np.sum(q.colour_means * stats.sum_c, axis=1)
+              + stats.counts * np.sum(q.colour_means ** 2, axis=1))                    # sum r |c - a|^2
+    per_component = stats.counts * q.assignment_constants(prior) - 0.5 * quadratic - 0.5 * prior.colour_precision * colour
     return float(per_component.sum())
 
 

@@ -8,7 +8,7 @@ cos alpha, and down to the goal), omega = V kappa (at most `max_turn`); a bearin
 spot first. Within `stop_radius` of the goal it turns to the goal's heading. Two rules keep the
 folded arm (its hand 0.7 m before the base centre) off the furniture: a Move that starts closer than `turn_clearance`
 to obstacles backs off first (straight, until that clear or `backoff` m), and the route's
-end is approached through a dock point `approach` m before the goal along the goal heading.
+end is approached through a dock point (`approach` m before the goal along the goal heading).
 """
 from __future__ import annotations
 
@@ -29,8 +29,8 @@ class PursuitParams:
     max_turn: float = 1.0
     stop_radius: float = 0.25
     slow_radius: float = 1.0
-    approach: float = 0.6
-    dock_radius: float = 0.2
+    approach: tuple[float, ...] = (0.6, 0.45, 0.3)
+    dock_radius: float = 0.08
     backoff: float = 0.4
     turn_clearance: float = 0.75
     backoff_speed: float = 0.25
@@ -79,21 +79,25 @@ class PurePursuit:
 
     def path(self, pose: np.ndarray, active: int) -> np.ndarray:
         """The polyline (m, 2) still to drive: the route's waypoints from the active one, the last
-        replaced by a dock point `approach` m before the goal along its heading until the base has
+        replaced by a dock point `approach` m (the first of them the floor allows) before the goal along its heading until the base has
         been within `dock_radius` of it (when the floor allows it), so the base arrives facing its
         goal heading instead of turning on the spot beside furniture."""
         route, p = self.route, self.params
         remaining = route.waypoints[active:]
         heading = route.goal[2]
-        if self._docked or np.isnan(heading) or p.approach <= 0:
-            return remaining
-        dock = route.goal[:2] - p.approach * np.array([np.cos(heading), np.sin(heading)])
-        if np.linalg.norm(dock - pose[:2]) <= p.dock_radius:
-            self._docked = True
+        if self._docked or np.isnan(heading) or not p.approach:
             return remaining
         space = route.planner.space
         before = remaining[-2] if len(remaining) > 1 else pose[:2]
-        if not (space.is_traversable(dock) and space.line_of_sight(before, dock)):
+        backwards = np.array([np.cos(heading), np.sin(heading)])
+        for distance in p.approach:                  # the farthest dock the floor allows
+            dock = route.goal[:2] - distance * backwards
+            if space.is_traversable(dock) and space.line_of_sight(before, dock):
+                break
+        else:
+            return remaining
+        if np.linalg.norm(dock - pose[:2]) <= p.dock_radius:
+            self._docked = True
             return remaining
         return np.vstack([remaining[:-1], dock])           # to the dock itself first: no corner cut
 

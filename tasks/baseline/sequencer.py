@@ -6,8 +6,7 @@ skills from models.skills.articulation), chosen by stage instead of by planning:
 - pick target i: move_to_pick_i, pick_i;   place target i: move_to_place_i, place_i;
 - open / close an articulation: a move to the stand of the target it holds (for an open the next
   stage's target inside it, for a close the last one), then open_<name> / close_<name>.
-A Move whose stand the base already stands at ends at once (the Move-done rule), so no Move is
-skipped by hand.
+A Move to the stand the last Move went to is left out (the skills in between act from there).
 """
 from __future__ import annotations
 
@@ -76,11 +75,18 @@ def plan_skills(facts: TaskFacts, space: FreeSpace) -> list[PlannedSkill]:
         return PlannedSkill(skill, stage.name, None if np.isnan(goal).all() else goal.copy())
 
     plan: list[PlannedSkill] = []
+
+    def move_to(where: str, stage: StageFacts) -> None:
+        moves = [p.skill.name for p in plan if p.navigation_goal is not None]
+        if not moves or moves[-1] != f"move_to_{where}":        # not standing there already
+            plan.append(planned(f"move_to_{where}", stage))
+
     for k, stage in enumerate(facts.stages):
         if stage.kind in (StageKind.PICK, StageKind.PLACE):
             where = f"{stage.kind.value}_{stage.target}"
-            plan += [planned(f"move_to_{where}", stage), planned(where, stage)]
+            move_to(where, stage)
+            plan.append(planned(where, stage))
         else:
-            where = _stand_of(facts, facts.stages, k, stage.articulation)
-            plan += [planned(f"move_to_{where}", stage), planned(f"{stage.kind.value}_{stage.articulation}", stage)]
+            move_to(_stand_of(facts, facts.stages, k, stage.articulation), stage)
+            plan.append(planned(f"{stage.kind.value}_{stage.articulation}", stage))
     return plan

@@ -33,8 +33,8 @@ from models.task.structure import from_facts
 CONTROLLER = "whole_body"
 PLAN_MARGIN = 0.15            # m of clearance beyond the footprint on planned routes
 #: the controller's goal-reached tolerances in the agent: a stand need not be closer than 0.2 m (the
-#: whole body reaches the rest of the way), the hand must be within 2 cm
-AGENT_EVENTS = EventParams(base_tolerance=0.2, heading_tolerance=0.15)
+#: whole body reaches the rest of the way), the hand within 4 cm and 0.15 rad (the magic grasp takes 15 cm)
+AGENT_EVENTS = EventParams(ee_tolerance=0.04, orientation_tolerance=0.15, base_tolerance=0.2, heading_tolerance=0.15)
 
 
 @dataclass(frozen=True)

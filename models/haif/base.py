@@ -104,6 +104,10 @@ class HeadingGoal(Force):
         self.gain = 0.0
         self.setpoint = np.zeros(3)
         self.mask = np.array([1.0, 1.0, 1.0])
+        #: the mask the force uses this tick: while the base turns to face where it drives, its
+        #: position pull is scaled by max(0, cos(heading error))^2, so it turns on the spot first
+        #: (a diff drive that drives while facing away swings into furniture)
+        self.weights = self.mask.copy()
         self.face_goal = False
         self.face_radius = 0.15
         self.fresh = True
@@ -116,24 +120,33 @@ class HeadingGoal(Force):
         return self.gain != 0.0 and bool(np.any(self.mask != 0.0))
 
     def refresh(self, pose: np.ndarray) -> None:
+        driving = self._refresh_heading(pose)
+        self.weights[:] = self.mask
+        if driving:
+            self.weights[:2] *= max(0.0, float(np.cos(wrap(self.setpoint[2] - pose[2])))) ** 2
+
+    def _refresh_heading(self, pose: np.ndarray) -> bool:
+        """Set this tick's heading setpoint; True while the heading is the direction of travel."""
+        dx, dy = self.setpoint[0] - pose[0], self.setpoint[1] - pose[1]
         if self.final_heading is not None:
-            dx, dy = self.setpoint[0] - pose[0], self.setpoint[1] - pose[1]
             distance = float(np.hypot(dx, dy))
             self._arrived = distance <= (2.0 if self._arrived else 1.0) * self.drive_radius
             self.setpoint[2] = self.final_heading if self._arrived else np.arctan2(dy, dx)
-            return
+            return not self._arrived
         if self.face_goal:
-            dx, dy = self.setpoint[0] - pose[0], self.setpoint[1] - pose[1]
-            if dx * dx + dy * dy > self.face_radius ** 2:
+            driving = dx * dx + dy * dy > self.face_radius ** 2
+            if driving:
                 self.setpoint[2] = np.arctan2(dy, dx)
             elif self.fresh:
                 self.setpoint[2] = pose[2]
             self.fresh = False
+            return driving
+        return False
 
     def __call__(self, pose: np.ndarray) -> np.ndarray:
         error = self.setpoint - pose
         error[2] = wrap(error[2])
-        return self.gain * self.mask * error
+        return self.gain * self.weights * error
 
     def jacobians(self, pose: np.ndarray) -> list[np.ndarray]:
-        return [-self.gain * np.diag(self.mask)]
+        return [-self.gain * np.diag(self.weights)]

@@ -214,7 +214,7 @@ class CompiledFlow(UpdateRule):
         for row, k in zip(heading_par, heading):
             goal, pi = plan["heading_goals"][k]
             goal.refresh(plan["X"][plan["heading_idx"][k, 0]:plan["heading_idx"][k, 0] + 3])
-            row[0], row[1:4], row[4:7], row[7:10] = goal.gain, goal.setpoint, goal.mask, pi
+            row[0], row[1:4], row[4:7], row[7:10] = goal.gain, goal.setpoint, goal.weights, pi
         heading_idx = plan["heading_idx"][heading] if plan["heading_goals"] else plan["heading_idx"]
         sensed, applied, low, high = self._proprio(plan["proprio_factors"])
         fused_tick(plan["X"], plan["A"], plan["lu"], self.h, self.damping, self.iterations, plan["pose_idx"],

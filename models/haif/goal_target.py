@@ -30,6 +30,9 @@ def same_goal(a: GoalSet, b: GoalSet) -> bool:
             and a.face_goal == b.face_goal and a.gripper == b.gripper and a.gains == b.gains)
 
 
+GRIPPER_DEADBAND = 0.5
+
+
 class GoalTarget:
     """ee_goal: Attractor (7,) over the ee pose belief (mask all True; its weights carry the gains);
     joint_goals: one Attractor (1,) per arm joint; base_goal: HeadingGoal or None (fixed base);
@@ -76,10 +79,13 @@ class GoalTarget:
             attractor.setpoint[0] = 0.0 if np.isnan(angle) else angle
         if self.base_goal is not None:
             self._apply_base(goal)
-        self.gripper.mean[0, 0] = goal.gripper
-        if goal.gripper > 0.0:
+        # an averaged command below GRIPPER_DEADBAND in size is "keep": the robot releases on any
+        # negative command, so a sliver of belief in a release step must not drop what it holds
+        command = goal.gripper if abs(goal.gripper) >= GRIPPER_DEADBAND else 0.0
+        self.gripper.mean[0, 0] = command
+        if command > 0.0:
             self.grasp_commanded = True
-        elif goal.gripper < 0.0:
+        elif command < 0.0:
             self.grasp_commanded = False
 
     def _apply_base(self, goal: GoalSet) -> None:

@@ -28,7 +28,7 @@ class Approach:
     stand_angle: float = 0.0
     stand_distance: float = 0.65
     grasp: Grasp = Grasp.TOP
-    pregrasp: float = 0.15
+    pregrasp: float = 0.08
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.stand_angle) and abs(self.stand_angle) <= np.pi):
@@ -65,4 +65,4 @@ def default_approaches() -> tuple[Approach, ...]:
     side, then a side grasp from the front, then a higher top pre-grasp from the front."""
     side = np.deg2rad(35.0)
     return (Approach(0.0), Approach(side), Approach(-side), Approach(0.0, grasp=Grasp.SIDE, pregrasp=0.12),
-            Approach(0.0, stand_distance=0.55, pregrasp=0.25))
+            Approach(0.0, stand_distance=0.55, pregrasp=0.12))

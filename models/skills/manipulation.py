@@ -8,7 +8,9 @@ and starts over (with the pick & place level's next approach); it fails the skil
 place level gives up (no approach left) or on a timeout.
 Place mirrors it at the goal: stand -> unfold -> preplace (above / before the goal) -> lower (ee at
 the goal centre plus `drop` m) -> release (gripper open) -> retreat (ee back at the preplace point)
--> fold. Its recovery returns to the preplace point holding the object.
+-> fold. Its recovery returns to the preplace point holding the object. Lift and retreat constrain
+the position only (with the hand orientation too, a side grasp's lift is out of the Fetch's reach
+by about 0.05 m at table height, kinematically).
 Move: one step, the arm folded, ended by the navigation level's arrival (the navigation level
 drives the base). Wait: hold the folded arm until the controller's timeout.
 Every position is the end-effector point (0.08 m past gripper_link) in the world frame.
@@ -51,7 +53,7 @@ def _stand(approach: Approach, point: np.ndarray, front: float) -> GoalSet:
     return GoalSet(base_position=pose[:2], base_heading=pose[2], joints=ARM_REST)
 
 
-def pick(name: str, target: np.ndarray, front: float, approach: Approach, lift: float = 0.15) -> Skill:
+def pick(name: str, target: np.ndarray, front: float, approach: Approach, lift: float = 0.10) -> Skill:
     """Pick the object whose centre is `target` (3,), the stand side at heading `front` (rad)."""
     target = np.asarray(target, float)
     hand = hand_for(approach, front)
@@ -62,7 +64,7 @@ def pick(name: str, target: np.ndarray, front: float, approach: Approach, lift: 
         Step("pregrasp", GoalSet(ee_position=pre, ee_orientation=hand, joints=ARM_READY)),
         Step("grasp", GoalSet(ee_position=target, ee_orientation=hand, gripper=1.0),
              ends_on=Signal.GRASPED, fails_on=(Signal.GRASP_FAILED, Signal.TIMEOUT)),
-        Step("lift", GoalSet(ee_position=target + np.array([0.0, 0.0, lift]), ee_orientation=hand)),
+        Step("lift", GoalSet(ee_position=target + np.array([0.0, 0.0, lift]))),     # any hand orientation
         Step("fold", FOLDED),
     )
     recovery = Step("back_off", GoalSet(ee_position=pre, ee_orientation=hand, gripper=-1.0), fails_on=GIVE_UP)
@@ -81,7 +83,7 @@ def place(name: str, goal: np.ndarray, front: float, approach: Approach, drop: f
         Step("preplace", GoalSet(ee_position=pre, ee_orientation=hand, joints=ARM_READY)),
         Step("lower", GoalSet(ee_position=low, ee_orientation=hand)),
         Step("release", GoalSet(ee_position=low, ee_orientation=hand, gripper=-1.0)),
-        Step("retreat", GoalSet(ee_position=pre, ee_orientation=hand)),
+        Step("retreat", GoalSet(ee_position=pre)),
         Step("fold", FOLDED),
     )
     recovery = Step("back_off", GoalSet(ee_position=pre, ee_orientation=hand), fails_on=GIVE_UP)

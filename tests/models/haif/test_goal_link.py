@@ -4,6 +4,7 @@ atan2(q @ sin, q @ cos) (a table across +-pi), free joints stay free, the grippe
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from arms import compiled
 from fg_engine import Categorical, Graph
@@ -52,6 +53,22 @@ def test_goal_set_table_link_writes_the_posterior_average():
     np.testing.assert_allclose([handles.arm.joint_goals[j].setpoint[0] for j in fixed], (q @ joints)[fixed],
                                rtol=0, atol=1e-12)
     assert handles.arm.joint_goals[4].gain == 0.0
-    assert abs(handles.gripper.value[0] - q @ np.array([1.0, -1.0, 0.0])) < 1e-12
+    assert abs(goal.gripper - q @ np.array([1.0, -1.0, 0.0])) < 1e-12
+    # the averaged command (-0.3) is below the deadband: the robot keeps what it holds
+    assert handles.gripper.value[0] == 0.0
     link.propagate(graph)                                               # the same q again: not a new goal
     assert handles.goal.revision == revision + 1
+
+
+def test_gripper_command_passes_the_deadband_only_with_most_of_the_belief():
+    from models.goals import average_goal_sets
+    from models.haif.goal_target import GRIPPER_DEADBAND
+
+    table = [GoalSet(gripper=1.0), GoalSet(gripper=-1.0), GoalSet()]
+    model, data, ee, root = compiled("fetch")
+    chain = extract_chain(model, ee, root=root, data=data)
+    handles = declare_whole_body(Graph("g"), "whole_body", "wb", chain, BaseGeometry(0.06, 0.37))
+    for q, expected in (([0.1, 0.8, 0.1], -0.7), ([0.6, 0.0, 0.4], 0.6), ([0.3, 0.0, 0.7], 0.0)):
+        handles.goal.write(average_goal_sets(table, q))
+        assert abs(expected) >= GRIPPER_DEADBAND or expected == 0.0
+        assert handles.gripper.value[0] == pytest.approx(expected, abs=1e-12)

@@ -27,7 +27,7 @@ def test_pick_from_the_front_with_a_top_grasp():
     np.testing.assert_allclose(rows["pregrasp"].ee_position, [1.0, 2.0, 0.95])
     np.testing.assert_allclose(rows["grasp"].ee_position, target)
     assert rows["grasp"].gripper == 1.0 and rows["back_off"].gripper == -1.0
-    np.testing.assert_allclose(rows["lift"].ee_position, [1.0, 2.0, 0.95])
+    np.testing.assert_allclose(rows["lift"].ee_position, [1.0, 2.0, 0.90])     # lift: 0.10 m
     np.testing.assert_allclose(quat.rotate(rows["grasp"].ee_orientation, X), [0, 0, -1], atol=1e-12)
     np.testing.assert_allclose(rows["fold"].joints, ARM_REST)
     skill = pick("pick_0", target, 0.0, Approach(0.0))

@@ -51,7 +51,7 @@ class IKParams:
     position_cost: float = 1.0
     orientation_cost: float = 0.5
     posture_cost: float = 1.0
-    posture_cost_with_ee: float = 0.05
+    posture_cost_with_ee: float = 0.3
     base_position_cost: float = 1.0
     base_heading_cost: float = 1.0
     base_damping: float = 1.0

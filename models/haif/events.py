@@ -131,7 +131,7 @@ def holding_flag(graph: Graph, level: str, prefix: str) -> tuple[Clamped, str]:
 
 def declare_events(graph: Graph, level: str, prefix: str, target: GoalTarget, progress: GoalProgress,
                    holding: Clamped, params: EventParams) -> EventModalities:
-    """Add the four event sources to `level` and re-arm them on every new goal."""
+    """Add the four event sources to `level`; goal reached and the timeout re-arm on every new goal."""
     names = EventModalities.for_prefix(prefix)
     reached = GoalReached(names.goal_reached, progress, 1.0, params.reached_ticks, params.goal_reached_observation,
                           source=level)
@@ -146,5 +146,8 @@ def declare_events(graph: Graph, level: str, prefix: str, target: GoalTarget, pr
     for source in sources:
         # a modality no level of this graph observes goes to the scheduler's caller (a sink)
         graph.add_event_source(level, source, to_caller=source.modality not in graph.ports())
-    target.listeners.extend(sources)
+    # a new goal re-arms goal reached and the timeout; the grasp events follow the grasp itself
+    # (the command and the holding flag), so a goal written while the hand holds its object does
+    # not report the same grasp again
+    target.listeners.extend([reached, timeout])
     return names

@@ -23,6 +23,31 @@ def _same_term(a, b) -> bool:
     return bool(np.array_equal(np.asarray(a), np.asarray(b), equal_nan=True))
 
 
+def _close_term(a, b, tolerance: float) -> bool:
+    if a is None or b is None:
+        return a is b
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    if not np.array_equal(np.isnan(a), np.isnan(b)):
+        return False
+    return bool(np.all(np.abs(np.nan_to_num(a - b)) <= tolerance))
+
+
+def same_target(a: GoalSet, b: GoalSet, tolerance: float = 1e-3) -> bool:
+    """Whether b asks for what a asks, up to `tolerance` (m, rad, gain units): a level above whose
+    belief sharpens a little each tick writes a slightly different average every tick, and that
+    must not count as a new goal (it would re-arm goal reached for ever)."""
+    terms = ("ee_position", "ee_orientation", "base_position", "joints")
+    if any(not _close_term(getattr(a, t), getattr(b, t), tolerance) for t in terms):
+        return False
+    if (a.base_heading is None) != (b.base_heading is None) or a.face_goal != b.face_goal:
+        return False
+    if a.base_heading is not None and abs(np.angle(np.exp(1j * (a.base_heading - b.base_heading)))) > tolerance:
+        return False
+    deadband = lambda g: 0.0 if abs(g) < GRIPPER_DEADBAND else np.sign(g)          # noqa: E731
+    return (deadband(a.gripper) == deadband(b.gripper)
+            and bool(np.all(np.abs(a.gains.as_array() - b.gains.as_array()) <= tolerance + 0.05 * np.abs(a.gains.as_array()))))
+
+
 def same_goal(a: GoalSet, b: GoalSet) -> bool:
     """Term-by-term equality (NaN joints equal NaN)."""
     return (all(_same_term(getattr(a, name), getattr(b, name))
@@ -50,17 +75,20 @@ class GoalTarget:
         self._apply(self.goal)
 
     def write(self, goal: GoalSet) -> bool:
-        """Make `goal` the controller's goal set; True when it differs from the current one."""
+        """Make `goal` the controller's goal set (its forces follow every change); True, and the
+        events re-armed, when it asks for something new (beyond `same_target`'s tolerance)."""
         if not isinstance(goal, GoalSet):
             raise TypeError(f"goal target takes a GoalSet, got {type(goal).__name__}")
         if same_goal(goal, self.goal):
             return False
+        new = not same_target(goal, self.goal)
         self.goal = goal
         self.revision += 1
         self._apply(goal)
-        for listener in self.listeners:
-            listener.reset()
-        return True
+        if new:
+            for listener in self.listeners:
+                listener.reset()
+        return new
 
     def _apply(self, goal: GoalSet) -> None:
         gains = goal.gains

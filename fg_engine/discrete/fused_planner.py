@@ -153,12 +153,13 @@ class PackedPlanner:
                             p.h_tstride, p.horizon, p.a_flat, p.h_flat)
 
     def neg_efe(self, kernels) -> np.ndarray:
+        """neg_efe per policy under the current beliefs, with the switches the general evaluator uses."""
         self._reduce(kernels)
-        p = self
+        p, evaluator = self, self.planner.evaluator
         kernels.neg_efe(self.layout.beliefs(), p.policy_cols, p.t_target_start, p.t_target_size, p.t_par_start,
                         p.t_par_len, p.t_npar, p.t_dstart, p.t_dsize, p.t_b_start, p.b_flat, p.a_start, p.a_tstride,
                         p.a_nobs, p.a_len, p.a_ndeps, p.a_dstart, p.a_dsize, p.h_start, p.h_tstride, p.h_flat,
-                        p.a_flat, p.c_flat, p.c_start, self.planner.use_utility, self.planner.use_states_info_gain, p.out)
+                        p.a_flat, p.c_flat, p.c_start, evaluator.use_utility, evaluator.use_states_info_gain, p.out)
         return p.out.copy()
 
 

@@ -33,8 +33,9 @@ def multi_view_scene(rng: np.random.Generator, views: int = 4, points_per_view: 
         angle = 2 * np.pi * view / views
         direction = np.array([np.cos(angle), np.sin(angle), 0.0])
         visible = np.flatnonzero((centres - centres.mean(axis=0)) @ direction > -0.6)
-        which = rng.choice(visible, size=points_per_view)
-        xyz = np.array([rng.multivariate_normal(centres[k], covariances[k]) for k in which])
+        which = np.sort(rng.choice(visible, size=points_per_view))
+        xyz = np.vstack([rng.multivariate_normal(centres[k], covariances[k], size=int((which == k).sum()))
+                         for k in range(len(centres))])
         rgb = np.clip(colours[which] + rng.normal(scale=0.03, size=(points_per_view, 3)), 0, 1)
         points.append(np.hstack([xyz, rgb]))
         frames.append(np.full(points_per_view, view))

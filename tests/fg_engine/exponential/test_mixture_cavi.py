@@ -7,6 +7,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 from scipy.optimize import linear_sum_assignment
 from sklearn.mixture import BayesianGaussianMixture
+from threadpoolctl import threadpool_limits
 
 from fg_engine.exponential import (AllComponents, GaussianMixtureMap, MixturePrior, NearestComponents,
                                    PointCloudObservation, StreamingCAVI)
@@ -63,8 +64,9 @@ def test_online_map_matches_sklearn_batch_on_held_out_positions():
     for view in np.unique(frame):
         rule.update(mixture, train[frame == view])
     ours = mixture.plug_in().log_density_xyz(test[:, :3]).mean()
-    batch = BayesianGaussianMixture(n_components=k, covariance_type="full", max_iter=300, random_state=0,
-                                    weight_concentration_prior_type="dirichlet_distribution").fit(train[:, :3])
+    with threadpool_limits(1):                      # BLAS threads oversubscribe a busy machine tenfold
+        batch = BayesianGaussianMixture(n_components=k, covariance_type="full", max_iter=300, random_state=0,
+                                        weight_concentration_prior_type="dirichlet_distribution").fit(train[:, :3])
     theirs = batch.score_samples(test[:, :3]).mean()
     print(f"held-out mean log density of positions: online {ours:.4f}, sklearn batch {theirs:.4f}")
     assert ours >= theirs - 0.1

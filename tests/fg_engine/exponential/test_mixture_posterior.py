@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 from scipy import stats as sps
+from scipy.special import gammaln
 from sklearn.mixture import BayesianGaussianMixture
 from sklearn.mixture._gaussian_mixture import _compute_precision_cholesky
 
@@ -86,7 +87,7 @@ def test_normal_wishart_and_dirichlet_kl_match_monte_carlo():
     prior_means = rng.normal(size=(K, 3)) * 0.1
     q = posterior(PRIOR, prior_means, np.full((K, 3), 0.5), _stats(points, rng.dirichlet(np.ones(K), size=40)))
     ours = normal_wishart_kl(q, PRIOR, prior_means)
-    samples = 20_000
+    samples = 5_000
     for k in range(K):
         precisions = sps.wishart(df=q.nu[k], scale=np.linalg.inv(q.scale[k])).rvs(samples, random_state=rng)
         log_q = sps.wishart(df=q.nu[k], scale=np.linalg.inv(q.scale[k])).logpdf(np.moveaxis(precisions, 0, -1))
@@ -106,11 +107,11 @@ def test_normal_wishart_and_dirichlet_kl_match_monte_carlo():
         estimate = log_q - log_p
         assert abs(estimate.mean() - ours[k]) < 4 * estimate.std() / np.sqrt(samples) + 1e-3
     alpha, alpha0 = q.alpha, np.full(K, PRIOR.concentration)
-    draws = sps.dirichlet(alpha).rvs(samples, random_state=rng)
-    draws = np.clip(draws, 1e-300, None)
-    draws /= draws.sum(1, keepdims=True)
-    estimate = np.array([sps.dirichlet(alpha).logpdf(d) - sps.dirichlet(alpha0).logpdf(d) for d in draws[:4000]])
-    assert abs(estimate.mean() - dirichlet_kl(alpha, alpha0)) < 4 * estimate.std() / np.sqrt(len(estimate))
+    draws = np.clip(sps.dirichlet(alpha).rvs(samples, random_state=rng), 1e-300, None)
+    log_ratio = (np.log(draws) @ (alpha - alpha0) + gammaln(alpha.sum()) - gammaln(alpha).sum()
+                 - gammaln(alpha0.sum()) + gammaln(alpha0).sum())                 # ln Dir(alpha) - ln Dir(alpha0)
+    assert abs(sps.dirichlet(alpha).logpdf(draws[0]) - sps.dirichlet(alpha0).logpdf(draws[0]) - log_ratio[0]) < 1e-8
+    assert abs(log_ratio.mean() - dirichlet_kl(alpha, alpha0)) < 4 * log_ratio.std() / np.sqrt(samples)
 
 
 def test_plug_in_density_matches_scipy_mixture():

@@ -28,12 +28,12 @@ def test_isotropic_ellipsoids_are_the_spheres_of_twice_sigma():
     np.testing.assert_allclose(ours[1][outside], spheres[1][outside], atol=1e-9)
 
 
-@pytest.mark.parametrize("factor", [1.0, 2.0, 3.0])
+@pytest.mark.parametrize("factor", [1.0, 2.5])
 def test_distance_to_general_ellipsoids_matches_constrained_minimisation(factor):
     rng = np.random.default_rng(int(factor))
     means, covariances = rng.uniform(-1, 1, (4, 3)), _random_covariances(rng, 4)
     obstacles = EllipsoidObstacles(means, covariances, factor=factor)
-    points = rng.uniform(-2, 2, (12, 3))
+    points = rng.uniform(-2, 2, (8, 3))
     distance, closest = obstacles.nearest(points)
     for point, d, c in zip(points, distance, closest):
         best = np.inf

@@ -82,6 +82,9 @@ class BasePoseFactor(GaussianFactor):
         return eps
 
 
+REVERSE_COS = np.cos(np.deg2rad(30.0))
+
+
 class HeadingGoal(Force):
     """Attractor on the base pose belief (3,): f = gain [x* - x, y* - y, wrap(theta* - theta)] * mask
     (mask (3,) real weights: the position and heading gains of a goal set).
@@ -95,7 +98,9 @@ class HeadingGoal(Force):
     final_heading: a goal pose (position and heading) for a base that cannot move sideways: while
     the base is farther than `drive_radius` (m) from the goal position it faces the goal and drives
     there, then it turns to final_heading (and keeps it until it is pushed back beyond twice the
-    radius: hysteresis, so the two headings do not alternate at the boundary).
+    radius: hysteresis, so the two headings do not alternate at the boundary). A goal within
+    `reverse_radius` (m) and within 30 degrees of straight behind the final heading is backed
+    into, keeping the heading (turning on the spot next to furniture is what a retreat avoids).
     """
 
     input_dims, output_dim = (3,), 3
@@ -113,6 +118,7 @@ class HeadingGoal(Force):
         self.fresh = True
         self.final_heading: float | None = None
         self.drive_radius = 0.1
+        self.reverse_radius = 1.0
         self._arrived = False
 
     @property
@@ -131,8 +137,13 @@ class HeadingGoal(Force):
         if self.final_heading is not None:
             distance = float(np.hypot(dx, dy))
             self._arrived = distance <= (2.0 if self._arrived else 1.0) * self.drive_radius
-            self.setpoint[2] = self.final_heading if self._arrived else np.arctan2(dy, dx)
-            return not self._arrived
+            bearing = float(np.arctan2(dy, dx))
+            backing = distance <= self.reverse_radius and np.cos(wrap(bearing - self.final_heading)) < -REVERSE_COS
+            if self._arrived or backing:             # there, or a short way straight back: keep the heading
+                self.setpoint[2] = self.final_heading
+                return False
+            self.setpoint[2] = bearing
+            return True
         if self.face_goal:
             driving = dx * dx + dy * dy > self.face_radius ** 2
             if driving:

@@ -20,7 +20,8 @@ def _rows(skill):
 def test_pick_from_the_front_with_a_top_grasp():
     target = np.array([1.0, 2.0, 0.8])
     rows = _rows(pick("pick_0", target, front=0.0, approach=Approach(0.0, stand_distance=0.65, pregrasp=0.15)))
-    assert list(rows) == ["stand", "unfold", "pregrasp", "grasp", "lift", "fold", "back_off", "done", "failed"]
+    assert list(rows) == ["stand", "unfold", "pregrasp", "grasp", "lift", "fold", "back_up", "back_off", "done",
+                          "failed"]
     np.testing.assert_allclose(rows["stand"].base_position, [1.65, 2.0])
     assert np.cos(rows["stand"].base_heading) == pytest.approx(-1.0)    # facing the target (heading pi)
     np.testing.assert_allclose(rows["stand"].joints, ARM_REST)
@@ -30,6 +31,8 @@ def test_pick_from_the_front_with_a_top_grasp():
     np.testing.assert_allclose(rows["lift"].ee_position, [1.0, 2.0, 0.90])     # lift: 0.10 m
     np.testing.assert_allclose(quat.rotate(rows["grasp"].ee_orientation, X), [0, 0, -1], atol=1e-12)
     np.testing.assert_allclose(rows["fold"].joints, ARM_REST)
+    np.testing.assert_allclose(rows["back_up"].base_position, [1.95, 2.0])      # 0.3 m farther from the target
+    assert rows["back_up"].base_heading == rows["stand"].base_heading
     skill = pick("pick_0", target, 0.0, Approach(0.0))
     assert skill.steps[3].ends_on is Signal.GRASPED and Signal.GRASP_FAILED in skill.steps[3].fails_on
 
@@ -43,7 +46,7 @@ def test_side_grasp_and_place_at_an_angle():
     np.testing.assert_allclose(quat.rotate(rows["grasp"].ee_orientation, X), [0, -1, 0], atol=1e-12)
     goal = np.array([2.0, -1.0, 0.75])
     rows = _rows(place("place_1", goal, front=np.pi, approach=Approach(0.0, pregrasp=0.2), drop=0.05))
-    assert list(rows)[:7] == ["stand", "unfold", "preplace", "lower", "release", "retreat", "fold"]
+    assert list(rows)[:8] == ["stand", "unfold", "preplace", "lower", "release", "retreat", "fold", "back_up"]
     np.testing.assert_allclose(rows["stand"].base_position, [1.35, -1.0])
     np.testing.assert_allclose(rows["preplace"].ee_position, [2.0, -1.0, 1.0])
     np.testing.assert_allclose(rows["lower"].ee_position, [2.0, -1.0, 0.8])

@@ -82,7 +82,7 @@ def test_a_successful_pick_reports_to_the_task_and_pick_place():
     scheduler.step()
     _command(graph, scheduler, u, handles, "pick_0")
     events = []
-    for port in ["goal_reached"] * 3 + ["grasped", "goal_reached", "goal_reached"]:
+    for port in ["goal_reached"] * 3 + ["grasped"] + ["goal_reached"] * 3:
         events = scheduler.step([Event(f"whole_body.{port}", 0)])
     assert handles.active() == "pick_0.done"
     assert [(e.modality, e.observation) for e in events] == [("task.report", "pick_0:ok"),

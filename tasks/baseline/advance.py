@@ -9,7 +9,8 @@ A step of models.skills.steps ends on its `ends_on` signal and fails on its `fai
 - GRASP_FAILED: the ee has been at its goal position for `grasp_ticks` ticks and nothing is held;
 - TIMEOUT: `timeout_ticks` ticks in the step, or (steps that end on goal reached or grasped) no
   fall of the summed goal error by `min_progress` within `stall_ticks` ticks.
-The numbers are those of the active-inference controller's events (models.haif.events).
+The defaults are models.haif.events.EventParams'; the agent uses the active-inference agent's own
+(`AdvanceRule.from_events(models.agent.hierarchy.AGENT_EVENTS)`).
 """
 from __future__ import annotations
 
@@ -44,6 +45,12 @@ class AdvanceRule:
     stall_ticks: int = 150
     min_progress: float = 0.02
     grasp_ticks: int = 10
+
+    @classmethod
+    def from_events(cls, events) -> "AdvanceRule":
+        """The rule with the numbers of a controller's models.haif.events.EventParams (the same field
+        names), e.g. the active-inference agent's AGENT_EVENTS."""
+        return cls(**{name: getattr(events, name) for name in cls.__dataclass_fields__})
 
     def __post_init__(self) -> None:
         for name in ("ee_tolerance", "orientation_tolerance", "base_tolerance", "heading_tolerance",

@@ -9,7 +9,7 @@ Sense: the IK model's state is set from the observation (base pose, arm angles; 
 forward kinematics). Plan: the fixed stage-order sequence of skills (tasks.baseline.sequencer).
 Act: a Move drives the base by pure pursuit on the A* route with the arm held folded; every other
 step's goal set is solved by mink's differential IK (tasks.baseline.ik). A step ends by the
-advance rule (tasks.baseline.advance); a failed step fails its skill, and the sequencer goes on
+advance rule (tasks.baseline.advance, with the active-inference agent's tolerances); a failed step fails its skill, and the sequencer goes on
 with the next skill (first approach only: no retry, no recovery). When the plan is through, the
 robot holds still.
 """
@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from models.agent.hierarchy import AGENT_EVENTS, PLAN_MARGIN
 from models.navigation import FreeSpace, GridAStar
 from models.navigation.route import Route
 from models.skills.steps import Signal
@@ -35,7 +36,7 @@ class BaselineAgent:
     name = "baseline"
 
     def __init__(self, ik: IKParams = IKParams(), pursuit: PursuitParams = PursuitParams(),
-                 rule: AdvanceRule = AdvanceRule()) -> None:
+                 rule: AdvanceRule = AdvanceRule.from_events(AGENT_EVENTS)) -> None:
         self.ik_params, self.pursuit_params, self.rule = ik, pursuit, rule
         self.ik = FetchIK(ik)
         self.plan: list[PlannedSkill] | None = None
@@ -48,10 +49,12 @@ class BaselineAgent:
     def reset(self, obs: dict, info: dict) -> None:
         if "facts" not in info:
             raise BaselineError("reset needs info['facts'] (models.agent.facts.TaskFacts)")
-        space = FreeSpace(info["facts"].floor)
-        self.route = Route(GridAStar(space))
+        facts = info["facts"]
+        # as the active-inference agent: skills on the footprint's free space, routes PLAN_MARGIN wider
+        planning = FreeSpace(facts.floor, margin_cells=PLAN_MARGIN / facts.floor.resolution)
+        self.route = Route(GridAStar(planning))
         self.pursuit = PurePursuit(self.route, self.pursuit_params)
-        self.plan = plan_skills(info["facts"], space)
+        self.plan = plan_skills(facts, FreeSpace(facts.floor))
         self.records: list[dict] = []
         self.skill_index = -1
         self._next_skill()

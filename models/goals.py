@@ -41,7 +41,7 @@ class GoalGains:
     ee: float = 2.0
     ee_orientation: float = 1.0
     base: float = 1.0
-    heading: float = 1.0
+    heading: float = 0.5          # 1/s: a half-turn error asks 1.5 rad/s, the action's bound
     joints: float = 1.0
 
     def __post_init__(self):

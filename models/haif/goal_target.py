@@ -86,9 +86,13 @@ class GoalTarget:
         self.revision += 1
         self._apply(goal)
         if new:
-            for listener in self.listeners:
-                listener.reset()
+            self.rearm()
         return new
+
+    def rearm(self) -> None:
+        """Re-arm the events that follow goals (goal reached, timeout)."""
+        for listener in self.listeners:
+            listener.reset()
 
     def _apply(self, goal: GoalSet) -> None:
         gains = goal.gains

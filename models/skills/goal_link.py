@@ -12,6 +12,8 @@ navigation run; writing an unchanged goal changes nothing.
 """
 from __future__ import annotations
 
+import numpy as np
+
 from fg_engine import Graph
 from models.goals import GoalSet, average_goal_sets
 from models.haif.links import GoalSetLink
@@ -26,12 +28,27 @@ class ControllerGoalLink(GoalSetLink):
         super().__init__(name, navigation.waypoint, controller.goal, controller.level, navigation.goal_table)
         self.skills, self.navigation = skills, navigation
         self.idle = navigation.waypoint.index("idle")
+        self._stage: tuple[str, int] | None = None
+
+    def _source(self):
+        """The variable whose table drives the controller now: navigation's unless it is idle."""
+        waypoint = self.navigation.waypoint
+        return self.skills.step if waypoint.probs[self.idle] >= 0.5 else waypoint
 
     def averaged(self) -> GoalSet:
-        waypoint = self.navigation.waypoint
-        if waypoint.probs[self.idle] >= 0.5:
-            return average_goal_sets(self.skills.goal_table, self.skills.step.probs)
-        return average_goal_sets(self.navigation.goal_table, waypoint.probs)
+        source = self._source()
+        table = self.skills.goal_table if source is self.skills.step else self.navigation.goal_table
+        return average_goal_sets(table, source.probs)
+
+    def propagate(self, graph: Graph) -> None:
+        """Write the averaged goal; entering a new step or waypoint re-arms the controller's events
+        even when its goal equals the last one (a stand where navigation arrived is a new goal to
+        reach and to time out, although it asks for the same pose)."""
+        source = self._source()
+        stage = (source.name, int(np.argmax(source.probs)))
+        if not self.goal_target.write(self.averaged()) and stage != self._stage:
+            self.goal_target.rearm()
+        self._stage = stage
 
     def reads(self) -> str:
         return self.navigation.waypoint.name

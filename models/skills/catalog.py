@@ -6,21 +6,25 @@
     link_navigation_goal(model, task.skill, catalog.navigation_goals, navigation)
 
 A target's `front` (the side the robot works from) is its articulation's front when it lies
-inside one, else the direction to the nearest floor the base can stand on. Moves go to the first
+inside one, else the direction to the nearest floor the base can stand on. A target inside a
+hinged articulation (the fridge) or higher than `top_grasp_limit` is grasped and placed from the
+side whatever the approach says (a hand-down pre-grasp above about 1.0 m is out of the Fetch's
+reach: 0.06 m short at 1.0 m from a 0.65 m stand, kinematically; side grasps at the fridge shelf
+height, 1.26 m, reach from 0.5 to 0.8 m stands). Moves go to the first
 approach's stand pose. Drawers are opened from their current joint position and closed from
 `drawer_open`; the door is opened from its current position and closed from `door_open` (or its
 current position when it starts open).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Callable, Sequence
 
 import numpy as np
 
 from models.agent.facts import JointKind, TaskFacts
 from models.navigation import FreeSpace
-from models.pick_place.approaches import Approach
+from models.pick_place.approaches import Approach, Grasp
 from models.skills.articulation import close_door, close_drawer, open_door, open_drawer
 from models.skills.manipulation import front_towards_floor, move, pick, place, wait
 from models.skills.steps import Skill, SkillError
@@ -43,8 +47,15 @@ def _heading(vector: np.ndarray) -> float:
     return float(np.arctan2(vector[1], vector[0]))
 
 
+def from_the_side(approach: Approach, pregrasp: float = 0.10) -> Approach:
+    """The approach with a side grasp (same stand), for targets a top grasp cannot reach."""
+    if approach.grasp is Grasp.SIDE:
+        return approach
+    return replace(approach, grasp=Grasp.SIDE, pregrasp=pregrasp)
+
+
 def skill_catalog(facts: TaskFacts, structure: TaskStructure, space: FreeSpace, approaches: Sequence[Approach],
-                  drawer_open: float = 0.45, door_open: float = 1.8) -> SkillCatalog:
+                  drawer_open: float = 0.45, door_open: float = 1.8, top_grasp_limit: float = 0.95) -> SkillCatalog:
     if len(structure.targets) != len(facts.targets):
         raise SkillError(f"structure has {len(structure.targets)} targets, facts {len(facts.targets)}")
     arts = {a.name: a for a in facts.articulations}
@@ -53,14 +64,21 @@ def skill_catalog(facts: TaskFacts, structure: TaskStructure, space: FreeSpace, 
     def front(point: np.ndarray, inside: str | None) -> float:
         return _heading(arts[inside].front) if inside is not None else front_towards_floor(space, point[:2])
 
+    def side_only(point: np.ndarray, inside: str | None) -> bool:
+        return point[2] > top_grasp_limit or (inside is not None and arts[inside].kind is JointKind.HINGE)
+
+    def adapt(point: np.ndarray, inside: str | None) -> Callable[[Approach], Approach]:
+        return from_the_side if side_only(point, inside) else (lambda a: a)
+
     builders: dict[str, Callable[[Approach], Skill]] = {}
     goals: dict[str, np.ndarray] = {}
     for i, t in enumerate(facts.targets):
         f_pick, f_place = front(t.start, t.start_inside), front(t.goal, t.goal_inside)
-        builders[f"pick_{i}"] = lambda a, t=t, f=f_pick, i=i: pick(f"pick_{i}", t.start, f, a)
-        builders[f"place_{i}"] = lambda a, t=t, f=f_place, i=i: place(f"place_{i}", t.goal, f, a)
-        goals[f"move_to_pick_{i}"] = first.stand(t.start, f_pick)
-        goals[f"move_to_place_{i}"] = first.stand(t.goal, f_place)
+        a_pick, a_place = adapt(t.start, t.start_inside), adapt(t.goal, t.goal_inside)
+        builders[f"pick_{i}"] = lambda a, t=t, f=f_pick, i=i, ad=a_pick: pick(f"pick_{i}", t.start, f, ad(a))
+        builders[f"place_{i}"] = lambda a, t=t, f=f_place, i=i, ad=a_place: place(f"place_{i}", t.goal, f, ad(a))
+        goals[f"move_to_pick_{i}"] = a_pick(first).stand(t.start, f_pick)
+        goals[f"move_to_place_{i}"] = a_place(first).stand(t.goal, f_place)
     skills = []
     for name in structure.skills:
         kind, _, rest = name.partition("_")

@@ -35,3 +35,21 @@ def test_catalog_follows_the_task_controls():
     assert all(np.isnan(goals[s]).all() for s in structure.skills if not s.startswith("move_to"))
     pull = catalog.skills[structure.skills.index("open_drawer")].steps[2]
     np.testing.assert_allclose(pull.goal.ee_position, [5.05, 2.0, 0.6])                      # 0.45 m out
+
+
+def test_fridge_and_high_targets_are_grasped_from_the_side():
+    from models import quaternion as quat
+    grid = OccupancyGrid((0.0, 0.0), 0.05, np.zeros((60, 60), bool))
+    fridge = ArticulationFacts("fridge", JointKind.HINGE, axis=[0, 0, -1], anchor=[1.0, 2.5, 0.0],
+                               handle=[1.5, 2.5, 1.2], front=[0, -1, 0], q=0.0, open_at=1.42, closed_at=0.15, upper=2.36)
+    apple = TargetFacts("apple", [1.2, 2.8, 1.26], [2.0, 1.0, 0.8], "fridge_shelf", "table", start_inside="fridge")
+    tall = TargetFacts("can", [2.5, 1.0, 1.0], [2.0, 1.5, 0.8], "shelf", "table")
+    facts = TaskFacts("T", grid, (apple, tall), (fridge,), ())
+    structure = from_facts(facts)
+    catalog = skill_catalog(facts, structure, FreeSpace(grid), default_approaches())
+    x = np.array([1.0, 0.0, 0.0])
+    for name in ("pick_0", "pick_1"):
+        grasp = catalog.builders[name](default_approaches()[0]).steps[3].goal
+        assert abs(quat.rotate(grasp.ee_orientation, x)[2]) < 1e-9          # the hand points level
+    place_low = catalog.builders["place_1"](default_approaches()[0]).steps[3].goal
+    np.testing.assert_allclose(quat.rotate(place_low.ee_orientation, x), [0, 0, -1], atol=1e-9)  # 0.8 m: from the top

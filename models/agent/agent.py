@@ -15,7 +15,7 @@ import numpy as np
 
 from fg_engine import Scheduler
 from models.agent.hierarchy import CONTROLLER, AgentConfig, AgentLevels, build_agent_graph
-from models.binding import ActionReader, ObservationBinding, ObstacleFeed, SensorPort
+from models.binding import ActionReader, ObservationBinding, ObstacleFeed, SensorPort, holding_index
 from models.haif.whole_body import BaseGeometry
 from models.kinematics import KinematicChain
 from models.obstacles import ObstacleSource, StaticObstacles, SphereObstacles
@@ -29,6 +29,11 @@ class AgentError(RuntimeError):
 _SUCCESS = {"move": lambda o: o != "elsewhere", "pick": lambda o: o in ("held", "holding"),
             "place": lambda o: o in ("at_goal", "empty"), "open": lambda o: o == "open",
             "close": lambda o: o == "closed", "wait": lambda o: True}
+
+
+def _hand_outcome(is_holding) -> str:
+    """The holding flag as the task level's hand outcome (read whenever the task level runs)."""
+    return "holding" if holding_index(is_holding) else "empty"
 
 
 def _kind(skill: str) -> str:
@@ -64,7 +69,9 @@ class ActiveInferenceAgent:
         graph, controller = self.levels.graph, self.levels.controller
         # free energy is computed on demand (telemetry), not recorded every tick: it costs a third of a tick
         self.scheduler = Scheduler(graph, record_free_energy=False)
+        task = self.levels.task
         sensors = controller.sensors() + [SensorPort("base_pose", self.levels.navigation.pose_port),
+                                          SensorPort("is_holding", task.ports["hand"], convert=_hand_outcome),
                                           ObstacleFeed(self.obstacles, controller.ports.obstacles)]
         self.binding = ObservationBinding(graph, sensors)
         self.reader = ActionReader(graph, controller.actions, self.geometry.wheel_radius, self.geometry.wheel_separation)

@@ -23,7 +23,8 @@ from models.haif.whole_body import BaseGeometry, WholeBodyHandles, declare_whole
 from models.kinematics import KinematicChain
 from models.navigation import FreeSpace, GridAStar
 from models.navigation.level import NavigationHandles, declare_navigation, link_navigation_goal
-from models.pick_place import Approach, PickPlaceHandles, declare_pick_place, default_approaches, link_start
+from models.pick_place import (Approach, PickPlaceHandles, declare_pick_place, default_approaches, link_start,
+                               report_exhausted)
 from models.skills.catalog import SkillCatalog, skill_catalog
 from models.skills.goal_link import link_controller_goals
 from models.skills.level import SignalPorts, SkillHandles, declare_skills, link_approach, link_command
@@ -73,8 +74,7 @@ def build_agent_graph(facts: TaskFacts, chain: KinematicChain, geometry: BaseGeo
     m = Model("agent")
     structure = from_facts(facts)
     task = declare_task(m, structure, policy_len=config.policy_len)
-    retry = declare_pick_place(m, config.approaches, parent="task", exhausted_port=task.ports["wake"],
-                               exhausted_observation=0)
+    retry = declare_pick_place(m, config.approaches, parent="task")
     catalog = skill_catalog(facts, structure, FreeSpace(facts.floor), config.approaches)
     controller.setdefault("events", AGENT_EVENTS)
     events = controller["events"]
@@ -84,6 +84,8 @@ def build_agent_graph(facts: TaskFacts, chain: KinematicChain, geometry: BaseGeo
                             signals=SignalPorts.for_controller(CONTROLLER, arrived="skill.arrived", params=events))
     # routes keep PLAN_MARGIN more clearance than the footprint: the base swings out while it turns
     planning = FreeSpace(facts.floor, margin_cells=PLAN_MARGIN / facts.floor.resolution)
+    if config.retry:        # no approach left: the skill level fails the pick or place, the task hears it
+        report_exhausted(m, retry, "skill.give_up")
     navigation = declare_navigation(m, GridAStar(planning), parent="skill", arrived_port="skill.arrived")
     link_command(m, task.skill, skills)
     link_start(m, task.skill, retry)

@@ -1,6 +1,6 @@
-"""The project's main demo, on a small default, until the agent hierarchy exists.
+"""The project's main demo, on a small default.
 
-    python examples/demo.py [--out aif_demo] [--episodes 2] [--seed 0]
+    python examples/demo.py [--out aif_demo] [--episodes 2] [--agent-steps 900] [--seed 0]
 
 1. Two discrete levels on one factor graph (examples/two_level.py): the upper level's action
    posterior becomes the lower level's prior, the lower level's events tick the upper one. Its graph
@@ -14,6 +14,10 @@
 3. A few benchmark episodes of each task (val split) run by the privileged scripted oracle
    (tasks.oracle: it teleports objects, but the Fetch opens and closes drawers and the fridge by
    pulling their handles), with the benchmark's stage-wise metrics, and a map of each episode.
+4. The hierarchical active-inference agent (robots.fetch_agent: task POMDP, pick & place retry
+   model, skills, A* navigation and the whole-body controller in one graph, one scheduler tick
+   per control step) on the first val episode of each task, for --agent-steps control steps, judged
+   by the benchmark's stage metrics; the SetTable run is recorded for rerun (agent_SetTable.rrd).
 
 Every result is printed as one JSON line; the files go to --out.
 """
@@ -50,7 +54,7 @@ def two_level(out: Path, seed: int) -> dict:
     events = [event for entry in result["log"] for event in entry["events"]]
     return {"part": "two_level", "steps": len(result["log"]), "events": events,
             "item_belief": result["log"][-1]["item"], "final_cell": result["log"][-1]["cell"],
-            "free_energy_ticks": {level: len(result["scheduler"].free_energy_trace(level)[0])
+            "free_energy_ticks": {level: len(result["scheduler"].free_energy_trace(level))
                                   for level in ("errand", "walk")},
             "files": files}
 
@@ -148,22 +152,51 @@ def benchmark_episodes(out: Path, episodes: int, seed: int) -> list[dict]:
     return lines
 
 
+def agent_episodes(out: Path, max_steps: int, seed: int) -> list[dict]:
+    from robots.fetch_agent import make_agent
+    from tasks import ENV_IDS
+    from tasks.episode_runner import run_episode
+    from tasks.recording import EpisodeRecorder
+
+    lines = []
+    for task in ENV_IDS:
+        recorder = EpisodeRecorder(str(out / f"agent_{task}.rrd")) if task == "SetTable" else None
+        try:
+            row = run_episode(make_agent(), task, "val", 0, seed, max_steps=max_steps, observer=recorder)
+        finally:
+            if recorder is not None:
+                recorder.close()
+        lines.append({"part": "agent_episode", "task": task, "split": "val", "index": 0, "seed": seed,
+                      "steps": row["steps"], "success": row["success"],
+                      "stages_done": sum(row["stages"].values()), "stages": row["stages"],
+                      "skills": [(r["skill"], r["attempts"], r["success"]) for r in row["skills"]],
+                      "failure": row["failure"], "seconds": round(row["wall_s"], 1),
+                      "files": [recorder.path] if recorder is not None else []})
+    return lines
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default="aif_demo", help="folder for the pictures and recordings")
     parser.add_argument("--episodes", type=int, default=2, help="oracle episodes per task")
+    parser.add_argument("--agent-steps", type=int, default=900, help="control steps of each agent episode")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error("--episodes must be at least 1")
+    if args.agent_steps < 1:
+        parser.error("--agent-steps must be at least 1")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    print("[1/3] two discrete levels on one graph", flush=True)
+    print("[1/4] two discrete levels on one graph", flush=True)
     print(json.dumps(two_level(out, args.seed)), flush=True)
-    print("[2/3] whole-body HAIF on the simulated Fetch", flush=True)
+    print("[2/4] whole-body HAIF on the simulated Fetch", flush=True)
     print(json.dumps(whole_body(out)), flush=True)
-    print(f"[3/3] {args.episodes} oracle episode(s) per task", flush=True)
+    print(f"[3/4] {args.episodes} oracle episode(s) per task", flush=True)
     for line in benchmark_episodes(out, args.episodes, args.seed):
+        print(json.dumps(line), flush=True)
+    print(f"[4/4] the agent on one episode per task ({args.agent_steps} control steps each)", flush=True)
+    for line in agent_episodes(out, args.agent_steps, args.seed):
         print(json.dumps(line), flush=True)
     return 0
 

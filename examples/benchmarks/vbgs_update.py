@@ -4,17 +4,19 @@
    camera that walks a loop and turns, 60 degree field of view, 128 x 128 pixels, 5 mm depth noise:
    every frame is 16,384 points [x, y, z, r, g, b] in the world frame.
 2. Ours: `StreamingCAVI` (one CAVI pass per frame, responsibilities over the 16 components with the
-   nearest means, re-seeding included) after `--warmup` frames; mean over `--frames` frames.
+   nearest means, re-seeding included) after `--warmup` frames; mean over `--frames` frames. The
+   prior component size is the map's (`--sigma` 0.05 m); `components_in_use` says how many of
+   the K components the map had seeded by the end (the cost follows those, not K).
 3. Peer, same run, same frames: scikit-learn's BayesianGaussianMixture on the positions, full
    covariances, `warm_start=True, max_iter=1` (one variational iteration per frame from the
    previous fit), after one initial fit; mean over `--peer-frames` frames.
 Both run with one BLAS / OpenMP thread. One JSON line per K:
-{"K", "ms_per_frame", "points_per_s", "peer_ms_per_frame"}.
+{"K", "ms_per_frame", "points_per_s", "peer_ms_per_frame", "components_in_use"}.
 With --memory: map K = 1000 for 500 frames; one JSON line with the resident memory at frames 50
 and 500 and the growth in percent.
 
     python examples/benchmarks/vbgs_update.py [--components 1000 5000] [--warmup 30] [--frames 20]
-        [--peer-frames 3] [--memory]
+        [--peer-frames 3] [--sigma 0.05] [--memory]
 """
 from __future__ import annotations
 
@@ -83,8 +85,12 @@ class SyntheticRoom:
         return np.hstack([xyz, rgb])
 
 
-def time_ours(room: SyntheticRoom, components: int, warmup: int, frames: int) -> float:
-    mixture = GaussianMixtureMap("map", components=components, prior=MixturePrior(), seed=0)
+def _map(components: int, sigma: float) -> GaussianMixtureMap:
+    return GaussianMixtureMap("map", components=components, prior=MixturePrior(covariance=np.eye(3) * sigma ** 2), seed=0)
+
+
+def time_ours(room: SyntheticRoom, components: int, warmup: int, frames: int, sigma: float) -> tuple[float, int]:
+    mixture = _map(components, sigma)
     rule = StreamingCAVI()
     samples = []
     for step in range(warmup + frames):
@@ -93,7 +99,7 @@ def time_ours(room: SyntheticRoom, components: int, warmup: int, frames: int) ->
         rule.update(mixture, points)
         if step >= warmup:
             samples.append(time.perf_counter() - start)
-    return 1000.0 * float(np.mean(samples))
+    return 1000.0 * float(np.mean(samples)), int(mixture.in_use.sum())
 
 
 def time_peer(room: SyntheticRoom, components: int, frames: int) -> float:
@@ -121,8 +127,8 @@ def resident_mb() -> float:
     raise RuntimeError("no VmRSS in /proc/self/status")
 
 
-def memory_growth(room: SyntheticRoom, components: int = 1000, frames: int = 500) -> dict:
-    mixture = GaussianMixtureMap("map", components=components, prior=MixturePrior(), seed=0)
+def memory_growth(room: SyntheticRoom, sigma: float, components: int = 1000, frames: int = 500) -> dict:
+    mixture = _map(components, sigma)
     rule = StreamingCAVI()
     marks = {}
     for step in range(1, frames + 1):
@@ -141,19 +147,21 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--warmup", type=int, default=30)
     parser.add_argument("--frames", type=int, default=20)
     parser.add_argument("--peer-frames", type=int, default=3)
+    parser.add_argument("--sigma", type=float, default=0.05, help="prior component standard deviation (m)")
     parser.add_argument("--memory", action="store_true")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
     with threadpool_limits(limits=1):
         if args.memory:
-            print(json.dumps(memory_growth(SyntheticRoom(np.random.default_rng(args.seed)))), flush=True)
+            print(json.dumps(memory_growth(SyntheticRoom(np.random.default_rng(args.seed)), args.sigma)), flush=True)
             return
         for components in args.components:
-            ours = time_ours(SyntheticRoom(np.random.default_rng(args.seed)), components, args.warmup, args.frames)
+            ours, in_use = time_ours(SyntheticRoom(np.random.default_rng(args.seed)), components, args.warmup,
+                                     args.frames, args.sigma)
             peer = time_peer(SyntheticRoom(np.random.default_rng(args.seed)), components, args.peer_frames)
             print(json.dumps({"K": components, "ms_per_frame": round(ours, 2),
                               "points_per_s": round(SIZE * SIZE / (ours / 1000.0)),
-                              "peer_ms_per_frame": round(peer, 1)}), flush=True)
+                              "peer_ms_per_frame": round(peer, 1), "components_in_use": in_use}), flush=True)
 
 
 if __name__ == "__main__":

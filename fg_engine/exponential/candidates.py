@@ -2,9 +2,11 @@
 
 `AllComponents` is exact CAVI. `NearestComponents(k)` is the spatial pruning that makes a frame
 cheap at large K: each point's responsibilities are restricted to the k components whose means are
-nearest to it (Euclidean, a KD-tree over the means); every other component gets r_nk = 0 for that
-point. The approximation drops the mass of components that are far by mean but wide enough to
+nearest to it (Euclidean, exact k nearest on a grid over the means); every other component gets
+r_nk = 0 for that point. The approximation drops the mass of components that are far by mean but wide enough to
 reach the point; with k well above the number of components that overlap anywhere it is small.
+Components seeded during a frame are compared only with the points within reach of them (the
+rule's `seed_reach` prior standard deviations), the others' share from them being below e^-18.
 """
 from __future__ import annotations
 
@@ -14,6 +16,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from fg_engine.errors import ModelError
+from fg_engine.exponential.nearest import k_nearest
 
 
 class CandidateSearch(ABC):
@@ -26,6 +29,11 @@ class CandidateSearch(ABC):
         """Extra candidates for components added during a frame (joined to the earlier ones)."""
         return self.candidates(means, ids, xyz)
 
+    def affected(self, means: np.ndarray, xyz: np.ndarray, reach: float) -> np.ndarray:
+        """Bool (n,): the points whose responsibilities are redone when components with `means` (m, 3)
+        are added; every point here (exact)."""
+        return np.ones(len(xyz), dtype=bool)
+
 
 class AllComponents(CandidateSearch):
     """Every active component for every point (one shared row): exact responsibilities."""
@@ -35,7 +43,7 @@ class AllComponents(CandidateSearch):
 
 
 class NearestComponents(CandidateSearch):
-    """The `count` components with the nearest means (a KD-tree, one thread); components seeded
+    """The `count` components with the nearest means (fg_engine.exponential.nearest); components seeded
     during a frame add their `added_count` nearest to each point."""
 
     def __init__(self, count: int = 16, added_count: int = 4) -> None:
@@ -47,9 +55,13 @@ class NearestComponents(CandidateSearch):
     def added(self, means: np.ndarray, ids: np.ndarray, xyz: np.ndarray) -> np.ndarray:
         return NearestComponents(self.added_count).candidates(means, ids, xyz)
 
+    def affected(self, means: np.ndarray, xyz: np.ndarray, reach: float) -> np.ndarray:
+        """Only the points within `reach` (m) of an added component."""
+        distance, _ = cKDTree(means).query(xyz, k=1, distance_upper_bound=reach, workers=1)
+        return np.isfinite(distance)
+
     def candidates(self, means: np.ndarray, ids: np.ndarray, xyz: np.ndarray) -> np.ndarray:
         ids = np.asarray(ids, dtype=np.int64)
         if len(ids) <= self.count:
             return ids[None, :]
-        _, nearest = cKDTree(means).query(xyz, k=self.count, workers=1)
-        return ids[nearest]
+        return ids[k_nearest(means, xyz, self.count)]

@@ -6,7 +6,8 @@ Per frame of points (n, 6):
    over each point's candidate components (fused kernel; statistics summed on the fly);
 3. re-seed: points farther than `reseed_distance` standard deviations (Mahalanobis, expected
    precision) from every component are poorly explained; walking them in random order, each one
-   still unexplained gets a free component (prior located at the point), and the E-step is redone;
+   still unexplained gets a free component (prior located at the point), and the E-step is redone
+   for the points near the new components (all points with AllComponents);
 4. (iterations > 1: E-steps again against prior + past + this frame's statistics;)
 5. M-step: the frame's statistics are added to the map's for good; the posterior is prior + sum.
 No point is kept after its frame.
@@ -44,10 +45,13 @@ class StreamingCAVI(UpdateRule):
     """candidates: which components each point is compared with (default the 16 nearest means);
     iterations: CAVI passes per frame (1 = one pass, as streaming VB); reseed_distance: standard
     deviations beyond which a point is poorly explained; min_count: absorbed points below which a
-    component counts as unused; record_elbo: fill FrameReport.elbo_trace (costs an ELBO per half-step)."""
+    component counts as unused; seed_reach: prior standard deviations around a new component within
+    which points are reassigned (NearestComponents; AllComponents redoes every point); record_elbo:
+    fill FrameReport.elbo_trace (costs an ELBO per half-step)."""
 
     def __init__(self, candidates: CandidateSearch | None = None, *, iterations: int = 1,
-                 reseed_distance: float = 4.0, min_count: float = 1.0, record_elbo: bool = False) -> None:
+                 reseed_distance: float = 4.0, min_count: float = 1.0, seed_reach: float = 6.0,
+                 record_elbo: bool = False) -> None:
         if int(iterations) != iterations or iterations < 1:
             raise ModelError(f"StreamingCAVI needs iterations >= 1, got {iterations!r}")
         if not reseed_distance > 0 or not min_count >= 0:
@@ -55,6 +59,7 @@ class StreamingCAVI(UpdateRule):
                              f"{reseed_distance!r}, {min_count!r}")
         self.candidates = candidates or NearestComponents()
         self.iterations, self.reseed_distance, self.min_count = int(iterations), float(reseed_distance), float(min_count)
+        self.seed_reach = float(seed_reach)
         self.record_elbo = record_elbo
         self.last_report: FrameReport | None = None
 
@@ -80,11 +85,8 @@ class StreamingCAVI(UpdateRule):
         seeded = self._seed(mixture, points, best)
         report.seeded = len(seeded)
         if len(seeded):
-            # redo the E-step with the new components added to every point's candidates
-            q = mixture.posterior()
-            candidates = _join(candidates, self.candidates.added(q.means[seeded], seeded, points[:, :3]))
-            frame.clear()
-            self._e_step(mixture, q, points, candidates, frame, best)
+            q = mixture.posterior()          # unchanged for the old components (seeds were free)
+            self._redo_near_seeds(mixture, q, points, candidates, seeded, frame, best)
         self._record(report, mixture, q, frame)
         for _ in range(1, self.iterations):
             q = mixture.posterior(mixture.stats.plus(frame))
@@ -99,19 +101,38 @@ class StreamingCAVI(UpdateRule):
         self.last_report = report
         return report
 
+    def _redo_near_seeds(self, mixture: GaussianMixtureMap, q: MixturePosterior, points: np.ndarray,
+                         candidates: np.ndarray | None, seeded: np.ndarray, frame: SufficientStatistics,
+                         best: np.ndarray) -> None:
+        """Redo the E-step of the points near the new components, with those added to their candidates:
+        their first-pass share is taken back (weight -1), then added again over the joined candidates."""
+        reach = self.seed_reach * np.sqrt(np.linalg.eigvalsh(mixture.prior.covariance).max())
+        rows = np.flatnonzero(self.candidates.affected(q.means[seeded], points[:, :3], reach))
+        if len(rows) == 0:
+            return
+        near = np.ascontiguousarray(points[rows])
+        old = None if candidates is None else (candidates if len(candidates) == 1 else candidates[rows])
+        near_best = np.empty(len(rows))
+        if old is not None:
+            self._e_step(mixture, q, near, old, frame, near_best, weight=-1.0)
+        joined = _join(old, self.candidates.added(q.means[seeded], seeded, near[:, :3]))
+        self._e_step(mixture, q, near, joined, frame, near_best)
+        best[rows] = near_best
+
     def _candidates(self, q: MixturePosterior, ids: np.ndarray, points: np.ndarray) -> np.ndarray | None:
         if len(ids) == 0:
             return None
         return self.candidates.candidates(q.means[ids], ids, points[:, :3])
 
     def _e_step(self, mixture: GaussianMixtureMap, q: MixturePosterior, points: np.ndarray,
-                candidates: np.ndarray | None, frame: SufficientStatistics, best: np.ndarray) -> None:
+                candidates: np.ndarray | None, frame: SufficientStatistics, best: np.ndarray,
+                weight: float = 1.0) -> None:
         if candidates is None:
             best[:] = np.inf
             return
         assign_and_accumulate(points, np.ascontiguousarray(candidates), q.means, q.expected_precision,
                               q.assignment_constants(mixture.prior), q.colour_means,
-                              mixture.prior.colour_precision, *frame.arrays(), best)
+                              mixture.prior.colour_precision, *frame.arrays(), best, weight)
 
     def _seed(self, mixture: GaussianMixtureMap, points: np.ndarray, best: np.ndarray) -> np.ndarray:
         """Seed free components on poorly explained points; returns the seeded component ids."""

@@ -19,10 +19,10 @@ def _quadratic(p, c, d0, d1, d2):
 
 @numba.njit(cache=True)
 def assign_and_accumulate(points, candidates, means, precisions, log_consts, colour_means, colour_precision,
-                          counts, sum_x, sum_xx, sum_c, sum_cc, sum_r_log_r, best_mahalanobis):
+                          counts, sum_x, sum_xx, sum_c, sum_cc, sum_r_log_r, best_mahalanobis, weight=1.0):
     """E-step: r_nk = softmax_k(rho_nk) over each point's candidates, added into the statistics
-    (counts ... sum_r_log_r, zeroed by the caller). points (n, 6). best_mahalanobis (n,) receives
-    min_k (x - m_k)^T P_k (x - m_k) over the candidates (inf when a point has none)."""
+    (counts ... sum_r_log_r) times `weight` (-1 takes a pass back). points (n, 6). best_mahalanobis
+    (n,) receives min_k (x - m_k)^T P_k (x - m_k) over the candidates (inf when a point has none)."""
     n = points.shape[0]
     shared = candidates.shape[0] == 1
     k = candidates.shape[1]
@@ -58,6 +58,8 @@ def assign_and_accumulate(points, candidates, means, precisions, log_consts, col
             r = np.exp(log_r)
             if r == 0.0:
                 continue
+            sum_r_log_r[c] += weight * r * log_r
+            r *= weight
             counts[c] += r
             sum_x[c, 0] += r * x0
             sum_x[c, 1] += r * x1
@@ -72,7 +74,6 @@ def assign_and_accumulate(points, candidates, means, precisions, log_consts, col
             sum_c[c, 1] += r * c1
             sum_c[c, 2] += r * c2
             sum_cc[c] += r * (c0 * c0 + c1 * c1 + c2 * c2)
-            sum_r_log_r[c] += r * log_r
     for c in range(sum_xx.shape[0]):
         sum_xx[c, 1, 0] = sum_xx[c, 0, 1]
         sum_xx[c, 2, 0] = sum_xx[c, 0, 2]

@@ -124,3 +124,32 @@ def test_the_scheduler_runs_the_rule_on_the_port_frames():
     assert graph.free_energy("map") == pytest.approx(-mixture.elbo())
     scheduler.run_level("map")                       # no new frame: nothing absorbed twice
     assert mixture.frames == 1
+
+
+def test_redoing_only_the_points_near_new_components_matches_redoing_all():
+    """NearestComponents with room for every component differs from AllComponents only in redoing
+    just the points within 6 prior standard deviations of the components seeded in a frame."""
+    rng = np.random.default_rng(9)
+    frames = [np.hstack([rng.uniform(0, 2, size=(1500, 3)) * [1, 1, 0.1] + [shift, 0, 0], rng.uniform(size=(1500, 3))])
+              for shift in (0.0, 1.5, 3.0)]
+    maps = [_map(400, 0.05, seed=4), _map(400, 0.05, seed=4)]
+    for mixture, candidates in zip(maps, (AllComponents(), NearestComponents(count=400, added_count=400))):
+        rule = StreamingCAVI(candidates)
+        for points in frames:
+            rule.update(mixture, points)
+    exact, near = maps
+    assert exact.in_use.sum() == near.in_use.sum() > 50
+    for a, b in zip(exact.stats.arrays(), near.stats.arrays()):      # far points' share of a seed: < e^-18 each
+        assert np.abs(b - a).max() <= 1e-4 * (1 + np.abs(a).max())
+
+
+def test_grid_k_nearest_matches_a_kd_tree():
+    from scipy.spatial import cKDTree
+    from fg_engine.exponential.nearest import k_nearest
+
+    rng = np.random.default_rng(10)
+    centres = rng.uniform(0, 4, size=(600, 3)) * [1, 1, 0.2]                # surface-like: thin in z
+    queries = np.vstack([rng.uniform(-1, 5, size=(2000, 3)), centres[:300] + rng.normal(scale=0.02, size=(300, 3))])
+    ours = k_nearest(centres, queries, 12)
+    distance, _ = cKDTree(centres).query(queries, k=12)
+    np.testing.assert_allclose(np.linalg.norm(centres[ours] - queries[:, None], axis=2), distance, atol=1e-12)

@@ -6,7 +6,7 @@ skills but no inference.
     action = agent.step(obs)             # (10,) [V, omega, 7 arm velocities, gripper]
 
 Sense: the IK model's state is set from the observation (base pose, arm angles; the ee pose is its
-forward kinematics). Plan: the fixed stage-order sequence of skills (tasks.baseline.sequencer).
+forward kinematics); a pick is built for the object where obs["obj_start"] sees it when it begins. Plan: the fixed stage-order sequence of skills (tasks.baseline.sequencer).
 Act: a Move drives the base by pure pursuit on the A* route with the arm held folded; every other
 step's goal set is solved by mink's differential IK (tasks.baseline.ik). A step ends by the
 advance rule (tasks.baseline.advance, with the active-inference agent's tolerances); a failed step fails its skill, and the sequencer goes on
@@ -36,14 +36,15 @@ class BaselineAgent:
     name = "baseline"
 
     def __init__(self, ik: IKParams = IKParams(), pursuit: PursuitParams = PursuitParams(),
-                 rule: AdvanceRule = AdvanceRule.from_events(AGENT_EVENTS)) -> None:
-        self.ik_params, self.pursuit_params, self.rule = ik, pursuit, rule
+                 rule: AdvanceRule = AdvanceRule.from_events(AGENT_EVENTS), sense_radius: float = 0.6) -> None:
+        self.ik_params, self.pursuit_params, self.rule, self.sense_radius = ik, pursuit, rule, float(sense_radius)
         self.ik = FetchIK(ik)
         self.plan: list[PlannedSkill] | None = None
 
     def config(self) -> dict:
         return {"agent": "baseline", "ik": vars(self.ik_params).copy(), "pursuit": vars(self.pursuit_params).copy(),
-                "advance": vars(self.rule).copy(), "approach": "default_approaches()[0]", "retry": False}
+                "advance": vars(self.rule).copy(), "sense_radius": self.sense_radius,
+                "approach": "default_approaches()[0]", "retry": False}
 
     # --- the agent protocol ----------------------------------------------------------------------
     def reset(self, obs: dict, info: dict) -> None:
@@ -57,7 +58,8 @@ class BaselineAgent:
         self.plan = plan_skills(facts, FreeSpace(facts.floor))
         self.records: list[dict] = []
         self.skill_index = -1
-        self._next_skill()
+        self.ik.sync(obs)
+        self._next_skill(obs)
 
     def step(self, obs: dict) -> np.ndarray:
         if self.plan is None:
@@ -67,7 +69,7 @@ class BaselineAgent:
             outcome = self.monitor.update(self._reading(obs))
             if outcome is Outcome.RUNNING:
                 break
-            self._advance(outcome)
+            self._advance(outcome, obs)
         if self.skill_index >= len(self.plan):
             return make_action()
         self.records[-1]["steps"] += 1
@@ -87,12 +89,13 @@ class BaselineAgent:
     def current_step(self):
         return self.current.skill.steps[self.step_index]
 
-    def _next_skill(self) -> None:
+    def _next_skill(self, obs: dict) -> None:
         self.skill_index += 1
         if self.skill_index >= len(self.plan):
             self.route.set_goal(None)
             return
-        planned = self.current
+        planned = self._sensed(self.current, obs)
+        self.plan[self.skill_index] = planned
         self.records.append({"skill": planned.skill.name, "attempts": 1, "success": False, "steps": 0})
         self.route.set_goal(planned.navigation_goal)
         if planned.navigation_goal is not None:
@@ -103,7 +106,19 @@ class BaselineAgent:
         self.step_index = index
         self.monitor = StepMonitor(self.current_step, self.rule, arrived=self.route.done)
 
-    def _advance(self, outcome: Outcome) -> None:
+    def _sensed(self, planned: PlannedSkill, obs: dict) -> PlannedSkill:
+        """A pick rebuilt for the object where the observation sees it now (obs["obj_start"]: the
+        current stage's object), when that is within `sense_radius` of where the facts put it
+        (an object in a drawer has moved with the drawer; farther off, the environment's current
+        stage is another object's)."""
+        if planned.at is None or "obj_start" not in obs:
+            return planned
+        seen = np.asarray(obs["obj_start"], float)
+        if np.linalg.norm(seen - planned.expected) > self.sense_radius:
+            return planned
+        return PlannedSkill(planned.at(seen), planned.stage, expected=planned.expected, at=planned.at)
+
+    def _advance(self, outcome: Outcome, obs: dict) -> None:
         """A step ended: the next step, or the skill's end (success or failure) and the next skill."""
         if outcome is Outcome.DONE and self.step_index + 1 < len(self.current.skill.steps):
             self._start_step(self.step_index + 1)
@@ -111,7 +126,7 @@ class BaselineAgent:
         self.records[-1]["success"] = outcome is Outcome.DONE
         if outcome is Outcome.FAILED:
             self.records[-1]["failed_step"] = self.current_step.name
-        self._next_skill()
+        self._next_skill(obs)
 
     # --- sensing and acting ----------------------------------------------------------------------
     def _reading(self, obs: dict) -> Reading:

@@ -11,6 +11,7 @@ A Move to the stand the last Move went to is left out (the skills in between act
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
@@ -18,6 +19,7 @@ from models.agent.facts import StageFacts, StageKind, TaskFacts
 from models.navigation import FreeSpace
 from models.pick_place.approaches import default_approaches
 from models.skills.catalog import skill_catalog
+from models.skills.manipulation import front_towards_floor, pick
 from models.skills.steps import Skill
 from models.task.structure import from_facts
 
@@ -29,11 +31,14 @@ class SequenceError(ValueError):
 @dataclass(frozen=True)
 class PlannedSkill:
     """skill: the goal sequence; stage: the benchmark stage it serves; navigation_goal (3,) x, y,
-    heading of a Move (None for the others)."""
+    heading of a Move (None for the others); for a pick, expected (3,): the object's centre in the
+    facts, and at(point) the same pick rebuilt for the object sensed at `point` (3,)."""
 
     skill: Skill
     stage: str
     navigation_goal: np.ndarray | None = None
+    expected: np.ndarray | None = None
+    at: Callable[[np.ndarray], Skill] | None = None
 
 
 def _stand_of(facts: TaskFacts, stages: tuple[StageFacts, ...], k: int, articulation: str) -> str:
@@ -68,10 +73,19 @@ def plan_skills(facts: TaskFacts, space: FreeSpace) -> list[PlannedSkill]:
     catalog = skill_catalog(facts, structure, space, default_approaches())
     by_name = {skill.name: (skill, goal) for skill, goal in zip(catalog.skills, catalog.navigation_goals)}
 
+    first = default_approaches()[0]
+
     def planned(name: str, stage: StageFacts) -> PlannedSkill:
         if name not in by_name:
             raise SequenceError(f"stage {stage.name!r} needs skill {name!r}, which the catalog lacks")
         skill, goal = by_name[name]
+        if stage.kind is StageKind.PICK and name.startswith("pick_"):     # the catalog's front, as in its pick
+            target = facts.targets[stage.target]
+            inside = target.start_inside
+            front = (float(np.arctan2(*facts.articulation(inside).front[1::-1])) if inside is not None
+                     else front_towards_floor(space, target.start[:2]))
+            return PlannedSkill(skill, stage.name, expected=target.start.copy(),
+                                at=lambda point, name=name, front=front: pick(name, point, front, first))
         return PlannedSkill(skill, stage.name, None if np.isnan(goal).all() else goal.copy())
 
     plan: list[PlannedSkill] = []

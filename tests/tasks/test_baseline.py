@@ -151,17 +151,22 @@ def test_move_ends_on_the_route_rule_and_wait_on_its_timeout():
     assert [waiting.update(_reading()) for _ in range(3)] == [Outcome.RUNNING, Outcome.RUNNING, Outcome.DONE]
 
 
-# --- sequencer and pursuit ------------------------------------------------------------------------
-def test_sequencer_follows_the_stage_list_with_the_catalog_skills():
+# --- sequencer, sensing and pursuit ---------------------------------------------------------------
+@pytest.fixture(scope="module")
+def set_table():
     import gymnasium as gym
     import tasks
 
     env = gym.make(tasks.ENV_IDS["SetTable"], split="val", index=0)
     try:
-        _, info = env.reset(seed=0)
+        obs, info = env.reset(seed=0)
     finally:
         env.close()
-    facts = info["facts"]
+    return obs, info
+
+
+def test_sequencer_follows_the_stage_list_with_the_catalog_skills(set_table):
+    facts = set_table[1]["facts"]
     space = FreeSpace(facts.floor)
     plan = plan_skills(facts, space)
     assert [p.skill.name for p in plan] == [
@@ -180,6 +185,53 @@ def test_sequencer_follows_the_stage_list_with_the_catalog_skills():
         if planned.navigation_goal is not None:
             np.testing.assert_array_equal(planned.navigation_goal, goal)
     assert facts.stages[0].name == plan[1].stage
+
+
+def test_a_pick_is_built_where_the_object_is_seen(set_table):
+    """The bowl starts in a closed drawer; once the drawer is open the observation sees it 0.3 m
+    further out: the pick's grasp goes there. An object seen far from the facts' is another stage's."""
+    from tasks.baseline import BaselineAgent
+
+    obs, info = set_table
+    agent = BaselineAgent()
+    agent.reset(obs, info)
+    planned = next(p for p in agent.plan if p.skill.name == "pick_0")
+    seen = planned.expected + np.array([-0.3, 0.0, 0.0])
+    rebuilt = agent._sensed(planned, {"obj_start": seen})
+    grasp = next(s for s in rebuilt.skill.steps if s.name == "grasp")
+    np.testing.assert_array_equal(grasp.goal.ee_position, seen)
+    assert [s.name for s in rebuilt.skill.steps] == [s.name for s in planned.skill.steps]
+    far = agent._sensed(planned, {"obj_start": planned.expected + np.array([2.0, 0.0, 0.0])})
+    assert far is planned
+
+
+def test_pursuit_docks_along_the_goal_heading_and_backs_off_a_wall(robot):
+    """Open 6 m square: the Move to a pose facing +y ends (route's Move-done rule) on the line the
+    goal heading draws through the goal, facing along it; a base 0.6 m from a wall backs off first."""
+    from models.navigation import GridAStar
+    from models.navigation.route import Route
+    from models.occupancy import OccupancyGrid
+    from tasks.baseline.pursuit import PurePursuit
+
+    grid = OccupancyGrid((-3.0, -3.0), 0.05, np.zeros((120, 120), bool))
+    route = Route(GridAStar(FreeSpace(grid)))
+    pursuit = PurePursuit(route)
+    goal = np.array([1.5, 1.0, np.pi / 2])
+    route.set_goal(goal)
+    pursuit.start(robot.observe()["base_pose"])
+    for tick in range(600):
+        pose = robot.observe()["base_pose"]
+        if route.done(pose):
+            break
+        forward, turn = pursuit.command(pose)
+        robot.step(np.r_[forward, turn, np.zeros(8)])
+    assert route.done(pose), pose
+    assert abs(pose[0] - goal[0]) < 0.1 and pose[1] < goal[1]          # on the dock line, before the goal
+    robot.set_base_pose(2.4, 0.0, 0.0)                                   # 0.6 m from the wall at x = 3
+    route.set_goal(np.array([0.0, 0.0, 0.0]))
+    pursuit.start(robot.observe()["base_pose"])
+    forward, turn = pursuit.command(robot.observe()["base_pose"])
+    assert forward < 0 and turn == 0.0
 
 
 def test_lookahead_point_on_the_circle():

@@ -192,6 +192,8 @@ def average_goal_sets(table: list[GoalSet], weights) -> GoalSet:
     nonzero = np.flatnonzero(q)
     if len(nonzero) == 1:                   # one state holds all the belief: its goal, as it is
         return table[int(nonzero[0])]
+    if len(nonzero) < len(q):               # rows of zero weight add exactly nothing
+        table, q = [table[k] for k in nonzero], q[nonzero]
     headed = [(w, g.base_heading) for w, g in zip(q, table) if g.base_heading is not None and w > 0]
     if sum(w for w, _ in headed) < MAJORITY:
         headed = []

@@ -29,6 +29,7 @@ class ControllerGoalLink(GoalSetLink):
         self.skills, self.navigation = skills, navigation
         self.idle = navigation.waypoint.index("idle")
         self._stage: tuple[str, int] | None = None
+        self._key = None
 
     def _source(self):
         """The variable whose table drives the controller now: navigation's unless it is idle."""
@@ -46,9 +47,14 @@ class ControllerGoalLink(GoalSetLink):
         reach and to time out, although it asks for the same pose)."""
         source = self._source()
         stage = (source.name, int(np.argmax(source.probs)))
-        if not self.goal_target.write(self.averaged()) and stage != self._stage:
+        table = self.skills.goal_table if source is self.skills.step else self.navigation.goal_table
+        # the average is a pure function of the belief and the table's rows: skip it when neither
+        # changed (most ticks: the skill level runs on events only)
+        key = (source.name, source.probs.tobytes(), tuple(map(id, table)))
+        changed = key != self._key and self.goal_target.write(self.averaged())
+        if not changed and stage != self._stage:
             self.goal_target.rearm()
-        self._stage = stage
+        self._stage, self._key = stage, key
 
     def reads(self) -> str:
         return self.navigation.waypoint.name

@@ -107,7 +107,10 @@ class StreamingCAVI(UpdateRule):
         """Redo the E-step of the points near the new components, with those added to their candidates:
         their first-pass share is taken back (weight -1), then added again over the joined candidates."""
         reach = self.seed_reach * np.sqrt(np.linalg.eigvalsh(mixture.prior.covariance).max())
-        rows = np.flatnonzero(self.candidates.affected(q.means[seeded], points[:, :3], reach))
+        if candidates is None:                   # no component before this frame: every point is new
+            rows = np.arange(len(points))
+        else:
+            rows = np.flatnonzero(self.candidates.affected(q.means[seeded], points[:, :3], reach))
         if len(rows) == 0:
             return
         near = np.ascontiguousarray(points[rows])

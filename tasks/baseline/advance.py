@@ -151,6 +151,7 @@ class StepMonitor:
 
     def _grasp_failed(self, reading: Reading) -> bool:
         goal = self.step.goal
-        at = goal.ee_position is not None and np.linalg.norm(reading.ee_position - goal.ee_position) <= self.rule.ee_tolerance
+        at = (goal.ee_position is not None
+              and np.linalg.norm(reading.ee_position - goal.ee_position) <= self.rule.ee_tolerance)
         self._at_object_for = self._at_object_for + 1 if at and not reading.holding else 0
         return self._at_object_for >= self.rule.grasp_ticks

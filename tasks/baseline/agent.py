@@ -6,12 +6,13 @@ skills but no inference.
     action = agent.step(obs)             # (10,) [V, omega, 7 arm velocities, gripper]
 
 Sense: the IK model's state is set from the observation (base pose, arm angles; the ee pose is its
-forward kinematics); a pick is built for the object where obs["obj_start"] sees it when it begins. Plan: the fixed stage-order sequence of skills (tasks.baseline.sequencer).
-Act: a Move drives the base by pure pursuit on the A* route with the arm held folded; every other
-step's goal set is solved by mink's differential IK (tasks.baseline.ik). A step ends by the
-advance rule (tasks.baseline.advance, with the active-inference agent's tolerances); a failed step fails its skill, and the sequencer goes on
-with the next skill (first approach only: no retry, no recovery). When the plan is through, the
-robot holds still.
+forward kinematics); a pick is built for the object where obs["obj_start"] sees it when it begins.
+Plan: the fixed stage-order sequence of skills (tasks.baseline.sequencer). Act: a Move drives the
+base by pure pursuit on the A* route with the arm held folded; every other step's goal set is
+solved by mink's differential IK (tasks.baseline.ik). A step ends by the advance rule
+(tasks.baseline.advance, with the active-inference agent's tolerances); a failed step fails its
+skill, and the sequencer goes on with the next skill (first approach only: no retry, no recovery).
+When the plan is through, the robot holds still.
 """
 from __future__ import annotations
 

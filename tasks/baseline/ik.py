@@ -121,11 +121,11 @@ class FetchIK:
         self.damping_task = mink.DampingTask(model, damping)
         self.constraints = [mink.DofFreezingTask(model, dof_indices=wheel_dof), NoSideSlip(model)]
         speeds = {n: p.arm_speed_fraction * v for n, v in zip(ARM_JOINTS, ARM_MAX_VELOCITY)}
-        speeds.update({BASE_JOINTS[0]: p.base_speed * MAX_FORWARD_SPEED, BASE_JOINTS[1]: p.base_speed * MAX_FORWARD_SPEED,
-                       BASE_JOINTS[2]: p.base_speed * MAX_TURN_RATE})
+        planar = p.base_speed * MAX_FORWARD_SPEED
+        speeds.update({BASE_JOINTS[0]: planar, BASE_JOINTS[1]: planar, BASE_JOINTS[2]: p.base_speed * MAX_TURN_RATE})
         self.limits = [mink.ConfigurationLimit(model), mink.VelocityLimit(model, speeds)]
         self._facing = True
-        self._goal_id: int | None = None
+        self._goal: GoalSet | None = None
 
     # --- state -----------------------------------------------------------------------------------
     def sync(self, obs: dict) -> None:
@@ -152,8 +152,8 @@ class FetchIK:
     # --- the QP ----------------------------------------------------------------------------------
     def velocity(self, goal: GoalSet) -> np.ndarray:
         """The QP's joint velocity (nv,) for one tick towards `goal` (zeros for a goal with no term)."""
-        if self._goal_id != id(goal):                   # a new goal set: face its base goal first
-            self._goal_id, self._facing = id(goal), True
+        if goal is not self._goal:                      # a new goal set: face its base goal first
+            self._goal, self._facing = goal, True
         tasks = [self.damping_task]
         if goal.ee_position is not None:
             tasks.append(self._ee(goal))

@@ -4,11 +4,12 @@ The route is models.navigation.route.Route (the same A* waypoints, waypoint adva
 replanning and Move-done rule as the active-inference agent's navigation level). Each tick the
 base steers at the point `lookahead` metres ahead along the remaining polyline: curvature
 kappa = 2 sin(alpha) / L for the point at bearing alpha and distance L, V = speed (scaled by
-cos alpha, and down to the goal), omega = V kappa (at most `max_turn`); a bearing past `turn_in_place` rad turns on the
-spot first. Within `stop_radius` of the goal it turns to the goal's heading. Two rules keep the
-folded arm (its hand 0.7 m before the base centre) off the furniture: a Move that starts closer than `turn_clearance`
-to obstacles backs off first (straight, until that clear or `backoff` m), and the route's
-end is approached through a dock point (`approach` m before the goal along the goal heading).
+cos alpha, and down to the goal), omega = V kappa (at most `max_turn`); a bearing past
+`turn_in_place` rad turns on the spot first. Within `stop_radius` of the goal it turns to the
+goal's heading. Two rules keep the folded arm (its hand 0.65 m before the base centre) off the
+furniture: a Move that starts closer than `turn_clearance` to obstacles backs off first (straight,
+until that clear or `backoff` m), and the route's end is approached through a dock point
+(`approach` m before the goal along the goal heading).
 """
 from __future__ import annotations
 
@@ -74,14 +75,15 @@ class PurePursuit:
         space = self.route.planner.space
         behind = pose[:2] - self.params.backoff * np.array([np.cos(pose[2]), np.sin(pose[2])])
         crowded = space.clearance_at(pose[:2]) < self.params.turn_clearance
-        self._backing_from = pose[:2].copy() if crowded and space.clearance_at(behind) > space.clearance_at(pose[:2]) else None
+        clearer_behind = space.clearance_at(behind) > space.clearance_at(pose[:2])
+        self._backing_from = pose[:2].copy() if crowded and clearer_behind else None
         self._docked = False
 
     def path(self, pose: np.ndarray, active: int) -> np.ndarray:
         """The polyline (m, 2) still to drive: the route's waypoints from the active one, the last
-        replaced by a dock point `approach` m (the first of them the floor allows) before the goal along its heading until the base has
-        been within `dock_radius` of it (when the floor allows it), so the base arrives facing its
-        goal heading instead of turning on the spot beside furniture."""
+        replaced by a dock point `approach` m before the goal along its heading (the first distance
+        the floor allows) until the base has been within `dock_radius` of it, so the base arrives
+        facing its goal heading instead of turning on the spot beside furniture."""
         route, p = self.route, self.params
         remaining = route.waypoints[active:]
         heading = route.goal[2]
@@ -106,7 +108,8 @@ class PurePursuit:
         pose = np.asarray(pose, float)
         if self._backing_from is not None:
             space = route.planner.space
-            if space.clearance_at(pose[:2]) >= p.turn_clearance or np.linalg.norm(pose[:2] - self._backing_from) >= p.backoff:
+            backed = np.linalg.norm(pose[:2] - self._backing_from)
+            if space.clearance_at(pose[:2]) >= p.turn_clearance or backed >= p.backoff:
                 self._backing_from = None
             else:
                 return -p.backoff_speed, 0.0

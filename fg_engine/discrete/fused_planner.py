@@ -1,4 +1,4 @@
-"""A planner packed for the fused expected-free-energy kernel (`fused_kernels.neg_efe`).
+"""A planner packed for the fused expected-free-energy kernel (`fused_efe.neg_efe`).
 
 Besides packing tables, it contracts the likelihoods over the policy-independent factors once per
 planning step: a factor whose transition takes no choice (no control with more than one action)
@@ -60,6 +60,10 @@ class PackedPlanner:
     """A planner's transitions, likelihoods, preferences and policies in flat arrays."""
 
     def __init__(self, planner: PolicyPlanner, layout: StateLayout) -> None:
+        import fg_engine.discrete.fused_efe as fused_efe  # numba is imported on first use only
+        import fg_engine.discrete.fused_kernels as fused_kernels
+
+        self.kernels, self.efe = fused_kernels, fused_efe
         self.planner, self.layout = planner, layout
         start = layout.start
         transitions = with_identities(planner)
@@ -80,6 +84,8 @@ class PackedPlanner:
         self.t_par_len = np.asarray([int(np.prod([p.size for p in t.parents], dtype=INT)) for t in transitions], dtype=INT)
         self.t_par_start = _offsets(list(self.t_par_len))
         self.t_npar = np.asarray([len(t.parents) for t in transitions], dtype=INT)
+        self.t_ncols = np.asarray([int(np.prod([c.size for c in t.controls], dtype=INT)) for t in transitions], dtype=INT)
+        self.transition_of = {id(t.target): r for r, t in enumerate(transitions)}
         self.t_dstart, self.t_dsize = dependency_table([[(start(p), p.size) for p in t.parents] for t in transitions])
         self.b_flat = np.concatenate(b_parts)
         self.t_b_start = _offsets([len(b) for b in b_parts])
@@ -107,6 +113,7 @@ class PackedPlanner:
         self.a_len = np.asarray([int(np.prod([v.size for v in k], dtype=INT)) for k in kept], dtype=INT)
         self.a_dstart, self.a_dsize = dependency_table([[(start(v), v.size) for v in k] for k in kept])
         self.a_ndeps = np.asarray([len(k) for k in kept], dtype=INT)
+        self.a_dtrans = dependency_table([[(self.transition_of[id(v)], 1) for v in k] for k in kept])[0]
         self.a_nobs = np.asarray([lk.num_outcomes for lk in likelihoods], dtype=INT)
         self.a_start, self.h_start = _offsets(a_sizes), _offsets(h_sizes)
         self.a_tstride, self.h_tstride = np.asarray(a_stride, dtype=INT), np.asarray(h_stride, dtype=INT)
@@ -141,25 +148,26 @@ class PackedPlanner:
         self.r_fdstart, self.r_fdsize = dependency_table([[(start(s), s.size) for s in states] for _, _, states, *_ in red])
         self.r_nfree = np.asarray([len(states) for _, _, states, *_ in red], dtype=INT)
 
-    def _reduce(self, kernels) -> None:
+    def _reduce(self) -> None:
         """Roll the policy-independent states forward and contract their likelihoods, per step."""
         if not self.reductions:
             return
         p = self
-        kernels.reduce_free(self.layout.beliefs(), p.free_r, p.t_target_start, p.t_target_size, p.t_par_len, p.t_npar,
+        self.kernels.reduce_free(self.layout.beliefs(), p.free_r, p.t_target_start, p.t_target_size, p.t_par_len, p.t_npar,
                             p.t_dstart, p.t_dsize, p.t_b_start, p.b_flat, p.r_mod, p.r_nobs, p.r_table_start,
                             p.r_table_flat, p.r_h_start, p.r_h_flat, p.r_map_start, p.r_len, p.config_of,
                             p.r_fdstart, p.r_fdsize, p.r_nfree, p.a_start, p.a_tstride, p.a_len, p.h_start,
                             p.h_tstride, p.horizon, p.a_flat, p.h_flat)
 
-    def neg_efe(self, kernels) -> np.ndarray:
+    def neg_efe(self) -> np.ndarray:
         """neg_efe per policy under the current beliefs, with the switches the general evaluator uses."""
-        self._reduce(kernels)
+        self._reduce()
         p, evaluator = self, self.planner.evaluator
-        kernels.neg_efe(self.layout.beliefs(), p.policy_cols, p.t_target_start, p.t_target_size, p.t_par_start,
-                        p.t_par_len, p.t_npar, p.t_dstart, p.t_dsize, p.t_b_start, p.b_flat, p.a_start, p.a_tstride,
-                        p.a_nobs, p.a_len, p.a_ndeps, p.a_dstart, p.a_dsize, p.h_start, p.h_tstride, p.h_flat,
-                        p.a_flat, p.c_flat, p.c_start, evaluator.use_utility, evaluator.use_states_info_gain, p.out)
+        self.efe.neg_efe(self.layout.beliefs(), p.policy_cols, p.t_target_start, p.t_target_size, p.t_par_start,
+                         p.t_par_len, p.t_npar, p.t_dstart, p.t_dsize, p.t_b_start, p.b_flat, p.t_ncols, p.a_start,
+                         p.a_tstride, p.a_nobs, p.a_len, p.a_ndeps, p.a_dstart, p.a_dsize, p.a_dtrans, p.h_start,
+                         p.h_tstride, p.h_flat, p.a_flat, p.c_flat, p.c_start, evaluator.use_utility,
+                         evaluator.use_states_info_gain, p.out)
         return p.out.copy()
 
 
@@ -169,16 +177,13 @@ class FusedPlanning(UpdateRule):
 
     def __init__(self, planners: list[PackedPlanner], general: list[PolicyPlanner],
                  selection: ActionSelection | None) -> None:
-        import fg_engine.discrete.fused_kernels as fused_kernels  # numba is imported on first use only
-
-        self.kernels = fused_kernels
         self.planners, self.general, self.selection = planners, general, selection
         for packed in planners:                    # compile (or load) the kernels now, not at a later tick
-            packed.neg_efe(self.kernels)
+            packed.neg_efe()
 
     def sweep(self, graph: Graph, level: Level, variables: list) -> None:
         for packed in self.planners:
-            packed.planner.set_policy_posterior(packed.neg_efe(self.kernels))
+            packed.planner.set_policy_posterior(packed.neg_efe())
             act(self.selection, packed.planner)
         for planner in self.general:
             planner.plan()

@@ -208,3 +208,21 @@ def test_every_level_is_planned_at_the_first_tick_even_one_that_runs_later() -> 
     assert lowerings.asked == {"late", "now"}
     assert isinstance(scheduler.running_rules("late")[Categorical], FusedInference)
     np.testing.assert_allclose(graph.variable("x").probs, [0.5, 0.5])   # planned, not run
+
+
+def test_a_modality_whose_other_dependencies_take_too_many_actions_to_cache_still_agrees() -> None:
+    """17 x 17 joint actions of the transitions of the modality's dependencies 1 and 2 exceed
+    fused_efe.MAX_KEYS: that modality is recomputed per policy instead of cached."""
+    from fg_engine.discrete.fused_efe import MAX_KEYS
+    from fg_engine.interop.random_models import Structure
+
+    structure = Structure((2, 3, 3), (2, 3), (1, 17, 17), ((0, 1, 2), (1,)), ((0,), (1,), (2,)), 1)
+    assert 17 * 17 > MAX_KEYS
+    pomdp = random_pomdp(np.random.default_rng(8), structure, steps=2)
+    general, fused = from_arrays(**pomdp.arrays(), lowerings=Lowerings()), from_arrays(**pomdp.arrays())
+    for obs in pomdp.observations:
+        general.infer_states(obs), fused.infer_states(obs)
+        (qa, ga), (qb, gb) = general.infer_policies(), fused.infer_policies()
+        np.testing.assert_allclose(ga, gb, rtol=0, atol=TOL)
+        action = general.sample_action()
+        general.update_empirical_prior(action), fused.update_empirical_prior(action)

@@ -1,0 +1,154 @@
+"""The fused expected-free-energy kernel (numba; packed layout in fused_planner.py).
+
+Policies are enumerated first step slowest, so consecutive policies share a prefix of steps: each
+policy restarts from the state and running sum after the last step it shares with the previous
+one. Within a step whose input state is shared (the same prefix), a transition's prediction depends
+only on that step's action of its controls, and a modality's outcome only on its dependencies'
+predictions: both are cached per action (a stamp per step invalidates the caches whenever the step's
+input state changes). A modality over dependencies (d0, rest) caches M[o, i0] = sum_rest A[o, i0,
+rest] w_rest per action of the rest, so each policy pays n_outcomes x |d0| instead of the table.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from fg_engine.discrete.fused_kernels import MINVAL, copy_into, joint_weights
+
+#: modalities whose other dependencies take more joint actions than this are not cached
+MAX_KEYS = 256
+
+
+@njit(cache=True, fastmath=True)
+def neg_efe(q0, policy_cols, t_target_start, t_target_size, t_par_start, t_par_len, t_npar, t_dstart,
+            t_dsize, t_b_start, b_flat, t_ncols, a_start, a_tstride, a_nobs, a_len, a_ndeps, a_dstart, a_dsize,
+            a_dtrans, h_start, h_tstride, h_flat, a_flat, c_flat, c_start, use_utility, use_info, out):
+    """neg_efe per policy (pymdp's form): roll every transition forward under the policy's
+    actions (mean-field over its parents), predict each modality's outcomes, and sum
+    qo . C[t] (utility) and H[qo] - E_q[H[A]] (state information gain) over steps and modalities.
+
+    policy_cols: (P, T, R) flat control index of each transition at each policy step (t_ncols[r]
+    values). b_flat[t_b_start[r] + (c * n_target + s) * n_par_configs + j]: B of transition r.
+    a_flat[a_start[m] + t * a_tstride[m] + o * a_len[m] + j]: A of modality m at step t over its
+    dependencies (blocks a_dstart, a_dsize; a_dtrans their transitions); the stride is 0 unless the
+    table was contracted over policy-independent factors for each step; h_flat its column
+    entropies, laid out alike; c_flat[c_start[m] + t * a_nobs[m] + o]: its preferences at step t.
+    """
+    num_policies, horizon, num_trans = policy_cols.shape
+    num_mod = a_start.shape[0]
+    n = q0.shape[0]
+    q = np.empty(n)
+    max_len, max_obs, max_cols, max_target = 1, 1, 1, 1
+    for r in range(num_trans):
+        max_len = max(max_len, t_par_len[r])
+        max_cols = max(max_cols, t_ncols[r])
+        max_target = max(max_target, t_target_size[r])
+    keys = np.ones(num_mod, dtype=np.int64)
+    max_keys, max_m, max_inner = 1, 1, 1
+    for m in range(num_mod):
+        max_len = max(max_len, a_len[m])
+        max_obs = max(max_obs, a_nobs[m])
+        for b in range(1, a_ndeps[m]):
+            keys[m] *= t_ncols[a_dtrans[m, b]]
+        if keys[m] > MAX_KEYS:
+            keys[m] = 0                      # not cached: recomputed for every policy
+        max_keys = max(max_keys, keys[m])
+        inner = a_dsize[m, 0] if a_ndeps[m] > 0 else 1
+        max_inner = max(max_inner, inner)
+        max_m = max(max_m, a_nobs[m] * inner)
+    w = np.empty(max_len)
+    qo = np.empty(max_obs)
+    stamp = np.zeros(horizon, dtype=np.int64)
+    pred = np.empty((horizon, num_trans, max_cols, max_target))
+    pred_stamp = np.full((horizon, num_trans, max_cols), -1, dtype=np.int64)
+    mcache = np.empty((horizon, num_mod, max_keys, max_m))
+    hcache = np.empty((horizon, num_mod, max_keys, max_inner))
+    m_stamp = np.full((horizon, num_mod, max_keys), -1, dtype=np.int64)
+    q_after = np.empty((horizon, n))
+    g_after = np.zeros(horizon)
+    for p in range(num_policies):
+        t0 = 0
+        if p > 0:
+            while t0 < horizon:
+                same = True
+                for r in range(num_trans):
+                    if policy_cols[p, t0, r] != policy_cols[p - 1, t0, r]:
+                        same = False
+                        break
+                if not same:
+                    break
+                t0 += 1
+        if t0 == horizon:
+            out[p] = g_after[horizon - 1]
+            continue
+        if t0 == 0:
+            copy_into(q0, q)
+            total = 0.0
+        else:
+            copy_into(q_after[t0 - 1], q)
+            total = g_after[t0 - 1]
+        for t in range(t0, horizon):
+            if t > t0:
+                stamp[t] += 1                # this step's input state is new
+            for r in range(num_trans):
+                c = policy_cols[p, t, r]
+                if pred_stamp[t, r, c] != stamp[t]:
+                    jpn = joint_weights(q, t_dstart[r], t_dsize[r], 0, t_npar[r], w)
+                    base = t_b_start[r] + c * t_target_size[r] * jpn
+                    for s in range(t_target_size[r]):
+                        acc = 0.0
+                        row = base + s * jpn
+                        for j in range(jpn):
+                            acc += b_flat[row + j] * w[j]
+                        pred[t, r, c, s] = acc
+                    pred_stamp[t, r, c] = stamp[t]
+            for r in range(num_trans):           # every prediction is made before q changes
+                c, start = policy_cols[p, t, r], t_target_start[r]
+                for s in range(t_target_size[r]):
+                    q[start + s] = pred[t, r, c, s]
+            for m in range(num_mod):
+                jn, no = a_len[m], a_nobs[m]
+                a0, h0 = a_start[m] + t * a_tstride[m], h_start[m] + t * h_tstride[m]
+                # outer key: the actions of the transitions of dependencies 1.. (slot 0, always
+                # recomputed, for a modality with too many of them)
+                key = 0
+                if keys[m] > 0:
+                    for b in range(1, a_ndeps[m]):
+                        rb = a_dtrans[m, b]
+                        key = key * t_ncols[rb] + policy_cols[p, t, rb]
+                inner, s0 = (a_dsize[m, 0], a_dstart[m, 0]) if a_ndeps[m] > 0 else (1, -1)
+                if keys[m] == 0 or m_stamp[t, m, key] != stamp[t]:
+                    rest = joint_weights(q, a_dstart[m], a_dsize[m], 1, max(a_ndeps[m] - 1, 0), w)
+                    for i in range(inner):
+                        for o in range(no):
+                            acc = 0.0
+                            row = a0 + o * jn + i * rest
+                            for k in range(rest):
+                                acc += a_flat[row + k] * w[k]
+                            mcache[t, m, key, o * inner + i] = acc
+                        acc = 0.0
+                        for k in range(rest):
+                            acc += h_flat[h0 + i * rest + k] * w[k]
+                        hcache[t, m, key, i] = acc
+                    m_stamp[t, m, key] = stamp[t]
+                expected_h = 0.0
+                for i in range(inner):
+                    expected_h += hcache[t, m, key, i] * (q[s0 + i] if s0 >= 0 else 1.0)
+                for o in range(no):
+                    acc = 0.0
+                    for i in range(inner):
+                        acc += mcache[t, m, key, o * inner + i] * (q[s0 + i] if s0 >= 0 else 1.0)
+                    qo[o] = acc
+                entropy = 0.0
+                utility = 0.0
+                for o in range(no):
+                    entropy -= qo[o] * np.log(max(qo[o], MINVAL))
+                    utility += qo[o] * c_flat[c_start[m] + t * no + o]
+                if use_info:
+                    total += entropy - expected_h
+                if use_utility:
+                    total += utility
+            if t < horizon - 1:
+                copy_into(q, q_after[t])
+            g_after[t] = total
+        out[p] = total

@@ -14,8 +14,9 @@ JSON line per task:
   base_divergence_m             largest distance between the two runs' base positions (the same
                                 trajectory with and without sleeping)
 
-The machine is shared, so the two environments run in alternating short chunks of `--chunk`
-steps and each rate comes from the median chunk time (chunks a preemption hit are discounted).
+The machine is shared, so time is this process's CPU time (time.process_time: what one core
+spends on it, not the wall time other processes take), the two environments run in alternating
+short chunks of `--chunk` steps, and each rate comes from the median chunk.
 Target (issue 10): >= 2000 steps/s after, on one core.
 
 Run: python examples/benchmarks/env_step.py [--tasks TidyHouse,PrepareGroceries,SetTable]
@@ -59,16 +60,16 @@ class Run:
         self.k, self.contacts, self.awake, self.base = 0, [], [], []
 
     def steps(self, count: int) -> float:
-        """Seconds for `count` env.step calls (bookkeeping outside the timed loop)."""
+        """CPU seconds for `count` env.step calls (bookkeeping outside the timed loop)."""
         env, data = self.env, self.env.data
         ncon, awake, base = [], [], []
-        start = time.perf_counter()
+        start = time.process_time()
         for k in range(self.k, self.k + count):
             obs, *_ = env.step(action(k))
             ncon.append(data.ncon)
             awake.append(data.ntree_awake)
             base.append(obs["base_pose"][:2])
-        seconds = time.perf_counter() - start
+        seconds = time.process_time() - start
         self.k += count
         self.contacts += ncon
         self.awake += awake

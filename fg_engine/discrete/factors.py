@@ -28,7 +28,7 @@ class TableFactor(MessageFactor):
         if len(set(map(id, variables))) != len(variables):
             raise ModelError(f"factor {name!r} names a variable twice: {[v.name for v in variables]}")
         super().__init__(name, variables, level)
-        #: bumped whenever log_table() changes (compiled plans copy the table only then)
+        #: bumped whenever log_table() changes (fused plans copy the table only then)
         self.version = 0
 
     @abstractmethod

@@ -63,7 +63,7 @@ class PolicyPlanner(Factor):
         return self.q_pi
 
     def set_policy_posterior(self, neg_efe: np.ndarray) -> None:
-        """q(pi) from given neg_efe (shared by the compiled plan), and the first-step marginals."""
+        """q(pi) from given neg_efe (shared by the fused plan), and the first-step marginals."""
         logits = self.gamma * neg_efe + self.log_policy_prior
         self.neg_efe = neg_efe
         self.q_pi = softmax(logits)

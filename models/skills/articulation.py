@@ -29,6 +29,10 @@ from models.skills.posture import ARM_READY, ARM_REST, hand_pointing
 from models.skills.steps import Signal, Skill, SkillError, Step
 
 FOLDED = GoalSet(joints=ARM_REST)
+#: m from a drawer handle (0.75 m high) to the base centre: the hand level at the handle puts the
+#: wrist flex joint 0.39 m behind it, and from closer stands the elbow would need more than its
+#: 2.25 rad limit (at 0.65 m: 2.47 rad); at 0.95 m it bends 1.6 rad
+DRAWER_STAND = 0.95
 
 
 def _kind(art: ArticulationFacts, kind: JointKind, what: str) -> None:
@@ -45,28 +49,59 @@ def _facing(art: ArticulationFacts, q: float) -> np.ndarray:
     return hand_pointing(-art.front_at(q))
 
 
-def open_drawer(name: str, art: ArticulationFacts, q: float, q_open: float = 0.45,
-                standoff: float = 0.10) -> Skill:
+def stand_before(art: ArticulationFacts, q: float, distance: float) -> np.ndarray:
+    """Base pose (3,) x, y, heading `distance` m in front of the handle at joint position q, facing it."""
+    front = art.front_at(q)
+    xy = art.handle_at(q)[:2] + distance * front[:2]
+    return np.array([xy[0], xy[1], np.arctan2(-front[1], -front[0])])
+
+
+def _stand_before(art: ArticulationFacts, q: float, distance: float, **terms) -> GoalSet:
+    """The goal set of stand_before's pose; `terms`: further goal terms (arm, hand)."""
+    pose = stand_before(art, q, distance)
+    return GoalSet(base_position=pose[:2], base_heading=float(pose[2]), **terms)
+
+
+def _square_to(art: ArticulationFacts, q: float, **terms) -> GoalSet:
+    """A goal set that keeps the base facing the front at q, its position free: the whole body
+    backs or drives the base as the hand needs along the drawer's line (a position goal a short way
+    off the base's line makes the diff drive turn towards it and swing the handle)."""
+    front = art.front_at(q)
+    return GoalSet(base_heading=float(np.arctan2(-front[1], -front[0])), **terms)
+
+
+def open_drawer(name: str, art: ArticulationFacts, q: float, q_open: float | None = None,
+                standoff: float = 0.10, stand: float = DRAWER_STAND) -> Skill:
+    """q_open: where the pull takes the hand, as a joint position (default the end stop `art.upper`:
+    the weld lags the hand by about 4 cm, and goal-reached allows 4 more)."""
     _kind(art, JointKind.SLIDE, "open_drawer")
+    q_open = art.upper if q_open is None else q_open
     hand = _facing(art, q)
     steps = (
-        Step("approach", GoalSet(ee_position=_at_handle(art, q, standoff), ee_orientation=hand, joints=ARM_READY)),
-        Step("grasp", GoalSet(ee_position=art.handle_at(q), ee_orientation=hand, gripper=1.0),
+        Step("stand", _stand_before(art, q, stand, joints=ARM_REST)),
+        Step("approach", _square_to(art, q, ee_position=_at_handle(art, q, standoff), ee_orientation=hand,
+                                    joints=ARM_READY)),
+        # the magic grasp welds the handle wherever it lies within 0.15 m of the hand, and the pull
+        # carries that offset: the hand first goes to the handle (within the 4 cm goal tolerance)
+        Step("reach", _square_to(art, q, ee_position=art.handle_at(q), ee_orientation=hand)),
+        Step("grasp", _square_to(art, q, ee_position=art.handle_at(q), ee_orientation=hand, gripper=1.0),
              ends_on=Signal.GRASPED, fails_on=(Signal.GRASP_FAILED, Signal.TIMEOUT)),
-        Step("pull", GoalSet(ee_position=art.handle_at(q_open), ee_orientation=hand)),
+        Step("pull", _square_to(art, q, ee_position=art.handle_at(q_open), ee_orientation=hand)),
         Step("release", GoalSet(ee_position=art.handle_at(q_open), ee_orientation=hand, gripper=-1.0)),
-        Step("back_off", GoalSet(ee_position=_at_handle(art, q_open, standoff), ee_orientation=hand)),
+        Step("back_off", _square_to(art, q, ee_position=_at_handle(art, q_open, standoff), ee_orientation=hand)),
     )
     return Skill(name, steps, rest=FOLDED)
 
 
-def close_drawer(name: str, art: ArticulationFacts, q: float, standoff: float = 0.10) -> Skill:
+def close_drawer(name: str, art: ArticulationFacts, q: float, standoff: float = 0.10, stand: float = DRAWER_STAND) -> Skill:
     _kind(art, JointKind.SLIDE, "close_drawer")
     hand = _facing(art, q)
     steps = (
-        Step("approach", GoalSet(ee_position=_at_handle(art, q, standoff), ee_orientation=hand, joints=ARM_READY)),
-        Step("push", GoalSet(ee_position=art.handle_at(0.0), ee_orientation=hand)),
-        Step("back_off", GoalSet(ee_position=_at_handle(art, 0.0, 2 * standoff), ee_orientation=hand)),
+        Step("stand", _stand_before(art, q, stand, joints=ARM_REST)),
+        Step("approach", _square_to(art, q, ee_position=_at_handle(art, q, standoff), ee_orientation=hand,
+                                    joints=ARM_READY)),
+        Step("push", _square_to(art, q, ee_position=art.handle_at(0.0), ee_orientation=hand)),
+        Step("back_off", _square_to(art, q, ee_position=_at_handle(art, 0.0, 2 * standoff), ee_orientation=hand)),
     )
     return Skill(name, steps, rest=FOLDED)
 

@@ -25,9 +25,9 @@ import numpy as np
 from models.agent.facts import JointKind, TaskFacts
 from models.navigation import FreeSpace
 from models.pick_place.approaches import Approach, Grasp
-from models.skills.articulation import close_door, close_drawer, open_door, open_drawer
+from models.skills.articulation import DRAWER_STAND, close_door, close_drawer, open_door, open_drawer, stand_before
 from models.skills.manipulation import front_towards_floor, move, pick, place, wait
-from models.skills.steps import Skill, SkillError
+from models.skills.steps import Skill, SkillError, Step
 from models.task.structure import WAIT, TaskStructure
 
 
@@ -54,8 +54,37 @@ def from_the_side(approach: Approach, pregrasp: float = 0.10) -> Approach:
     return replace(approach, grasp=Grasp.SIDE, pregrasp=pregrasp)
 
 
+def heading_held(skill: Skill) -> Skill:
+    """The skill with the base heading of its first step (the stand) kept through every step that
+    sets no base term: reaching into a drawer or the fridge from a folded arm otherwise swings the
+    base round, the hand's yaw with it (the rolls are held level), and the pre-grasp never settles."""
+    heading = skill.steps[0].goal.base_heading
+    if heading is None:
+        return skill
+
+    def hold(step: Step | None) -> Step | None:
+        if step is None or step.goal.base_position is not None or step.goal.base_heading is not None:
+            return step
+        return replace(step, goal=replace(step.goal, base_heading=heading))
+    return replace(skill, steps=tuple(hold(s) for s in skill.steps), recovery=hold(skill.recovery))
+
+
+def clear_of(front_point: np.ndarray, front: np.ndarray, clearance: float) -> Callable[[np.ndarray, Approach], Approach]:
+    """For a target behind the plane through `front_point` (3,) with outward normal `front` (3,): the
+    approach lengthened so that its base stand lies at least `clearance` m out of that plane (the
+    fridge: a stand measured from a target deep on the shelf would put the base in the cabinet)."""
+    def adapt(target: np.ndarray, approach: Approach) -> Approach:
+        depth = float(np.dot(np.asarray(front_point, float)[:2] - np.asarray(target, float)[:2], front[:2]))
+        angle = np.arctan2(front[1], front[0])
+        outward = float(np.dot(approach.stand_direction(angle), front[:2]))
+        needed = (depth + clearance) / max(outward, 0.1)
+        return replace(approach, stand_distance=float(min(max(approach.stand_distance, needed), 1.5)))
+    return adapt
+
+
 def skill_catalog(facts: TaskFacts, structure: TaskStructure, space: FreeSpace, approaches: Sequence[Approach],
-                  drawer_open: float = 0.45, door_open: float = 1.8, top_grasp_limit: float = 0.95) -> SkillCatalog:
+                  drawer_open: float = 0.45, door_open: float = 2.2, top_grasp_limit: float = 0.95,
+                  cabinet_clearance: float = 0.38) -> SkillCatalog:
     if len(structure.targets) != len(facts.targets):
         raise SkillError(f"structure has {len(structure.targets)} targets, facts {len(facts.targets)}")
     arts = {a.name: a for a in facts.articulations}
@@ -68,16 +97,37 @@ def skill_catalog(facts: TaskFacts, structure: TaskStructure, space: FreeSpace, 
         return point[2] > top_grasp_limit or (inside is not None and arts[inside].kind is JointKind.HINGE)
 
     def adapt(point: np.ndarray, inside: str | None) -> Callable[[Approach], Approach]:
-        return from_the_side if side_only(point, inside) else (lambda a: a)
+        grasp = from_the_side if side_only(point, inside) else (lambda a: a)
+        if inside is None or arts[inside].kind is not JointKind.HINGE:
+            return grasp
+        art = arts[inside]
+        stand = clear_of(art.anchor, art.front, cabinet_clearance)
+        return lambda a: stand(point, grasp(a))
+
+    def while_open(point: np.ndarray, inside: str | None) -> np.ndarray:
+        """Where a target inside a drawer is while the drawer is open (it rides along)."""
+        if inside is None or arts[inside].kind is not JointKind.SLIDE:
+            return point
+        art = arts[inside]
+        q_open = art.q if art.q >= art.open_at else drawer_open
+        return point + art.handle_at(q_open) - art.handle_at(art.q)
 
     builders: dict[str, Callable[[Approach], Skill]] = {}
     goals: dict[str, np.ndarray] = {}
     for i, t in enumerate(facts.targets):
+        t = replace(t, start=while_open(t.start, t.start_inside), goal=while_open(t.goal, t.goal_inside))
         f_pick, f_place = front(t.start, t.start_inside), front(t.goal, t.goal_inside)
         a_pick, a_place = adapt(t.start, t.start_inside), adapt(t.goal, t.goal_inside)
-        builders[f"pick_{i}"] = lambda a, t=t, f=f_pick, i=i, ad=a_pick: pick(f"pick_{i}", t.start, f, ad(a))
-        builders[f"place_{i}"] = lambda a, t=t, f=f_place, i=i, ad=a_place: place(f"place_{i}", t.goal, f, ad(a))
+        held_pick = heading_held if t.start_inside is not None else (lambda k: k)
+        held_place = heading_held if t.goal_inside is not None else (lambda k: k)
+        builders[f"pick_{i}"] = lambda a, t=t, f=f_pick, i=i, ad=a_pick, h=held_pick: h(pick(f"pick_{i}", t.start, f, ad(a)))
+        builders[f"place_{i}"] = lambda a, t=t, f=f_place, i=i, ad=a_place, h=held_place: h(
+            place(f"place_{i}", t.goal, f, ad(a)))
         goals[f"move_to_pick_{i}"] = a_pick(first).stand(t.start, f_pick)
+        drawer = arts.get(t.start_inside)
+        if drawer is not None and drawer.kind is JointKind.SLIDE and drawer.q < drawer.open_at:
+            # the drawer is opened first, from its own stand (the pick's stand is where the drawer will be)
+            goals[f"move_to_pick_{i}"] = stand_before(drawer, drawer.q, DRAWER_STAND)
         goals[f"move_to_place_{i}"] = a_place(first).stand(t.goal, f_place)
     skills = []
     for name in structure.skills:

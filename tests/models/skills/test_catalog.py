@@ -26,15 +26,21 @@ def test_catalog_follows_the_task_controls():
     assert [k.name for k in catalog.skills] == list(structure.skills)
     assert catalog.retried == ["pick_0", "place_0"]
     goals = dict(zip(structure.skills, catalog.navigation_goals))
-    np.testing.assert_allclose(goals["move_to_pick_0"], [5.7 - 0.65, 2.0, 0.0], atol=1e-12)   # before the drawer
+    # the drawer is opened first: the move goes to its stand, 0.95 m before the closed handle
+    np.testing.assert_allclose(goals["move_to_pick_0"], [5.5 - 0.95, 2.0, 0.0], atol=1e-12)
+    # the bowl rides out with the drawer (0.45 m): the pick stands 0.65 m before where it is then
+    pick = catalog.skills[structure.skills.index("pick_0")]
+    np.testing.assert_allclose(pick.steps[0].goal.base_position, [5.7 - 0.45 - 0.65, 2.0], atol=1e-12)
+    np.testing.assert_allclose(pick.steps[3].goal.ee_position, [5.7 - 0.45, 2.0, 0.55], atol=1e-12)
+    assert all(s.goal.base_heading == pytest.approx(0.0) for s in pick.steps)  # the stand's heading, kept
     # the table's goal: the nearest standable floor is straight below it (-y), so the stand is there
     free = space.nearest_free(np.array([1.0, 2.6]))
     front = np.arctan2(free[1] - 2.6, free[0] - 1.0)
     assert front == pytest.approx(-np.pi / 2, abs=0.1)
     np.testing.assert_allclose(goals["move_to_place_0"][:2], [1.0 + 0.65 * np.cos(front), 2.6 + 0.65 * np.sin(front)])
     assert all(np.isnan(goals[s]).all() for s in structure.skills if not s.startswith("move_to"))
-    pull = catalog.skills[structure.skills.index("open_drawer")].steps[2]
-    np.testing.assert_allclose(pull.goal.ee_position, [5.05, 2.0, 0.6])                      # 0.45 m out
+    pull = catalog.skills[structure.skills.index("open_drawer")].steps[4]
+    np.testing.assert_allclose(pull.goal.ee_position, [5.0, 2.0, 0.6])                 # to the end stop, 0.5 m
 
 
 def test_fridge_and_high_targets_are_grasped_from_the_side():

@@ -62,15 +62,26 @@ def _drawer():
 
 def test_drawer_pull_and_push_follow_the_slide_line():
     rows = _rows(open_drawer("open_drawer_0", _drawer(), q=0.0, q_open=0.45, standoff=0.1))
-    assert list(rows)[:5] == ["approach", "grasp", "pull", "release", "back_off"]
+    assert list(rows)[:7] == ["stand", "approach", "reach", "grasp", "pull", "release", "back_off"]
+    np.testing.assert_allclose(rows["stand"].base_position, [2.95, 0.0])          # 0.95 m before the handle
+    assert np.cos(rows["stand"].base_heading) == pytest.approx(-1.0)               # facing it (heading pi)
     np.testing.assert_allclose(rows["approach"].ee_position, [2.1, 0.0, 0.5])
+    np.testing.assert_allclose(rows["reach"].ee_position, [2.0, 0.0, 0.5])
+    assert rows["reach"].gripper == 0.0 and rows["grasp"].gripper == 1.0         # at the handle before closing
     np.testing.assert_allclose(rows["grasp"].ee_position, [2.0, 0.0, 0.5])
     np.testing.assert_allclose(rows["pull"].ee_position, [2.45, 0.0, 0.5])
     np.testing.assert_allclose(rows["back_off"].ee_position, [2.55, 0.0, 0.5])
     np.testing.assert_allclose(quat.rotate(rows["grasp"].ee_orientation, X), -X, atol=1e-12)
+    for step in ("approach", "reach", "grasp", "pull", "back_off"):             # square to the front, position free
+        assert rows[step].base_position is None and np.cos(rows[step].base_heading) == pytest.approx(-1.0)
+    by_default = _rows(open_drawer("open_drawer_0", _drawer(), q=0.0, standoff=0.1))
+    np.testing.assert_allclose(by_default["pull"].ee_position, [2.5, 0.0, 0.5])   # to the end stop, upper = 0.5
     rows = _rows(close_drawer("close_drawer_0", _drawer(), q=0.45, standoff=0.1))
+    assert list(rows)[:4] == ["stand", "approach", "push", "back_off"]
+    np.testing.assert_allclose(rows["stand"].base_position, [3.4, 0.0])           # 0.95 m before the open handle
     np.testing.assert_allclose(rows["approach"].ee_position, [2.55, 0.0, 0.5])
     np.testing.assert_allclose(rows["push"].ee_position, [2.0, 0.0, 0.5])
+    np.testing.assert_allclose(rows["back_off"].ee_position, [2.2, 0.0, 0.5])
 
 
 def _fridge():

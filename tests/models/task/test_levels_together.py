@@ -16,10 +16,10 @@ from models.task.structure import from_facts
 
 X = np.array([1.0, 0.0, 0.0])
 #: controller events that end each skill's steps, in order (Move ends on the navigation level)
-SIGNALS = {"open_drawer": ["goal_reached", "grasped", "goal_reached", "goal_reached", "goal_reached"],
+SIGNALS = {"open_drawer": ["goal_reached"] * 3 + ["grasped"] + ["goal_reached"] * 3,
            "pick_0": ["goal_reached"] * 3 + ["grasped"] + ["goal_reached"] * 3,
            "place_0": ["goal_reached"] * 8,
-           "close_drawer": ["goal_reached"] * 3}
+           "close_drawer": ["goal_reached"] * 4}
 
 
 def _facts() -> TaskFacts:

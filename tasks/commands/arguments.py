@@ -130,3 +130,14 @@ def prepare_output(path: Path) -> Path:
     except OSError as error:
         raise CommandError(f"cannot create the folder {str(path.parent)!r} ({error.strerror})") from None
     return path
+
+
+def add_fault_arguments(parser: argparse.ArgumentParser) -> None:
+    """--grasp-failure, --base-noise, --sensor-noise (tasks.faults.Faults), shared by the commands
+    that run episodes."""
+    parser.add_argument("--grasp-failure", metavar="P", type=probability, default=0.0,
+                        help="probability that an object grasp attempt is refused")
+    parser.add_argument("--base-noise", metavar="S", type=deviation, default=0.0,
+                        help="std of noise on the base's speed (m/s) and turn rate (rad/s)")
+    parser.add_argument("--sensor-noise", metavar="S", type=deviation, default=0.0,
+                        help="std of noise on proprioception (SI units)")

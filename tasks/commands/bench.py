@@ -40,12 +40,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="seconds an episode may run before it is recorded as failed (900)")
     parser.add_argument("--backend", choices=("local", "ray"), default="local", help="local processes or Ray tasks")
     parser.add_argument("--address", metavar="ADDR", default=None, help="a Ray cluster's address (with --backend ray)")
-    parser.add_argument("--grasp-failure", metavar="P", type=types.probability, default=0.0,
-                        help="probability that an object grasp attempt is refused")
-    parser.add_argument("--base-noise", metavar="S", type=types.deviation, default=0.0,
-                        help="std of noise on the base's speed (m/s) and turn rate (rad/s)")
-    parser.add_argument("--sensor-noise", metavar="S", type=types.deviation, default=0.0,
-                        help="std of noise on proprioception (SI units)")
+    types.add_fault_arguments(parser)
 
 
 def _backend(args):

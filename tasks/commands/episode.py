@@ -25,12 +25,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--record", metavar="FILE", type=types.output_file(".rrd"), default=None,
                         help="write a rerun recording (.rrd)")
     parser.add_argument("--json", action="store_true", help="print the episode's row as JSON on the last line")
-    parser.add_argument("--grasp-failure", metavar="P", type=types.probability, default=0.0,
-                        help="probability that a grasp of an object is refused")
-    parser.add_argument("--base-noise", metavar="S", type=types.deviation, default=0.0,
-                        help="std of the noise on the base's motion")
-    parser.add_argument("--sensor-noise", metavar="S", type=types.deviation, default=0.0,
-                        help="std of the noise on proprioception")
+    types.add_fault_arguments(parser)
 
 
 def stage_table(row: dict) -> str:

@@ -36,7 +36,7 @@ CASES = [
      "aif robot: error: argument --out: unsupported suffix '.txt' in 'fetch.txt' (use .xml, .mjcf)"),
     (["robot", "kuka", "--out", "kuka.xml"], "aif robot: error: argument robot: invalid choice: 'kuka' (choose from 'fetch')"),
     (["graph", "--model", "nope", "--out", "g.dot"],
-     "aif graph: error: argument --model: invalid choice: 'nope' (choose from 'pymdp_random', 'two_level')"),
+     "aif graph: error: argument --model: invalid choice: 'nope' (choose from 'agent', 'pymdp_random', 'two_level')"),
     (["cook"], "aif: error: argument COMMAND: invalid choice: 'cook' (choose from 'bench', 'episode', 'graph', 'map', 'robot', 'scene')"),
     (["bench", "--task", "Cook", "--out", "b"],
      "aif bench: error: argument --task: unknown task 'Cook' (choose from TidyHouse, PrepareGroceries, SetTable or all)"),

@@ -8,7 +8,8 @@ skills but no inference.
 Sense: the IK model's state is set from the observation (base pose, arm angles; the ee pose is its
 forward kinematics); a pick is built for the object where obs["obj_start"] sees it when it begins.
 Plan: the fixed stage-order sequence of skills (tasks.baseline.sequencer). Act: a Move drives the
-base by pure pursuit on the A* route with the arm held folded; every other step's goal set is
+base by pure pursuit on the A* route with the arm held folded (planned with the agent's wider
+margin, or on the footprint's free space where that finds no path); every other step's goal set is
 solved by mink's differential IK (tasks.baseline.ik). A step ends by the advance rule
 (tasks.baseline.advance, with the active-inference agent's tolerances); a failed step fails its
 skill, and the sequencer goes on with the next skill (first approach only: no retry, no recovery).
@@ -54,9 +55,12 @@ class BaselineAgent:
         facts = info["facts"]
         # as the active-inference agent: skills on the footprint's free space, routes PLAN_MARGIN wider
         planning = FreeSpace(facts.floor, margin_cells=PLAN_MARGIN / facts.floor.resolution)
-        self.route = Route(GridAStar(planning))
-        self.pursuit = PurePursuit(self.route, self.pursuit_params)
-        self.plan = plan_skills(facts, FreeSpace(facts.floor))
+        self.wide_planner, self._narrow_planner = GridAStar(planning), None
+        self.route = Route(self.wide_planner)
+        footprint = FreeSpace(facts.floor)
+        self.footprint = footprint
+        self.pursuit = PurePursuit(self.route, self.pursuit_params, footprint)
+        self.plan = plan_skills(facts, footprint)
         self.records: list[dict] = []
         self.skill_index = -1
         self.ik.sync(obs)
@@ -98,6 +102,7 @@ class BaselineAgent:
         planned = self._sensed(self.current, obs)
         self.plan[self.skill_index] = planned
         self.records.append({"skill": planned.skill.name, "attempts": 1, "success": False, "steps": 0})
+        self.route.planner = self.wide_planner
         self.route.set_goal(planned.navigation_goal)
         if planned.navigation_goal is not None:
             self.pursuit.start(self.ik.base_pose)
@@ -140,7 +145,17 @@ class BaselineAgent:
         action = self.ik.action(step.goal)
         if step.ends_on is Signal.ARRIVED:             # a Move: the route drives the base, IK holds the arm
             action[0], action[1] = self.pursuit.command(obs["base_pose"])
+            if self.route.failed and self.route.planner is self.wide_planner:
+                self._plan_narrow(obs["base_pose"])
         return action
+
+    def _plan_narrow(self, pose: np.ndarray) -> None:
+        """No route with the wide margin (a passage narrower than it): plan on the footprint's own
+        free space instead of the Route's straight-line fallback through the furniture."""
+        if self._narrow_planner is None:
+            self._narrow_planner = GridAStar(self.footprint)
+        self.route.planner = self._narrow_planner
+        self.route.plan(np.asarray(pose, float))
 
 
 def make_baseline(**options) -> BaselineAgent:

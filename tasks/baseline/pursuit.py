@@ -2,14 +2,17 @@
 
 The route is models.navigation.route.Route (the same A* waypoints, waypoint advance, stall
 replanning and Move-done rule as the active-inference agent's navigation level). Each tick the
-base steers at the point `lookahead` metres ahead along the remaining polyline: curvature
+base steers at the point `lookahead` metres ahead along the remaining polyline (the longest of
+them in line of sight on free floor): curvature
 kappa = 2 sin(alpha) / L for the point at bearing alpha and distance L, V = speed (scaled by
 cos alpha, and down to the goal), omega = V kappa (at most `max_turn`); a bearing past
 `turn_in_place` rad turns on the spot first. Within `stop_radius` of the goal it turns to the
 goal's heading. Two rules keep the folded arm (its hand 0.65 m before the base centre) off the
 furniture: a Move that starts closer than `turn_clearance` to obstacles backs off first (straight,
 until that clear or `backoff` m), and the route's end is approached through a dock point
-(`approach` m before the goal along the goal heading).
+(`approach` m before the goal along the goal heading). A base that pushes against something the
+floor map lacks (no progress for `stuck_ticks` while driving forward) backs off `backoff` m and
+the route is planned again.
 """
 from __future__ import annotations
 
@@ -17,13 +20,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from models.navigation import FreeSpace
 from models.navigation.route import Route, wrap
 from robots.action import MAX_FORWARD_SPEED, MAX_TURN_RATE
 
 
 @dataclass(frozen=True)
 class PursuitParams:
-    lookahead: float = 0.6
+    lookahead: tuple[float, ...] = (0.6, 0.4, 0.25)
     speed: float = 0.8
     turn_in_place: float = 0.3
     turn_gain: float = 2.0
@@ -34,12 +38,13 @@ class PursuitParams:
     dock_radius: float = 0.08
     backoff: float = 0.4
     turn_clearance: float = 0.75
+    stuck_ticks: int = 30
     backoff_speed: float = 0.25
 
     def __post_init__(self) -> None:
-        if not (self.lookahead > 0 and 0 < self.speed <= MAX_FORWARD_SPEED and self.turn_gain > 0
+        if not (self.lookahead and min(self.lookahead) > 0 and 0 < self.speed <= MAX_FORWARD_SPEED and self.turn_gain > 0
                 and 0 < self.max_turn <= MAX_TURN_RATE):
-            raise ValueError(f"PursuitParams need lookahead > 0, 0 < speed <= {MAX_FORWARD_SPEED}, "
+            raise ValueError(f"PursuitParams need lookaheads > 0, 0 < speed <= {MAX_FORWARD_SPEED}, "
                              f"turn_gain > 0, 0 < max_turn <= {MAX_TURN_RATE}, got {self}")
 
 
@@ -63,10 +68,14 @@ class PurePursuit:
     """(V, omega) for the base pose (3,) along `route`. Call `start(pose)` when a Move begins
     (after setting the route's goal)."""
 
-    def __init__(self, route: Route, params: PursuitParams = PursuitParams()) -> None:
+    def __init__(self, route: Route, params: PursuitParams = PursuitParams(), space: FreeSpace | None = None) -> None:
         self.route, self.params = route, params
+        self.space = space              # the footprint's free space for the lookahead check (default: the route's)
         self._backing_from: np.ndarray | None = None
+        self._until_clear = True        # a start's back-off ends once clear; a bump's after `backoff` m
         self._docked = False
+        self._anchor, self._pushed = np.full(2, np.inf), 0
+        self.bumps = 0                  # bump recoveries so far
 
     def start(self, pose: np.ndarray) -> None:
         """A new Move: back off first when the base stands too close to furniture to turn and the
@@ -77,7 +86,8 @@ class PurePursuit:
         crowded = space.clearance_at(pose[:2]) < self.params.turn_clearance
         clearer_behind = space.clearance_at(behind) > space.clearance_at(pose[:2])
         self._backing_from = pose[:2].copy() if crowded and clearer_behind else None
-        self._docked = False
+        self._until_clear, self._docked = True, False
+        self._anchor, self._pushed = pose[:2].copy(), 0
 
     def path(self, pose: np.ndarray, active: int) -> np.ndarray:
         """The polyline (m, 2) still to drive: the route's waypoints from the active one, the last
@@ -103,16 +113,48 @@ class PurePursuit:
             return remaining
         return np.vstack([remaining[:-1], dock])           # to the dock itself first: no corner cut
 
+    def lookahead(self, position: np.ndarray, path: np.ndarray) -> np.ndarray:
+        """The lookahead point (2,): at the first of the `lookahead` distances whose straight line
+        from the base stays on the footprint's free floor (a long lookahead cuts a path's corners
+        into the furniture it bends round); the shortest when none does."""
+        space = self.route.planner.space if self.space is None else self.space
+        for distance in self.params.lookahead:
+            point = lookahead_point(position, path, distance)
+            if space.line_of_sight(position, point):
+                return point
+        return point
+
     def command(self, pose: np.ndarray) -> tuple[float, float]:
         route, p = self.route, self.params
         pose = np.asarray(pose, float)
         if self._backing_from is not None:
             space = route.planner.space
             backed = np.linalg.norm(pose[:2] - self._backing_from)
-            if space.clearance_at(pose[:2]) >= p.turn_clearance or backed >= p.backoff:
+            if (self._until_clear and space.clearance_at(pose[:2]) >= p.turn_clearance) or backed >= p.backoff:
                 self._backing_from = None
+                if not self._until_clear and route.goal is not None:
+                    route.plan(pose)                 # after a bump: a fresh route from here
             else:
                 return -p.backoff_speed, 0.0
+        forward, turn = self._pursue(pose)
+        self._watch(pose, forward)
+        return forward, turn
+
+    def _watch(self, pose: np.ndarray, forward: float) -> None:
+        """Bump recovery: driven forward for `stuck_ticks` ticks without getting 5 cm from where
+        that began (something the floor map lacks is in the way), the base backs off `backoff` m
+        and the route is planned again."""
+        if forward <= 0.2 or np.linalg.norm(pose[:2] - self._anchor) > 0.05:
+            self._anchor, self._pushed = pose[:2].copy(), 0
+            return
+        self._pushed += 1
+        if self._pushed >= self.params.stuck_ticks:
+            self._backing_from, self._until_clear = pose[:2].copy(), False
+            self._anchor, self._pushed = pose[:2].copy(), 0
+            self.bumps += 1
+
+    def _pursue(self, pose: np.ndarray) -> tuple[float, float]:
+        route, p = self.route, self.params
         active = route.observe(pose)
         if route.goal is None or not route.has_plan:
             return 0.0, 0.0
@@ -122,7 +164,7 @@ class PurePursuit:
             if np.isnan(heading):
                 return 0.0, 0.0
             return 0.0, float(np.clip(p.turn_gain * wrap(heading - pose[2]), -p.max_turn, p.max_turn))
-        target = lookahead_point(pose[:2], self.path(pose, active), p.lookahead)
+        target = self.lookahead(pose[:2], self.path(pose, active))
         offset = target - pose[:2]
         alpha = wrap(np.arctan2(offset[1], offset[0]) - pose[2])
         if abs(alpha) > p.turn_in_place:

@@ -9,7 +9,7 @@
    the K components the map had seeded by the end (the cost follows those, not K).
 3. Peer, same run, same frames: scikit-learn's BayesianGaussianMixture on the positions, full
    covariances, `warm_start=True, max_iter=1` (one variational iteration per frame from the
-   previous fit), after one initial fit; mean over `--peer-frames` frames.
+   previous fit), after one initial fit; mean over `--peer-frames` frames (0: no peer, null).
 Both run with one BLAS / OpenMP thread. One JSON line per K:
 {"K", "ms_per_frame", "points_per_s", "peer_ms_per_frame", "components_in_use"}.
 With --memory: map K = 1000 for 500 frames; one JSON line with the resident memory at frames 50
@@ -158,10 +158,12 @@ def main(argv: list[str] | None = None) -> None:
         for components in args.components:
             ours, in_use = time_ours(SyntheticRoom(np.random.default_rng(args.seed)), components, args.warmup,
                                      args.frames, args.sigma)
-            peer = time_peer(SyntheticRoom(np.random.default_rng(args.seed)), components, args.peer_frames)
+            peer = (time_peer(SyntheticRoom(np.random.default_rng(args.seed)), components, args.peer_frames)
+                    if args.peer_frames else None)
             print(json.dumps({"K": components, "ms_per_frame": round(ours, 2),
                               "points_per_s": round(SIZE * SIZE / (ours / 1000.0)),
-                              "peer_ms_per_frame": round(peer, 1), "components_in_use": in_use}), flush=True)
+                              "peer_ms_per_frame": None if peer is None else round(peer, 1),
+                              "components_in_use": in_use}), flush=True)
 
 
 if __name__ == "__main__":

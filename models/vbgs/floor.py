@@ -95,7 +95,3 @@ def floor_grid(mixture: PlugInMixture, origin: tuple[float, float], shape: tuple
                occupied)
     return OccupancyGrid(origin, resolution, occupied)
 
-
-def like(grid: OccupancyGrid, mixture: PlugInMixture, **options) -> OccupancyGrid:
-    """The map's grid on the same cells as `grid` (e.g. the privileged floor grid, to compare)."""
-    return floor_grid(mixture, grid.origin, grid.shape, grid.resolution, **options)

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from fg_engine.angles import wrap
 from models import quaternion
 
 ARM_JOINTS = 7
@@ -91,7 +92,7 @@ class GoalSet:
             heading = float(self.base_heading)
             if not np.isfinite(heading):
                 raise GoalSetError(f"goal term 'base_heading' must be finite, got {heading}")
-            set_(self, "base_heading", float(np.angle(np.exp(1j * heading))))
+            set_(self, "base_heading", float(wrap(heading)))
         if self.face_goal and self.base_heading is not None:
             raise GoalSetError("goal terms 'face_goal' and 'base_heading' exclude each other")
         set_(self, "joints", _vector_or_none("joints", self.joints, ARM_JOINTS, allow_nan=True))

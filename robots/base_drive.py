@@ -9,12 +9,8 @@ from __future__ import annotations
 
 import math
 
+from fg_engine.angles import wrap
 from robots.fetch_urdf import WHEEL_RADIUS, WHEEL_SEPARATION
-
-
-def wrap_angle(angle: float) -> float:
-    """Angle wrapped to (-pi, pi]."""
-    return math.pi - (math.pi - angle) % (2.0 * math.pi)
 
 
 def wheel_increments(x0: float, y0: float, yaw0: float, x1: float, y1: float, yaw1: float,
@@ -24,7 +20,7 @@ def wheel_increments(x0: float, y0: float, yaw0: float, x1: float, y1: float, ya
     The chord of an arc points along the mid heading; its length is 2 R sin(dtheta / 2), so the
     arc length is the chord scaled by (dtheta / 2) / sin(dtheta / 2).
     """
-    dtheta = wrap_angle(yaw1 - yaw0)
+    dtheta = float(wrap(yaw1 - yaw0))
     mid = yaw0 + 0.5 * dtheta
     chord_forward = (x1 - x0) * math.cos(mid) + (y1 - y0) * math.sin(mid)
     half = 0.5 * dtheta

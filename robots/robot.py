@@ -12,9 +12,10 @@ import math
 import mujoco
 import numpy as np
 
+from fg_engine.angles import wrap
 from models.kinematics import KinematicChain
 from robots.action import GRIPPER_INDEX, clip_action
-from robots.base_drive import wheel_increments, wrap_angle
+from robots.base_drive import wheel_increments
 from robots.cameras import RGBDCameras
 from robots.chain import extract_chain
 from robots.fetch import (ARM_ACTUATORS, ARM_JOINTS, BASE_ACTUATORS, BASE_JOINTS, GRASP_EQUALITY, SUBSTEPS,
@@ -170,14 +171,14 @@ class FetchRobot:
         for k in self._continuous:
             angle = joint[k]
             if not -math.pi < angle <= math.pi:
-                joint[k] = wrap_angle(angle)
+                joint[k] = wrap(angle)
         if self._ee_body >= 0:
             ee_quat = data.xquat[self._ee_body].copy()
         else:
             ee_quat = np.empty(4)
             mujoco.mju_mat2Quat(ee_quat, data.site_xmat[self._ee_site])
         base_pose = data.qpos[self._base_qpos].copy()
-        base_pose[2] = wrap_angle(base_pose[2])
+        base_pose[2] = wrap(base_pose[2])
         return {
             "joint": joint,
             "joint_vel": data.qvel[self._arm_dof].copy(),

@@ -25,7 +25,8 @@ from typing import Callable
 
 import numpy as np
 
-from robots.base_drive import wrap_angle
+from fg_engine.angles import wrap
+
 
 NOISY_KEYS = ("joint", "joint_vel", "wheel_pos", "base_pose", "ee_pos")
 _STREAMS = {"grasp_failure": 1, "base_noise": 2, "sensor_noise": 3}     # SeedSequence spawn keys
@@ -102,6 +103,6 @@ class SeededFaults:
             return obs
         for key in NOISY_KEYS:
             obs[key] = obs[key] + self._sensor_rng.normal(0.0, sigma, size=obs[key].shape)
-        obs["joint"] = np.array([wrap_angle(a) for a in obs["joint"]])
-        obs["base_pose"][2] = wrap_angle(obs["base_pose"][2])
+        obs["joint"] = wrap(obs["joint"])
+        obs["base_pose"][2] = wrap(obs["base_pose"][2])
         return obs

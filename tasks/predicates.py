@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from fg_engine.angles import wrap
 from tasks.furniture.parts import Articulation
 
 PLACE_RADIUS = 0.15        # m, object centre to its goal
@@ -33,5 +34,5 @@ def is_closed(q: float, articulation: Articulation) -> bool:
 def robot_at(base_pose: np.ndarray, target_pose: np.ndarray) -> bool:
     """Base (x, y, yaw) within AT_DISTANCE and AT_HEADING of the target pose."""
     base_pose, target_pose = np.asarray(base_pose, float), np.asarray(target_pose, float)
-    heading = (base_pose[2] - target_pose[2] + np.pi) % (2 * np.pi) - np.pi
+    heading = wrap(base_pose[2] - target_pose[2])
     return bool(np.linalg.norm(base_pose[:2] - target_pose[:2]) <= AT_DISTANCE and abs(heading) <= AT_HEADING)

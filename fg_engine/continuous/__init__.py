@@ -16,7 +16,8 @@ from fg_engine.continuous.links import GoalAverage
 from fg_engine.continuous.newton import GaussNewtonFlow
 from fg_engine.continuous.precision import Precision
 from fg_engine.continuous.proprioception import Proprioception
-from fg_engine.continuous.variables import Action, AngleBelief, Clamped, Constrained, wrap
+from fg_engine.angles import wrap
+from fg_engine.continuous.variables import Action, AngleBelief, Clamped, Constrained
 
 __all__ = [
     "Action", "ActionFlow", "AngleBelief", "Attractor", "Clamp", "Clamped", "Hold", "Composite", "Constant", "Constrained", "ContinuousFactor",

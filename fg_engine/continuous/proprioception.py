@@ -19,7 +19,8 @@ from fg_engine.observation import Observed
 from fg_engine.variables import Gaussian
 from fg_engine.continuous.factors import ContinuousFactor, Linearization
 from fg_engine.continuous.precision import Precision
-from fg_engine.continuous.variables import Action, wrap
+from fg_engine.angles import wrap
+from fg_engine.continuous.variables import Action
 
 
 class Proprioception(Observed, ContinuousFactor):

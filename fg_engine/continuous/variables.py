@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from fg_engine.angles import wrap
 from fg_engine.errors import ModelError
 from fg_engine.variables import Gaussian
 
@@ -63,12 +64,7 @@ class AngleBelief(Constrained):
     def project(self) -> None:
         if self.periodic.any():
             row = self.mean[0]
-            row[self.periodic] = np.pi - np.mod(np.pi - row[self.periodic], 2.0 * np.pi)
-
-
-def wrap(angle: np.ndarray) -> np.ndarray:
-    """Angles wrapped to (-pi, pi]."""
-    return np.pi - np.mod(np.pi - np.asarray(angle, float), 2.0 * np.pi)
+            row[self.periodic] = wrap(row[self.periodic])
 
 
 @dataclass(eq=False)

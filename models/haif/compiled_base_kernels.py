@@ -5,6 +5,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from fg_engine.angles import wrap_compiled
 from models.haif.compiled_ops import _accumulate, _qmul_t
 
 
@@ -28,7 +29,7 @@ def _base_pose_factor(H, g, X, idx, par):
     eps = np.empty(3)
     for i in range(3):
         eps[i] = X[idx[0] + i] - pred[i]
-    eps[2] = np.pi - np.mod(np.pi - eps[2], 2.0 * np.pi)
+    eps[2] = wrap_compiled(eps[2])
     J = np.zeros((3, 5))
     for i in range(3):
         J[i, i] = 1.0
@@ -82,7 +83,7 @@ def _heading_dynamics(H, g, X, idx, par):
     for i in range(3):
         error = par[1 + i] - X[off + i]
         if i == 2:
-            error = np.pi - np.mod(np.pi - error, 2.0 * np.pi)
+            error = wrap_compiled(error)
         eps[i] = X[off + 3 + i] - par[0] * par[4 + i] * error
         J[i, i] = 1.0
         J[i, 3 + i] = par[0] * par[4 + i]

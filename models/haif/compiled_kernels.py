@@ -12,6 +12,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from fg_engine.angles import wrap_compiled
 from models.haif.compiled_base_kernels import _base_pose_factor, _heading_dynamics, _root_factor
 from models.haif.compiled_ops import _accumulate_ranges, _qmul_t
 from models.haif.compiled_sparse import clear_pattern, sparse_lu_solve
@@ -150,7 +151,7 @@ def _proprio_error(X, comp, sensed, applied, dt, periodic):
         da = X[comp[j, 2]] - applied[j]
         eps[0, j] = sensed[0, j] + dt[j] * da - X[comp[j, 0]]
         if periodic[j]:
-            eps[0, j] = np.pi - np.mod(np.pi - eps[0, j], 2.0 * np.pi)
+            eps[0, j] = wrap_compiled(eps[0, j])
         eps[1, j] = sensed[1, j] + da - X[comp[j, 1]]
     return eps
 
@@ -221,7 +222,7 @@ def fused_tick(X, A, lu, h, damping, iterations, pose_idx, pose_par, jd_idx, jd_
             norm = max(np.sqrt(X[q_off:q_off + 4] @ X[q_off:q_off + 4]), 1e-12)
             X[q_off:q_off + 4] /= norm
         for a_off in angle_offs:
-            X[a_off] = np.pi - np.mod(np.pi - X[a_off], 2.0 * np.pi)
+            X[a_off] = wrap_compiled(X[a_off])
     eps = _proprio_error(X, comp, sensed, applied, pi_p[2], periodic)
     for j in range(n):                       # Newton step of F_p in a (S = [dt I; I]), then the box
         dt = pi_p[2, j]

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from fg_engine.angles import wrap
 from fg_engine.continuous import Attractor, Clamped
 from models.goals import GoalSet
 from models.haif.base import HeadingGoal
@@ -41,7 +42,7 @@ def same_target(a: GoalSet, b: GoalSet, tolerance: float = 1e-3) -> bool:
         return False
     if (a.base_heading is None) != (b.base_heading is None) or a.face_goal != b.face_goal:
         return False
-    if a.base_heading is not None and abs(np.angle(np.exp(1j * (a.base_heading - b.base_heading)))) > tolerance:
+    if a.base_heading is not None and abs(wrap(a.base_heading - b.base_heading)) > tolerance:
         return False
     deadband = lambda g: 0.0 if abs(g) < GRIPPER_DEADBAND else np.sign(g)          # noqa: E731
     return (deadband(a.gripper) == deadband(b.gripper)

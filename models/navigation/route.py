@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from fg_engine.angles import wrap
 from models.navigation.astar import GridAStar, NoPathError
 from models.navigation.waypoints import plan_waypoints
 
@@ -33,10 +34,6 @@ class RouteRules:
     stall_ticks: int = 90
     min_progress: float = 0.05
     tolerance: MoveTolerance = MoveTolerance()
-
-
-def wrap(angle: float) -> float:
-    return float(np.angle(np.exp(1j * angle)))
 
 
 class Route:

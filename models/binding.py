@@ -37,8 +37,13 @@ def holding_index(value) -> int:
 
 
 def unicycle(right: float, left: float, radius: float, separation: float) -> tuple[float, float]:
-    """Wheel angular velocities (rad/s) -> (V, omega): V = r (w_R + w_L) / 2, omega = r (w_R - w_L) / l."""
-    return radius * (right + left) / 2.0, radius * (right - left) / separation
+    """Wheel angular velocities (rad/s) -> (V, omega): V = r (w_R + w_L) / 2, omega = (r / l) (w_R - w_L).
+
+    The one unicycle conversion (DESIGN.md section 9): wheel turns over a tick (rad) give the
+    forward displacement and the heading change of that tick the same way (models.haif.base.DiffDrive);
+    the fused base kernel (models.haif.compiled_base_kernels._drive) is tested equal to it.
+    """
+    return 0.5 * radius * (right + left), radius / separation * (right - left)
 
 
 @dataclass(frozen=True)

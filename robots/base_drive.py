@@ -3,7 +3,8 @@
 The base is driven as a unicycle (forward speed V, yaw rate omega); the wheels of a real Fetch
 would turn by dphi_R = (ds + (l/2) dtheta) / r and dphi_L = (ds - (l/2) dtheta) / r for a
 displacement ds along the arc and a heading change dtheta (r: wheel radius, l: separation), which
-is the inverse of DESIGN.md's V = r (dphi_R + dphi_L) / (2 dt), omega = r (dphi_R - dphi_L) / (l dt).
+is the inverse of DESIGN.md's V = r (dphi_R + dphi_L) / (2 dt), omega = r (dphi_R - dphi_L) / (l dt)
+(that forward conversion is written once, models.binding.unicycle).
 """
 from __future__ import annotations
 
@@ -27,9 +28,3 @@ def wheel_increments(x0: float, y0: float, yaw0: float, x1: float, y1: float, ya
     arc = chord_forward * (half / math.sin(half) if abs(half) > 1e-9 else 1.0)
     turn = 0.5 * separation * dtheta
     return (arc + turn) / radius, (arc - turn) / radius
-
-
-def unicycle_from_wheels(dphi_right: float, dphi_left: float, dt: float,
-                         radius: float = WHEEL_RADIUS, separation: float = WHEEL_SEPARATION) -> tuple[float, float]:
-    """(V, omega) from wheel increments over dt: V = r (dR + dL) / (2 dt), omega = r (dR - dL) / (l dt)."""
-    return radius * (dphi_right + dphi_left) / (2.0 * dt), radius * (dphi_right - dphi_left) / (separation * dt)

@@ -18,6 +18,7 @@ import numpy as np
 
 from fg_engine.continuous import Force, GaussianFactor, GenerativeFunction, wrap
 from models import quaternion as quat
+from models.binding import unicycle
 from models.haif.quaternion_jacobians import axis_angle_derivative, right_matrix
 
 Z_AXIS = np.array([0.0, 0.0, 1.0])
@@ -34,9 +35,8 @@ class DiffDrive(GenerativeFunction):
     def __call__(self, wheels: np.ndarray, previous_pose: np.ndarray, previous_wheels: np.ndarray) -> np.ndarray:
         d_right, d_left = wheels - previous_wheels
         x, y, theta = previous_pose
-        forward = 0.5 * self.radius * (d_right + d_left)
-        return np.array([x + forward * np.cos(theta), y + forward * np.sin(theta),
-                         theta + self.radius / self.separation * (d_right - d_left)])
+        forward, turn = unicycle(d_right, d_left, self.radius, self.separation)
+        return np.array([x + forward * np.cos(theta), y + forward * np.sin(theta), theta + turn])
 
     def jacobians(self, wheels: np.ndarray, previous_pose: np.ndarray, previous_wheels: np.ndarray) -> list[np.ndarray]:
         theta = previous_pose[2]

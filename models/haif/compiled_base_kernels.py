@@ -11,7 +11,9 @@ from models.haif.compiled_ops import _accumulate, _qmul_t
 
 @numba.njit(cache=True)
 def _drive(X, wheels_off, par):
-    """Next base pose (3,) and d pose / d wheels (3, 2); par: prev pose 3, prev wheels 2, r, l."""
+    """Next base pose (3,) and d pose / d wheels (3, 2); par: prev pose 3, prev wheels 2, r, l.
+    The numba twin of models.haif.base.DiffDrive (the unicycle conversion models.binding.unicycle),
+    tested equal to both in tests/models/haif/test_base_model.py."""
     d_right, d_left = X[wheels_off] - par[3], X[wheels_off + 1] - par[4]
     theta, r, sep = par[2], par[5], par[6]
     c, s_ = np.cos(theta), np.sin(theta)

@@ -4,12 +4,18 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from models.binding import unicycle as unicycle_from_wheel_rates
 from robot_scenes import add_box, build
 from robots.action import make_action
-from robots.base_drive import unicycle_from_wheels, wheel_increments
+from robots.base_drive import wheel_increments
 from robots.fetch import ARM_REST, WHEEL_RADIUS, WHEEL_SEPARATION, YAW_WINDUP
 
 CONTROL_DT = 1.0 / 30.0
+
+
+def unicycle_from_wheels(d_right, d_left, dt):
+    """(V, omega) of wheel increments (rad) over dt by the one conversion, models.binding.unicycle."""
+    return unicycle_from_wheel_rates(d_right / dt, d_left / dt, WHEEL_RADIUS, WHEEL_SEPARATION)
 
 
 def unicycle(v, omega, t, x0=0.0, y0=0.0, yaw0=0.0):

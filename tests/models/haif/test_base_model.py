@@ -60,6 +60,23 @@ def test_diff_drive_matches_wheel_odometry_for_straight_and_turning_moves():
         np.testing.assert_allclose(predicted, end, atol=1e-12)
 
 
+def test_fused_drive_kernel_equals_the_diff_drive_and_the_unicycle_conversion():
+    """compiled_base_kernels._drive (numba twin) == DiffDrive == models.binding.unicycle per tick."""
+    from models.binding import unicycle
+    from models.haif.compiled_base_kernels import _drive
+    drive = DiffDrive(WHEEL_RADIUS, WHEEL_SEPARATION)
+    for _ in range(20):
+        wheels, previous_wheels, previous = RNG.normal(size=2), RNG.normal(size=2), RNG.normal(size=3) * [1, 1, 3]
+        X = np.r_[0.0, wheels]
+        par = np.r_[previous, previous_wheels, WHEEL_RADIUS, WHEEL_SEPARATION]
+        pose, jac = _drive(X, 1, par)
+        np.testing.assert_allclose(pose, drive(wheels, previous, previous_wheels), rtol=0, atol=1e-15)
+        np.testing.assert_allclose(jac, drive.jacobians(wheels, previous, previous_wheels)[0], rtol=0, atol=1e-15)
+        forward, turn = unicycle(*(wheels - previous_wheels), WHEEL_RADIUS, WHEEL_SEPARATION)
+        expected = previous + [forward * np.cos(previous[2]), forward * np.sin(previous[2]), turn]
+        np.testing.assert_allclose(pose, expected, rtol=0, atol=1e-15)
+
+
 def test_one_call_root_and_ee_pose_equal_the_g_e_composition():
     import sys as _sys
     from pathlib import Path as _Path

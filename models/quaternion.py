@@ -1,13 +1,17 @@
 """Unit-quaternion helpers, w-x-y-z order as MuJoCo.
 
 Every function takes arrays of shape (..., 4) (and (..., 3) for vectors) and broadcasts, so the
-same code serves one link or a whole chain at once.
+same code serves one link or a whole chain at once. This is the project's one quaternion module;
+the numba kernels of the fused plan keep scalar twins of `multiply` and `rotate`
+(models.haif.compiled_ops._qmul_t, models.haif.fast_kinematics._rotate), tested equal to these
+in tests/models/test_quaternion.py.
 """
 from __future__ import annotations
 
 import numpy as np
 
 IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
+Z_AXIS = np.array([0.0, 0.0, 1.0])
 
 
 def multiply(p: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -45,6 +49,11 @@ def from_axis_angle(axis: np.ndarray, angle: np.ndarray | float) -> np.ndarray:
     """Rotation by `angle` (radians, shape (...)) about the unit `axis` (shape (..., 3))."""
     half = 0.5 * np.asarray(angle, float)[..., None]
     return np.concatenate([np.cos(half), np.sin(half) * np.asarray(axis, float)], axis=-1)
+
+
+def from_yaw(yaw: np.ndarray | float) -> np.ndarray:
+    """Rotation by `yaw` (radians, shape (...)) about the world z axis, (..., 4): [cos(yaw/2), 0, 0, sin(yaw/2)]."""
+    return from_axis_angle(Z_AXIS, yaw)
 
 
 def normalize(q: np.ndarray) -> np.ndarray:

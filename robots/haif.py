@@ -28,7 +28,7 @@ def fetch_chain(base_pose=(0.0, 0.0, 0.0)) -> KinematicChain:
     """The Fetch arm's chain (torso_lift_link to the ee site) from the URDF table, the base at
     `base_pose` (x, y, yaw): what FetchRobot.arm_chain() extracts from MuJoCo (every rpy is zero)."""
     x, y, yaw = base_pose
-    yaw_quat = quat.from_axis_angle(np.array([0.0, 0.0, 1.0]), yaw)
+    yaw_quat = quat.from_yaw(yaw)
     return KinematicChain(
         names=tuple(j.joint for j in ARM_TABLE), offset_pos=np.array([j.origin for j in ARM_TABLE]),
         offset_quat=np.tile(_IDENTITY, (len(ARM_TABLE), 1)), axis=np.array([j.axis for j in ARM_TABLE]),

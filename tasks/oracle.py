@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from models.quaternion import from_yaw
 from robots.action import make_action
 from tasks.env import TaskEnv
 from tasks.handle_script import HandleScript, HandleScriptError
@@ -126,7 +127,7 @@ class ScriptedOracle:
         self._stand_near(goal)
         self._step(gripper=-1.0)
         yaw = self.env.episode.object(stage.object).yaw
-        control.teleport_object(stage.object, goal, [np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
+        control.teleport_object(stage.object, goal, from_yaw(yaw))
         if control.collisions((stage.object,)):       # the arm is in the way: step back
             self._stand_near(goal, lambda: not control.collisions((stage.object,)))
         self._step()

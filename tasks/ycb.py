@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import mujoco
 
+from models.quaternion import from_yaw
 from tasks.collision_groups import GROUP_OBJECT, OBJECT
 
 
@@ -87,13 +88,13 @@ def _add_bowl(body: mujoco.MjsBody, kind_: ObjectKind) -> None:
         angle = k * math.pi / 4
         r = radius - 0.004
         _geom(body, kind_, mujoco.mjtGeom.mjGEOM_BOX, (0.004, radius * math.tan(math.pi / 8), half_h - 0.001),
-              (r * math.cos(angle), r * math.sin(angle), 0.001), (math.cos(angle / 2), 0, 0, math.sin(angle / 2)),
+              (r * math.cos(angle), r * math.sin(angle), 0.001), from_yaw(angle),
               mass=wall_mass)
 
 
 def add_object(parent: mujoco.MjsBody, name: str, kind_: ObjectKind, pos, yaw: float) -> mujoco.MjsBody:
     """A free body `name` of `kind_` with its origin at pos (3,), rotated by yaw about z."""
-    body = parent.add_body(name=name, pos=list(pos), quat=[math.cos(yaw / 2), 0, 0, math.sin(yaw / 2)])
+    body = parent.add_body(name=name, pos=list(pos), quat=list(from_yaw(yaw)))
     body.add_freejoint(name=f"{name}_free")
     if kind_.shape == "box":
         _geom(body, kind_, mujoco.mjtGeom.mjGEOM_BOX, [s / 2 for s in kind_.size])

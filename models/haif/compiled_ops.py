@@ -55,5 +55,7 @@ def _accumulate_ranges(H, g, J, slots, pdiag, eps, lo, hi):
 
 @numba.njit(cache=True, inline="always")
 def _qmul_t(pw, px, py, pz, qw, qx, qy, qz):
+    """Hamilton product p * q on scalars: the numba twin of models.quaternion.multiply, tested equal to
+    it in tests/models/test_quaternion.py."""
     return (pw * qw - px * qx - py * qy - pz * qz, pw * qx + px * qw + py * qz - pz * qy,
             pw * qy - px * qz + py * qw + pz * qx, pw * qz + px * qy - py * qx + pz * qw)

@@ -13,7 +13,8 @@ from models.kinematics import KinematicChain
 
 @numba.njit(cache=True, inline="always")
 def _rotate(qw, qx, qy, qz, vx, vy, vz):
-    # v + 2 w (u x v) + 2 u x (u x v)
+    """v + 2 w (u x v) + 2 u x (u x v) on scalars: the numba twin of models.quaternion.rotate, tested
+    equal to it in tests/models/test_quaternion.py."""
     cx, cy, cz = qy * vz - qz * vy, qz * vx - qx * vz, qx * vy - qy * vx
     dx, dy, dz = qy * cz - qz * cy, qz * cx - qx * cz, qx * cy - qy * cx
     return vx + 2.0 * (qw * cx + dx), vy + 2.0 * (qw * cy + dy), vz + 2.0 * (qw * cz + dz)

@@ -5,7 +5,8 @@ from dataclasses import dataclass
 
 import mujoco
 
-from tasks.apartment.placement import Placement, yaw_quat
+from models.quaternion import from_yaw
+from tasks.apartment.placement import Placement
 from tasks.apartment.plans import WALL_HEIGHT, WALL_THICKNESS, FloorPlan
 from tasks.furniture.parts import Articulation, Receptacle
 from tasks.appearance import RGBA, configure_fast_rendering
@@ -101,7 +102,7 @@ def build_apartment(layout: Layout) -> Apartment:
     articulations, receptacles = [], []
     for placement in layout.placements:
         arts, recs = placement.piece.build(spec.worldbody, placement.name, (placement.x, placement.y),
-                                           yaw_quat(placement.yaw))
+                                           list(from_yaw(placement.yaw)))
         articulations += arts
         receptacles += recs
     return Apartment(spec=spec, layout=layout, receptacles=tuple(receptacles), articulations=tuple(articulations))

@@ -10,10 +10,6 @@ from tasks.furniture.pieces import Fridge, Piece
 FRONT_CLEARANCE = 0.9      # floor in front of a wall-backed piece kept free (drawers, robot)
 
 
-def yaw_quat(yaw: float) -> list[float]:
-    return [math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]
-
-
 @dataclass(frozen=True)
 class Placement:
     """`piece` named `name` with its local origin at (x, y) and yaw a multiple of pi / 2 (local +y

@@ -45,3 +45,18 @@ def test_axis_angle_and_angle_between():
     expected = (to_scipy(P).inv() * to_scipy(Q)).magnitude()
     np.testing.assert_allclose(quat.angle_between(P, Q), expected, atol=1e-7)
     np.testing.assert_allclose(quat.angle_between(P, -P), 0.0, atol=1e-7)     # q and -q: one rotation
+
+
+def test_from_yaw_is_the_rotation_about_world_z():
+    yaws = RNG.uniform(-7, 7, 50)
+    assert same_rotation(quat.from_yaw(yaws), from_scipy(Rotation.from_euler("z", yaws[:, None]))).max() < 1e-12
+
+
+def test_numba_twins_of_multiply_and_rotate_equal_this_module():
+    """The fused kernels' scalar forms (models.haif.compiled_ops._qmul_t,
+    models.haif.fast_kinematics._rotate) give this module's products and rotations."""
+    from models.haif.compiled_ops import _qmul_t
+    from models.haif.fast_kinematics import _rotate
+    for p, q, v in zip(P, Q, V):
+        np.testing.assert_allclose(_qmul_t(*p, *q), quat.multiply(p, q), rtol=0, atol=1e-15)
+        np.testing.assert_allclose(_rotate(*p, *v), quat.rotate(p, v), rtol=0, atol=1e-14)

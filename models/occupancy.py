@@ -1,6 +1,8 @@
 """A 2-D floor occupancy grid, the map navigation plans on.
 
-Produced by `tasks` from the scene (privileged) and, later, by the perception map.
+Produced by `tasks` from the scene (privileged) and, later, by the perception map. The one home of
+the cell arithmetic (world xy <-> (iy, ix), cell centres, per-cell lookups): navigation and tasks
+call these methods.
 """
 from __future__ import annotations
 
@@ -54,16 +56,25 @@ class OccupancyGrid:
         y = self.origin[1] + (cells[..., 0] + 0.5) * self.resolution
         return np.stack([x, y], axis=-1)
 
+    def centres(self) -> np.ndarray:
+        """World coordinates (ny, nx, 2) of every cell centre: centres()[iy, ix] == to_world((iy, ix))."""
+        return self.to_world(np.stack(np.indices(self.shape), axis=-1))
+
     def contains(self, cells: np.ndarray) -> np.ndarray:
         """Whether cells (..., 2) lie inside the grid."""
         cells = np.asarray(cells)
         ny, nx = self.shape
         return (cells[..., 0] >= 0) & (cells[..., 0] < ny) & (cells[..., 1] >= 0) & (cells[..., 1] < nx)
 
-    def is_free(self, xy: np.ndarray) -> np.ndarray:
-        """Whether world points (..., 2) fall on free cells inside the grid (outside counts as occupied)."""
+    def lookup(self, values: np.ndarray, xy: np.ndarray, outside) -> np.ndarray:
+        """values[to_cell(xy)] for a per-cell array (ny, nx) at world points (..., 2); `outside` where a
+        point falls off the grid."""
         cells = self.to_cell(xy)
         inside = self.contains(cells)
         iy = np.clip(cells[..., 0], 0, self.shape[0] - 1)
         ix = np.clip(cells[..., 1], 0, self.shape[1] - 1)
-        return inside & ~self.occupied[iy, ix]
+        return np.where(inside, values[iy, ix], outside)
+
+    def is_free(self, xy: np.ndarray) -> np.ndarray:
+        """Whether world points (..., 2) fall on free cells inside the grid (outside counts as occupied)."""
+        return self.lookup(~self.occupied, xy, False)

@@ -39,19 +39,19 @@ def _hull(points: np.ndarray) -> np.ndarray:
     return np.array(lower[:-1] + upper[:-1])
 
 
-def _mark_polygon(occupied: np.ndarray, origin: np.ndarray, res: float, hull: np.ndarray) -> None:
-    """Mark every cell the polygon touches (cell centres within half a cell diagonal of it)."""
+def _mark_polygon(occupied: np.ndarray, frame: OccupancyGrid, centres: np.ndarray, hull: np.ndarray) -> None:
+    """Mark every cell the polygon touches (cell centres within half a cell diagonal of it); frame:
+    a grid of occupied's shape giving the cell arithmetic, centres (ny, nx, 2) its cell centres."""
+    res = frame.resolution
     pad = res * np.sqrt(0.5)
     ny, nx = occupied.shape
-    lo = np.floor((hull.min(axis=0) - pad - origin) / res).astype(int)
-    hi = np.ceil((hull.max(axis=0) + pad - origin) / res).astype(int)
-    ix0, iy0 = max(lo[0], 0), max(lo[1], 0)
+    lo_y, lo_x = frame.to_cell(hull.min(axis=0) - pad)
+    hi = np.ceil((hull.max(axis=0) + pad - np.asarray(frame.origin)) / res).astype(int)   # exclusive bound
+    ix0, iy0 = max(lo_x, 0), max(lo_y, 0)
     ix1, iy1 = min(hi[0], nx), min(hi[1], ny)
     if ix0 >= ix1 or iy0 >= iy1:
         return
-    xs = origin[0] + (np.arange(ix0, ix1) + 0.5) * res
-    ys = origin[1] + (np.arange(iy0, iy1) + 0.5) * res
-    px, py = np.meshgrid(xs, ys)
+    px, py = centres[iy0:iy1, ix0:ix1, 0], centres[iy0:iy1, ix0:ix1, 1]
     if len(hull) < 3:                      # degenerate: a segment or a point, use its box
         inside = (px >= hull[:, 0].min() - pad) & (px <= hull[:, 0].max() + pad) \
             & (py >= hull[:, 1].min() - pad) & (py <= hull[:, 1].max() + pad)
@@ -79,10 +79,11 @@ def floor_grid(model: mujoco.MjModel, data: mujoco.MjData, bounds: tuple[float, 
     x0, y0, x1, y1 = bounds
     nx, ny = int(np.ceil((x1 - x0) / resolution)), int(np.ceil((y1 - y0) / resolution))
     occupied = np.zeros((ny, nx), dtype=bool)
-    origin = np.array([x0, y0])
+    frame = OccupancyGrid(origin=(x0, y0), resolution=resolution, occupied=occupied)
+    centres = frame.centres()
     for g in obstacle_geoms(model):
         hull, (low, high) = footprint_polygon(model, data, int(g))
         if high < Z_BAND[0] or low > Z_BAND[1]:
             continue
-        _mark_polygon(occupied, origin, resolution, hull)
+        _mark_polygon(occupied, frame, centres, hull)
     return OccupancyGrid(origin=(x0, y0), resolution=resolution, occupied=occupied)

@@ -38,10 +38,8 @@ class Reachability(FreeSpace):
 
     def region(self, xy: np.ndarray, reach: float = REACH) -> np.ndarray:
         """Mask of traversable cells whose centres lie within `reach` of the point xy (2,)."""
-        ny, nx_ = self.grid.shape
-        centres_x = self.grid.origin[0] + (np.arange(nx_) + 0.5) * self.grid.resolution
-        centres_y = self.grid.origin[1] + (np.arange(ny) + 0.5) * self.grid.resolution
-        near = (centres_x[None, :] - xy[0]) ** 2 + (centres_y[:, None] - xy[1]) ** 2 <= reach ** 2
+        centres = self.grid.centres()
+        near = (centres[..., 0] - xy[0]) ** 2 + (centres[..., 1] - xy[1]) ** 2 <= reach ** 2
         return near & self.traversable
 
 

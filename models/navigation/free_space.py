@@ -53,12 +53,8 @@ class FreeSpace:
 
     def lookup(self, values: np.ndarray, xy: np.ndarray, outside) -> np.ndarray:
         """values[cell(xy)] for a per-cell array (ny, nx) at world points (..., 2); `outside` where a
-        point falls off the grid."""
-        cells = self.grid.to_cell(np.asarray(xy, float))
-        inside = self.grid.contains(cells)
-        iy = np.clip(cells[..., 0], 0, self.grid.shape[0] - 1)
-        ix = np.clip(cells[..., 1], 0, self.grid.shape[1] - 1)
-        return np.where(inside, values[iy, ix], outside)
+        point falls off the grid (OccupancyGrid.lookup)."""
+        return self.grid.lookup(values, xy, outside)
 
     def is_traversable(self, xy: np.ndarray) -> np.ndarray:
         """Whether the base may stand at world points (..., 2)."""

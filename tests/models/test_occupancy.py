@@ -24,3 +24,17 @@ def test_grid_is_read_only_and_validated():
         OccupancyGrid((0, 0), 0.05, np.zeros((2, 2)))
     with pytest.raises(GridError, match="resolution"):
         OccupancyGrid((0, 0), 0.0, np.zeros((2, 2), dtype=bool))
+
+
+def test_centres_and_lookup_agree_with_to_world_and_to_cell():
+    rng = np.random.default_rng(3)
+    grid = OccupancyGrid(origin=(-1.3, 0.7), resolution=0.25, occupied=rng.random((5, 7)) < 0.3)
+    centres = grid.centres()
+    assert centres.shape == (5, 7, 2)
+    for iy, ix in [(0, 0), (4, 6), (2, 3)]:
+        np.testing.assert_array_equal(centres[iy, ix], grid.to_world(np.array([iy, ix])))
+        np.testing.assert_array_equal(grid.to_cell(centres[iy, ix]), [iy, ix])
+    values = rng.normal(size=(5, 7))
+    points = np.array([centres[1, 2], centres[4, 0] + [0.1, -0.1], [-1.4, 0.8], [0.5, 3.0]])
+    np.testing.assert_array_equal(grid.lookup(values, points, np.nan)[:2], [values[1, 2], values[4, 0]])
+    assert np.isnan(grid.lookup(values, points, np.nan)[2:]).all()              # off the grid

@@ -14,6 +14,7 @@ E[Lambda_k] = nu_k W_k.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from scipy.special import digamma, gammaln
@@ -27,7 +28,8 @@ LOG_2PI = float(np.log(2.0 * np.pi))
 @dataclass(frozen=True, eq=False)
 class MixturePosterior:
     """Posterior parameters of K components (shapes in the module docstring's notation):
-    alpha, beta, nu, colour_precision_post (lam) (K,); means m, colour_means a (K, 3); scale Psi (K, 3, 3)."""
+    alpha, beta, nu, colour_mean_precision (lam) (K,); means m, colour_means a (K, 3); scale Psi (K, 3, 3).
+    Derived expectations are computed once per posterior (the arrays are not to be changed)."""
 
     alpha: np.ndarray
     beta: np.ndarray
@@ -37,27 +39,27 @@ class MixturePosterior:
     colour_means: np.ndarray
     colour_mean_precision: np.ndarray
 
-    @property
+    @cached_property
     def precision_scale(self) -> np.ndarray:
         """W_k = Psi_k^-1, (K, 3, 3)."""
         return np.linalg.inv(self.scale)
 
-    @property
+    @cached_property
     def expected_precision(self) -> np.ndarray:
         """E[Lambda_k] = nu_k W_k, (K, 3, 3); its inverse is the plug-in covariance Psi_k / nu_k."""
         return self.nu[:, None, None] * self.precision_scale
 
-    @property
+    @cached_property
     def log_det_scale(self) -> np.ndarray:
         return np.linalg.slogdet(self.scale)[1]
 
-    @property
+    @cached_property
     def expected_log_det_precision(self) -> np.ndarray:
         """E[ln|Lambda_k|], (K,)."""
         i = np.arange(1, DIM + 1)
         return digamma((self.nu[:, None] + 1 - i) / 2).sum(axis=1) + DIM * np.log(2.0) - self.log_det_scale
 
-    @property
+    @cached_property
     def expected_log_weights(self) -> np.ndarray:
         """E[ln pi_k], (K,)."""
         return digamma(self.alpha) - digamma(self.alpha.sum())

@@ -78,7 +78,21 @@ class KinematicChain:
         angles = np.asarray(angles, dtype=float)
         if angles.shape != (self.n_joints,):
             raise ChainError(f"expected {self.n_joints} joint angles, got shape {angles.shape}")
-        return quat.multiply(self.offset_quat, quat.from_axis_angle(self.axis, angles))
+        return joint_rotation(self.offset_quat, self.axis, angles)
+
+
+def joint_rotation(offset_quat: np.ndarray, axis: np.ndarray, angle: np.ndarray | float) -> np.ndarray:
+    """A hinge's local rotation offset_quat * q_axis(angle): shapes (..., 4), (..., 3), (...) -> (..., 4)."""
+    return quat.multiply(offset_quat, quat.from_axis_angle(axis, angle))
+
+
+def compose(position: np.ndarray, orientation: np.ndarray, offset_pos: np.ndarray, offset_quat: np.ndarray
+            ) -> tuple[np.ndarray, np.ndarray]:
+    """The world pose of a frame at (offset_pos (..., 3), offset_quat (..., 4)) in the frame at
+    (position (..., 3), orientation (..., 4)): (position + rotate(orientation, offset_pos),
+    orientation * offset_quat). The one rigid-transform product of the chain (link by link here,
+    in the controller's g_e and in the chain extractor)."""
+    return position + quat.rotate(orientation, offset_pos), quat.multiply(orientation, offset_quat)
 
 
 def forward_kinematics(chain: KinematicChain, angles: np.ndarray,
@@ -95,10 +109,10 @@ def forward_kinematics(chain: KinematicChain, angles: np.ndarray,
     local = chain.link_rotations(angles)
     positions, orientations = [], []
     for j in range(chain.n_joints):
-        position = position + quat.rotate(orientation, chain.offset_pos[j])
-        orientation = quat.multiply(orientation, local[j])
+        position, orientation = compose(position, orientation, chain.offset_pos[j], local[j])
         positions.append(position)
         orientations.append(orientation)
-    positions.append(position + quat.rotate(orientation, chain.ee_pos))
-    orientations.append(quat.multiply(orientation, chain.ee_quat))
+    position, orientation = compose(position, orientation, chain.ee_pos, chain.ee_quat)
+    positions.append(position)
+    orientations.append(orientation)
     return np.array(positions), np.array(orientations)

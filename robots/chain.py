@@ -5,7 +5,7 @@ import mujoco
 import numpy as np
 
 from models import quaternion as quat
-from models.kinematics import ChainError, KinematicChain
+from models.kinematics import ChainError, KinematicChain, compose
 
 _JOINT_TYPE_NAMES = {          # keyed by int: model.jnt_type holds numpy integers, not enum members
     int(mujoco.mjtJoint.mjJNT_FREE): "free",
@@ -13,11 +13,6 @@ _JOINT_TYPE_NAMES = {          # keyed by int: model.jnt_type holds numpy intege
     int(mujoco.mjtJoint.mjJNT_SLIDE): "slide",
     int(mujoco.mjtJoint.mjJNT_HINGE): "hinge",
 }
-
-
-def _compose(pos_a, quat_a, pos_b, quat_b):
-    """(pos_a, quat_a) * (pos_b, quat_b) as rigid transforms."""
-    return pos_a + quat.rotate(quat_a, pos_b), quat.multiply(quat_a, quat_b)
 
 
 def _is_velocity_servo(model: mujoco.MjModel, a: int) -> bool:
@@ -75,7 +70,7 @@ def extract_chain(model: mujoco.MjModel, ee: str, root: str | None = None,
     names, offset_pos, offset_quat, axes, lower, upper, max_velocity = [], [], [], [], [], [], []
     pending_pos, pending_quat = np.zeros(3), quat.IDENTITY.copy()   # transform since the last joint frame
     for body in _body_path(model, tip_body, root_body, ee, root or "world"):
-        pending_pos, pending_quat = _compose(pending_pos, pending_quat, model.body_pos[body], model.body_quat[body])
+        pending_pos, pending_quat = compose(pending_pos, pending_quat, model.body_pos[body], model.body_quat[body])
         for joint in range(model.body_jntadr[body], model.body_jntadr[body] + model.body_jntnum[body]):
             joint_name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, joint) or f"joint#{joint}"
             kind = model.jnt_type[joint]
@@ -83,7 +78,7 @@ def extract_chain(model: mujoco.MjModel, ee: str, root: str | None = None,
                 raise ChainError(f"joint {joint_name!r} on the chain to {ee!r} is a {_JOINT_TYPE_NAMES[int(kind)]} joint; "
                                  "only hinge joints are supported")
             anchor = model.jnt_pos[joint]
-            joint_pos, joint_quat = _compose(pending_pos, pending_quat, anchor, quat.IDENTITY)
+            joint_pos, joint_quat = compose(pending_pos, pending_quat, anchor, quat.IDENTITY)
             names.append(joint_name)
             offset_pos.append(joint_pos)
             offset_quat.append(joint_quat)
@@ -98,7 +93,7 @@ def extract_chain(model: mujoco.MjModel, ee: str, root: str | None = None,
     if not names:
         raise ChainError(f"no hinge joint between {root or 'world'!r} and {ee!r}")
     if site >= 0:
-        pending_pos, pending_quat = _compose(pending_pos, pending_quat, model.site_pos[site], model.site_quat[site])
+        pending_pos, pending_quat = compose(pending_pos, pending_quat, model.site_pos[site], model.site_quat[site])
     return KinematicChain(
         names=tuple(names), offset_pos=np.array(offset_pos), offset_quat=np.array(offset_quat),
         axis=np.array(axes), lower=np.array(lower), upper=np.array(upper), max_velocity=np.array(max_velocity),

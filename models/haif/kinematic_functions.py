@@ -15,14 +15,13 @@ from __future__ import annotations
 import numpy as np
 
 from fg_engine.continuous import GenerativeFunction
-from models import quaternion as quat
 from models.haif.quaternion_jacobians import axis_angle_derivative, left_matrix, right_matrix, rotate_jacobians
+from models.kinematics import compose, joint_rotation
 
 
 def _compose(prev: np.ndarray, t_local: np.ndarray, q_local: np.ndarray):
     """Pose (7,) of a frame at (t_local, q_local) in the frame `prev`, and the pieces for Jacobians."""
-    t_prev, q_prev = prev[:3], prev[3:]
-    return np.concatenate([t_prev + quat.rotate(q_prev, t_local), quat.multiply(q_prev, q_local)])
+    return np.concatenate(compose(prev[:3], prev[3:], t_local, q_local))
 
 
 def _prev_jacobian(prev: np.ndarray, t_local: np.ndarray, q_local: np.ndarray) -> np.ndarray:
@@ -61,7 +60,7 @@ class OffsetJoint(GenerativeFunction):
         self.axis = np.asarray(axis, float)
 
     def local(self, theta: float) -> np.ndarray:
-        return quat.multiply(self.offset_quat, quat.from_axis_angle(self.axis, theta))
+        return joint_rotation(self.offset_quat, self.axis, theta)
 
     def __call__(self, theta: np.ndarray, prev: np.ndarray) -> np.ndarray:
         return _compose(prev, self.offset_pos, self.local(theta[0]))

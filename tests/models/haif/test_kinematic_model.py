@@ -70,6 +70,41 @@ def test_g_e_chain_reproduces_mujoco(name):
         assert same_rotation(poses[-1][3:], ee_quat, 1e-9)
 
 
+@pytest.mark.parametrize("name", sorted(ARMS))
+def test_controller_g_e_events_pose_and_fused_kernel_use_the_one_forward_kinematics(name):
+    """models.kinematics.forward_kinematics (compared with MuJoCo in tests/robots) is the home: the
+    controller's g_e chain, the events' one-call ee pose and the fused plan's pose kernel
+    (models.haif.compiled_kernels._pose_factor, its predicted pose is -eps for a zero output belief)
+    give its link and ee poses."""
+    from models.haif.compiled_kernels import _pose_factor
+    from models.haif.fast_kinematics import EEPose
+    from models.kinematics import forward_kinematics
+    model, data, ee, root = compiled(name)
+    chain = extract_chain(model, ee, root=root, data=data)
+    graph = Graph()
+    graph.add_level("haif")
+    arm, fast = build_arm(graph, chain, "haif"), EEPose(chain)
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        q, root_pose = rng.uniform(-2.5, 2.5, chain.n_joints), random_pose(rng)
+        positions, orientations = forward_kinematics(chain, q, root_pose[:3], root_pose[3:])
+        home = np.concatenate([positions, orientations], axis=1)                    # (n + 1, 7)
+        np.testing.assert_allclose(arm.predicted_poses(q, root_pose), home, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(fast(q, root_pose), home[-1], rtol=0, atol=1e-12)
+        prev = root_pose
+        for j in range(chain.n_joints + 1):
+            joint = j < chain.n_joints
+            offset = (chain.offset_pos[j], chain.offset_quat[j], chain.axis[j]) if joint else \
+                (chain.ee_pos, chain.ee_quat, np.zeros(3))
+            X = np.concatenate([prev, np.zeros(7), [q[j] if joint else 0.0]])
+            par = np.concatenate([*offset, np.ones(7)])
+            eps = np.empty(7)
+            _pose_factor(np.zeros((15, 15)), np.zeros(15), X, 7, 0, 14 if joint else -1, 7, 0, 14 if joint else -1,
+                         par, np.empty((7, 15)), np.empty(15, np.int64), eps)
+            np.testing.assert_allclose(-eps, home[j], rtol=0, atol=1e-12)
+            prev = home[j]
+
+
 def dh_matrix(theta, length, offset, twist):
     ct, st, ca, sa = np.cos(theta), np.sin(theta), np.cos(twist), np.sin(twist)
     return np.array([[ct, -st * ca, st * sa, length * ct], [st, ct * ca, -ct * sa, length * st],

@@ -41,8 +41,8 @@ AGENT_EVENTS = EventParams(ee_tolerance=0.04, orientation_tolerance=0.15, base_t
 @dataclass(frozen=True)
 class AgentConfig:
     """retry: the pick & place retry model in the loop (off: every pick and place uses the first
-    approach and fails outright); replan: the task level re-plans after a failure (off: it keeps
-    to the benchmark's stage order and gives up on a failed skill)."""
+    approach and fails outright); replan: the task level re-plans after a failure (off: failures
+    are not reported to it, so the agent gives up at its first failed skill)."""
 
     retry: bool = True
     replan: bool = True
@@ -66,6 +66,14 @@ class AgentLevels:
     catalog: SkillCatalog
 
 
+def _successes_only(task: TaskHandles):
+    """The skill level's reports without its failures: the task level never hears of a failed skill,
+    so it does not re-plan (the skill level rests in its failed state: the agent gives up)."""
+    def report(skill: str, success: bool):
+        return task.outcome_events(skill, success) if success else []
+    return report
+
+
 def build_agent_graph(facts: TaskFacts, chain: KinematicChain, geometry: BaseGeometry,
                       config: AgentConfig = AgentConfig(), **controller) -> AgentLevels:
     """Declare every level of the agent for the episode described by `facts`.
@@ -78,7 +86,8 @@ def build_agent_graph(facts: TaskFacts, chain: KinematicChain, geometry: BaseGeo
     catalog = skill_catalog(facts, structure, FreeSpace(facts.floor), config.approaches)
     controller.setdefault("events", AGENT_EVENTS)
     events = controller["events"]
-    skills = declare_skills(m, catalog.skills, parent="pick_place", report=task.outcome_events,
+    report = task.outcome_events if config.replan else _successes_only(task)
+    skills = declare_skills(m, catalog.skills, parent="pick_place", report=report,
                             retry_port=retry.outcome_port if config.retry else None,
                             retried=catalog.retried if config.retry else (),
                             signals=SignalPorts.for_controller(CONTROLLER, arrived="skill.arrived", params=events))

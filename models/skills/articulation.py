@@ -23,6 +23,7 @@ from typing import Sequence
 
 import numpy as np
 
+from models import quaternion as quat
 from models.agent.facts import ArticulationFacts, JointKind
 from models.goals import GoalSet
 from models.skills.posture import ARM_READY, ARM_REST, hand_pointing
@@ -33,6 +34,23 @@ FOLDED = GoalSet(joints=ARM_REST)
 #: wrist flex joint 0.39 m behind it, and from closer stands the elbow would need more than its
 #: 2.25 rad limit (at 0.65 m: 2.47 rad); at 0.95 m it bends 1.6 rad
 DRAWER_STAND = 0.95
+
+
+def door_stand(art: ArticulationFacts, out: float = 0.8, toward_hinge: float = 0.5) -> np.ndarray:
+    """Base pose (3,) for opening a door: `out` m in front of its closed handle and `toward_hinge` m
+    towards the hinge, facing the closed handle (tasks/handle_script's stand: 0.8 m out, 0.5 m
+    over), so that the handle's arc swings past the base's side instead of into it."""
+    front = art.front[:2] / np.linalg.norm(art.front[:2])
+    handle = art.handle_at(0.0)[:2]
+    lateral = np.array([-front[1], front[0]])
+    lateral = lateral * np.sign(np.dot(art.anchor[:2] - handle, lateral))
+    xy = handle + out * front + toward_hinge * lateral
+    return np.array([xy[0], xy[1], np.arctan2(*(handle - xy)[::-1])])
+
+
+def _turned(art: ArticulationFacts, angle: float, orientation: np.ndarray) -> np.ndarray:
+    """`orientation` (4,) turned by `angle` (rad) about the hinge axis."""
+    return quat.multiply(quat.from_axis_angle(art.axis, float(angle)), orientation)
 
 
 def _kind(art: ArticulationFacts, kind: JointKind, what: str) -> None:
@@ -106,25 +124,44 @@ def close_drawer(name: str, art: ArticulationFacts, q: float, standoff: float = 
     return Skill(name, steps, rest=FOLDED)
 
 
-def open_door(name: str, art: ArticulationFacts, q: float, arc: Sequence[float] = (0.3, 0.6, 0.9),
-              push: Sequence[float] = (1.3, 1.8), standoff: float = 0.10, behind: float = 0.08) -> Skill:
+def open_door(name: str, art: ArticulationFacts, q: float, arc: Sequence[float] = (0.3, 0.6, 0.9, 1.2, 1.5, 1.75),
+              push: Sequence[float] = (), standoff: float = 0.10, behind: float = 0.15, clear: float = 1.4) -> Skill:
     _kind(art, JointKind.HINGE, "open_door")
-    hand = _facing(art, q)
+    pose = door_stand(art)
+    heading = float(pose[2])
+    # the hand points from the stand at the handle: with the arm's rolls level, the hand's direction
+    # is the arm's vertical plane, which passes through the shoulder (above the base centre)
+    towards = np.append(art.handle_at(q)[:2] - pose[:2], 0.0)
+    towards /= np.linalg.norm(towards)
+    hand = hand_pointing(towards)
     steps = [
-        Step("unfold", GoalSet(joints=ARM_READY)),
-        Step("approach", GoalSet(ee_position=_at_handle(art, q, standoff), ee_orientation=hand, joints=ARM_READY)),
-        Step("grasp", GoalSet(ee_position=art.handle_at(q), ee_orientation=hand, gripper=1.0),
+        Step("stand", GoalSet(base_position=pose[:2], base_heading=heading, joints=ARM_REST)),
+        Step("approach", GoalSet(ee_position=art.handle_at(q) - standoff * towards, ee_orientation=hand,
+                                 joints=ARM_READY, base_heading=heading)),
+        Step("reach", GoalSet(ee_position=art.handle_at(q), ee_orientation=hand, base_heading=heading)),
+        Step("grasp", GoalSet(ee_position=art.handle_at(q), ee_orientation=hand, gripper=1.0, base_heading=heading),
              ends_on=Signal.GRASPED, fails_on=(Signal.GRASP_FAILED, Signal.TIMEOUT)),
     ]
-    steps += [Step(f"arc_{k}", GoalSet(ee_position=art.handle_at(a))) for k, a in enumerate(arc)]
+    # the magic grasp welds the hand to the door (position and orientation): the hand turns with it;
+    # the door lags the hand by about 0.1 rad, and past 1.75 rad the hand no longer gets within the
+    # goal tolerance (measured on the val episodes): the default arc ends there, the door at ~1.65
+    steps += [Step(f"arc_{k}", GoalSet(ee_position=art.handle_at(a), ee_orientation=_turned(art, a - q, hand)))
+              for k, a in enumerate(arc)]
     half = arc[-1]
     steps += [
         Step("release", GoalSet(ee_position=art.handle_at(half), gripper=-1.0)),
         Step("retreat", GoalSet(ee_position=_at_handle(art, half, 2 * standoff), joints=ARM_READY)),
-        Step("behind", GoalSet(ee_position=_at_handle(art, half, -behind), joints=ARM_READY)),
     ]
+    if push:
+        steps.append(Step("behind", GoalSet(ee_position=_at_handle(art, half, -behind), joints=ARM_READY)))
     steps += [Step(f"push_{k}", GoalSet(ee_position=_at_handle(art, a, -behind))) for k, a in enumerate(push)]
     steps.append(Step("back_off", FOLDED))
+    # the arc leaves the base on the door's outer side, and the straight drive to a stand before the
+    # opening would push the door shut: first round its free edge to `clear` m before the opening
+    front = art.front[:2] / np.linalg.norm(art.front[:2])
+    centre = 0.5 * (art.anchor[:2] + art.handle_at(0.0)[:2]) + clear * front
+    steps.append(Step("clear", GoalSet(base_position=centre, base_heading=float(np.arctan2(-front[1], -front[0])),
+                                       joints=ARM_REST)))
     return Skill(name, tuple(steps), rest=FOLDED)
 
 

@@ -22,10 +22,12 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from models.agent.facts import JointKind, TaskFacts
+from models.agent.facts import ArticulationFacts, JointKind, TaskFacts
+from models.goals import GoalSet
 from models.navigation import FreeSpace
 from models.pick_place.approaches import Approach, Grasp
-from models.skills.articulation import DRAWER_STAND, close_door, close_drawer, open_door, open_drawer, stand_before
+from models.skills.articulation import (DRAWER_STAND, close_door, close_drawer, door_stand, open_door, open_drawer,
+                                       stand_before)
 from models.skills.manipulation import front_towards_floor, move, pick, place, wait
 from models.skills.steps import Skill, SkillError, Step
 from models.task.structure import WAIT, TaskStructure
@@ -69,22 +71,67 @@ def heading_held(skill: Skill) -> Skill:
     return replace(skill, steps=tuple(hold(s) for s in skill.steps), recovery=hold(skill.recovery))
 
 
-def clear_of(front_point: np.ndarray, front: np.ndarray, clearance: float) -> Callable[[np.ndarray, Approach], Approach]:
-    """For a target behind the plane through `front_point` (3,) with outward normal `front` (3,): the
-    approach lengthened so that its base stand lies at least `clearance` m out of that plane (the
-    fridge: a stand measured from a target deep on the shelf would put the base in the cabinet)."""
+def through_the_front(skill: Skill, front_point: np.ndarray, front: np.ndarray, margin: float = 0.12) -> Skill:
+    """A pick or place inside a cabinet (the fridge) with the hand taken in and out through its
+    opening: `in_front` (after `unfold`) puts the hand `margin` m before the opening's plane
+    (through `front_point` (3,), outward normal `front` (3,)) level with the pre-grasp point, and
+    `out` (before `fold`) brings it back there, so that neither the folding arm nor the unfolding
+    one sweeps through the cabinet's walls and shelf edge; the recovery retreats there too. A pick
+    also gets `reach` (the hand at the object, open) before `grasp`: on a crowded shelf the object
+    nearest the pre-grasp point is often another one."""
+    names = [st.name for st in skill.steps]
+    if "unfold" not in names or "fold" not in names or len(names) < names.index("unfold") + 2:
+        raise SkillError(f"skill {skill.name!r} has no unfold ... fold steps to go through a front: {names}")
+    inside = skill.steps[names.index("unfold") + 1].goal              # the pre-grasp / pre-place step
+    pre = np.asarray(inside.ee_position, float)
+    out = pre + (float(np.dot(np.asarray(front_point, float)[:2] - pre[:2], front[:2])) + margin) * np.append(front[:2], 0.0)
+    heading = skill.steps[0].goal.base_heading
+    reach_in = Step("in_front", GoalSet(ee_position=out, ee_orientation=inside.ee_orientation,
+                                        joints=inside.joints, base_heading=heading))
+    reach_out = Step("out", GoalSet(ee_position=out, base_heading=heading))
+    steps = []
+    for st in skill.steps:
+        if st.name == "fold":
+            steps.append(reach_out)
+        if st.name == "grasp":      # the magic grasp takes the object nearest the hand: close it at the target
+            steps.append(Step("reach", replace(st.goal, gripper=0.0)))
+        steps.append(st)
+        if st.name == "unfold":
+            steps.append(reach_in)
+    recovery = skill.recovery
+    if recovery is not None and recovery.goal.ee_position is not None:
+        recovery = replace(recovery, goal=replace(recovery.goal, ee_position=out))
+    return replace(skill, steps=tuple(steps), recovery=recovery)
+
+
+def before_the_opening(art: ArticulationFacts, clearance: float,
+                       shift: float = 0.3, max_shift: float = 0.15) -> Callable[[np.ndarray, Approach], Approach]:
+    """For a target inside a hinged cabinet (the fridge): the approach whose stand lies `clearance` m
+    out of the opening's plane (through the hinge, normal `art.front`) on the opening's centre line,
+    shifted sideways by `shift` * sin(stand angle) (at most `max_shift` m: the retries' variety),
+    the base facing the target. The folded arm reaches 0.6 m ahead of the base centre and 0.24 m to
+    its right at shelf height: a stand measured from a target deep on the shelf drives it into the
+    shelf's edge, and one in line with a target near the hinge puts it into the open door."""
+    front = art.front[:2] / np.linalg.norm(art.front[:2])
+    closed_handle = art.handle_at(0.0)[:2]
+    centre = 0.5 * (art.anchor[:2] + closed_handle)
+    side = np.array([-front[1], front[0]])
+
     def adapt(target: np.ndarray, approach: Approach) -> Approach:
-        depth = float(np.dot(np.asarray(front_point, float)[:2] - np.asarray(target, float)[:2], front[:2]))
-        angle = np.arctan2(front[1], front[0])
-        outward = float(np.dot(approach.stand_direction(angle), front[:2]))
-        needed = (depth + clearance) / max(outward, 0.1)
-        return replace(approach, stand_distance=float(min(max(approach.stand_distance, needed), 1.5)))
+        target = np.asarray(target, float)[:2]
+        offset = float(np.clip(shift * np.sin(approach.stand_angle), -max_shift, max_shift))
+        on_plane = centre + float(np.dot(art.anchor[:2] - centre, front)) * front
+        stand = on_plane + clearance * front + offset * side
+        delta = stand - target
+        angle = float(np.arctan2(delta[1], delta[0]) - np.arctan2(front[1], front[0]))
+        return replace(approach, stand_angle=float(np.angle(np.exp(1j * angle))),
+                       stand_distance=float(np.clip(np.linalg.norm(delta), 0.2, 1.5)))
     return adapt
 
 
 def skill_catalog(facts: TaskFacts, structure: TaskStructure, space: FreeSpace, approaches: Sequence[Approach],
                   drawer_open: float = 0.45, door_open: float = 2.2, top_grasp_limit: float = 0.95,
-                  cabinet_clearance: float = 0.38) -> SkillCatalog:
+                  cabinet_clearance: float = 0.70) -> SkillCatalog:
     if len(structure.targets) != len(facts.targets):
         raise SkillError(f"structure has {len(structure.targets)} targets, facts {len(facts.targets)}")
     arts = {a.name: a for a in facts.articulations}
@@ -101,7 +148,7 @@ def skill_catalog(facts: TaskFacts, structure: TaskStructure, space: FreeSpace, 
         if inside is None or arts[inside].kind is not JointKind.HINGE:
             return grasp
         art = arts[inside]
-        stand = clear_of(art.anchor, art.front, cabinet_clearance)
+        stand = before_the_opening(art, cabinet_clearance)
         return lambda a: stand(point, grasp(a))
 
     def while_open(point: np.ndarray, inside: str | None) -> np.ndarray:
@@ -112,22 +159,32 @@ def skill_catalog(facts: TaskFacts, structure: TaskStructure, space: FreeSpace, 
         q_open = art.q if art.q >= art.open_at else drawer_open
         return point + art.handle_at(q_open) - art.handle_at(art.q)
 
+    def through(inside: str | None) -> Callable[[Skill], Skill]:
+        """Inside an articulation: the stand's heading kept; inside the fridge: in and out through its front."""
+        if inside is None:
+            return lambda k: k
+        art = arts[inside]
+        if art.kind is JointKind.HINGE:
+            return lambda k: through_the_front(heading_held(k), art.anchor, art.front)
+        return heading_held
+
     builders: dict[str, Callable[[Approach], Skill]] = {}
     goals: dict[str, np.ndarray] = {}
     for i, t in enumerate(facts.targets):
         t = replace(t, start=while_open(t.start, t.start_inside), goal=while_open(t.goal, t.goal_inside))
         f_pick, f_place = front(t.start, t.start_inside), front(t.goal, t.goal_inside)
         a_pick, a_place = adapt(t.start, t.start_inside), adapt(t.goal, t.goal_inside)
-        held_pick = heading_held if t.start_inside is not None else (lambda k: k)
-        held_place = heading_held if t.goal_inside is not None else (lambda k: k)
+        held_pick, held_place = through(t.start_inside), through(t.goal_inside)
         builders[f"pick_{i}"] = lambda a, t=t, f=f_pick, i=i, ad=a_pick, h=held_pick: h(pick(f"pick_{i}", t.start, f, ad(a)))
         builders[f"place_{i}"] = lambda a, t=t, f=f_place, i=i, ad=a_place, h=held_place: h(
             place(f"place_{i}", t.goal, f, ad(a)))
         goals[f"move_to_pick_{i}"] = a_pick(first).stand(t.start, f_pick)
-        drawer = arts.get(t.start_inside)
-        if drawer is not None and drawer.kind is JointKind.SLIDE and drawer.q < drawer.open_at:
-            # the drawer is opened first, from its own stand (the pick's stand is where the drawer will be)
-            goals[f"move_to_pick_{i}"] = stand_before(drawer, drawer.q, DRAWER_STAND)
+        holder = arts.get(t.start_inside)
+        if holder is not None and holder.q < holder.open_at:
+            # it is opened first, from its own stand (a drawer's pick stand is where the drawer will be,
+            # the fridge's lies in the door's sweep)
+            goals[f"move_to_pick_{i}"] = (stand_before(holder, holder.q, DRAWER_STAND)
+                                          if holder.kind is JointKind.SLIDE else door_stand(holder))
         goals[f"move_to_place_{i}"] = a_place(first).stand(t.goal, f_place)
     skills = []
     for name in structure.skills:

@@ -59,3 +59,36 @@ def test_fridge_and_high_targets_are_grasped_from_the_side():
         assert abs(quat.rotate(grasp.ee_orientation, x)[2]) < 1e-9          # the hand points level
     place_low = catalog.builders["place_1"](default_approaches()[0]).steps[3].goal
     np.testing.assert_allclose(quat.rotate(place_low.ee_orientation, x), [0, 0, -1], atol=1e-9)  # 0.8 m: from the top
+
+
+def test_fridge_picks_stand_before_the_opening_and_go_in_and_out_through_it():
+    grid = OccupancyGrid((0.0, 0.0), 0.05, np.zeros((60, 60), bool))
+    fridge = ArticulationFacts("fridge", JointKind.HINGE, axis=[0, 0, -1], anchor=[1.0, 2.5, 0.0],
+                               handle=[1.5, 2.5, 1.2], front=[0, -1, 0], q=0.0, open_at=1.42, closed_at=0.15, upper=2.36)
+    apple = TargetFacts("apple", [1.2, 2.8, 1.26], [2.0, 1.0, 0.8], "fridge_shelf", "table", start_inside="fridge")
+    facts = TaskFacts("T", grid, (apple,), (fridge,), ())
+    catalog = skill_catalog(facts, from_facts(facts), FreeSpace(grid), default_approaches())
+    straight, slanted = default_approaches()[:2]
+    skill = catalog.builders["pick_0"](straight)
+    assert [s.name for s in skill.steps] == ["stand", "unfold", "in_front", "pregrasp", "reach", "grasp", "lift",
+                                             "out", "fold", "back_up"]
+    steps = {s.name: s.goal for s in skill.steps}
+    # 0.7 m out of the opening's plane (y = 2.5) on its centre line (x = 1.25, between hinge and handle)
+    np.testing.assert_allclose(steps["stand"].base_position, [1.25, 1.8], atol=1e-9)
+    assert steps["stand"].base_heading == pytest.approx(np.arctan2(1.0, -0.05))          # facing the apple
+    # the hand waits 0.12 m before the opening, level with the pre-grasp point (0.1 m before the apple)
+    direction = np.array([0.05, -1.0]) / np.hypot(0.05, 1.0)
+    pre = np.array([1.2, 2.8]) + 0.1 * direction
+    np.testing.assert_allclose(steps["pregrasp"].ee_position, [*pre, 1.26], atol=1e-9)
+    np.testing.assert_allclose(steps["in_front"].ee_position, [pre[0], 2.38, 1.26], atol=1e-9)
+    np.testing.assert_allclose(steps["out"].ee_position, [pre[0], 2.38, 1.26], atol=1e-9)
+    assert steps["reach"].gripper == 0.0 and steps["grasp"].gripper == 1.0
+    np.testing.assert_allclose(steps["reach"].ee_position, [1.2, 2.8, 1.26])
+    np.testing.assert_allclose(skill.recovery.goal.ee_position, [pre[0], 2.38, 1.26], atol=1e-9)
+    assert all(g.base_heading == pytest.approx(steps["stand"].base_heading) for g in steps.values())
+    # the door is closed: the move goes to the door's stand (0.8 m out, 0.5 m towards the hinge, facing the handle)
+    move = catalog.navigation_goals[list(from_facts(facts).skills).index("move_to_pick_0")]
+    np.testing.assert_allclose(move, [1.0, 1.7, np.arctan2(0.8, 0.5)], atol=1e-12)
+    # a slanted approach only shifts the stand sideways, by 0.15 m at most (the cabinet's walls)
+    np.testing.assert_allclose(catalog.builders["pick_0"](slanted).steps[0].goal.base_position, [1.4, 1.8],
+                               atol=1e-9)

@@ -19,7 +19,7 @@ import numpy as np
 from fg_engine.continuous import Force, GaussianFactor, GenerativeFunction, wrap
 from models import quaternion as quat
 from models.binding import unicycle
-from models.haif.quaternion_jacobians import axis_angle_derivative, right_matrix
+from models.quaternion import axis_angle_derivative, right_matrix
 
 Z_AXIS = np.array([0.0, 0.0, 1.0])
 

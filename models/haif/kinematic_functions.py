@@ -15,8 +15,8 @@ from __future__ import annotations
 import numpy as np
 
 from fg_engine.continuous import GenerativeFunction
-from models.haif.quaternion_jacobians import axis_angle_derivative, left_matrix, right_matrix, rotate_jacobians
 from models.kinematics import compose, joint_rotation
+from models.quaternion import axis_angle_derivative, left_matrix, right_matrix, rotate_jacobians
 
 
 def _compose(prev: np.ndarray, t_local: np.ndarray, q_local: np.ndarray):

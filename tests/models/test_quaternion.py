@@ -60,3 +60,21 @@ def test_numba_twins_of_multiply_and_rotate_equal_this_module():
     for p, q, v in zip(P, Q, V):
         np.testing.assert_allclose(_qmul_t(*p, *q), quat.multiply(p, q), rtol=0, atol=1e-15)
         np.testing.assert_allclose(_rotate(*p, *v), quat.rotate(p, v), rtol=0, atol=1e-14)
+
+
+def test_product_matrices_and_derivatives():
+    """L(p) q = R(q) p = p * q; d rotate / d(q, v) and d q_axis / d angle against central differences."""
+    for p, q, v in zip(P[:10], Q[:10], V[:10]):
+        np.testing.assert_allclose(quat.left_matrix(p) @ q, quat.multiply(p, q), atol=1e-15)
+        np.testing.assert_allclose(quat.right_matrix(q) @ p, quat.multiply(p, q), atol=1e-15)
+        d_q, d_v = quat.rotate_jacobians(q, v)
+        h = 1e-6
+        for k in range(4):
+            e = np.eye(4)[k] * h
+            np.testing.assert_allclose(d_q[:, k], (quat.rotate(q + e, v) - quat.rotate(q - e, v)) / (2 * h), atol=1e-8)
+        for k in range(3):
+            e = np.eye(3)[k] * h
+            np.testing.assert_allclose(d_v[:, k], (quat.rotate(q, v + e) - quat.rotate(q, v - e)) / (2 * h), atol=1e-8)
+        axis, angle = v / np.linalg.norm(v), float(RNG.uniform(-3, 3))
+        numeric = (quat.from_axis_angle(axis, angle + h) - quat.from_axis_angle(axis, angle - h)) / (2 * h)
+        np.testing.assert_allclose(quat.axis_angle_derivative(axis, angle), numeric, atol=1e-8)

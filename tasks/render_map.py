@@ -20,6 +20,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, FancyArrowPatch, Polygon, Rectangle
 from matplotlib.patheffects import withStroke
+from matplotlib.text import Text
 from matplotlib.ticker import MultipleLocator
 
 from tasks.context import LayoutContext, layout_context
@@ -107,7 +108,7 @@ def _draw_objects(ax, episode: Episode) -> None:
                                 edgecolor="#555555", linewidth=0.5, zorder=7))
 
 
-def _marker(ax, number: int, colour: str, boxstyle) -> "matplotlib.text.Text":
+def _marker(ax, number: int, colour: str, boxstyle) -> Text:
     """A target's number, white and bold with a dark outline, in a filled `boxstyle` of its colour."""
     dark = tuple(0.45 * np.array(to_rgb(colour)))
     return ax.text(0, 0, str(number), color="white", fontsize=MARKER_FONT_PT, weight="bold", ha="center",
@@ -135,6 +136,7 @@ def _draw_targets(ax, placer: LabelPlacer, episode: Episode) -> None:
 
 
 def _draw_robot(ax, placer: LabelPlacer, pose: tuple[float, float, float], radius: float) -> None:
+    """The robot's footprint disc, a heading arrow and its name below."""
     x, y, yaw = pose
     ax.add_patch(Circle((x, y), radius, facecolor=ROBOT_FILL, edgecolor=ROBOT_COLOUR, linewidth=1.5, zorder=11))
     ax.add_patch(FancyArrowPatch((x, y), (x + 0.45 * np.cos(yaw), y + 0.45 * np.sin(yaw)), arrowstyle="-|>",
@@ -226,6 +228,6 @@ def draw_episode(episode: Episode, robot_pose: tuple[float, float, float], out: 
     fig = episode_figure(episode, robot_pose, robot_radius, dpi)
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    with matplotlib.rc_context({"svg.hashsalt": "aif-scene", "pdf.compression": 6}):
+    with matplotlib.rc_context({"svg.hashsalt": "aif-scene"}):           # SVG ids from a fixed salt
         fig.savefig(out, dpi=dpi, metadata=FIXED_METADATA.get(out.suffix.lower()))
     return out

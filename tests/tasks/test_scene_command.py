@@ -41,7 +41,7 @@ def test_scene_command_reports_a_bad_task(tmp_path, capsys):
 
 # --- readability: labels that do not overlap, markers near their true positions, metre axes ------
 
-# Crowded episodes: several targets on one counter or shelf (PrepareGroceries val 0: three within
+# Crowded episodes: several targets on one counter or shelf (PrepareGroceries val 0: two starts and a goal within
 # 0.25 m), two goals on one chair (TidyHouse val 3), a floor plan whose counter faces +y (test 0).
 CROWDED = (("TidyHouse", "val", 3), ("PrepareGroceries", "val", 0), ("SetTable", "val", 0),
            ("PrepareGroceries", "test", 0))
@@ -122,7 +122,7 @@ def test_each_target_has_a_start_circle_and_goal_star_on_or_led_to_its_true_posi
             assert any(np.linalg.norm(end - truth) < 1.0 for end in ends), k
         assert text.get_fontsize() >= 9 and text.get_weight() == "bold"
     if case[:2] == ("PrepareGroceries", "val"):
-        assert moved >= 1                                               # three starts within 0.25 m
+        assert moved >= 1                                               # two starts and a goal within 0.25 m
 
 
 def _luminance(rgb):

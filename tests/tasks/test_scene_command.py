@@ -3,6 +3,8 @@
 aside leads to its true position, the axes are in metres, and two runs write the same bytes."""
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 import pytest
 from conftest import TASK_NAMES
@@ -47,7 +49,9 @@ CROWDED = (("TidyHouse", "val", 3), ("PrepareGroceries", "val", 0), ("SetTable",
            ("PrepareGroceries", "test", 0))
 
 
+@lru_cache(maxsize=8)
 def _drawn_figure(task, split, index):
+    """(episode, drawn figure, renderer); shared by the tests, which only read the figure."""
     episode = make_episode(task, split, index)
     fig = episode_figure(episode, robot_start(episode, 0))
     fig.canvas.draw()                                       # a real draw: bbox patches at final size

@@ -77,6 +77,22 @@ def test_fused_drive_kernel_equals_the_diff_drive_and_the_unicycle_conversion():
         np.testing.assert_allclose(pose, expected, rtol=0, atol=1e-15)
 
 
+def test_fused_root_kernel_equals_the_root_through_the_drive():
+    """compiled_base_kernels._root_factor's prediction (-g on the root rows for a zero root belief,
+    unit precisions and no wheel slots) == BaseToRoot(DiffDrive(...)), the general g_root."""
+    from models.haif.compiled_base_kernels import _root_factor
+    drive = DiffDrive(WHEEL_RADIUS, WHEEL_SEPARATION)
+    for _ in range(10):
+        wheels, previous_wheels, previous = RNG.normal(size=2), RNG.normal(size=2), RNG.normal(size=3) * [1, 1, 3]
+        offset, offset_q = RNG.normal(size=3), quat.normalize(RNG.normal(size=4))
+        X = np.r_[np.zeros(7), wheels]
+        par = np.r_[previous, previous_wheels, WHEEL_RADIUS, WHEEL_SEPARATION, offset, offset_q, np.ones(7), 1.0]
+        g = np.zeros(9)
+        _root_factor(np.zeros((9, 9)), g, X, np.array([0, 7, 0, -10], np.int64), par)
+        expected = Composite(BaseToRoot(offset, offset_q), drive)(wheels, previous, previous_wheels)
+        np.testing.assert_allclose(-g[:7], expected, rtol=0, atol=1e-12)
+
+
 def test_one_call_root_and_ee_pose_equal_the_g_e_composition():
     import sys as _sys
     from pathlib import Path as _Path

@@ -30,6 +30,8 @@ from models.skills.posture import ARM_READY, ARM_REST, hand_pointing
 from models.skills.steps import Signal, Skill, SkillError, Step
 
 FOLDED = GoalSet(joints=ARM_REST)
+#: held once an articulation skill is done or failed: a failure mid-pull must not leave the handle welded
+LET_GO = GoalSet(joints=ARM_REST, gripper=-1.0)
 #: m from a drawer handle (0.75 m high) to the base centre: the hand level at the handle puts the
 #: wrist flex joint 0.39 m behind it, and from closer stands the elbow would need more than its
 #: 2.25 rad limit (at 0.65 m: 2.47 rad); at 0.95 m it bends 1.6 rad
@@ -108,7 +110,7 @@ def open_drawer(name: str, art: ArticulationFacts, q: float, q_open: float | Non
         Step("release", GoalSet(ee_position=art.handle_at(q_open), ee_orientation=hand, gripper=-1.0)),
         Step("back_off", _square_to(art, q, ee_position=_at_handle(art, q_open, standoff), ee_orientation=hand)),
     )
-    return Skill(name, steps, rest=FOLDED)
+    return Skill(name, steps, rest=LET_GO)
 
 
 def close_drawer(name: str, art: ArticulationFacts, q: float, standoff: float = 0.10, stand: float = DRAWER_STAND) -> Skill:
@@ -121,7 +123,7 @@ def close_drawer(name: str, art: ArticulationFacts, q: float, standoff: float = 
         Step("push", _square_to(art, q, ee_position=art.handle_at(0.0), ee_orientation=hand)),
         Step("back_off", _square_to(art, q, ee_position=_at_handle(art, 0.0, 2 * standoff), ee_orientation=hand)),
     )
-    return Skill(name, steps, rest=FOLDED)
+    return Skill(name, steps, rest=LET_GO)
 
 
 def open_door(name: str, art: ArticulationFacts, q: float, arc: Sequence[float] = (0.3, 0.6, 0.9, 1.2, 1.5, 1.75),
@@ -162,7 +164,7 @@ def open_door(name: str, art: ArticulationFacts, q: float, arc: Sequence[float] 
     centre = 0.5 * (art.anchor[:2] + art.handle_at(0.0)[:2]) + clear * front
     steps.append(Step("clear", GoalSet(base_position=centre, base_heading=float(np.arctan2(-front[1], -front[0])),
                                        joints=ARM_REST)))
-    return Skill(name, tuple(steps), rest=FOLDED)
+    return Skill(name, tuple(steps), rest=LET_GO)
 
 
 def close_door(name: str, art: ArticulationFacts, q: float, close: Sequence[float] = (1.2, 0.6, 0.0),
@@ -178,4 +180,4 @@ def close_door(name: str, art: ArticulationFacts, q: float, close: Sequence[floa
     steps += [Step(f"push_{k}", GoalSet(ee_position=_at_handle(art, a, standoff))) for k, a in enumerate(close)
               if a < q]
     steps.append(Step("back_off", FOLDED))
-    return Skill(name, tuple(steps), rest=FOLDED)
+    return Skill(name, tuple(steps), rest=LET_GO)

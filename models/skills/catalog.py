@@ -182,8 +182,10 @@ def skill_catalog(facts: TaskFacts, structure: TaskStructure, space: FreeSpace, 
         holder = arts.get(t.start_inside)
         if holder is not None and holder.q < holder.open_at:
             # it is opened first, from its own stand (a drawer's pick stand is where the drawer will be,
-            # the fridge's lies in the door's sweep)
-            goals[f"move_to_pick_{i}"] = (stand_before(holder, holder.q, DRAWER_STAND)
+            # the fridge's lies in the door's sweep); a drawer's move goes to the stand before the open
+            # handle, where the pull ends and the close starts: the open's stand is a short drive ahead
+            # (backing a short way onto a stand makes the diff drive turn on the spot)
+            goals[f"move_to_pick_{i}"] = (stand_before(holder, drawer_open, DRAWER_STAND)
                                           if holder.kind is JointKind.SLIDE else door_stand(holder))
         goals[f"move_to_place_{i}"] = a_place(first).stand(t.goal, f_place)
     skills = []

@@ -26,8 +26,10 @@ def test_catalog_follows_the_task_controls():
     assert [k.name for k in catalog.skills] == list(structure.skills)
     assert catalog.retried == ["pick_0", "place_0"]
     goals = dict(zip(structure.skills, catalog.navigation_goals))
-    # the drawer is opened first: the move goes to its stand, 0.95 m before the closed handle
-    np.testing.assert_allclose(goals["move_to_pick_0"], [5.5 - 0.95, 2.0, 0.0], atol=1e-12)
+    # the drawer is opened first: the move goes 0.95 m before where its handle is when open (0.45 m out)
+    np.testing.assert_allclose(goals["move_to_pick_0"], [5.5 - 0.45 - 0.95, 2.0, 0.0], atol=1e-12)
+    opener = catalog.skills[structure.skills.index("open_drawer")]
+    np.testing.assert_allclose(opener.steps[0].goal.base_position, [5.5 - 0.95, 2.0], atol=1e-12)
     # the bowl rides out with the drawer (0.45 m): the pick stands 0.65 m before where it is then
     pick = catalog.skills[structure.skills.index("pick_0")]
     np.testing.assert_allclose(pick.steps[0].goal.base_position, [5.7 - 0.45 - 0.65, 2.0], atol=1e-12)

@@ -20,6 +20,8 @@ from typing import Callable
 
 import numpy as np
 
+from fg_engine.angles import wrap
+
 from models import quaternion as quat
 from models.goals import GoalSet
 from models.skills.steps import Signal, Step
@@ -74,8 +76,6 @@ class Reading:
     holding: bool
 
 
-def _wrap(angle):
-    return np.angle(np.exp(1j * np.asarray(angle, float)))
 
 
 def goal_errors(goal: GoalSet, reading: Reading) -> dict[str, float]:
@@ -89,10 +89,10 @@ def goal_errors(goal: GoalSet, reading: Reading) -> dict[str, float]:
     if goal.base_position is not None:
         errors["base"] = float(np.linalg.norm(reading.base_pose[:2] - goal.base_position))
     if goal.base_heading is not None:
-        errors["heading"] = float(abs(_wrap(reading.base_pose[2] - goal.base_heading)))
+        errors["heading"] = float(abs(wrap(reading.base_pose[2] - goal.base_heading)))
     if goal.joints is not None and not np.isnan(goal.joints).all():
         fixed = ~np.isnan(goal.joints)
-        errors["joints"] = float(np.max(np.abs(_wrap(reading.joints[fixed] - goal.joints[fixed]))))
+        errors["joints"] = float(np.max(np.abs(wrap(reading.joints[fixed] - goal.joints[fixed]))))
     return errors
 
 

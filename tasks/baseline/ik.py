@@ -24,6 +24,8 @@ import mink
 import mujoco
 import numpy as np
 
+from fg_engine.angles import wrap
+
 from models import quaternion as quat
 from models.goals import GoalSet
 from robots.action import MAX_FORWARD_SPEED, MAX_TURN_RATE, clip_action, make_action
@@ -33,9 +35,6 @@ from robots.fetch_urdf import ARM_CONTINUOUS, ARM_MAX_VELOCITY
 CONTROL_DT = 1.0 / 30.0
 
 
-def wrap(angle):
-    """Angles wrapped to (-pi, pi]."""
-    return np.angle(np.exp(1j * np.asarray(angle, float)))
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from models.navigation import FreeSpace
-from models.navigation.route import Route, wrap
+from fg_engine.angles import wrap
+from models.navigation.route import Route
 from robots.action import MAX_FORWARD_SPEED, MAX_TURN_RATE
 
 

@@ -4,18 +4,19 @@ The controller pulls and pushes; nothing writes joint state. Positions come from
 ArticulationFacts (handle at the current joint position q, slide axis or hinge axis and anchor,
 the front normal pointing into the room); `front_at(q)` turns with a door.
 
-Drawer, open:  approach (ee `standoff` in front of the handle, hand pointing at it) -> grasp (ee at
-the handle, gripper closed; ends when grasped) -> pull (ee to the handle's position at `q_open`:
-a straight line along the slide axis) -> release -> back off (ee `standoff` before the handle).
-Drawer, close: approach the open handle -> push (ee to the handle's position at q = 0, pushing the
-front with the closed hand) -> back off.
-Door, open (the seed paper's PickFromFridge): unfold -> approach -> grasp the handle -> arc (ee to
-the handle's positions at `arc` angles: the circle about the hinge) -> release -> retreat (ready
-posture) -> behind (ee `behind` m behind the free edge of the half-open door) -> push (ee along
-the edge's positions at `push` angles, from behind) -> back off (rest posture).
-Door, close: stand (base in front of the open door's outer face) -> contact (ee `standoff` before
-the outer face at the handle) -> push (ee along the outer face's positions at `close` angles down to
-0) -> back off.
+Drawer, open: stand (base DRAWER_STAND m before the handle, facing it) -> approach (ee `standoff`
+in front of the handle, hand pointing at it) -> reach (ee at the handle) -> grasp (gripper closed;
+ends when grasped) -> pull (ee to the handle's position at `q_open`, default the end stop: a
+straight line along the slide axis) -> release -> back off; the base keeps facing the front with
+its position free from approach on. Drawer, close: stand before the open handle -> approach ->
+push (ee to the handle's position at q = 0) -> back off.
+Door, open (the seed paper's PickFromFridge): stand (door_stand) -> approach, reach, grasp (the hand
+pointing from the stand at the handle) -> arc (ee and hand to the handle's poses at `arc` angles:
+the welded hand turns with the door about the hinge) -> release -> retreat -> [behind -> push from
+behind the free edge at `push` angles, if any] -> back off -> clear (base round the free edge,
+`clear` m before the opening). Door, close: stand (base in front of the open door's outer face) ->
+contact -> push (ee along the outer face's positions at `close` angles down to 0) -> back off
+(not yet run on the simulated robot). Every skill lets go of the handle once done or failed.
 """
 from __future__ import annotations
 

@@ -128,7 +128,8 @@ def close_drawer(name: str, art: ArticulationFacts, q: float, standoff: float = 
 
 
 def open_door(name: str, art: ArticulationFacts, q: float, arc: Sequence[float] = (0.3, 0.6, 0.9, 1.2, 1.5, 1.75),
-              push: Sequence[float] = (), standoff: float = 0.10, behind: float = 0.15, clear: float = 1.4) -> Skill:
+              push: Sequence[float] = (), standoff: float = 0.10, behind: float = 0.15, clear: float = 1.4,
+              pitch: float = 0.1) -> Skill:
     _kind(art, JointKind.HINGE, "open_door")
     pose = door_stand(art)
     heading = float(pose[2])
@@ -136,7 +137,10 @@ def open_door(name: str, art: ArticulationFacts, q: float, arc: Sequence[float] 
     # is the arm's vertical plane, which passes through the shoulder (above the base centre)
     towards = np.append(art.handle_at(q)[:2] - pose[:2], 0.0)
     towards /= np.linalg.norm(towards)
-    hand = hand_pointing(towards)
+    # pitched `pitch` rad down: where the arm settles at the 1.3 m handle from this stand (on the
+    # val episodes ~0.12 rad); the weld keeps the hand's pitch through the arc, and a level goal
+    # left that error plus the door's lag above the 0.15 rad goal tolerance
+    hand = hand_pointing(towards - np.array([0.0, 0.0, np.tan(pitch)]))
     steps = [
         Step("stand", GoalSet(base_position=pose[:2], base_heading=heading, joints=ARM_REST)),
         Step("approach", GoalSet(ee_position=art.handle_at(q) - standoff * towards, ee_orientation=hand,

@@ -99,7 +99,8 @@ def test_door_arc_about_the_hinge_and_push_from_behind():
     np.testing.assert_allclose(rows["stand"].base_position, [0.0, -0.8], atol=1e-12)
     assert rows["stand"].base_heading == pytest.approx(np.arctan2(0.8, 0.5))
     towards = np.array([0.5, 0.8, 0.0]) / np.hypot(0.5, 0.8)
-    np.testing.assert_allclose(quat.rotate(rows["reach"].ee_orientation, X), towards, atol=1e-12)
+    pointing = towards * np.cos(0.1) - np.array([0.0, 0.0, np.sin(0.1)])           # 0.1 rad down by default
+    np.testing.assert_allclose(quat.rotate(rows["reach"].ee_orientation, X), pointing, atol=1e-12)
     np.testing.assert_allclose(rows["approach"].ee_position, np.array([0.5, 0.0, 1.0]) - 0.1 * towards, atol=1e-12)
     for k, angle in enumerate((0.3, 0.6, 0.9)):
         p = rows[f"arc_{k}"].ee_position
@@ -107,8 +108,8 @@ def test_door_arc_about_the_hinge_and_push_from_behind():
         assert np.arctan2(-p[1], p[0]) == pytest.approx(angle)         # swung out by `angle`
         # the welded hand turns with the door: about the hinge axis (-z) by `angle`
         turned = quat.rotate(rows[f"arc_{k}"].ee_orientation, X)
-        expected = np.array([np.cos(-angle) * towards[0] - np.sin(-angle) * towards[1],
-                             np.sin(-angle) * towards[0] + np.cos(-angle) * towards[1], 0.0])
+        expected = np.array([np.cos(-angle) * pointing[0] - np.sin(-angle) * pointing[1],
+                             np.sin(-angle) * pointing[0] + np.cos(-angle) * pointing[1], pointing[2]])
         np.testing.assert_allclose(turned, expected, atol=1e-12)
     for k, angle in enumerate((1.3, 1.8)):
         # behind the door's free edge: the edge point minus 0.08 m along the outer normal

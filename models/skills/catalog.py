@@ -22,6 +22,8 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from fg_engine.angles import wrap
+
 from models.agent.facts import ArticulationFacts, JointKind, TaskFacts
 from models.goals import GoalSet
 from models.navigation import FreeSpace
@@ -124,7 +126,7 @@ def before_the_opening(art: ArticulationFacts, clearance: float,
         stand = on_plane + clearance * front + offset * side
         delta = stand - target
         angle = float(np.arctan2(delta[1], delta[0]) - np.arctan2(front[1], front[0]))
-        return replace(approach, stand_angle=float(np.angle(np.exp(1j * angle))),
+        return replace(approach, stand_angle=float(wrap(angle)),
                        stand_distance=float(np.clip(np.linalg.norm(delta), 0.2, 1.5)))
     return adapt
 
@@ -160,9 +162,11 @@ def skill_catalog(facts: TaskFacts, structure: TaskStructure, space: FreeSpace, 
         return point + art.handle_at(q_open) - art.handle_at(art.q)
 
     def through(inside: str | None) -> Callable[[Skill], Skill]:
-        """Inside an articulation: the stand's heading kept; inside the fridge: in and out through its front."""
+        """The stand's heading kept through the skill (on open surfaces too: a free heading let the
+        base swing while the arm reached, TidyHouse val 0-2 completed 3 stages without it, 5 with it);
+        inside the fridge: in and out through its front."""
         if inside is None:
-            return lambda k: k
+            return heading_held
         art = arts[inside]
         if art.kind is JointKind.HINGE:
             return lambda k: through_the_front(heading_held(k), art.anchor, art.front)

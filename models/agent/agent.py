@@ -14,11 +14,11 @@ from __future__ import annotations
 import numpy as np
 
 from fg_engine import Scheduler
-from models.agent.hierarchy import CONTROLLER, AgentConfig, AgentLevels, build_agent_graph
+from models.agent.hierarchy import AgentConfig, AgentLevels, build_agent_graph
 from models.binding import ActionReader, ObservationBinding, ObstacleFeed, SensorPort, holding_index
 from models.haif.whole_body import BaseGeometry
 from models.kinematics import KinematicChain
-from models.obstacles import ObstacleSource, StaticObstacles, SphereObstacles
+from models.obstacles import NO_OBSTACLES, ObstacleSource, StaticObstacles
 
 
 class AgentError(RuntimeError):
@@ -50,12 +50,16 @@ def skill_outcome(event) -> tuple[str, bool] | None:
 
 
 class ActiveInferenceAgent:
+    """obstacles: what fills the controller's obstacle port every tick (none by default);
+    controller: models.haif.whole_body.declare_whole_body's keyword parameters."""
+
     name = "aif"
 
     def __init__(self, chain: KinematicChain, geometry: BaseGeometry, config: AgentConfig = AgentConfig(),
                  obstacles: ObstacleSource | None = None, **controller) -> None:
         self.chain, self.geometry, self.settings = chain, geometry, config
-        self.obstacles = obstacles or StaticObstacles(SphereObstacles(np.zeros((0, 3)), np.zeros(0)))
+        # no obstacles by default: with one in range the controller leaves its fused plan (~7 ms a tick)
+        self.obstacles = obstacles or StaticObstacles(NO_OBSTACLES)
         self.controller_params = controller
         self.levels: AgentLevels | None = None
         self.scheduler: Scheduler | None = None

@@ -9,8 +9,8 @@ A step of models.skills.steps ends on its `ends_on` signal and fails on its `fai
 - GRASP_FAILED: the ee has been at its goal position for `grasp_ticks` ticks and nothing is held;
 - TIMEOUT: `timeout_ticks` ticks in the step, or (steps that end on goal reached or grasped) no
   fall of the summed goal error by `min_progress` within `stall_ticks` ticks.
-The defaults are models.haif.events.EventParams'; the agent uses the active-inference agent's own
-(`AdvanceRule.from_events(models.agent.hierarchy.AGENT_EVENTS)`).
+The rule's numbers are a models.haif.events.EventParams; the agent uses the active-inference
+agent's own (models.agent.hierarchy.AGENT_EVENTS).
 """
 from __future__ import annotations
 
@@ -23,6 +23,7 @@ import numpy as np
 from fg_engine.angles import wrap
 
 from models import quaternion as quat
+from models.haif.events import EventParams
 from models.goals import GoalSet
 from models.skills.steps import Signal, Step
 
@@ -33,35 +34,9 @@ class Outcome(Enum):
     FAILED = "failed"
 
 
-@dataclass(frozen=True)
-class AdvanceRule:
-    """Tolerances (m, rad) and tick counts of the step-advance rule (30 ticks a second)."""
-
-    ee_tolerance: float = 0.02
-    orientation_tolerance: float = 0.1
-    base_tolerance: float = 0.1
-    heading_tolerance: float = 0.1
-    joint_tolerance: float = 0.05
-    reached_ticks: int = 5
-    timeout_ticks: int = 900
-    stall_ticks: int = 150
-    min_progress: float = 0.02
-    grasp_ticks: int = 10
-
-    @classmethod
-    def from_events(cls, events) -> "AdvanceRule":
-        """The rule with the numbers of a controller's models.haif.events.EventParams (the same field
-        names), e.g. the active-inference agent's AGENT_EVENTS."""
-        return cls(**{name: getattr(events, name) for name in cls.__dataclass_fields__})
-
-    def __post_init__(self) -> None:
-        for name in ("ee_tolerance", "orientation_tolerance", "base_tolerance", "heading_tolerance",
-                     "joint_tolerance", "min_progress"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"AdvanceRule.{name} must be > 0, got {getattr(self, name)}")
-        for name in ("reached_ticks", "timeout_ticks", "stall_ticks", "grasp_ticks"):
-            if getattr(self, name) < 1:
-                raise ValueError(f"AdvanceRule.{name} must be >= 1, got {getattr(self, name)}")
+#: the step-advance rule's tolerances (m, rad) and tick counts (30 ticks a second) are the
+#: active-inference controller's own event parameters: both agents advance steps by one rule
+AdvanceRule = EventParams
 
 
 @dataclass(frozen=True)

@@ -38,7 +38,7 @@ class BaselineAgent:
     name = "baseline"
 
     def __init__(self, ik: IKParams = IKParams(), pursuit: PursuitParams = PursuitParams(),
-                 rule: AdvanceRule = AdvanceRule.from_events(AGENT_EVENTS), sense_radius: float = 0.6) -> None:
+                 rule: AdvanceRule = AGENT_EVENTS, sense_radius: float = 0.6) -> None:
         self.ik_params, self.pursuit_params, self.rule, self.sense_radius = ik, pursuit, rule, float(sense_radius)
         self.ik = FetchIK(ik)
         self.plan: list[PlannedSkill] | None = None

@@ -141,3 +141,15 @@ def add_fault_arguments(parser: argparse.ArgumentParser) -> None:
                         help="std of noise on the base's speed (m/s) and turn rate (rad/s)")
     parser.add_argument("--sensor-noise", metavar="S", type=deviation, default=0.0,
                         help="std of noise on proprioception (SI units)")
+
+
+def add_episode_arguments(parser: argparse.ArgumentParser, *, default_split: str = "train",
+                          seed_help: str = "seed of the robot's start pose") -> None:
+    """--task (required), --split, --index, --seed: which episode a command works on."""
+    parser.add_argument("--task", metavar="T", type=task, required=True,
+                        help="TidyHouse, PrepareGroceries or SetTable (or tidy_house, ...)")
+    parser.add_argument("--split", metavar="S", type=split, default=default_split,
+                        help=f"train (floor plans 0-2), val (3) or test (4); default {default_split}")
+    parser.add_argument("--index", metavar="I", type=non_negative_int, default=0,
+                        help="episode index within the split (0)")
+    parser.add_argument("--seed", metavar="K", type=non_negative_int, default=0, help=f"{seed_help} (0)")

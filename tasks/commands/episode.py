@@ -12,13 +12,8 @@ from tasks.commands import arguments as types
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--task", metavar="T", type=types.task, required=True,
-                        help="TidyHouse, PrepareGroceries or SetTable (or tidy_house, ...)")
-    parser.add_argument("--split", metavar="S", type=types.split, default="val",
-                        help="train (floor plans 0-2), val (3, default) or test (4)")
-    parser.add_argument("--index", metavar="I", type=types.non_negative_int, default=0, help="episode index (0)")
-    parser.add_argument("--seed", metavar="K", type=types.non_negative_int, default=0,
-                        help="seed of the robot's start pose and of the faults (0)")
+    types.add_episode_arguments(parser, default_split="val",
+                                seed_help="seed of the robot's start pose and of the faults")
     parser.add_argument("--agent", default="aif", help="aif, baseline, oracle or module:factory (default aif)")
     parser.add_argument("--max-steps", metavar="N", type=types.positive_int, default=None,
                         help="stop after N control steps")

@@ -9,11 +9,7 @@ SUFFIXES = (".png", ".pdf", ".svg")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--task", type=types.task, required=True,
-                        help="TidyHouse, PrepareGroceries or SetTable (or tidy_house, ...)")
-    parser.add_argument("--split", type=types.split, default="train", help="train (floor plans 0-2), val (3) or test (4)")
-    parser.add_argument("--index", type=types.non_negative_int, default=0, help="episode index within the split")
-    parser.add_argument("--seed", type=types.non_negative_int, default=0, help="seed of the robot's start pose")
+    types.add_episode_arguments(parser)
     parser.add_argument("--out", type=types.output_file(*SUFFIXES), required=True,
                         help="output image: .png, .pdf or .svg (its folder is created)")
 

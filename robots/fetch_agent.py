@@ -4,10 +4,13 @@ from __future__ import annotations
 
 from models.agent.agent import ActiveInferenceAgent
 from models.agent.hierarchy import AgentConfig
+from models.agent.perception import perception_for
 from robots.haif import fetch_chain, fetch_geometry
 
 
-def make_agent(retry: bool = True, replan: bool = True, **controller) -> ActiveInferenceAgent:
+def make_agent(retry: bool = True, replan: bool = True, map: str = "privileged", **controller) -> ActiveInferenceAgent:
     """The `aif` agent of `aif episode` / `aif bench` (aif-noretry: retry=False; aif-noreplan:
-    replan=False). controller: models.haif.whole_body.declare_whole_body's parameters."""
-    return ActiveInferenceAgent(fetch_chain(), fetch_geometry(), AgentConfig(retry=retry, replan=replan), **controller)
+    replan=False; map: "privileged" or "vbgs", models.agent.perception.MAP_CHOICES).
+    controller: models.haif.whole_body.declare_whole_body's parameters."""
+    return ActiveInferenceAgent(fetch_chain(), fetch_geometry(), AgentConfig(retry=retry, replan=replan),
+                                perception=perception_for(map), **controller)

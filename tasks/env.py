@@ -7,8 +7,9 @@
 Observation (DESIGN.md section 9, world frame): joint (7, wrapped to (-pi, pi]), joint_vel (7),
 wheel_pos (2, right, left), base_pose (3: x, y, yaw), ee_pos (3), is_holding (1), obj_start (3),
 obj_goal (3) of the current stage (Pick / Place: the object's centre now and its goal; Open /
-Close: the handle now and where it is when open / closed); with cameras=True also head_rgb,
-arm_rgb (128, 128, 3) uint8 and head_depth, arm_depth (128, 128) float32 metres.
+Close: the handle now and where it is when open / closed); with cameras=True also, per camera
+(head, arm), rgb, depth, intrinsics, pose and self mask, and camera_fresh, rendered every
+`camera_every` steps only (tasks.camera_observation; stale copies in between).
 Reward: the number of stages completed on this step (the return is the stage progress).
 terminated: task success (every stage in order, goals still holding, tasks.metrics);
 truncated: the task's max steps reached. Privileged access: `env.unwrapped.privileged` (read)
@@ -29,6 +30,7 @@ from robots.action import ACTION_HIGH, ACTION_LOW, make_action
 from robots.fetch import ARM_REST
 from robots.robot import FetchRobot
 from tasks.agent_facts import task_facts
+from tasks.camera_observation import CameraObserver, camera_spaces
 from tasks.teleport import PrivilegedControl
 from tasks.episode_spec import Episode, EpisodeError
 from tasks.episode_generation import make_episode, robot_start
@@ -41,7 +43,7 @@ from tasks.world import SimWorld
 SETTLE_STEPS = 15            # control steps (0.5 s) of stillness after a reset, objects settle
 IMAGE_SIZE = 128
 MAX_DEPTH = 10.0
-CAMERAS = ("head", "arm")
+CAMERAS = ("head", "arm")          # as tasks.camera_observation.CAMERAS
 _PROPRIOCEPTION = ("joint", "joint_vel", "wheel_pos", "base_pose", "ee_pos", "is_holding")
 
 
@@ -58,24 +60,27 @@ def observation_space(cameras: bool) -> spaces.Dict:
         "ee_pos": _box((3,)), "is_holding": _box((1,), 0.0, 1.0), "obj_start": _box((3,)), "obj_goal": _box((3,)),
     }
     if cameras:
-        for camera in CAMERAS:
-            parts[f"{camera}_rgb"] = spaces.Box(0, 255, (IMAGE_SIZE, IMAGE_SIZE, 3), dtype=np.uint8)
-            parts[f"{camera}_depth"] = spaces.Box(0.0, MAX_DEPTH, (IMAGE_SIZE, IMAGE_SIZE), dtype=np.float32)
+        parts.update(camera_spaces(IMAGE_SIZE, MAX_DEPTH))
     return spaces.Dict(parts)
 
 
 class TaskEnv(gym.Env):
-    """One task's episodes of `split`; `index` picks the episode (reset's options={"index": i} too)."""
+    """One task's episodes of `split`; `index` picks the episode (reset's options={"index": i} too);
+    with `cameras`, the cameras render every `camera_every` steps (tasks.camera_observation)."""
 
     task: str = ""
     metadata = {"render_modes": [], "render_fps": 30}
 
-    def __init__(self, split: str = "train", index: int = 0, cameras: bool = False, faults: Faults = Faults()) -> None:
+    def __init__(self, split: str = "train", index: int = 0, cameras: bool = False, faults: Faults = Faults(),
+                 camera_every: int = 1) -> None:
         if not self.task:
             raise EpisodeError("TaskEnv is abstract: use TidyHouseEnv, PrepareGroceriesEnv or SetTableEnv")
         if not isinstance(faults, Faults):
             raise EpisodeError(f"faults must be a tasks.faults.Faults, got {type(faults).__name__}")
         self.split, self.cameras, self.faults = split, bool(cameras), faults
+        if int(camera_every) != camera_every or camera_every < 1:
+            raise EpisodeError(f"camera_every must be a positive integer, got {camera_every!r}")
+        self.camera_every = int(camera_every)
         self.action_space = spaces.Box(ACTION_LOW.copy(), ACTION_HIGH.copy(), dtype=np.float64)
         self.observation_space = observation_space(self.cameras)
         self.episode: Episode = make_episode(self.task, split, index)      # validates split and index
@@ -86,6 +91,7 @@ class TaskEnv(gym.Env):
     def _compile(self) -> None:
         self.model, self.data, self._handles = compile_with_fetch(self.episode)
         self._built_for = self.episode
+        self._graspable = set(graspable_names(self.episode))
 
     def _fresh_robot(self, refuse_grasp=None) -> FetchRobot:
         if self.robot is not None:
@@ -104,6 +110,8 @@ class TaskEnv(gym.Env):
         start_seed = seed if seed is not None else int(self.np_random.integers(2 ** 32))
         self._faults = self.faults.seeded(start_seed, (self.episode.task, self.episode.split, self.episode.index))
         self.robot = self._fresh_robot(self._faults.grasp_refusal)
+        self.camera = CameraObserver(self.robot, self.model, self.data, self.camera_every, IMAGE_SIZE, MAX_DEPTH,
+                                     self._held_object) if self.cameras else None
         self.start_pose = robot_start(self.episode, start_seed)
         self.robot.set_base_pose(*self.start_pose)
         self.robot.set_arm(ARM_REST)
@@ -150,11 +158,14 @@ class TaskEnv(gym.Env):
         if self.tracker.current is not None:
             self._last_target = self.tracker.current.target(self.world)
         obs["obj_start"], obs["obj_goal"] = (np.array(v, dtype=np.float64) for v in self._last_target)
-        if self.cameras:
-            for camera in CAMERAS:
-                rgb, depth = self.robot.rgbd(f"{camera}_camera")
-                obs[f"{camera}_rgb"], obs[f"{camera}_depth"] = rgb, np.clip(depth, 0.0, MAX_DEPTH)
+        if self.camera is not None:
+            obs.update(self.camera.entries(self.steps))
         return self._faults.perturb_observation(obs)
+
+    def _held_object(self) -> int | None:
+        """The body id of the held free object (None when the hand is empty or holds a handle)."""
+        held = self.robot.held
+        return self.model.body(held).id if held is not None and held in self._graspable else None
 
     def _info(self, success: bool) -> dict:
         current = self.tracker.current

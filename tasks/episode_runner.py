@@ -47,7 +47,8 @@ def agent_name(agent) -> str:
 def run_episode(agent, task: str, split: str, index: int, seed: int, *, max_steps: int | None = None,
                 faults: Faults = Faults(), observer=None) -> dict:
     """Run `agent` on episode (task, split, index) from `seed`; at most `max_steps` control steps
-    (default: the task's). observer(env, obs, action, agent) is called after every step."""
+    (default: the task's). observer(env, obs, action, agent) is called after every step. An agent
+with `env_options()` gets the environment made with those options (e.g. cameras on)."""
     start = time.perf_counter()
     row = {"task": task, "split": split, "index": int(index), "seed": int(seed), "agent": agent_name(agent),
            "success": False, "stages": {}, "steps": 0, "wall_s": 0.0, "failure": None, "traceback": None,
@@ -56,7 +57,7 @@ def run_episode(agent, task: str, split: str, index: int, seed: int, *, max_step
     try:
         if task not in tasks.ENV_IDS:
             raise ValueError(f"unknown task {task!r} (one of {', '.join(tasks.ENV_IDS)})")
-        env = gym.make(tasks.ENV_IDS[task], split=split, index=int(index), faults=faults)
+        env = gym.make(tasks.ENV_IDS[task], split=split, index=int(index), faults=faults, **_env_options(agent))
         obs, info = env.reset(seed=int(seed))
         base = env.unwrapped
         row["stages"] = dict(info["stages"])
@@ -90,6 +91,11 @@ def run_episode(agent, task: str, split: str, index: int, seed: int, *, max_step
             env.close()
     row["wall_s"] = time.perf_counter() - start
     return row
+
+
+def _env_options(agent) -> dict:
+    """The environment options an agent asks for (`env_options()`, e.g. a map's cameras), else none."""
+    return dict(agent.env_options()) if hasattr(agent, "env_options") else {}
 
 
 def _skill_records(agent) -> list[dict]:

@@ -51,13 +51,16 @@ def skill_outcome(event) -> tuple[str, bool] | None:
 
 class ActiveInferenceAgent:
     """obstacles: what fills the controller's obstacle port every tick (none by default);
+    perception: a models.agent.perception.MapPerception (the `map` level: its obstacles fill the
+    port, its floor grid routes navigation) or None (privileged floor grid);
     controller: models.haif.whole_body.declare_whole_body's keyword parameters."""
 
     name = "aif"
 
     def __init__(self, chain: KinematicChain, geometry: BaseGeometry, config: AgentConfig = AgentConfig(),
-                 obstacles: ObstacleSource | None = None, **controller) -> None:
+                 obstacles: ObstacleSource | None = None, perception=None, **controller) -> None:
         self.chain, self.geometry, self.settings = chain, geometry, config
+        self.perception, self.map = perception, None
         # no obstacles by default: with one in range the controller leaves its fused plan (~7 ms a tick)
         self.obstacles = obstacles or StaticObstacles(NO_OBSTACLES)
         self.controller_params = controller
@@ -71,12 +74,15 @@ class ActiveInferenceAgent:
         self.levels = build_agent_graph(info["facts"], self.chain, self.geometry, self.settings,
                                         **self.controller_params)
         graph, controller = self.levels.graph, self.levels.controller
+        # the map level (models.agent.perception), declared before the scheduler plans the graph
+        self.map = self.perception.declare(self.levels) if self.perception is not None else None
+        obstacles = self.map.obstacles if self.map is not None else self.obstacles
         # free energy is computed on demand (telemetry), not recorded every tick: it costs a third of a tick
         self.scheduler = Scheduler(graph, record_free_energy=False)
         task = self.levels.task
         sensors = controller.sensors() + [SensorPort("base_pose", self.levels.navigation.pose_port),
                                           SensorPort("is_holding", task.ports["hand"], convert=_hand_outcome),
-                                          ObstacleFeed(self.obstacles, controller.ports.obstacles)]
+                                          ObstacleFeed(obstacles, controller.ports.obstacles)]
         self.binding = ObservationBinding(graph, sensors)
         self.reader = ActionReader(graph, controller.actions, self.geometry.wheel_radius, self.geometry.wheel_separation)
         controller.reset(obs)
@@ -87,6 +93,8 @@ class ActiveInferenceAgent:
     def step(self, obs: dict) -> np.ndarray:
         if self.scheduler is None:
             raise AgentError("call reset(obs, info) before step(obs)")
+        if self.map is not None:
+            self.map.feed(obs)
         self.binding.feed(obs)
         events = self.scheduler.step()
         self.steps += 1
@@ -119,7 +127,12 @@ class ActiveInferenceAgent:
 
     def config(self) -> dict:
         """The agent's configuration (provenance of benchmark rows)."""
-        return {"agent": "aif", **self.settings.as_dict()}
+        perception = {"map": "privileged"} if self.perception is None else self.perception.settings.as_dict()
+        return {"agent": "aif", **self.settings.as_dict(), **perception}
+
+    def env_options(self) -> dict:
+        """Environment options the agent needs (the map's cameras), for the episode runner."""
+        return {} if self.perception is None else self.perception.env_options()
 
     def telemetry(self) -> dict:
         """What a recording shows: the active skill and step, goals, the route, free energy per level."""
@@ -130,4 +143,4 @@ class ActiveInferenceAgent:
         return {"skill": f"{levels.task.chosen()} / {levels.skills.active()}",
                 "goal_ee": goal.ee_position, "goal_base": goal.base_position,
                 "plan_path": getattr(route, "waypoints", None), "free_energy": free_energy,
-                "graph": levels.graph}
+                "graph": levels.graph, **({} if self.map is None else {"map": self.map.telemetry()})}

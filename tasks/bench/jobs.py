@@ -1,8 +1,9 @@
 """The episodes of a benchmark run, their identity, and how one is executed in a worker.
 
-A job is one episode of one agent: (task, split, index, seed, agent) plus the run's max steps and
-fault options. Its identity (`Job.key`) is what resume compares: (task, split, index, seed, agent,
-grasp_failure, base_noise, sensor_noise).
+A job is one episode of one agent: (task, split, index, seed, agent) plus the run's max steps, fault
+options and map choice (`--map`, one per run: the run folder's options hold it, and every row
+carries it as "map"). Its identity (`Job.key`) is what resume compares: (task, split, index, seed,
+agent, grasp_failure, base_noise, sensor_noise).
 """
 from __future__ import annotations
 
@@ -21,6 +22,7 @@ class Job:
     agent: str
     max_steps: int | None
     faults: Faults
+    map: str = "privileged"
 
     @property
     def key(self) -> tuple:
@@ -34,9 +36,9 @@ def row_key(row: dict) -> tuple:
 
 
 def make_jobs(tasks_: tuple[str, ...], split: str, episodes: int, seeds: int, agents: tuple[str, ...],
-              max_steps: int | None, faults: Faults) -> list[Job]:
+              max_steps: int | None, faults: Faults, map: str = "privileged") -> list[Job]:
     """Every episode of the run, seed-major and then index, task, agent: a run cut short is balanced."""
-    return [Job(task, split, index, seed, agent, max_steps, faults)
+    return [Job(task, split, index, seed, agent, max_steps, faults, map)
             for seed in range(seeds) for index in range(episodes) for task in tasks_ for agent in agents]
 
 
@@ -54,7 +56,8 @@ def failed_row(job: Job, reason: str, trace: str | None = None, wall_s: float = 
         stages = {}
     return {"task": job.task, "split": job.split, "index": job.index, "seed": job.seed, "agent": job.agent,
             "success": False, "stages": stages, "steps": 0, "wall_s": float(wall_s), "failure": reason,
-            "traceback": trace, **job.faults.as_dict(), "skills": [], "provenance": {"agent_config": None}}
+            "traceback": trace, **job.faults.as_dict(), "skills": [], "map": job.map,
+            "provenance": {"agent_config": None}}
 
 
 def execute(job: Job) -> dict:
@@ -63,11 +66,11 @@ def execute(job: Job) -> dict:
     from tasks.episode_runner import run_episode
 
     try:
-        agent = resolve(job.agent)()
+        agent = resolve(job.agent, job.map)()
         config = agent.config() if hasattr(agent, "config") else None
     except Exception as error:
         return failed_row(job, f"agent could not be made: {type(error).__name__}: {error}", traceback.format_exc())
     row = run_episode(agent, job.task, job.split, job.index, job.seed, max_steps=job.max_steps, faults=job.faults)
-    row["agent"] = job.agent
+    row["agent"], row["map"] = job.agent, job.map
     row["provenance"] = {"agent_config": config}
     return row

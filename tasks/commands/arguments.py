@@ -153,3 +153,12 @@ def add_episode_arguments(parser: argparse.ArgumentParser, *, default_split: str
     parser.add_argument("--index", metavar="I", type=non_negative_int, default=0,
                         help="episode index within the split (0)")
     parser.add_argument("--seed", metavar="K", type=non_negative_int, default=0, help=f"{seed_help} (0)")
+
+
+def add_map_argument(parser: argparse.ArgumentParser) -> None:
+    """--map privileged|vbgs: where the aif agent's navigation grid and obstacles come from."""
+    from tasks.bench.agents import DEFAULT_MAP, MAPS
+
+    parser.add_argument("--map", choices=MAPS, default=DEFAULT_MAP,
+                        help=f"the aif agent's map: privileged (the scene's floor grid, default) or vbgs "
+                             f"(its camera-built perception map: obstacles and navigation grid)")

@@ -1,9 +1,11 @@
-"""`aif bench --task T|all --split S --episodes N --seeds K --agent LIST --out DIR`: benchmark episodes.
+"""`aif bench --task T|all --split S --episodes N --seeds K --agent LIST [--map privileged|vbgs] --out DIR`:
+benchmark episodes.
 
 Episodes 0..N-1 of each task, seeds 0..K-1, for each agent of LIST (names of tasks.bench.agents
 or `module:factory`), in `--workers` processes (or as Ray tasks with `--backend ray`). Each
 finished episode is appended to DIR/episodes.jsonl at once; running the same command again
-resumes (finished episodes are skipped); a DIR written with other options is refused. At the end:
+resumes (finished episodes are skipped); a DIR written with other options (the map choice among
+them) is refused. At the end:
 DIR/summary.json, DIR/summary.md and DIR/stages.png; `--json` prints the summary as the last
 line of standard output.
 """
@@ -29,6 +31,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--agent", metavar="LIST", default="aif,baseline",
                         help="comma list of aif, aif-noretry, aif-noreplan, baseline, oracle, or module:factory "
                              "(default aif,baseline)")
+    types.add_map_argument(parser)
     parser.add_argument("--workers", metavar="W", type=types.positive_int, default=os.cpu_count() or 1,
                         help="worker processes or Ray tasks in flight (default: all cores)")
     parser.add_argument("--out", metavar="DIR", type=Path, required=True,
@@ -95,14 +98,14 @@ def run(args: argparse.Namespace) -> int:
     from tasks.bench.summary import compact, markdown, summarise
     from tasks.faults import Faults
 
-    agents = parse_agents(args.agent)
+    agents = parse_agents(args.agent, args.map)
     faults = Faults(args.grasp_failure, args.base_noise, args.sensor_noise)
     backend = _backend(args)
     options = {"tasks": list(args.task), "split": args.split, "episodes": args.episodes, "seeds": args.seeds,
                "agents": list(agents), "max_steps": args.max_steps, "episode_timeout": args.episode_timeout,
-               "faults": faults.as_dict()}
+               "faults": faults.as_dict(), "map": args.map}
     store = RunStore(args.out, options)
-    jobs = make_jobs(args.task, args.split, args.episodes, args.seeds, agents, args.max_steps, faults)
+    jobs = make_jobs(args.task, args.split, args.episodes, args.seeds, agents, args.max_steps, faults, args.map)
     wanted = {job.key for job in jobs}
     todo = [job for job in jobs if job.key not in store.rows]
     origin = provenance()

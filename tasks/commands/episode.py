@@ -1,7 +1,9 @@
-"""`aif episode --task T --split S --index I [--seed K] [--agent A] [--max-steps N] [--record out.rrd]
-[--json]`: one episode through the Gymnasium environment, judged by the benchmark's stage metrics.
+"""`aif episode --task T --split S --index I [--seed K] [--agent A] [--map privileged|vbgs]
+[--max-steps N] [--record out.rrd] [--json]`: one episode through the Gymnasium environment, judged
+by the benchmark's stage metrics.
 
-Prints the stage table; with --json the last line is the episode's row (DESIGN.md section 9).
+Prints the stage table; with --json the last line is the episode's row (DESIGN.md section 9), with
+the map choice under "map".
 """
 from __future__ import annotations
 
@@ -15,6 +17,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     types.add_episode_arguments(parser, default_split="val",
                                 seed_help="seed of the robot's start pose and of the faults")
     parser.add_argument("--agent", default="aif", help="aif, baseline, oracle or module:factory (default aif)")
+    types.add_map_argument(parser)
     parser.add_argument("--max-steps", metavar="N", type=types.positive_int, default=None,
                         help="stop after N control steps")
     parser.add_argument("--record", metavar="FILE", type=types.output_file(".rrd"), default=None,
@@ -30,7 +33,7 @@ def stage_table(row: dict) -> str:
     lines += [f"{name.ljust(width)}  {'yes' if done else 'no'}" for name, done in row["stages"].items()]
     verdict = "success" if row["success"] else f"failure ({row['failure'] or 'stages incomplete'})"
     lines.append(f"{row['task']} {row['split']} #{row['index']} seed {row['seed']} [{row['agent']}]: {verdict}, "
-                 f"{row['steps']} steps, {row['wall_s']:.1f} s")
+                 f"{row['steps']} steps, {row['wall_s']:.1f} s" + (f", map {row['map']}" if "map" in row else ""))
     return "\n".join(lines)
 
 
@@ -40,7 +43,7 @@ def run(args: argparse.Namespace) -> int:
     from tasks.faults import Faults
 
     faults = Faults(grasp_failure=args.grasp_failure, base_noise=args.base_noise, sensor_noise=args.sensor_noise)
-    agent = resolve_agent(args.agent)()
+    agent = resolve_agent(args.agent, args.map)()
     recorder = None
     if args.record is not None:
         from tasks.recording import EpisodeRecorder
@@ -49,6 +52,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         row = run_episode(agent, args.task, args.split, args.index, args.seed, max_steps=args.max_steps,
                           faults=faults, observer=recorder)
+        row["map"] = args.map
     finally:
         if recorder is not None:
             recorder.close()

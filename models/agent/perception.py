@@ -1,0 +1,187 @@
+"""The agent's `map` level: camera observations feed a VBGS map that answers the controller's
+obstacle port and plans navigation's routes (`--map vbgs`; the default is the privileged floor grid).
+
+    perception = MapPerception(MapSettings(every=15))
+    agent = ActiveInferenceAgent(chain, geometry, perception=perception)
+    env = TaskEnv(..., **perception.env_options())        # cameras on, rendered on the map's clock
+
+At reset `MapPerception.declare(levels, obs)` adds the level (models.vbgs.declare_map, its own
+clock: every `every` control steps, ports `head_camera` and `arm_camera`) to the agent's graph
+and returns a `MapLevel`. Each agent step `MapLevel.feed(obs)` runs before the observation
+binding:
+1. when the map absorbed a frame since the last step, its answers are refreshed: the obstacle
+   query the controller's obstacle port reads (`MapObstacles`) and the floor grid navigation plans
+   on (models.agent.map_navigation; re-planned when the new grid blocks the route);
+2. fresh camera images (`camera_fresh` = 1) enter the camera ports as `CameraFrame`s, without the
+   pixels the observation's self mask marks (the robot's links, the held object) and without
+   pixels beyond `max_range`; the map level absorbs them when it is next due (stale images are
+   never fed, so no frame is absorbed twice).
+The floor grid is projected on the frame (origin, cells, resolution) of the privileged grid,
+whose contents it never reads; the skill catalog's stand poses still come from the privileged grid.
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from fg_engine.exponential import MixturePrior
+from models.agent.hierarchy import PLAN_MARGIN, AgentLevels
+from models.agent.map_navigation import MapRouting
+from models.obstacles import NO_OBSTACLES, ObstacleQuery
+from models.occupancy import OccupancyGrid
+from models.vbgs import CameraFrame, EllipsoidObstacles, MapHandles, PinholeIntrinsics, declare_map
+
+CAMERAS = ("head", "arm")          # observation prefixes; ports are "<camera>_camera"
+
+
+class PerceptionError(ValueError):
+    """Map settings out of range, or an observation without the camera entries the map needs."""
+
+
+@dataclass(frozen=True)
+class MapSettings:
+    """every: the map level's period in control steps (and the cameras'); components, sigma: K and
+    the prior component standard deviation (m); min_count: points a component needs to count as
+    matter (obstacles, floor grid); factor: the ellipsoids' standard deviations; band: the heights
+    (m) the floor grid projects; max_range: metres beyond which pixels are dropped (below the
+    camera's empty reading); arm_reach: metres around the base within which components are the
+    arm's obstacles; target_clearance: metres around the current target (obj_start, obj_goal)
+    within which components are not obstacles (the hand must reach them); min_changed: floor cells
+    that must change before navigation takes a new grid."""
+
+    every: int = 15
+    components: int = 4000
+    sigma: float = 0.05
+    min_count: float = 20.0
+    factor: float = 2.0
+    band: tuple[float, float] = (0.05, 1.5)
+    max_range: float = 8.0
+    arm_reach: float = 1.6
+    target_clearance: float = 0.15
+    min_changed: int = 20
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if int(self.every) != self.every or self.every < 1:
+            raise PerceptionError(f"MapSettings.every must be a positive integer, got {self.every!r}")
+        for name in ("sigma", "factor", "max_range", "arm_reach"):
+            if not getattr(self, name) > 0:
+                raise PerceptionError(f"MapSettings.{name} must be > 0, got {getattr(self, name)!r}")
+        if not self.band[1] > self.band[0] or self.min_count < 0 or self.target_clearance < 0:
+            raise PerceptionError(f"MapSettings: band low < high, min_count and target_clearance >= 0, got "
+                                  f"{self.band}, {self.min_count}, {self.target_clearance}")
+
+    def as_dict(self) -> dict:
+        return {"map": "vbgs", **{k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(self).items()}}
+
+
+def camera_frames(obs: dict, max_range: float) -> dict[str, CameraFrame]:
+    """{port: CameraFrame} of the observation's fresh images ({} when they are stale)."""
+    if "camera_fresh" not in obs:
+        raise PerceptionError("the map needs camera observations: make the environment with "
+                              "MapPerception.env_options() (cameras on, camera_every = the map's period)")
+    if float(np.asarray(obs["camera_fresh"]).reshape(-1)[0]) < 0.5:
+        return {}
+    frames = {}
+    for camera in CAMERAS:
+        depth = np.asarray(obs[f"{camera}_depth"])
+        fx, fy, cx, cy = np.asarray(obs[f"{camera}_intrinsics"], float)
+        pose = np.asarray(obs[f"{camera}_pose"], float)
+        intrinsics = PinholeIntrinsics(depth.shape[1], depth.shape[0], fx, fy, cx, cy)
+        frames[f"{camera}_camera"] = CameraFrame(obs[f"{camera}_rgb"], depth, intrinsics, pose[:3, 3], pose[:3, :3],
+                                                 max_depth=max_range,
+                                                 exclude=np.asarray(obs[f"{camera}_self"]).astype(bool))
+    return frames
+
+
+class MapObstacles:
+    """The obstacle source of the controller's port: the map's ellipsoids near the base, without
+    the floor's (below the band) and those around the current target; rebuilt by `update`."""
+
+    def __init__(self, settings: MapSettings) -> None:
+        self.settings = settings
+        self.query: ObstacleQuery = NO_OBSTACLES
+
+    def current(self) -> ObstacleQuery:
+        return self.query
+
+    def update(self, handles: MapHandles, base_xy: np.ndarray, targets: np.ndarray) -> None:
+        """targets (t, 3): points whose surroundings are not obstacles."""
+        s = self.settings
+        mixture = handles.mixture.plug_in()
+        means = mixture.means
+        keep = mixture.counts >= s.min_count
+        keep &= means[:, 2] > s.band[0]
+        keep &= np.linalg.norm(means[:, :2] - np.asarray(base_xy, float)[None], axis=1) <= s.arm_reach
+        for target in np.asarray(targets, float).reshape(-1, 3):
+            keep &= np.linalg.norm(means - target[None], axis=1) > s.target_clearance
+        self.query = EllipsoidObstacles(means[keep], mixture.covariances[keep], s.factor) if keep.any() else NO_OBSTACLES
+
+
+class MapLevel:
+    """The declared map level of one episode: feed(obs) each step (see the module docstring)."""
+
+    def __init__(self, settings: MapSettings, handles: MapHandles, levels: AgentLevels) -> None:
+        self.settings, self.handles, self.graph = settings, handles, levels.graph
+        self.obstacles = MapObstacles(settings)
+        floor = levels.facts.floor
+        self._frame = (floor.origin, floor.shape, floor.resolution)
+        self.routing = MapRouting(levels.navigation.route, self.floor(), PLAN_MARGIN / floor.resolution,
+                                  settings.min_changed)
+        self._absorbed = handles.mixture.frames
+        self.fed = 0                       # camera frames fed to the ports
+
+    def floor(self) -> OccupancyGrid:
+        """The map projected on the privileged grid's frame."""
+        origin, shape, resolution = self._frame
+        s = self.settings
+        return self.handles.floor(origin, shape, resolution, band=s.band, factor=s.factor, min_count=s.min_count)
+
+    def feed(self, obs: dict) -> None:
+        if self.handles.mixture.frames != self._absorbed:
+            self._absorbed = self.handles.mixture.frames
+            pose = np.asarray(obs["base_pose"], float)
+            self.obstacles.update(self.handles, pose[:2], np.stack([obs["obj_start"], obs["obj_goal"]]))
+            self.routing.update(self.floor(), pose)
+        for port, frame in camera_frames(obs, self.settings.max_range).items():
+            self.graph.observe(port, frame)
+            self.fed += 1
+
+    def telemetry(self) -> dict:
+        """The components that count as matter (a recording draws them as ellipsoids)."""
+        mixture = self.handles.mixture.plug_in()
+        keep = mixture.counts >= self.settings.min_count
+        return {"frames": self.handles.mixture.frames, "means": mixture.means[keep],
+                "covariances": mixture.covariances[keep], "colours": mixture.colour_means[keep]}
+
+
+class MapPerception:
+    """What the agent is given: the settings; declares the map level into each episode's graph."""
+
+    def __init__(self, settings: MapSettings = MapSettings()) -> None:
+        self.settings = settings
+
+    def env_options(self) -> dict:
+        """The environment options the map needs: cameras on, rendered on the map's clock."""
+        return {"cameras": True, "camera_every": self.settings.every}
+
+    def declare(self, levels: AgentLevels) -> MapLevel:
+        """Add the map level to the episode's graph (before its scheduler first runs)."""
+        s = self.settings
+        handles = declare_map(levels.graph, "map", every=s.every, cameras=tuple(f"{c}_camera" for c in CAMERAS),
+                              components=s.components, seed=s.seed,
+                              prior=MixturePrior(covariance=np.eye(3) * s.sigma ** 2))
+        return MapLevel(s, handles, levels)
+
+
+#: the agent's map choices (`aif episode --map`, `aif bench --map`): name -> the perception to give
+#: the agent (None: navigation on the privileged floor grid, no obstacles)
+MAP_CHOICES = {"privileged": lambda: None, "vbgs": MapPerception}
+
+
+def perception_for(choice: str) -> MapPerception | None:
+    """The perception of a map choice; PerceptionError for an unknown name."""
+    if choice not in MAP_CHOICES:
+        raise PerceptionError(f"unknown map {choice!r} (choose from {', '.join(MAP_CHOICES)})")
+    return MAP_CHOICES[choice]()

@@ -21,7 +21,7 @@ from models.agent.facts import TaskFacts
 from models.haif.events import EventParams
 from models.haif.whole_body import BaseGeometry, WholeBodyHandles, declare_whole_body
 from models.kinematics import KinematicChain
-from models.navigation import FreeSpace, GridAStar
+from models.navigation import FreeSpace, GridAStar, clearance_cost
 from models.navigation.level import NavigationHandles, declare_navigation, link_navigation_goal
 from models.pick_place import (Approach, PickPlaceHandles, declare_pick_place, default_approaches, link_start,
                                report_exhausted)
@@ -33,6 +33,10 @@ from models.task.structure import from_facts
 
 CONTROLLER = "whole_body"
 PLAN_MARGIN = 0.15            # m of clearance beyond the footprint on planned routes
+#: routes prefer this much clearance (m): the folded arm's hand is 0.69 m from the base centre, so a
+#: base that turns closer to a wall swings it in; a cell at the planning limit costs 1 + ROUTE_PENALTY
+#: * (COMFORT - 0.45) / COMFORT times its length
+COMFORT, ROUTE_PENALTY = 0.8, 3.0
 #: the controller's goal-reached tolerances in the agent: a stand need not be closer than 0.2 m (the
 #: whole body reaches the rest of the way), the hand within 4 cm and 0.15 rad (the magic grasp takes 15 cm)
 AGENT_EVENTS = EventParams(ee_tolerance=0.04, orientation_tolerance=0.15, base_tolerance=0.2, heading_tolerance=0.15)
@@ -95,7 +99,8 @@ def build_agent_graph(facts: TaskFacts, chain: KinematicChain, geometry: BaseGeo
     planning = FreeSpace(facts.floor, margin_cells=PLAN_MARGIN / facts.floor.resolution)
     if config.retry:        # no approach left: the skill level fails the pick or place, the task hears it
         report_exhausted(m, retry, "skill.give_up")
-    navigation = declare_navigation(m, GridAStar(planning), parent="skill", arrived_port="skill.arrived")
+    planner = GridAStar(planning, clearance_cost(planning, COMFORT, ROUTE_PENALTY))
+    navigation = declare_navigation(m, planner, parent="skill", arrived_port="skill.arrived")
     link_command(m, task.skill, skills)
     link_start(m, task.skill, retry)
     if config.retry:

@@ -10,7 +10,8 @@ wheel ports, inputs of the function like the wheels (so dg_e/dmu_e = 0 for the b
 `BaseToRoot` predicts the arm root pose [t; q] (7,) from the base pose: the root sits at the
 fixed offset (p, q_rb) in the base frame, t = [x, y, 0] + R_z(theta) p, q = q_z(theta) * q_rb.
 `HeadingGoal` is the base-pose attractor f = k [x* - x, y* - y, wrap(theta* - theta)] (masked),
-whose heading can be refreshed every tick to face the goal: theta* = atan2(y* - y, x* - x).
+whose heading can be refreshed every tick to face the goal: theta* = atan2(y* - y, x* - x), and
+whose position setpoint is the goal seen through a `lookahead`: at most that far from the base.
 """
 from __future__ import annotations
 
@@ -85,6 +86,13 @@ class BasePoseFactor(GaussianFactor):
 REVERSE_COS = np.cos(np.deg2rad(30.0))
 
 
+def turn_first(heading_error: float, limit: float) -> float:
+    """The share (0..1) of the position pull a base facing `heading_error` (rad) away from where
+    it drives keeps: cos(error)^2 scaled to reach 0 at `limit` rad (beyond it, it turns on the spot)."""
+    c, c_limit = float(np.cos(heading_error)), float(np.cos(limit))
+    return max(0.0, (c - c_limit) / (1.0 - c_limit)) ** 2
+
+
 class HeadingGoal(Force):
     """Attractor on the base pose belief (3,): f = gain [x* - x, y* - y, wrap(theta* - theta)] * mask
     (mask (3,) real weights: the position and heading gains of a goal set).
@@ -101,18 +109,26 @@ class HeadingGoal(Force):
     radius: hysteresis, so the two headings do not alternate at the boundary). A goal within
     `reverse_radius` (m) and within 30 degrees of straight behind the final heading is backed
     into, keeping the heading (turning on the spot next to furniture is what a retreat avoids).
+
+    target (2,): the goal position; setpoint (3,): what the force pulls to this tick. While driving,
+    setpoint[:2] = x + clip(target - x, lookahead) (the pull saturates, as the hand's does, so the
+    base neither races at far goals nor swings wide arcs) and the position pull is scaled by
+    `turn_first(heading error, turn_limit)`.
     """
 
     input_dims, output_dim = (3,), 3
 
     def __init__(self) -> None:
         self.gain = 0.0
+        self.target = np.zeros(2)
         self.setpoint = np.zeros(3)
         self.mask = np.array([1.0, 1.0, 1.0])
         #: the mask the force uses this tick: while the base turns to face where it drives, its
-        #: position pull is scaled by max(0, cos(heading error))^2, so it turns on the spot first
-        #: (a diff drive that drives while facing away swings into furniture)
+        #: position pull is scaled by turn_first, so it turns on the spot first (a diff drive that
+        #: drives while facing away swings into furniture)
         self.weights = self.mask.copy()
+        self.lookahead = 0.8
+        self.turn_limit = 0.6
         self.face_goal = False
         self.face_radius = 0.15
         self.fresh = True
@@ -128,12 +144,17 @@ class HeadingGoal(Force):
     def refresh(self, pose: np.ndarray) -> None:
         driving = self._refresh_heading(pose)
         self.weights[:] = self.mask
+        self.setpoint[:2] = self.target
         if driving:
-            self.weights[:2] *= max(0.0, float(np.cos(wrap(self.setpoint[2] - pose[2])))) ** 2
+            offset = self.target - pose[:2]
+            distance = float(np.hypot(offset[0], offset[1]))
+            if distance > self.lookahead:
+                self.setpoint[:2] = pose[:2] + offset * (self.lookahead / distance)
+            self.weights[:2] *= turn_first(wrap(self.setpoint[2] - pose[2]), self.turn_limit)
 
     def _refresh_heading(self, pose: np.ndarray) -> bool:
         """Set this tick's heading setpoint; True while the heading is the direction of travel."""
-        dx, dy = self.setpoint[0] - pose[0], self.setpoint[1] - pose[1]
+        dx, dy = self.target[0] - pose[0], self.target[1] - pose[1]
         if self.final_heading is not None:
             distance = float(np.hypot(dx, dy))
             self._arrived = distance <= (2.0 if self._arrived else 1.0) * self.drive_radius

@@ -126,7 +126,8 @@ class GoalTarget:
         base.gain, base.face_goal, base.final_heading = 1.0, False, None
         base.mask[:] = 0.0
         if goal.base_position is not None:
-            base.setpoint[:2], base.mask[:2] = goal.base_position, gains.base
+            base.target[:], base.mask[:2] = goal.base_position, gains.base
+            base.setpoint[:2] = goal.base_position
             if goal.face_goal:
                 base.face_goal, base.fresh, base.mask[2] = True, True, gains.heading
         if goal.base_heading is not None:

@@ -1,8 +1,11 @@
 """A* over the traversable cells of a FreeSpace with networkx's `astar_path`.
 
 The grid graph is 8-connected: nodes are flat cell indices iy * nx + ix, edges join traversable
-neighbours with their centre distance (1 or sqrt 2 cells, in metres) as weight; the heuristic is
-the Euclidean distance between cell centres, which never overestimates, so paths are shortest.
+neighbours with their centre distance (1 or sqrt 2 cells, in metres) as weight, optionally times a
+per-cell cost >= 1 (the mean of the two ends); the heuristic is the Euclidean distance between cell
+centres, which never overestimates, so paths are the cheapest. `clearance_cost` makes cells closer
+to obstacles than a comfortable clearance dearer, so routes keep to the middle of passages (the
+folded arm reaches past the footprint when the base turns).
 The graph is built once per FreeSpace (vectorised edge lists; about a second for a full apartment
 grid, see examples/benchmarks/astar_speed.py) and searched per query.
 """
@@ -23,9 +26,17 @@ class NoPathError(RuntimeError):
     """No traversable path joins the two cells."""
 
 
-def grid_graph(free: np.ndarray, resolution: float = 1.0) -> nx.Graph:
+def clearance_cost(space: FreeSpace, comfort: float, penalty: float) -> np.ndarray:
+    """Per-cell cost (ny, nx) = 1 + penalty * max(0, comfort - clearance) / comfort."""
+    if not (comfort > 0 and penalty >= 0):
+        raise ValueError(f"clearance cost needs comfort > 0 and penalty >= 0, got {comfort}, {penalty}")
+    return 1.0 + penalty * np.clip(comfort - space.clearance, 0.0, None) / comfort
+
+
+def grid_graph(free: np.ndarray, resolution: float = 1.0, cost: np.ndarray | None = None) -> nx.Graph:
     """Undirected 8-connected graph over the True cells of `free` (ny, nx); node = flat index,
-    edge attribute `weight` = centre distance in metres (resolution per cell)."""
+    edge attribute `weight` = centre distance in metres (resolution per cell), times the mean
+    `cost` (ny, nx) of its two cells when given."""
     ny, nx_ = free.shape
     graph = nx.Graph()
     graph.add_nodes_from(np.flatnonzero(free).tolist())
@@ -37,18 +48,23 @@ def grid_graph(free: np.ndarray, resolution: float = 1.0) -> nx.Graph:
         iy, ix = iy + y0, ix + x0
         src = iy * nx_ + ix
         dst = (iy + dy) * nx_ + (ix + dx)
-        weight = resolution * math.hypot(dy, dx)
-        graph.add_weighted_edges_from(zip(src.tolist(), dst.tolist(), [weight] * len(src)))
+        weight = np.full(len(src), resolution * math.hypot(dy, dx))
+        if cost is not None:
+            weight *= 0.5 * (cost.ravel()[src] + cost.ravel()[dst])
+        graph.add_weighted_edges_from(zip(src.tolist(), dst.tolist(), weight.tolist()))
     return graph
 
 
 class GridAStar:
-    """Shortest 8-connected paths on `space.traversable` (networkx A*, Euclidean heuristic)."""
+    """Cheapest 8-connected paths on `space.traversable` (networkx A*, Euclidean heuristic);
+    cost (ny, nx) >= 1 per cell, or None for shortest paths."""
 
-    def __init__(self, space: FreeSpace) -> None:
+    def __init__(self, space: FreeSpace, cost: np.ndarray | None = None) -> None:
+        if cost is not None and (np.shape(cost) != space.grid.shape or not np.all(np.asarray(cost) >= 1.0)):
+            raise ValueError(f"A* cell costs need the grid's shape {space.grid.shape} and values >= 1")
         self.space = space
         self.nx = space.grid.shape[1]
-        self.graph = grid_graph(np.asarray(space.traversable), space.grid.resolution)
+        self.graph = grid_graph(np.asarray(space.traversable), space.grid.resolution, cost)
         self.expanded = 0          # heuristic calls of the last search (a proxy for its work)
 
     def _heuristic(self, a: int, b: int) -> float:

@@ -78,13 +78,16 @@ class FreeSpace:
         """World centre (2,) of `nearest_free_cell(xy)`."""
         return self.grid.to_world(np.array(self.nearest_free_cell(xy)))
 
-    def line_of_sight(self, a: np.ndarray, b: np.ndarray) -> bool:
+    def line_of_sight(self, a: np.ndarray, b: np.ndarray, clearance: float = 0.0) -> bool:
         """Whether the straight segment from world point a (2,) to b (2,) stays on traversable
-        cells (sampled every quarter cell, both ends included)."""
+        cells whose clearance is at least `clearance` m (sampled every quarter cell, both ends
+        included)."""
         a, b = np.asarray(a, float), np.asarray(b, float)
         samples = max(2, int(np.ceil(4 * np.linalg.norm(b - a) / self.grid.resolution)) + 1)
         points = a + np.linspace(0.0, 1.0, samples)[:, None] * (b - a)
-        return bool(self.is_traversable(points).all())
+        if not self.is_traversable(points).all():
+            return False
+        return clearance <= 0.0 or bool((self.clearance_at(points) >= clearance).all())
 
     def connected(self, a: tuple[int, int], b: tuple[int, int]) -> bool:
         """Whether cells a and b (iy, ix) are traversable and in the same 8-connected component."""

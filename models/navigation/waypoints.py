@@ -12,18 +12,22 @@ from models.navigation.astar import GridAStar
 from models.navigation.free_space import FreeSpace
 
 
-def thin_by_line_of_sight(space: FreeSpace, points: np.ndarray) -> np.ndarray:
+def thin_by_line_of_sight(space: FreeSpace, points: np.ndarray, slack: float | None = None) -> np.ndarray:
     """points (n, 2) along a traversable path -> the subsequence (m, 2) with the first and last
     point, each kept point the furthest later point in line of sight of the previous one (searched
     from the end; a path hugging a corner has short blind stretches, so a forward scan that stops
-    at the first blocked point would keep far more waypoints)."""
+    at the first blocked point would keep far more waypoints). A shortcut must also keep the
+    clearance of the stretch it replaces, less `slack` m (default one cell): a path planned
+    through the middle of a room does not become one that grazes its corners."""
     points = np.asarray(points, float)
     if len(points) <= 2:
         return points.copy()
+    slack = space.grid.resolution if slack is None else float(slack)
+    clearance = space.clearance_at(points)
     kept, i = [0], 0
     while i < len(points) - 1:
         j = len(points) - 1
-        while j > i + 1 and not space.line_of_sight(points[i], points[j]):
+        while j > i + 1 and not space.line_of_sight(points[i], points[j], clearance[i:j + 1].min() - slack):
             j -= 1
         kept.append(j)
         i = j

@@ -31,7 +31,7 @@ def test_jacobians_of_base_functions_and_factors():
     check_function(to_root, [np.array([0.4, 1.1, -2.3])])
     check_function(Composite(to_root, drive), [np.array([1.4, -1.7])] + previous)
     goal = HeadingGoal()
-    goal.gain, goal.setpoint[:] = 1.5, [2.0, 1.0, 0.0]
+    goal.gain, goal.target[:] = 1.5, [2.0, 1.0]
     goal.face_goal = True
     goal.refresh(np.array([0.0, 0.0, 0.0]))
     assert np.isclose(goal.setpoint[2], np.arctan2(1.0, 2.0))      # faces the goal
@@ -119,7 +119,7 @@ def test_one_call_root_and_ee_pose_equal_the_g_e_composition():
 
 def test_face_the_goal_heading_is_kept_near_the_goal():
     goal = HeadingGoal()
-    goal.gain, goal.setpoint[:], goal.face_goal = 1.0, [1.0, 1.0, 0.0], True
+    goal.gain, goal.target[:], goal.face_goal = 1.0, [1.0, 1.0], True
     goal.refresh(np.array([0.5, 0.5, 2.0]))                          # fresh, within 0.15 m? no: 0.71 m away
     assert np.isclose(goal.setpoint[2], np.pi / 4)
     goal.refresh(np.array([0.95, 1.05, -1.0]))                       # within face_radius: heading kept
@@ -127,3 +127,19 @@ def test_face_the_goal_heading_is_kept_near_the_goal():
     goal.fresh = True                                                # a new goal set written right at it
     goal.refresh(np.array([1.05, 0.95, -1.0]))
     assert goal.setpoint[2] == -1.0                                  # the base's own heading
+
+
+def test_drive_pull_saturates_at_the_lookahead_and_waits_for_the_heading():
+    goal = HeadingGoal()
+    goal.gain, goal.target[:], goal.face_goal = 1.0, [3.0, 4.0], True
+    goal.mask[:] = [1.0, 1.0, 0.5]
+    goal.refresh(np.array([0.0, 0.0, np.arctan2(4.0, 3.0)]))        # facing the goal, 5 m away
+    np.testing.assert_allclose(goal.setpoint[:2], [0.6 * goal.lookahead, 0.8 * goal.lookahead])
+    np.testing.assert_allclose(goal.weights, [1.0, 1.0, 0.5])
+    goal.refresh(np.array([2.9, 3.9, 0.0]))                          # within the lookahead: the goal itself
+    np.testing.assert_allclose(goal.setpoint[:2], [3.0, 4.0])
+    goal.refresh(np.array([0.0, 0.0, np.arctan2(4.0, 3.0) + goal.turn_limit + 0.01]))
+    np.testing.assert_allclose(goal.weights, [0.0, 0.0, 0.5])      # turn on the spot first
+    half = np.arccos((1.0 + np.cos(goal.turn_limit)) / 2.0)          # halfway in cosine: a quarter of the pull
+    goal.refresh(np.array([0.0, 0.0, np.arctan2(4.0, 3.0) - half]))
+    np.testing.assert_allclose(goal.weights[:2], [0.25, 0.25])

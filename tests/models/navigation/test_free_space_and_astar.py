@@ -6,7 +6,8 @@ import pytest
 from scipy.sparse import lil_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from models.navigation import FreeSpace, GridAStar, NoPathError, plan_waypoints, thin_by_line_of_sight
+from models.navigation import (FreeSpace, GridAStar, NoPathError, clearance_cost, plan_waypoints,
+                               thin_by_line_of_sight)
 from models.occupancy import OccupancyGrid
 
 
@@ -51,15 +52,16 @@ def test_lookups_nearest_free_and_line_of_sight():
     assert not space.line_of_sight(np.array([0.25, 0.25]), np.array([1.55, 0.25]))
 
 
-def _dijkstra_lengths(free: np.ndarray, start: tuple[int, int], res: float) -> np.ndarray:
+def _dijkstra_lengths(free: np.ndarray, start: tuple[int, int], res: float, cost=None) -> np.ndarray:
     ny, nx = free.shape
+    cost = np.ones(free.shape) if cost is None else cost
     adjacency = lil_matrix((ny * nx, ny * nx))
     for iy, ix in np.argwhere(free):
         for dy in (-1, 0, 1):
             for dx in (-1, 0, 1):
                 y, x = iy + dy, ix + dx
                 if (dy or dx) and 0 <= y < ny and 0 <= x < nx and free[y, x]:
-                    adjacency[iy * nx + ix, y * nx + x] = res * math.hypot(dy, dx)
+                    adjacency[iy * nx + ix, y * nx + x] = res * math.hypot(dy, dx) * 0.5 * (cost[iy, ix] + cost[y, x])
     return dijkstra(adjacency.tocsr(), indices=start[0] * nx + start[1]).reshape(ny, nx)
 
 
@@ -83,6 +85,25 @@ def test_astar_paths_are_shortest_8_connected_paths():
             planner.cells(start, tuple(other[0]))
 
 
+def test_clearance_cost_paths_are_cheapest_and_keep_off_walls():
+    grid = _grid(seed=7, density=0.05)
+    space = FreeSpace(grid, footprint=0.05, margin_cells=0.0)
+    cost = clearance_cost(space, comfort=0.3, penalty=4.0)
+    np.testing.assert_allclose(cost, 1.0 + 4.0 * np.clip(0.3 - space.clearance, 0.0, None) / 0.3)
+    planner, shortest = GridAStar(space, cost), GridAStar(space)
+    start = tuple(int(c) for c in np.argwhere(space.main)[0])
+    costs = _dijkstra_lengths(space.traversable, start, grid.resolution, cost)
+    goals = np.argwhere(space.main)
+    for goal in goals[np.random.default_rng(1).choice(len(goals), 15, replace=False)]:
+        cells = planner.cells(start, tuple(goal))
+        steps = np.hypot(*np.diff(cells, axis=0).T) * grid.resolution
+        paid = float(np.sum(steps * 0.5 * (cost[cells[:-1, 0], cells[:-1, 1]] + cost[cells[1:, 0], cells[1:, 1]])))
+        assert paid == pytest.approx(costs[tuple(goal)])
+        assert planner.length(cells) >= planner.length(shortest.cells(start, tuple(goal))) - 1e-9
+    with pytest.raises(ValueError, match="shape"):
+        GridAStar(space, np.ones((3, 3)))
+
+
 def test_thinned_waypoints_keep_line_of_sight_and_ends():
     occupied = np.zeros((40, 60), bool)
     occupied[:28, 20] = True        # a wall with a gap at the top: the path must bend round it
@@ -99,3 +120,18 @@ def test_thinned_waypoints_keep_line_of_sight_and_ends():
     assert all(space.line_of_sight(a, b) for a, b in zip(points, points[1:]))
     straight = thin_by_line_of_sight(space, grid.to_world(np.array([[5, k] for k in range(3, 15)])))
     assert len(straight) == 2
+
+
+def test_thinning_keeps_the_clearance_of_the_stretch_it_replaces():
+    occupied = np.zeros((40, 60), bool)
+    occupied[:20, 30] = True                    # a wall from below: its top corner at (1.5, 1.0)
+    grid = OccupancyGrid((0.0, 0.0), 0.05, occupied)
+    space = FreeSpace(grid, footprint=0.1, margin_cells=0.0)
+    # a path that rounds the corner 0.5 m above it, then comes down on the far side
+    path = np.array([[0.5, 1.2]] + [[x, 1.5] for x in np.arange(0.6, 2.45, 0.05)] + [[2.5, 1.2]])
+    thinned = thin_by_line_of_sight(space, path)
+    floor = space.clearance_at(path).min() - grid.resolution
+    for a, b in zip(thinned, thinned[1:]):
+        assert space.line_of_sight(a, b, floor)
+    assert len(thinned) > 2                     # the straight cut grazes the corner: refused
+    assert len(thin_by_line_of_sight(space, path, slack=1.0)) == 2

@@ -4,9 +4,9 @@
 `cells` and `length` the same way) over a free space that the map replaces as it grows; the A*
 graph is rebuilt only when a plan is asked for on a new space. `MapRouting.update(grid, pose)` takes
 the map's latest floor grid: when it differs from the planned-on grid in at least `min_changed`
-cells, the free space is replaced, and when the rest of the current route (its active waypoint and
-the ones after it) is no longer traversable and in line of sight on the new free space, the route is re-planned
-from the base pose at once. Cells the map has not seen are free (an optimistic planner: a wall
+cells, the free space is replaced, and when the rest of the current route (from the base through
+its active waypoint and the ones after it) is no longer traversable and in line of sight on the
+new free space, the route is re-planned from the base pose at once. Cells the map has not seen are free (an optimistic planner: a wall
 enters the plan once the cameras have seen it).
 """
 from __future__ import annotations
@@ -72,14 +72,16 @@ class MapRouting:
         self.grid = grid
         self.planner.space = FreeSpace(grid, margin_cells=self.margin_cells)
         self.updates += 1
-        if self.route.goal is None or not self.route.has_plan or self._clear():
+        if self.route.goal is None or not self.route.has_plan or self._clear(np.asarray(pose, float)[:2]):
             return False
         self.route.plan(np.asarray(pose, float))
         self.replans += 1
         return True
 
-    def _clear(self) -> bool:
-        """Whether the route from its active waypoint on is still in line of sight on the new space."""
-        rest = self.route.waypoints[self.route.active:]
+    def _clear(self, xy: np.ndarray) -> bool:
+        """Whether the route from the base (from its nearest free cell when it stands on an inflated
+        one) through the active waypoint and the rest is traversable and in line of sight."""
         space = self.planner.space
+        start = xy if space.is_traversable(xy) else space.nearest_free(xy)
+        rest = np.vstack([start[None], self.route.waypoints[self.route.active:]])
         return bool(space.is_traversable(rest).all()) and all(space.line_of_sight(a, b) for a, b in zip(rest[:-1], rest[1:]))

@@ -38,8 +38,10 @@ PLAN_MARGIN = 0.15            # m of clearance beyond the footprint on planned r
 #: * (COMFORT - 0.45) / COMFORT times its length
 COMFORT, ROUTE_PENALTY = 0.8, 3.0
 #: the controller's goal-reached tolerances in the agent: a stand need not be closer than 0.2 m (the
-#: whole body reaches the rest of the way), the hand within 4 cm and 0.15 rad (the magic grasp takes 15 cm)
-AGENT_EVENTS = EventParams(ee_tolerance=0.04, orientation_tolerance=0.15, base_tolerance=0.2, heading_tolerance=0.15)
+#: whole body reaches the rest of the way), the hand within 4 cm and 0.15 rad (the magic grasp takes 15 cm);
+#: a grasp has 1 s to close on its object (the hand comes in from the pre-grasp point at <= 0.3 m/s)
+AGENT_EVENTS = EventParams(ee_tolerance=0.04, orientation_tolerance=0.15, base_tolerance=0.2, heading_tolerance=0.15,
+                           grasp_ticks=30)
 
 
 @dataclass(frozen=True)

@@ -101,8 +101,8 @@ def through_the_front(skill: Skill, front_point: np.ndarray, front: np.ndarray, 
         if st.name == "unfold":
             steps.append(reach_in)
     recovery = skill.recovery
-    if recovery is not None and recovery.goal.ee_position is not None:
-        recovery = replace(recovery, goal=replace(recovery.goal, ee_position=out))
+    if recovery is not None:            # not folded inside the cabinet: the hand comes out first
+        recovery = replace(recovery, goal=GoalSet(ee_position=out, base_heading=heading, gripper=recovery.goal.gripper))
     return replace(skill, steps=tuple(steps), recovery=recovery)
 
 

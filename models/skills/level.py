@@ -109,8 +109,8 @@ def signal_likelihood(skills: Sequence[Skill], signal: Signal, eps: float) -> np
         steps = list(skill.steps)
         failing = [s for s in steps if s.fails_on]
         preds = [[skill.recovery] if skill.recovery else []] + [[steps[j - 1]] for j in range(1, len(steps))]
-        leads = [skill.recovery is not None and signal is skill.recovery.ends_on]      # into step 0
-        leads += [signal is steps[j - 1].ends_on for j in range(1, len(steps))]
+        leads = [skill.recovery is not None and skill.recovery.ends(signal)]      # into step 0
+        leads += [steps[j - 1].ends(signal) for j in range(1, len(steps))]
         own = list(steps)
         fails_any = any(signal in s.fails_on for s in steps)
         if skill.recovery is not None:
@@ -122,7 +122,7 @@ def signal_likelihood(skills: Sequence[Skill], signal: Signal, eps: float) -> np
             into_failed = fails_any
         ignores = [signal not in step.listens() and not any(signal in p.listens() for p in before)
                    for step, before in zip(own, preds)]
-        leads += [signal is steps[-1].ends_on, into_failed]
+        leads += [steps[-1].ends(signal), into_failed]
         ignores += [False, False]
         occurred += [a or b for a, b in zip(leads, ignores)]
     return np.where(np.array(occurred), 1.0 - eps, eps)

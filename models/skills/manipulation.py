@@ -3,12 +3,13 @@
 Pick: stand (base at the approach's stand pose, arm folded) -> unfold (joint goal) -> pregrasp
 (ee above / before the object, hand oriented for the grasp, rolls level) -> grasp (ee at the object
 centre, gripper closed; ends when grasped, fails when the grasp fails) -> lift (ee `lift` above the
-object centre) -> fold (rest configuration) -> back up (the base BACK_UP m away from its stand). Its recovery opens the gripper at the pre-grasp point
-and starts over (with the pick & place level's next approach); it fails the skill when the pick &
+object centre) -> fold (rest configuration) -> back up (the base BACK_UP m away from its stand;
+its timeout ends it too). Its recovery folds the arm with the gripper open (whatever failed: a
+stand the base could not reach, a reach or a grasp) and starts over (with the pick & place level's next approach); it fails the skill when the pick &
 place level gives up (no approach left) or on a timeout.
 Place mirrors it at the goal: stand -> unfold -> preplace (above / before the goal) -> lower (ee at
 the goal centre plus `drop` m) -> release (gripper open) -> retreat (ee back at the preplace point)
--> fold -> back up. Its recovery returns to the preplace point holding the object. Lift and retreat constrain
+-> fold -> back up. Its recovery folds the arm holding the object. Lift and retreat constrain
 the position only (with the hand orientation too, a side grasp's lift is out of the Fetch's reach
 by about 0.05 m at table height, kinematically).
 Move: one step, the arm folded, ended by the navigation level's arrival (the navigation level
@@ -58,10 +59,13 @@ def _stand(approach: Approach, point: np.ndarray, front: float) -> GoalSet:
 BACK_UP = 0.3
 
 
-def _back_up(approach: Approach, point: np.ndarray, front: float) -> GoalSet:
+def _back_up(approach: Approach, point: np.ndarray, front: float) -> Step:
+    """Back away from the stand; worth trying, not worth failing for: its timeout ends it too (a
+    pick whose object is held is done although something behind the base stopped it)."""
     pose = approach.stand(point, front)
     xy = pose[:2] + BACK_UP * approach.stand_direction(front)
-    return GoalSet(base_position=xy, base_heading=pose[2], joints=ARM_REST)
+    return Step("back_up", GoalSet(base_position=xy, base_heading=pose[2], joints=ARM_REST),
+                fails_on=(), also_ends_on=(Signal.TIMEOUT,))
 
 
 def pick(name: str, target: np.ndarray, front: float, approach: Approach, lift: float = 0.10) -> Skill:
@@ -77,9 +81,9 @@ def pick(name: str, target: np.ndarray, front: float, approach: Approach, lift: 
              ends_on=Signal.GRASPED, fails_on=(Signal.GRASP_FAILED, Signal.TIMEOUT)),
         Step("lift", GoalSet(ee_position=target + np.array([0.0, 0.0, lift]))),     # any hand orientation
         Step("fold", FOLDED),
-        Step("back_up", _back_up(approach, target, front)),
+        _back_up(approach, target, front),
     )
-    recovery = Step("back_off", GoalSet(ee_position=pre, ee_orientation=hand, gripper=-1.0), fails_on=GIVE_UP)
+    recovery = Step("back_off", GoalSet(joints=ARM_REST, gripper=-1.0), fails_on=GIVE_UP)
     return Skill(name, steps, rest=FOLDED, recovery=recovery)
 
 
@@ -97,9 +101,9 @@ def place(name: str, goal: np.ndarray, front: float, approach: Approach, drop: f
         Step("release", GoalSet(ee_position=low, ee_orientation=hand, gripper=-1.0)),
         Step("retreat", GoalSet(ee_position=pre)),
         Step("fold", FOLDED),
-        Step("back_up", _back_up(approach, goal, front)),
+        _back_up(approach, goal, front),
     )
-    recovery = Step("back_off", GoalSet(ee_position=pre, ee_orientation=hand), fails_on=GIVE_UP)
+    recovery = Step("back_off", FOLDED, fails_on=GIVE_UP)
     return Skill(name, steps, rest=FOLDED, recovery=recovery)
 
 

@@ -31,22 +31,29 @@ class SkillError(ValueError):
 
 @dataclass(frozen=True)
 class Step:
-    """goal: the goal set of the step; ends_on: the signal that completes it; fails_on: signals that
-    fail it (into the skill's recovery, or its failed state)."""
+    """goal: the goal set of the step; ends_on: the signal that completes it; also_ends_on: more
+    signals that complete it (a step worth trying but not worth failing for ends on its timeout
+    too); fails_on: signals that fail it (into the skill's recovery, or its failed state)."""
 
     name: str
     goal: GoalSet
     ends_on: Signal = Signal.GOAL_REACHED
     fails_on: tuple[Signal, ...] = (Signal.TIMEOUT,)
+    also_ends_on: tuple[Signal, ...] = ()
 
     def __post_init__(self) -> None:
         if not isinstance(self.goal, GoalSet):
             raise SkillError(f"step {self.name!r}: goal must be a GoalSet, got {type(self.goal).__name__}")
-        if self.ends_on in self.fails_on:
-            raise SkillError(f"step {self.name!r} both ends and fails on {self.ends_on.value!r}")
+        both = {self.ends_on, *self.also_ends_on} & set(self.fails_on)
+        if both:
+            raise SkillError(f"step {self.name!r} both ends and fails on {sorted(s.value for s in both)}")
+
+    def ends(self, signal: Signal) -> bool:
+        """Whether `signal` completes the step."""
+        return signal is self.ends_on or signal in self.also_ends_on
 
     def listens(self) -> tuple[Signal, ...]:
-        return (self.ends_on, *self.fails_on)
+        return (self.ends_on, *self.also_ends_on, *self.fails_on)
 
 
 @dataclass(frozen=True)

@@ -101,16 +101,18 @@ class StepMonitor:
             return Outcome.DONE
         if Signal.GRASP_FAILED in step.fails_on and self._grasp_failed(reading):
             return Outcome.FAILED
+        timed_out = Outcome.DONE if step.ends(Signal.TIMEOUT) else Outcome.FAILED
         if self.ticks >= rule.timeout_ticks:
-            return Outcome.DONE if step.ends_on is Signal.TIMEOUT else Outcome.FAILED
-        if Signal.TIMEOUT in step.fails_on and step.ends_on in (Signal.GOAL_REACHED, Signal.GRASPED):
+            return timed_out
+        stalls = Signal.TIMEOUT in step.fails_on or (step.ends(Signal.TIMEOUT) and step.ends_on is not Signal.TIMEOUT)
+        if stalls and step.ends_on in (Signal.GOAL_REACHED, Signal.GRASPED):
             total = sum(goal_errors(step.goal, reading).values())
             if total < self._best - rule.min_progress:
                 self._best, self._since_best = total, 0
             else:
                 self._since_best += 1
             if self._since_best >= rule.stall_ticks:
-                return Outcome.FAILED
+                return timed_out
         return Outcome.RUNNING
 
     def _ended(self, reading: Reading) -> bool:

@@ -138,6 +138,10 @@ def test_release_needs_an_empty_hand_and_timeouts_fail():
     stalled = StepMonitor(release, AdvanceRule(stall_ticks=7, min_progress=0.02))
     outcomes = [stalled.update(_reading(low + [0.1 - 0.001 * k, 0, 0], holding=True)) for k in range(8)]
     assert outcomes == [Outcome.RUNNING] * 7 + [Outcome.FAILED]     # 7 ticks after the first, < 0.02 gained
+    optional = Step("release", release.goal, fails_on=(), also_ends_on=(Signal.TIMEOUT,))
+    stalled = StepMonitor(optional, AdvanceRule(stall_ticks=7, min_progress=0.02))
+    outcomes = [stalled.update(_reading(low + [0.1 - 0.001 * k, 0, 0], holding=True)) for k in range(8)]
+    assert outcomes == [Outcome.RUNNING] * 7 + [Outcome.DONE]       # a step its timeout ends
 
 
 def test_move_ends_on_the_route_rule_and_wait_on_its_timeout():

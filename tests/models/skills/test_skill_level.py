@@ -120,3 +120,30 @@ def test_when_every_approach_failed_the_skill_fails_and_the_task_hears_it():
     assert handles.active() == "pick_0.failed"
     assert [(e.modality, e.observation) for e in events] == [
         ("pick_place.outcome", "failure"), ("skill.give_up", 0), ("task.report", "pick_0:failed")]
+
+
+def test_a_pick_whose_back_up_times_out_is_done_holding_its_object():
+    graph, u, retry, handles, skills = _agent()
+    scheduler = Scheduler(graph)
+    scheduler.step()
+    _command(graph, scheduler, u, handles, "pick_0")
+    for port in ["goal_reached"] * 3 + ["grasped"] + ["goal_reached"] * 2:
+        scheduler.step([Event(f"whole_body.{port}", 0)])
+    assert handles.active() == "pick_0.back_up"
+    q = handles.step.probs.copy()
+    events = scheduler.step([Event("whole_body.timeout", 0)])        # something behind the base
+    n = handles.step.size
+    B = np.zeros((n, n))
+    B[:-1, :-1], B[-1, -1] = skill_transition(skills, 1e-3, 0.1), 1.0
+    expected = (B @ q) * np.append(signal_likelihood(skills, Signal.TIMEOUT, 1e-6), 1.0 - 1e-6)
+    np.testing.assert_allclose(handles.step.probs, expected / expected.sum(), atol=1e-12)
+    assert handles.active() == "pick_0.done"
+    assert [(e.modality, e.observation) for e in events] == [("task.report", "pick_0:ok"),
+                                                             ("pick_place.outcome", "success")]
+    # a timeout one step earlier (the fold) still fails into the recovery
+    _command(graph, scheduler, u, handles, "pick_0")
+    for port in ["goal_reached"] * 3 + ["grasped"] + ["goal_reached"]:
+        scheduler.step([Event(f"whole_body.{port}", 0)])
+    assert handles.active() == "pick_0.fold"
+    scheduler.step([Event("whole_body.timeout", 0)])
+    assert handles.active() == "pick_0.back_off"

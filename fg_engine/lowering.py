@@ -10,8 +10,9 @@ A kind is a factor class (subclasses match unless they have their own entry), op
 the classes of the factor's parts (`Factor.lowering_parts()`, e.g. a Gaussian factor's generative
 function or a dynamics factor's forces): `register(GaussianFactor, lowering, parts=(Kinematics,))`.
 What a lowering object does is up to the plan that uses it: the discrete half's lowerings write
-messages into the packed message buffers (`fg_engine.discrete.lowering`); Gaussian lowerings would
-write residuals, Jacobian blocks and precisions into the Gauss-Newton system. Plans take only the
+messages into the packed message buffers (`fg_engine.discrete.lowering`); Gaussian lowerings
+(`fg_engine.continuous.fused_flow.GaussNewtonLowering`) write residuals, Jacobian blocks and
+precisions into the Gauss-Newton system of `GaussNewtonFlow`. Plans take only the
 lowerings of the interface they know (`split(factors, interface)`).
 
 Nothing registers on import: `fg_engine.defaults.default_lowerings()` builds the engine's registry;
@@ -25,7 +26,12 @@ from fg_engine.factor import Factor
 
 
 class Lowering:
-    """Base of every lowering (a marker: each plan defines the methods it calls)."""
+    """Base of every lowering (each plan defines the methods it calls)."""
+
+    def accepts(self, factor: Factor) -> bool:
+        """Whether this lowering takes this factor (a kind's lowering may refuse some instances,
+        e.g. a dynamics factor with a force it has no kernel for); True by default."""
+        return True
 
 
 L = TypeVar("L", bound=Lowering)
@@ -50,12 +56,28 @@ class Lowerings:
         self._entries[factor_type] = entries
         return self
 
+    @property
+    def empty(self) -> bool:
+        """True when nothing is registered (every rule then runs its general path)."""
+        return not self._entries
+
+    def merged(self, other: "Lowerings") -> "Lowerings":
+        """A new registry with this one's entries and `other`'s (other's win on the same kind)."""
+        out = Lowerings()
+        for source in (self, other):
+            for factor_type, entries in source._entries.items():
+                for parts, lowering in entries:
+                    out.register(factor_type, lowering, parts)
+        return out
+
     def find(self, factor: Factor) -> Lowering | None:
-        """The lowering of the most specific registered kind that `factor` is, or None."""
+        """The lowering of the most specific registered kind that `factor` is and whose lowering
+        accepts it, or None."""
         parts = factor.lowering_parts()
         for cls in type(factor).__mro__:
             for wanted, lowering in self._entries.get(cls, ()):
-                if len(wanted) <= len(parts) and all(isinstance(p, w) for p, w in zip(parts, wanted)):
+                if len(wanted) <= len(parts) and all(isinstance(p, w) for p, w in zip(parts, wanted)) \
+                        and lowering.accepts(factor):
                     return lowering
         return None
 

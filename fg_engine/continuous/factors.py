@@ -94,6 +94,10 @@ class GaussianFactor(ContinuousFactor):
         self.precision = Precision(precision, function.output_dim, name)
         self.datum = None if datum is None else self._checked(datum)
 
+    def lowering_parts(self) -> tuple[object, ...]:
+        """(the generative function,): fused plans lower a Gaussian factor by its function's kind."""
+        return (self.function,)
+
     def _checked(self, value) -> np.ndarray:
         value = np.asarray(value, dtype=float).reshape(-1)
         if value.shape != (self.function.output_dim,) or not np.isfinite(value).all():

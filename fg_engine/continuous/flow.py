@@ -20,6 +20,8 @@ from fg_engine.graph import Graph
 from fg_engine.level import Level, UpdateRule
 from fg_engine.variables import Variable
 from fg_engine.continuous.factors import ContinuousFactor
+from fg_engine.continuous.fused_flow import ActionNewtonLowering
+from fg_engine.continuous.layout import LevelLayout
 from fg_engine.continuous.variables import Action, Clamped, Constrained
 
 
@@ -92,26 +94,72 @@ class ActionFlow(UpdateRule):
 
     def sweep(self, graph: Graph, level: Level, variables: list[Variable]) -> None:
         for variable in variables:
-            key = ("action_flow_factors", level.name, id(variable))
-            factors = graph.cached(key, lambda: _neighbour_factors(graph, [variable]))
-            for _ in range(self.iterations):
-                curvature = np.full((variable.dim, variable.dim), 0.0)
-                gradient = np.zeros(variable.dim)
-                for factor in factors:
-                    lin = factor.linearize()
-                    if lin is None:
-                        continue
-                    weighted_jac = None
-                    for index, row, jac in lin.blocks:
-                        if factor.variables[index] is variable and row == 0:
-                            weighted_jac = jac if weighted_jac is None else weighted_jac + jac
-                    if weighted_jac is not None:
-                        pj = lin.precision.matrix() @ weighted_jac
-                        curvature += weighted_jac.T @ pj
-                        gradient += pj.T @ lin.eps
-                curvature[np.diag_indices_from(curvature)] += self.damping
-                variable.mean[0] -= self.gain * np.linalg.solve(curvature, gradient)
-                variable.project()
+            self.sweep_one(graph, level, variable)
+
+    @staticmethod
+    def factors_of(graph: Graph, level: Level, variable: Variable) -> list[GradientFactor]:
+        return graph.cached(("action_flow_factors", level.name, id(variable)),
+                            lambda: _neighbour_factors(graph, [variable]))
+
+    def sweep_one(self, graph: Graph, level: Level, variable: Variable) -> None:
+        for _ in range(self.iterations):
+            self.newton_iteration(graph, level, variable)
+
+    def newton_iteration(self, graph: Graph, level: Level, variable: Variable) -> None:
+        factors = self.factors_of(graph, level, variable)
+        curvature = np.full((variable.dim, variable.dim), 0.0)
+        gradient = np.zeros(variable.dim)
+        for factor in factors:
+            lin = factor.linearize()
+            if lin is None:
+                continue
+            weighted_jac = None
+            for index, row, jac in lin.blocks:
+                if factor.variables[index] is variable and row == 0:
+                    weighted_jac = jac if weighted_jac is None else weighted_jac + jac
+            if weighted_jac is not None:
+                pj = lin.precision.matrix() @ weighted_jac
+                curvature += weighted_jac.T @ pj
+                gradient += pj.T @ lin.eps
+        curvature[np.diag_indices_from(curvature)] += self.damping
+        variable.mean[0] -= self.gain * np.linalg.solve(curvature, gradient)
+        variable.project()
+
+    def lowered(self, graph: Graph, level: Level, variables: list[Variable], lowerings) -> UpdateRule:
+        """The compiled Newton step for every action whose one neighbouring factor lowers
+        (fg_engine.continuous.fused_flow.ActionNewtonLowering); the others stay general."""
+        layout = LevelLayout.of_level(graph, level)
+        fused = {}
+        for variable in variables:
+            factors = self.factors_of(graph, level, variable)
+            if len(factors) != 1:
+                continue
+            lowering = lowerings.find(factors[0])
+            if isinstance(lowering, ActionNewtonLowering) and all(map(layout.holds, factors[0].variables)):
+                fused[id(variable)] = (factors[0], lowering)
+        return FusedActionFlow(self, layout, fused) if fused else self
+
+
+class FusedActionFlow(UpdateRule):
+    """ActionFlow with the Newton step of the actions in `fused` (id -> (factor, lowering)) compiled."""
+
+    def __init__(self, flow: ActionFlow, layout: LevelLayout, fused: dict) -> None:
+        self.flow, self.layout, self.fused = flow, layout, fused
+
+    def sweep(self, graph: Graph, level: Level, variables: list[Variable]) -> None:
+        self.layout.check()
+        flow = self.flow
+        for variable in variables:
+            entry = self.fused.get(id(variable))
+            if entry is None:
+                flow.sweep_one(graph, level, variable)
+                continue
+            factor, lowering = entry
+            for _ in range(flow.iterations):
+                if lowering.newton_step(factor, self.layout, flow.gain, flow.damping):
+                    variable.project()
+                else:                           # parameters the kernel does not take this tick
+                    flow.newton_iteration(graph, level, variable)
 
 
 class Hold(UpdateRule):

@@ -22,6 +22,8 @@ from fg_engine.level import Level, UpdateRule
 from fg_engine.variables import Variable
 from fg_engine.continuous.factors import ContinuousFactor
 from fg_engine.continuous.flow import _neighbour_factors
+from fg_engine.continuous.fused_flow import FusedGaussNewton, split_gauss_newton
+from fg_engine.continuous.layout import LevelLayout
 from fg_engine.continuous.linalg import solve
 from fg_engine.continuous.variables import Constrained
 
@@ -41,13 +43,18 @@ class SlotIndex:
 
 
 class GaussNewtonFlow(UpdateRule):
-    """`iterations` linearly implicit steps of size `step` (h), Levenberg damping `damping` (lambda)."""
+    """`iterations` linearly implicit steps of size `step` (h), Levenberg damping `damping` (lambda).
 
-    def __init__(self, step: float = 1.0, iterations: int = 1, damping: float = 1e-6) -> None:
+    order: optional variables listed first, in this order, in a fused plan's system (e.g. along a
+    kinematic chain, for little fill-in in its sparse LU); the general path does not use it.
+    """
+
+    def __init__(self, step: float = 1.0, iterations: int = 1, damping: float = 1e-6, order=None) -> None:
         if step <= 0 or iterations < 1 or damping < 0:
             raise ModelError(f"GaussNewtonFlow needs step > 0, iterations >= 1, damping >= 0; "
                              f"got {step}, {iterations}, {damping}")
         self.step_size, self.iterations, self.damping = float(step), int(iterations), float(damping)
+        self.order = list(order or [])
 
     def sweep(self, graph: Graph, level: Level, variables: list[Variable]) -> None:
         key = ("gauss_newton_factors", level.name, tuple(id(v) for v in variables))
@@ -56,6 +63,17 @@ class GaussNewtonFlow(UpdateRule):
             factor.refresh()
         for _ in range(self.iterations):
             self.step(factors, slots)
+
+    def lowered(self, graph: Graph, level: Level, variables: list[Variable], lowerings) -> UpdateRule:
+        """A fused plan (fg_engine.continuous.fused_flow) where some neighbouring factor lowers:
+        those packed, the others on the general path in the same system."""
+        key = ("gauss_newton_factors", level.name, tuple(id(v) for v in variables))
+        factors, _ = graph.cached(key, lambda: self._prepare(graph, variables))
+        layout = LevelLayout.of_level(graph, level)
+        groups, general = split_gauss_newton(factors, layout, lowerings)
+        first = [v for v in self.order if any(v is u for u in variables)]
+        ordered = first + [v for v in variables if all(v is not u for u in first)]
+        return FusedGaussNewton(self, layout, ordered, groups, general) if groups else self
 
     @staticmethod
     def _prepare(graph: Graph, variables: list[Variable]):

@@ -1,4 +1,4 @@
-"""A static sparse LU for the fused plan's implicit step (models.haif.compiled).
+"""A static sparse LU for the fused Gauss-Newton plan's implicit step (fg_engine.continuous.fused_flow).
 
 The matrix A = I/h + H - D + lambda I of the implicit step has a sparsity pattern fixed by the
 level's factors: a factor couples the slots its Jacobian's columns share rows in (`mark_block`),

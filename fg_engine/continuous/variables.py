@@ -23,6 +23,11 @@ class Constrained(Gaussian):
     def project(self) -> None:
         """Move `mean` (in place) back onto the constraint set."""
 
+    def compiled_projection(self) -> tuple[tuple[tuple[int, int], ...], tuple[int, ...]] | None:
+        """The same projection for compiled plans: (unit-norm blocks (start, size), wrapped
+        components) of row 0; None (the default) makes a plan call `project()` instead."""
+        return None
+
 
 @dataclass(eq=False)
 class Action(Constrained):
@@ -60,6 +65,9 @@ class AngleBelief(Constrained):
         self.periodic = np.zeros(self.dim, bool) if self.periodic is None else np.asarray(self.periodic, bool)
         if self.periodic.shape != (self.dim,):
             raise ModelError(f"angle belief {self.name!r}: periodic mask must have shape ({self.dim},)")
+
+    def compiled_projection(self):
+        return (), tuple(int(i) for i in np.flatnonzero(self.periodic))
 
     def project(self) -> None:
         if self.periodic.any():

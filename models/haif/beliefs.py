@@ -26,6 +26,9 @@ class PoseBelief(Constrained):
         q = self.mean[0, 3:]
         q /= max(np.linalg.norm(q), 1e-12)
 
+    def compiled_projection(self):
+        return ((3, 4),), ()
+
     @property
     def position(self) -> np.ndarray:
         return self.mean[0, :3]

@@ -1,5 +1,6 @@
-"""numba kernels of the fused plan for the base: the base pose prediction from the wheels, the
-arm-root prediction through it, and the base goal (models.haif.base, the same equations)."""
+"""numba kernels of the lowered base factors (models.haif.lowering_kinematics): the base pose
+prediction from the wheels and the arm-root prediction through it (models.haif.base, the same
+equations)."""
 from __future__ import annotations
 
 import numba
@@ -76,18 +77,19 @@ def _root_factor(H, g, X, idx, par):
 
 
 @numba.njit(cache=True)
-def _heading_dynamics(H, g, X, idx, par):
-    """pose' ~ N(k mask [x* - x, y* - y, wrap(theta* - theta)]); idx: X offset, slot0, slot1;
-    par: gain, setpoint 3, mask 3, pi 3."""
-    off = idx[0]
-    J = np.zeros((3, 6))
-    eps = np.empty(3)
-    for i in range(3):
-        error = par[1 + i] - X[off + i]
-        if i == 2:
-            error = wrap_compiled(error)
-        eps[i] = X[off + 3 + i] - par[0] * par[4 + i] * error
-        J[i, i] = 1.0
-        J[i, 3 + i] = par[0] * par[4 + i]
-    slots = np.array([idx[2], idx[2] + 1, idx[2] + 2, idx[1], idx[1] + 1, idx[1] + 2], np.int64)
-    _accumulate(H, g, J, slots, par[7:10], eps)
+def drive_terms(H, g, X, base_idx, base_par, root_idx, root_par, sensed, enabled):
+    """Every packed base pose factor (base_idx (K, 4), base_par (K, 11)) and arm-root factor
+    (root_idx (M, 4), root_par (M, 22)); sensed (K + M, 2): X offsets of each one's sensed previous
+    pose (3) and wheels (2), copied into its drive parameters (the constants of the tick); enabled
+(K + M,): the factors the kernel takes (the others linearise themselves)."""
+    for k in range(base_idx.shape[0]):
+        if enabled[k]:
+            base_par[k, :3] = X[sensed[k, 0]:sensed[k, 0] + 3]
+            base_par[k, 3:5] = X[sensed[k, 1]:sensed[k, 1] + 2]
+            _base_pose_factor(H, g, X, base_idx[k], base_par[k])
+    K = base_idx.shape[0]
+    for k in range(root_idx.shape[0]):
+        if enabled[K + k]:
+            root_par[k, :3] = X[sensed[K + k, 0]:sensed[K + k, 0] + 3]
+            root_par[k, 3:5] = X[sensed[K + k, 1]:sensed[K + k, 1] + 2]
+            _root_factor(H, g, X, root_idx[k], root_par[k])

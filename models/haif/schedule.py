@@ -1,19 +1,19 @@
-"""How a controller level is updated each tick: the fused plan, or the general rules near obstacles.
+"""How a controller level is updated each tick: GaussNewtonFlow, then ActionFlow, fused by default.
 
 Per tick: GaussNewtonFlow (`iterations` linearly implicit predictive-coding steps of size
-`step`), then ActionFlow on the action variables; or both fused into one compiled plan
-(models.haif.compiled), the default. Obstacle repulsors are declared from the start; the level
-checks once per tick, with one batched query along the arm's segments, whether any obstacle is
-within `obstacle_range` (at least the repulsors' range gamma). When none is, every repulsor is
-inactive and the fused plan (which leaves them out) is exact; when one is, the level runs on the
-general rules with the smaller step `obstacle_step` (the repulsors' 1/d^4 curvature makes long
-steps overshoot). The range is wider than gamma so that the arm is already on the slower
-general flow when it enters the repulsors' range: on the simulated Fetch driving past a sphere
-(tests/robots/test_whole_body_obstacle.py) a range of 0.3 or 0.6 m let a segment into the sphere,
-1.0 m did not. `obstacle_range=inf` runs the general rules whenever the port holds any obstacle.
-Cost: the general rules take about 10 ms a whole-body tick against about 0.13 ms fused
-(examples/benchmarks/haif_step.py), so a scene with obstacles near the arm is slow until the
-lowering covers the repulsors.
+`step`), then ActionFlow on the action variables. By default both run as fused plans: the
+controller's factor kinds are lowered (models.haif.lowerings, added to the scheduler's registry)
+into the same Gauss-Newton system, any factor without a lowering linearising itself beside them
+(fg_engine.continuous.fused_flow); `fused=False` keeps the general rules (the reference the fused
+plan is tested against), and so does a scheduler whose registry is empty (`Lowerings()`).
+Obstacle repulsors are declared from the start; the level checks once per tick, with one batched
+query along the arm's segments, whether any obstacle is within `obstacle_range` (at least the
+repulsors' range gamma). While one is, the flow takes the smaller step `obstacle_step` (the
+repulsors' 1/d^4 curvature makes long steps overshoot). The range is wider than gamma so that
+the arm already takes the smaller steps when it enters the repulsors' range: on the simulated
+Fetch driving past a sphere (tests/robots/test_whole_body_obstacle.py) a range of 0.3 or 0.6 m
+let a segment into the sphere, 1.0 m did not. `obstacle_range=inf` takes the smaller step
+whenever the port holds any obstacle.
 """
 from __future__ import annotations
 
@@ -25,8 +25,8 @@ from fg_engine.graph import Graph
 from fg_engine.level import Level, UpdateRule
 from fg_engine.variables import Gaussian, Variable
 from fg_engine.continuous import Action, ActionFlow, GaussNewtonFlow
-from models.haif.compiled import CompiledFlow, Done
-from models.haif.obstacle_force import ObstaclePort, SegmentRepulsor
+from models.haif.lowerings import haif_lowerings
+from models.haif.obstacle_force import ObstaclePort
 from models.kinematics import KinematicChain
 
 
@@ -37,19 +37,18 @@ class FlowParams:
     iterations: int = 2
     step: float = 100.0           # h of the implicit flow (large: each step lands near the flow's fixed point)
     limit_margin: float = 2e-4    # rad kept between a joint and its limit by the action box
-    fused: bool = True            # run the level as one compiled plan (models.haif.compiled) away from obstacles
+    fused: bool = True            # lower the level's factors into fused plans (models.haif.lowerings)
     obstacle_step: float = 1.0    # h while an obstacle is within range
     obstacle_range: float = 1.0   # m: the general rules run while an obstacle is this close to an arm segment
 
-    def install(self, level: Level, order: list, port: ObstaclePort, segment_points: list, **plan) -> None:
-        """Set `level`'s rules. order: the Gaussian beliefs in chain order (the fused plan's slots);
-        segment_points: the pose beliefs whose consecutive positions span the arm's segments;
-        plan: CompiledFlow's extras (drive, to_root)."""
-        far = (CompiledFlow(order, self.step, self.iterations, vanishing=(SegmentRepulsor,), **plan) if self.fused
-               else GaussNewtonFlow(step=self.step, iterations=self.iterations))
-        near = GaussNewtonFlow(step=self.obstacle_step, iterations=self.iterations)
-        level.rules[Gaussian] = ObstacleSwitch(port, segment_points, self.obstacle_range, far, near)
-        level.rules[Action] = Done()
+    def install(self, level: Level, order: list, port: ObstaclePort, segment_points: list, **_) -> None:
+        """Set `level`'s rules. order: the Gaussian beliefs in chain order (the fused system's slot
+        order: little fill-in along a chain); segment_points: the pose beliefs whose consecutive
+        positions span the arm's segments."""
+        far = GaussNewtonFlow(step=self.step, iterations=self.iterations, order=order)
+        near = GaussNewtonFlow(step=self.obstacle_step, iterations=self.iterations, order=order)
+        level.rules[Gaussian] = ObstacleSwitch(port, segment_points, self.obstacle_range, far, near, fused=self.fused)
+        level.rules[Action] = LevelActionFlow(fused=self.fused)
 
 
 def joint_velocity_box(chain: KinematicChain, speed: np.ndarray, margin: float, dt: float):
@@ -64,17 +63,43 @@ def joint_velocity_box(chain: KinematicChain, speed: np.ndarray, margin: float, 
     return box
 
 
+def _with_haif(lowerings, fused: bool):
+    """The scheduler's registry plus the controller's kinds; None: stay general (fused=False, or
+    an empty registry: the scheduler's all-general reference)."""
+    if not fused or lowerings.empty:
+        return None
+    return lowerings.merged(haif_lowerings())
+
+
+class LevelActionFlow(ActionFlow):
+    """ActionFlow, lowered with the controller's kinds added (see `_with_haif`)."""
+
+    def __init__(self, fused: bool = True) -> None:
+        super().__init__()
+        self.fused = fused
+
+    def lowered(self, graph, level, variables, lowerings) -> UpdateRule:
+        merged = _with_haif(lowerings, self.fused)
+        return self if merged is None else super().lowered(graph, level, variables, merged)
+
+
 class ObstacleSwitch(UpdateRule):
-    """The Gaussian family's rule: `far` (fused plan or general flow) while no obstacle is within
-    `reach` (m) of the arm's segments, else `near` (general flow); the action flow follows on the
-    general paths (the fused plan updates the actions itself)."""
+    """The Gaussian family's rule: `far` while no obstacle is within `reach` (m) of the arm's
+    segments, else `near` (the same flow with a smaller step); each lowered to a fused plan."""
 
     def __init__(self, port: ObstaclePort, points: list, reach: float, far: UpdateRule, near: UpdateRule,
-                 samples: int = 9) -> None:
+                 samples: int = 9, fused: bool = True) -> None:
         self.port, self.points, self.reach, self.far, self.near = port, list(points), float(reach), far, near
+        self.samples, self.fused = samples, fused
         self.fractions = np.linspace(0.0, 1.0, samples)[:, None]
-        self.action_flow = ActionFlow()
         self.last_near = False            # which path the last tick took (for reports and tests)
+
+    def lowered(self, graph, level, variables, lowerings) -> UpdateRule:
+        merged = _with_haif(lowerings, self.fused)
+        if merged is None:
+            return self
+        return ObstacleSwitch(self.port, self.points, self.reach, self.far.lowered(graph, level, variables, merged),
+                              self.near.lowered(graph, level, variables, merged), self.samples, fused=True)
 
     def obstacle_in_range(self) -> bool:
         if self.port.empty:
@@ -86,9 +111,4 @@ class ObstacleSwitch(UpdateRule):
 
     def sweep(self, graph: Graph, level: Level, variables: list[Variable]) -> None:
         self.last_near = self.obstacle_in_range()
-        rule = self.near if self.last_near else self.far
-        rule.sweep(graph, level, variables)
-        if not isinstance(rule, CompiledFlow):
-            actions = graph.cached(("actions", level.name),
-                                   lambda: [v for v in graph.level_variables(level.name) if isinstance(v, Action)])
-            self.action_flow.sweep(graph, level, actions)
+        (self.near if self.last_near else self.far).sweep(graph, level, variables)

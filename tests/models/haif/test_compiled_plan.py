@@ -1,16 +1,18 @@
-"""The fused compiled plan of a controller level computes exactly what the general rules compute
-(arm and whole body, goals changing between ticks), and the obstacle repulsors, declared from the
-start, leave the fused plan in charge until an obstacle comes within their range."""
+"""The fused plan of a controller level (its factor kinds lowered into the Gauss-Newton system,
+models.haif.lowerings) computes what the general rules compute (arm and whole body, goals
+changing between ticks); a factor without a lowering runs general in the same system; obstacle
+repulsors, declared from the start, lower too and act once an obstacle comes within their range."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
 from arms import compiled
-from fg_engine.errors import ModelError
+from fg_engine import Gaussian
+from fg_engine.continuous import Constant, GaussianFactor, GaussNewtonFlow
+from fg_engine.continuous.fused_flow import FusedGaussNewton
 from models.goals import GoalGains, GoalSet
 from models.haif.arm import ArmParams
-from models.haif.compiled import CompiledFlow
 from models.haif.schedule import FlowParams
 from models.haif.standalone import standalone_arm, standalone_whole_body
 from models.haif.whole_body import BaseGeometry
@@ -18,9 +20,14 @@ from models.obstacles import MovingSpheres
 from robots.chain import extract_chain
 
 
+def switch(controller):
+    """The running Gaussian rule of the controller's level (an ObstacleSwitch)."""
+    return controller.scheduler.running_rules(controller.handles.level)[Gaussian]
+
+
 def far_rule(controller):
-    return controller.graph.level(controller.handles.level).rules[next(iter(
-        controller.graph.level(controller.handles.level).rules))].far
+    controller.scheduler.plan()
+    return switch(controller).far
 
 
 @pytest.mark.parametrize("name", ["fetch", "skewed"])
@@ -29,7 +36,8 @@ def test_fused_plan_equals_general_flow(name):
     chain = extract_chain(model, ee, root=root, data=data)
     general, fused = (standalone_arm(chain, arm=ArmParams(velocity_precision=1e-4), flow=FlowParams(fused=f))
                       for f in (False, True))
-    assert isinstance(far_rule(fused), CompiledFlow) and not isinstance(far_rule(general), CompiledFlow)
+    assert isinstance(far_rule(fused), FusedGaussNewton) and isinstance(far_rule(general), GaussNewtonFlow)
+    assert not far_rule(fused).general                      # every factor of the arm lowers
     q = np.zeros(7)
     target = general.handles.ee_position(np.array([0.5, 0.3, 0.2, -0.6, 0.1, 0.7, 0.2]))
     for controller in (general, fused):
@@ -48,14 +56,29 @@ def test_fused_plan_equals_general_flow(name):
         q, velocity = q + command / 30.0, command
 
 
-def test_fused_plan_refuses_factors_it_cannot_lower():
+def test_a_factor_without_lowering_runs_general_beside_the_lowered_ones():
+    """A Gaussian prior on theta0 through a Constant function (no lowering): the level runs mixed,
+    that factor on the general path in the same system, and equals the general rules."""
     model, data, ee, root = compiled("fetch")
     chain = extract_chain(model, ee, root=root, data=data)
-    controller = standalone_arm(chain, flow=FlowParams(fused=False))
-    arm = controller.handles.arm
-    rule = CompiledFlow([arm.root] + [v for pair in zip(arm.thetas, arm.links) for v in pair] + [arm.ee], 100.0, 2)
-    with pytest.raises(ModelError, match="no lowering for factor 'arm.link_dynamics0'"):
-        rule._build(controller.graph, controller.graph.level("arm"))
+    controllers = [standalone_arm(chain, flow=FlowParams(fused=f)) for f in (False, True)]
+    for controller in controllers:
+        theta = controller.handles.arm.thetas[0]
+        controller.graph.add_factor(GaussianFactor("extra_prior", theta, (), Constant([0.4]),
+                                                   5.0, level="arm"))
+    general, fused = controllers
+    q, velocity = np.zeros(7), np.zeros(7)
+    target = general.handles.ee_position(np.full(7, 0.2))
+    for controller in controllers:
+        controller.reset({"joint": q})
+        controller.write_goal(GoalSet(ee_position=target))
+    for _ in range(20):
+        command = general.step({"joint": q, "joint_vel": velocity})
+        np.testing.assert_allclose(fused.step({"joint": q, "joint_vel": velocity}), command, rtol=0, atol=1e-10)
+        q, velocity = q + command[2:9] / 30.0, command[2:9]
+    plan = far_rule(fused)
+    assert [f.name for f in plan.general] == ["extra_prior"]
+    assert fused.handles.arm.thetas[0].mean[0, 0] == pytest.approx(general.handles.arm.thetas[0].mean[0, 0], abs=1e-10)
 
 
 def test_fused_whole_body_plan_equals_general_flow():
@@ -68,7 +91,7 @@ def test_fused_whole_body_plan_equals_general_flow():
     chain = extract_chain(model, ee, root=root, data=data)
     geometry = BaseGeometry(WHEEL_RADIUS, WHEEL_SEPARATION, tuple(chain.root_pos), tuple(chain.root_quat))
     general, fused = (standalone_whole_body(chain, geometry, flow=FlowParams(fused=f)) for f in (False, True))
-    assert isinstance(far_rule(fused), CompiledFlow)
+    assert isinstance(far_rule(fused), FusedGaussNewton) and not far_rule(fused).general
     q, wheels, pose = np.zeros(7), np.zeros(2), np.zeros(3)
     obs = lambda: {"joint": q, "joint_vel": velocity, "wheel_pos": wheels, "base_pose": pose,   # noqa: E731
                    "is_holding": np.zeros(1)}
@@ -92,10 +115,11 @@ def test_fused_whole_body_plan_equals_general_flow():
         np.testing.assert_allclose(b.mean, a.mean, atol=1e-9)
 
 
-def test_obstacle_port_switches_to_the_general_rules_only_in_range_and_follows_a_moving_sphere():
-    """One controller, never rebuilt: a sphere far away leaves the fused plan running and the
-    repulsion zero; moved onto the arm's path through the port's source, the level runs the
-    general rules and the ee belief is pushed (its velocity differs from the obstacle-free twin's)."""
+def test_obstacle_port_switches_to_the_short_step_only_in_range_and_follows_a_moving_sphere():
+    """One controller, never rebuilt: a sphere far away leaves the long step running and the
+    repulsion zero; moved onto the arm's path through the port's source, the level takes the
+    short step, still fused, and the ee belief is pushed (its velocity differs from the
+    obstacle-free twin's)."""
     model, data, ee, root = compiled("fetch")
     chain = extract_chain(model, ee, root=root, data=data)
     spheres = MovingSpheres(np.array([[10.0, 10.0, 10.0]]), np.array([0.07]))
@@ -106,10 +130,10 @@ def test_obstacle_port_switches_to_the_general_rules_only_in_range_and_follows_a
     for controller in (with_sphere, free):
         controller.reset({"joint": q})
         controller.write_goal(GoalSet(ee_position=target))
-    rule = with_sphere.graph.level("arm").rules[next(iter(with_sphere.graph.level("arm").rules))]
     obs = {"joint": q, "joint_vel": np.zeros(7)}
     np.testing.assert_array_equal(with_sphere.step(obs), free.step(obs))        # far: identical, fused
-    assert not rule.last_near
+    rule = switch(with_sphere)
+    assert not rule.last_near and isinstance(rule.near, FusedGaussNewton)
     ee_now = with_sphere.handles.arm.ee.mean[0, :3].copy()
     spheres.move(ee_now[None] + [[0.0, 0.0, 0.1]])                             # 0.1 m above the ee belief
     pushed, plain = with_sphere.step(obs), free.step(obs)

@@ -1,0 +1,194 @@
+"""numba kernel of the lowered dynamics factors x' ~ N(sum of forces, 1/pi) (models.haif.lowering_dynamics).
+
+Per factor, the forces' f and df/dz (z = [x, sources]) are summed as DynamicsFactor.flow sums
+them, eps = x' - f, J = [I | -df/dz], accumulated into (H, g) densely. Force codes and their
+parameters (par, from the force's offset): ATTRACTOR: gain, max_speed, set-point (d), weights (d),
+coupling N (d, total) (the mask in `mask`, at the set-point's entries); LIMIT: gain, gamma, lower (d), upper (d); REST: none;
+HEADING: gain, set-point (3), weights (3); SEGMENT: gain, gamma, s, inside, point (3) (its one
+source is the other end of the segment). The same equations as fg_engine.continuous.forces,
+models.haif.base.HeadingGoal and models.haif.obstacle_force.SegmentRepulsor.
+"""
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from fg_engine.angles import wrap_compiled
+from models.haif.compiled_ops import _accumulate
+
+ATTRACTOR, LIMIT, REST, HEADING, SEGMENT = 0, 1, 2, 3, 4
+
+
+@numba.njit(cache=True)
+def _attractor(X, o, par, mask, sources, s0, s1, x_off, dim, f, Jz):
+    gain, max_speed = par[o], par[o + 1]
+    w, sp = o + 2 + dim, o + 2
+    if gain == 0.0:
+        return
+    any_weight = False
+    for i in range(dim):
+        if par[w + i] != 0.0:
+            any_weight = True
+    if not any_weight:
+        return
+    total = 0
+    for r in range(s0, s1):
+        total += sources[r, 1]
+    n_off = o + 2 + 2 * dim
+    pull = np.empty(dim)
+    d_pull = np.zeros((dim, Jz.shape[1]))
+    norm2 = 0.0
+    for i in range(dim):
+        goal = par[sp + i] if mask[sp + i] else 0.0
+        col = 0
+        for r in range(s0, s1):
+            src_off, src_dim, zcol = sources[r, 0], sources[r, 1], sources[r, 2]
+            for c in range(src_dim):
+                coupling = par[n_off + i * total + col + c]
+                goal += coupling * X[src_off + c]
+                d_pull[i, zcol + c] += gain * par[w + i] * coupling
+            col += src_dim
+        scale = gain * par[w + i]
+        pull[i] = scale * (goal - X[x_off + i])
+        d_pull[i, i] -= scale
+        norm2 += pull[i] * pull[i]
+    norm = np.sqrt(norm2)
+    if norm > max_speed:
+        ratio = max_speed / norm
+        projected = np.empty_like(d_pull)
+        for i in range(dim):
+            for c in range(d_pull.shape[1]):
+                acc = 0.0
+                for k in range(dim):
+                    acc += ((1.0 if i == k else 0.0) - pull[i] * pull[k] / norm2) * d_pull[k, c]
+                projected[i, c] = ratio * acc
+        for i in range(dim):
+            f[i] += ratio * pull[i]
+            for c in range(d_pull.shape[1]):
+                Jz[i, c] += projected[i, c]
+    else:
+        for i in range(dim):
+            f[i] += pull[i]
+            for c in range(d_pull.shape[1]):
+                Jz[i, c] += d_pull[i, c]
+
+
+@numba.njit(cache=True)
+def _limit(X, o, par, x_off, dim, f, Jz):
+    gain, gamma = par[o], par[o + 1]
+    for i in range(dim):
+        x = X[x_off + i]
+        for limit, zeta in ((par[o + 2 + i], -1.0), (par[o + 2 + dim + i], 1.0)):
+            distance = abs(limit - x)
+            if np.isfinite(limit) and distance < gamma:
+                d = max(distance, 1e-9)
+                f[i] += gain * zeta * (1.0 / gamma - 1.0 / d)
+                Jz[i, i] += gain * zeta * (-np.sign(limit - x)) / d ** 2
+
+
+@numba.njit(cache=True)
+def _heading(X, o, par, x_off, f, Jz):
+    gain = par[o]
+    for i in range(3):
+        error = par[o + 1 + i] - X[x_off + i]
+        if i == 2:
+            error = wrap_compiled(error)
+        f[i] += gain * par[o + 4 + i] * error
+        Jz[i, i] += -gain * par[o + 4 + i]
+
+
+@numba.njit(cache=True)
+def _segment(X, o, par, x_off, other_off, other_col, f, Jz):
+    gain, gamma, s, inside = par[o], par[o + 1], par[o + 2], par[o + 3]
+    sign = -1.0 if inside != 0.0 else 1.0
+    e = np.empty(3)
+    for i in range(3):
+        p = (1.0 - s) * X[x_off + i] + s * X[other_off + i]
+        e[i] = sign * (par[o + 4 + i] - p)
+    d = max(np.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]), 1e-6)
+    if d >= gamma:
+        return
+    h = (1.0 / gamma - 1.0 / d) / d ** 3
+    dh = -3.0 / (gamma * d ** 4) + 4.0 / d ** 5
+    lever = 1.0 - s
+    for i in range(3):
+        f[i] += lever * gain * h * e[i]
+        for k in range(3):
+            d_force = lever * gain * ((h if i == k else 0.0) + dh * e[i] * e[k] / d)
+            Jz[i, k] += -sign * d_force * (1.0 - s)
+            Jz[i, other_col + k] += -sign * d_force * s
+
+
+@numba.njit(cache=True)
+def _force_exists(frc, par, force_on, j, dim):
+    if not force_on[j]:
+        return False
+    if frc[j, 0] != ATTRACTOR:
+        return True
+    o = frc[j, 1]
+    if par[o] == 0.0:
+        return False
+    for i in range(dim):
+        if par[o + 2 + dim + i] != 0.0:
+            return True
+    return False
+
+
+@numba.njit(cache=True)
+def factor_activity(fac, frc, par, force_on, active):
+    """active (K,) <- whether each factor has a force that exists this tick (DynamicsFactor.active)."""
+    for k in range(fac.shape[0]):
+        active[k] = False
+        for j in range(fac[k, 2], fac[k, 2] + fac[k, 3]):
+            if _force_exists(frc, par, force_on, j, fac[k, 1]):
+                active[k] = True
+                break
+
+
+@numba.njit(cache=True)
+def dynamics_terms(H, g, X, fac, cols, pi, frc, par, mask, sources, force_on, enabled):
+    """fac (K, 8) per factor: X offset of x, dim, first force, force count, first column slot in
+    `cols`, column count (x', x, sources), offset of its precision in pi, -; cols: the slot of
+    every column (-1: not updated); frc (F, 4) per force: code, parameter offset, first and last+1
+    source row; sources (S, 3): X offset, dim, column in z (x is z's first block); force_on (F,):
+    whether the force exists this tick (set by the caller for forces with per-tick state);
+    enabled (K,): factors the kernel takes."""
+    width = 0
+    for k in range(fac.shape[0]):
+        width = max(width, fac[k, 5])
+    rows = 1
+    for k in range(fac.shape[0]):
+        rows = max(rows, fac[k, 1])
+    f_scratch, Jz_scratch, J_scratch, eps_scratch = np.empty(rows), np.empty((rows, width)), np.empty((rows, width)), \
+        np.empty(rows)
+    for k in range(fac.shape[0]):
+        if not enabled[k]:
+            continue
+        x_off, dim, f0, nf, c0, nc, p0 = fac[k, 0], fac[k, 1], fac[k, 2], fac[k, 3], fac[k, 4], fac[k, 5], fac[k, 6]
+        f, Jz = f_scratch[:dim], Jz_scratch[:dim, :nc - dim]
+        f[:] = 0.0
+        Jz[:, :] = 0.0
+        active = False
+        for j in range(f0, f0 + nf):
+            code, o, s0, s1 = frc[j, 0], frc[j, 1], frc[j, 2], frc[j, 3]
+            if not _force_exists(frc, par, force_on, j, dim):
+                continue
+            if code == ATTRACTOR:
+                _attractor(X, o, par, mask, sources, s0, s1, x_off, dim, f, Jz)
+            elif code == LIMIT:
+                _limit(X, o, par, x_off, dim, f, Jz)
+            elif code == HEADING:
+                _heading(X, o, par, x_off, f, Jz)
+            elif code == SEGMENT:
+                _segment(X, o, par, x_off, sources[s0 + 1, 0], sources[s0 + 1, 2], f, Jz)
+            active = True
+        if not active:
+            continue
+        J, eps = J_scratch[:dim, :nc], eps_scratch[:dim]
+        J[:, :dim] = 0.0
+        for i in range(dim):
+            J[i, i] = 1.0
+            eps[i] = X[x_off + dim + i] - f[i]
+            for c in range(nc - dim):
+                J[i, dim + c] = -Jz[i, c]
+        _accumulate(H, g, J, cols[c0:c0 + nc], pi[p0:p0 + dim], eps)

@@ -1,0 +1,213 @@
+"""Lowering of dynamics factors x' ~ N(sum of forces, 1/pi) whose every force has a kernel.
+
+Force kinds: Attractor (gain, weights, mask, set-point, coupling N to other beliefs, saturation at
+max_speed), LimitRepulsor (joint limits), Rest, HeadingGoal (the base goal; its per-tick heading
+logic runs as on the general path, `refresh`) and SegmentRepulsor (obstacles; the query of every
+segment of one port is asked once per tick, for the same points the general path asks). A factor
+with any other force is not accepted (it runs general). Array parameters are bound to the packed
+rows (fg_engine.continuous.bound_parameters), scalars read every tick; kernel:
+models.haif.dynamics_kernels.dynamics_terms.
+"""
+from __future__ import annotations
+
+from operator import attrgetter, is_
+
+import numpy as np
+
+from fg_engine.continuous import Attractor, DynamicsFactor, LimitRepulsor, Rest
+from fg_engine.continuous.bound_parameters import BoundParameters
+from fg_engine.continuous.fused_flow import GaussNewtonLowering, TermGroup, place_linearization
+from models.haif.base import HeadingGoal
+from models.haif.dynamics_kernels import ATTRACTOR, HEADING, LIMIT, REST, SEGMENT, dynamics_terms, factor_activity
+from models.haif.obstacle_force import SegmentRepulsor
+
+CODES = {Attractor: ATTRACTOR, LimitRepulsor: LIMIT, Rest: REST, HeadingGoal: HEADING, SegmentRepulsor: SEGMENT}
+#: per code: the scalar attributes read every tick, at parameter offsets 0, 1, ...
+SCALARS = {ATTRACTOR: ("gain", "max_speed"), LIMIT: ("gain", "gamma"), REST: (), HEADING: ("gain",),
+           SEGMENT: ("gain", "gamma")}
+_PRECISION = attrgetter("precision")
+
+
+def _size(force, dim: int, total: int) -> int:
+    code = CODES[type(force)]
+    return {ATTRACTOR: 2 + 2 * dim + dim * total, LIMIT: 2 + 2 * dim, REST: 0, HEADING: 7, SEGMENT: 7}[code]
+
+
+class DynamicsGroup(TermGroup):
+    def columns(self, factor):
+        return [(factor.variable, 1), (factor.variable, 0)] + [(v, 0) for v in factor.variables[1:]]
+
+    def finish(self, slots):
+        L, self.slots = self.layout, slots
+        fac, cols, frc, sources = [], [], [], []
+        forces = [(force, srcs, f) for f in self.factors for force, srcs, _ in f.forces]
+        dims = [f.variable.dim for _, _, f in forces]
+        sizes = [_size(force, d, d + sum(s.dim for s in srcs)) for (force, srcs, _), d in zip(forces, dims)]
+        self.par, self.mask = np.zeros(sum(sizes)), np.zeros(sum(sizes), np.bool_)
+        self.pi = np.zeros(sum(f.variable.dim for f in self.factors))
+        self.bound, self.precisions, self.precision_index = BoundParameters(), [], []
+        self.scalars: dict[str, list] = {}
+        self.refreshed, self.segments = [], []
+        offset, pi_offset, j = 0, 0, 0
+        blocks = []
+        for f in self.factors:
+            v, dim = f.variable, f.variable.dim
+            zcols = {id(v): 0}
+            for s in f.variables[1:]:
+                zcols[id(s)] = dim + sum(u.dim for u in f.variables[1:f.variables.index(s)])
+            columns = self.columns(f)
+            slot_list = [slots(u, row) + i if slots(u, row) >= 0 else -1 for u, row in columns for i in range(u.dim)]
+            fac.append([L.offset(v), dim, j, len(f.forces), len(cols), len(slot_list), pi_offset, 0])
+            cols += slot_list
+            self.precisions.append(f.precision)
+            self.precision_index.append(self.bound.bind(f.precision, "value", self.pi[pi_offset:pi_offset + dim]))
+            pi_offset += dim
+            for force, srcs, _ in f.forces:
+                code, start = CODES[type(force)], len(sources)
+                sources += [[L.offset(u), u.dim, zcols[id(u)]] for u in (v, *srcs)]
+                frc.append([code, offset, start, len(sources)])
+                self._bind(force, code, offset, dim, sum(u.dim for u in (v, *srcs)))
+                if code == HEADING:
+                    self.refreshed.append((j, force, f))
+                elif code == SEGMENT:
+                    self.segments.append((j, force, L.offset(v), L.offset(srcs[0])))
+                offset, j = offset + _size(force, dim, sum(u.dim for u in (v, *srcs))), j + 1
+            blocks.append((slot_list,))
+        # factors with a force that always exists (limits, rest) are in the static pattern; the
+        # others (goals that may be off, repulsors with nothing near) only while they exist
+        always = [any(CODES[type(force)] in (LIMIT, REST) for force, _, _ in f.forces) for f in self.factors]
+        self.switch_index = np.flatnonzero(~np.array(always, bool))
+        self._switched = [blocks[k] for k in self.switch_index]
+        self.active = np.zeros(len(self.factors), np.bool_)
+        blocks = [b for b, a in zip(blocks, always) if a]
+        self.fac, self.cols = np.array(fac, np.int64).reshape(-1, 8), np.array(cols, np.int64)
+        self.frc, self.sources = np.array(frc, np.int64).reshape(-1, 4), np.array(sources, np.int64).reshape(-1, 3)
+        self.force_on, self.enabled = np.ones(len(frc), np.bool_), np.ones(len(self.factors), np.bool_)
+        self.scalar_rows = [(attrgetter(name), owners, np.array(index, np.int64))
+                            for name, (owners, index) in self.scalars.items()]
+        self._segment_batches()
+        return blocks
+
+    def _bind(self, force, code, o, dim, total) -> None:
+        for k, name in enumerate(SCALARS[code]):
+            owners, index = self.scalars.setdefault(name, ([], []))
+            owners.append(force)
+            index.append(o + k)
+        par, bind = self.par, self.bound.bind
+        if code == ATTRACTOR:
+            bind(force, "setpoint", par[o + 2:o + 2 + dim])
+            bind(force, "mask", self.mask[o + 2:o + 2 + dim])
+            bind(force, "weights", par[o + 2 + dim:o + 2 + 2 * dim])
+            bind(force, "coupling", par[o + 2 + 2 * dim:o + 2 + 2 * dim + dim * total].reshape(dim, total))
+        elif code == LIMIT:
+            bind(force, "lower", par[o + 2:o + 2 + dim])
+            bind(force, "upper", par[o + 2 + dim:o + 2 + 2 * dim])
+        elif code == HEADING:
+            bind(force, "setpoint", par[o + 1:o + 4])
+            bind(force, "weights", par[o + 4:o + 7])
+
+    def _segment_batches(self) -> None:
+        """Segment repulsors grouped by the query they ask and their sample fractions."""
+        batches: dict[tuple, list] = {}
+        for entry in self.segments:
+            force = entry[1]
+            batches.setdefault((id(force.obstacles), tuple(force.fractions)), []).append(entry)
+        self.batches = []
+        for entries in batches.values():
+            index = np.array([e[0] for e in entries], np.int64)
+            own = np.array([e[2] + np.arange(3) for e in entries], np.int64)
+            other = np.array([e[3] + np.arange(3) for e in entries], np.int64)
+            par_at = np.array([self.frc[e[0], 1] for e in entries], np.int64)
+            self.batches.append((entries[0][1].obstacles, entries[0][1].fractions, index, own, other, par_at,
+                                 [e[1] for e in entries]))
+            self.force_on[index] = False
+
+    def refresh(self):
+        current = list(map(_PRECISION, self.factors))
+        if not all(map(is_, current, self.precisions)) or self.bound.stale():
+            self._follow(current)
+        par = self.par
+        for getter, owners, index in self.scalar_rows:
+            par[index] = list(map(getter, owners))
+        for j, force, factor in self.refreshed:
+            force.refresh(factor.variable.mean[0])
+            self.force_on[j] = force.active
+        for batch in self.batches:
+            self._refresh_segments(*batch)
+        factor_activity(self.fac, self.frc, par, self.force_on, self.active)
+
+    def _follow(self, current) -> None:
+        """Re-bind replaced precisions and parameters; a factor whose precision is a full matrix
+        now, or one of whose forces has a parameter of another size, linearises itself."""
+        for k, precision in enumerate(current):
+            if precision is not self.precisions[k]:
+                self.precisions[k] = precision
+                self.bound.replace_owner(self.precision_index[k], precision)
+        for i in self.bound.stale():
+            if self.bound.fits(i):
+                self.bound.rebind(i)
+        unfit = {id(self.bound.owners[i]) for i in self.bound.stale()}
+        for k, (f, precision) in enumerate(zip(self.factors, self.precisions)):
+            self.enabled[k] = precision.diagonal and precision.value is self.bound.views[self.precision_index[k]] \
+                and not any(id(force) in unfit for force, _, _ in f.forces)
+
+    def switched(self):
+        return self._switched
+
+    def switches(self):
+        return self.active[self.switch_index]
+
+    def _refresh_segments(self, query, fractions, index, own_idx, other_idx, par_at, forces) -> None:
+        """SegmentRepulsor.refresh for every force of one query, with one call of the query."""
+        X = self.layout.X
+        if getattr(query, "empty", False):
+            near = np.zeros(len(forces), bool)
+        else:
+            own, other = X[own_idx], X[other_idx]
+            points = own[:, None, :] + fractions[None, :, None] * (other - own)[:, None, :]
+            distance, closest = query.nearest(points.reshape(-1, 3))
+            distance, closest = distance.reshape(len(forces), -1), closest.reshape(len(forces), -1, 3)
+            best = np.argmin(distance, axis=1)
+            rows = np.arange(len(forces))
+            nearest = distance[rows, best]
+            near = np.isfinite(nearest) & (nearest < self.par[par_at + 1])
+            self.par[par_at + 2] = fractions[best]
+            self.par[par_at + 3] = nearest <= 0.0
+            self.par[(par_at + 4)[:, None] + np.arange(3)] = closest[rows, best]
+        before = self.force_on[index]
+        self.force_on[index] = near
+        for k in np.flatnonzero(near | before):           # the forces' own state, as their refresh leaves it
+            force = forces[k]
+            if near[k]:
+                o = par_at[k]
+                force.s, force.point, force.inside = float(self.par[o + 2]), self.par[o + 4:o + 7].copy(), \
+                    bool(self.par[o + 3])
+            else:
+                force.point = None
+
+    def assemble(self, H, g):
+        dynamics_terms(H, g, self.layout.X, self.fac, self.cols, self.pi, self.frc, self.par, self.mask, self.sources,
+                       self.force_on, self.enabled)
+        if not self.enabled.all():
+            for k in np.flatnonzero(~self.enabled):
+                place_linearization(H, g, self.slots, self.factors[k])
+
+
+class DynamicsLowering(GaussNewtonLowering):
+    """Dynamics factors whose every force is of a kind in CODES (and of the dimension its kernel takes)."""
+
+    def accepts(self, factor) -> bool:
+        if not isinstance(factor, DynamicsFactor):
+            return False
+        for force, srcs, _ in factor.forces:
+            kind = CODES.get(type(force))
+            if kind is None or (kind == HEADING and factor.variable.dim != 3):
+                return False
+            if kind == SEGMENT and (factor.variable.dim != 7 or len(srcs) != 1 or srcs[0].dim != 7):
+                return False
+            if kind == ATTRACTOR and np.asarray(force.coupling).shape != (force.output_dim, sum(force.input_dims)):
+                return False
+        return True
+
+    def new_group(self, layout):
+        return DynamicsGroup(layout)

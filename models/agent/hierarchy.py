@@ -16,6 +16,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from fg_engine import Graph, Model
 from models.agent.facts import TaskFacts
 from models.haif.events import EventParams
@@ -27,6 +29,8 @@ from models.pick_place import (Approach, PickPlaceHandles, declare_pick_place, d
                                report_exhausted)
 from models.skills.catalog import SkillCatalog, skill_catalog
 from models.skills.goal_link import link_controller_goals
+from models.skills.posture import ARM_REST
+from models.skills.stands import StandCheck, arm_points
 from models.skills.level import SignalPorts, SkillHandles, declare_skills, link_approach, link_command
 from models.task.level import TaskHandles, announce, declare_task
 from models.task.structure import from_facts
@@ -89,7 +93,10 @@ def build_agent_graph(facts: TaskFacts, chain: KinematicChain, geometry: BaseGeo
     structure = from_facts(facts)
     task = declare_task(m, structure, policy_len=config.policy_len)
     retry = declare_pick_place(m, config.approaches, parent="task")
-    catalog = skill_catalog(facts, structure, FreeSpace(facts.floor), config.approaches)
+    footprint = FreeSpace(facts.floor)
+    folded = arm_points(chain, ARM_REST, np.asarray(geometry.root_offset_pos), np.asarray(geometry.root_offset_quat))
+    stands = StandCheck(footprint, facts.obstacle_centres, facts.obstacle_halves, facts.obstacle_rotations, folded)
+    catalog = skill_catalog(facts, structure, footprint, config.approaches, stands=stands)
     controller.setdefault("events", AGENT_EVENTS)
     events = controller["events"]
     report = task.outcome_events if config.replan else _successes_only(task)

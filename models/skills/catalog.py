@@ -31,6 +31,7 @@ from models.pick_place.approaches import Approach, Grasp
 from models.skills.articulation import (DRAWER_STAND, close_door, close_drawer, door_stand, open_door, open_drawer,
                                        stand_before)
 from models.skills.manipulation import front_towards_floor, move, pick, place, wait
+from models.skills.stands import StandCheck, feasible_approach
 from models.skills.steps import Skill, SkillError, Step
 from models.task.structure import WAIT, TaskStructure
 
@@ -133,7 +134,9 @@ def before_the_opening(art: ArticulationFacts, clearance: float,
 
 def skill_catalog(facts: TaskFacts, structure: TaskStructure, space: FreeSpace, approaches: Sequence[Approach],
                   drawer_open: float = 0.45, door_open: float = 2.2, top_grasp_limit: float = 0.95,
-                  cabinet_clearance: float = 0.70) -> SkillCatalog:
+                  cabinet_clearance: float = 0.70, stands: StandCheck | None = None) -> SkillCatalog:
+    """stands: moves a pick's or place's stand (outside the fridge) where the folded arm clears the
+    furniture (models.skills.stands); None keeps every approach as it is."""
     if len(structure.targets) != len(facts.targets):
         raise SkillError(f"structure has {len(structure.targets)} targets, facts {len(facts.targets)}")
     arts = {a.name: a for a in facts.articulations}
@@ -148,7 +151,10 @@ def skill_catalog(facts: TaskFacts, structure: TaskStructure, space: FreeSpace, 
     def adapt(point: np.ndarray, inside: str | None) -> Callable[[Approach], Approach]:
         grasp = from_the_side if side_only(point, inside) else (lambda a: a)
         if inside is None or arts[inside].kind is not JointKind.HINGE:
-            return grasp
+            if stands is None:
+                return grasp
+            heading = front(point, inside)
+            return lambda a: feasible_approach(stands, grasp(a), point, heading)
         art = arts[inside]
         stand = before_the_opening(art, cabinet_clearance)
         return lambda a: stand(point, grasp(a))

@@ -1,8 +1,10 @@
 """Magic grasp: one weld equality from the hand to whatever is held, switched at run time.
 
 Free objects snap (their centre of mass to the end-effector point, orientation kept); a handle's
-link (a site `handle_<link>`) is welded at its current relative pose, so drawers and doors are
-dragged along their own joints. What is held keeps colliding with the world.
+link (a site `handle_<link>`) is held by a point, as habitat's snap to a marker holds it (a ball
+joint: the weld's torque scale 0, its anchor at the handle site), so drawers and doors are dragged
+along their own joints while the hand turns freely against them. What is held keeps colliding
+with the world.
 """
 from __future__ import annotations
 
@@ -111,17 +113,17 @@ class MagicGrasp:
         if best[0] == "object":
             self._attach_object(best[1])
         else:
-            self._attach_link(int(self._handle_links[best[1]]))
+            self._attach_link(best[1])
         return self._held_name
 
     def _hand_frame(self):
         return self._data.xpos[self._hand].copy(), self._data.xquat[self._hand].copy()
 
-    def _attach(self, body: int, anchor, relpos, relquat) -> None:
+    def _attach(self, body: int, anchor, relpos, relquat, torquescale: float = 1.0) -> None:
         self._model.eq_obj2id[self._eq] = body
         eq_data = self._model.eq_data[self._eq]
         eq_data[0:3], eq_data[3:6], eq_data[6:10] = anchor, relpos, relquat
-        eq_data[10] = 1.0                                   # torquescale
+        eq_data[10] = torquescale                           # 0: the orientation is free (a ball joint)
         self._data.eq_active[self._eq] = 1
         self._held_body = body
         self._held_name = mujoco.mj_id2name(self._model, mujoco.mjtObj.mjOBJ_BODY, body)
@@ -163,11 +165,15 @@ class MagicGrasp:
         self._data.qpos[adr + 3:adr + 7] = quat
         self._data.qvel[dof:dof + 6] = 0.0
 
-    def _attach_link(self, body: int) -> None:
-        """Weld a handle's link at its current pose relative to the hand."""
+    def _attach_link(self, k: int) -> None:
+        """Hold handle k's link by the handle site's point (where it is now, in the hand's frame and in
+        the link's), its orientation free: a weld with torque scale 0 constrains that point only."""
+        body, site = int(self._handle_links[k]), int(self._handle_sites[k])
+        point = self._data.site_xpos[site]
         hand_pos, _ = self._hand_frame()
-        relpos = self._data.xmat[self._hand].reshape(3, 3).T @ (self._data.xpos[body] - hand_pos)
-        self._attach(body, np.zeros(3), relpos, self._relative_quat(body))
+        in_hand = self._data.xmat[self._hand].reshape(3, 3).T @ (point - hand_pos)
+        in_link = self._data.xmat[body].reshape(3, 3).T @ (point - self._data.xpos[body])
+        self._attach(body, in_link, in_hand, self._relative_quat(body), torquescale=0.0)
 
     def holding_object(self) -> bool:
         """True while a free object (not a handle's link) is held."""

@@ -11,10 +11,9 @@ straight line along the slide axis) -> release -> back off; the base keeps facin
 its position free from approach on. Drawer, close: stand before the open handle -> approach ->
 push (ee to the handle's position at q = 0) -> back off.
 Door, open (the seed paper's PickFromFridge): stand (door_stand) -> approach, reach, grasp (the hand
-pointing from the stand at the handle) -> arc (ee and hand to the handle's poses at `arc` angles:
-the welded hand turns with the door about the hinge) -> release -> retreat -> [behind -> push from
-behind the free edge at `push` angles, if any] -> back off -> clear (base round the free edge,
-`clear` m before the opening). Door, close: stand (base in front of the open door's outer face) ->
+pointing from the stand at the handle) -> arc (ee to the handle's positions at `arc` angles, the
+base keeping the stand's heading; the grasp holds the handle by a point, the hand turns freely)
+-> release -> back off -> clear (base round the free edge, `clear` m before the opening). Door, close: stand (base in front of the open door's outer face) ->
 contact -> push (ee along the outer face's positions at `close` angles down to 0) -> back off
 (not yet run on the simulated robot). Every skill lets go of the handle once done or failed.
 """
@@ -24,7 +23,6 @@ from typing import Sequence
 
 import numpy as np
 
-from models import quaternion as quat
 from models.agent.facts import ArticulationFacts, JointKind
 from models.goals import GoalSet
 from models.skills.posture import ARM_READY, ARM_REST, hand_pointing
@@ -49,11 +47,6 @@ def door_stand(art: ArticulationFacts, out: float = 0.8, toward_hinge: float = 0
     lateral = lateral * np.sign(np.dot(art.anchor[:2] - handle, lateral))
     xy = handle + out * front + toward_hinge * lateral
     return np.array([xy[0], xy[1], np.arctan2(*(handle - xy)[::-1])])
-
-
-def _turned(art: ArticulationFacts, angle: float, orientation: np.ndarray) -> np.ndarray:
-    """`orientation` (4,) turned by `angle` (rad) about the hinge axis."""
-    return quat.multiply(quat.from_axis_angle(art.axis, float(angle)), orientation)
 
 
 def _kind(art: ArticulationFacts, kind: JointKind, what: str) -> None:
@@ -127,19 +120,18 @@ def close_drawer(name: str, art: ArticulationFacts, q: float, standoff: float = 
     return Skill(name, steps, rest=LET_GO)
 
 
-def open_door(name: str, art: ArticulationFacts, q: float, arc: Sequence[float] = (0.3, 0.6, 0.9, 1.2, 1.5, 1.75),
-              push: Sequence[float] = (), standoff: float = 0.10, behind: float = 0.15, clear: float = 1.4,
-              pitch: float = 0.1) -> Skill:
+def open_door(name: str, art: ArticulationFacts, q: float,
+              arc: Sequence[float] = (0.2, 0.4, 0.6, 0.8, 1.0, 1.2, 1.4, 1.6, 1.8),
+              standoff: float = 0.10, clear: float = 1.4, pitch: float = 0.1) -> Skill:
+    """arc: the door angles (rad) the hand pulls the handle through, in order."""
     _kind(art, JointKind.HINGE, "open_door")
     pose = door_stand(art)
     heading = float(pose[2])
     # the hand points from the stand at the handle: with the arm's rolls level, the hand's direction
-    # is the arm's vertical plane, which passes through the shoulder (above the base centre)
+    # is the arm's vertical plane, which passes through the shoulder (above the base centre); pitched
+    # `pitch` rad down, where the arm settles at the 1.3 m handle from this stand
     towards = np.append(art.handle_at(q)[:2] - pose[:2], 0.0)
     towards /= np.linalg.norm(towards)
-    # pitched `pitch` rad down: where the arm settles at the 1.3 m handle from this stand (on the
-    # val episodes ~0.12 rad); the weld keeps the hand's pitch through the arc, and a level goal
-    # left that error plus the door's lag above the 0.15 rad goal tolerance
     hand = hand_pointing(towards - np.array([0.0, 0.0, np.tan(pitch)]))
     steps = [
         Step("stand", GoalSet(base_position=pose[:2], base_heading=heading, joints=ARM_REST)),
@@ -149,20 +141,15 @@ def open_door(name: str, art: ArticulationFacts, q: float, arc: Sequence[float] 
         Step("grasp", GoalSet(ee_position=art.handle_at(q), ee_orientation=hand, gripper=1.0, base_heading=heading),
              ends_on=Signal.GRASPED, fails_on=(Signal.GRASP_FAILED, Signal.TIMEOUT)),
     ]
-    # the magic grasp welds the hand to the door (position and orientation): the hand turns with it;
-    # the door lags the hand by about 0.1 rad, and past 1.75 rad the hand no longer gets within the
-    # goal tolerance (measured on the val episodes): the default arc ends there, the door at ~1.65
-    steps += [Step(f"arc_{k}", GoalSet(ee_position=art.handle_at(a), ee_orientation=_turned(art, a - q, hand)))
-              for k, a in enumerate(arc)]
-    half = arc[-1]
-    steps += [
-        Step("release", GoalSet(ee_position=art.handle_at(half), gripper=-1.0)),
-        Step("retreat", GoalSet(ee_position=_at_handle(art, half, 2 * standoff), joints=ARM_READY)),
-    ]
-    if push:
-        steps.append(Step("behind", GoalSet(ee_position=_at_handle(art, half, -behind), joints=ARM_READY)))
-    steps += [Step(f"push_{k}", GoalSet(ee_position=_at_handle(art, a, -behind))) for k, a in enumerate(push)]
-    steps.append(Step("back_off", FOLDED))
+    # the magic grasp holds the handle by a point (robots.grasp): the hand turns freely against the
+    # door, so the arc asks for the hand's position only, on the handle's circle about the hinge; the
+    # base keeps the stand's heading, its position free (with neither held the whole body spun the
+    # base round; with both, the diff drive fought the arm). An arc point the pull stalls short of
+    # (the arm stretched, some 6 cm off) ends on its timeout: the next point pulls on from there.
+    steps += [Step(f"arc_{k}", GoalSet(ee_position=art.handle_at(a), base_heading=heading),
+                   fails_on=(), also_ends_on=(Signal.TIMEOUT,)) for k, a in enumerate(arc)]
+    steps += [Step("release", GoalSet(gripper=-1.0, base_heading=heading)),
+              Step("back_off", GoalSet(joints=ARM_REST, base_heading=heading))]
     # the arc leaves the base on the door's outer side, and the straight drive to a stand before the
     # opening would push the door shut: first round its free edge to `clear` m before the opening
     front = art.front[:2] / np.linalg.norm(art.front[:2])

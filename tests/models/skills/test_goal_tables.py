@@ -5,7 +5,7 @@ import pytest
 from models import quaternion as quat
 from models.agent.facts import ArticulationFacts, JointKind
 from models.pick_place import Approach, Grasp
-from models.skills.articulation import close_door, close_drawer, open_door, open_drawer
+from models.skills.articulation import close_door, close_drawer, open_drawer
 from models.skills.manipulation import move, pick, place
 from models.skills.posture import ARM_REST
 from models.skills.steps import Signal
@@ -91,38 +91,8 @@ def _fridge():
                              front=[0, -1, 0], q=0.0, open_at=1.42, closed_at=0.15, upper=2.36)
 
 
-def test_door_arc_about_the_hinge_and_push_from_behind():
-    skill = open_door("open_fridge", _fridge(), q=0.0, arc=(0.3, 0.6, 0.9), push=(1.3, 1.8), behind=0.08)
-    rows = _rows(skill)
-    assert list(rows)[:4] == ["stand", "approach", "reach", "grasp"]
-    # the stand: 0.8 m out of the closed handle (front -y) and 0.5 m towards the hinge (-x), facing the handle
-    np.testing.assert_allclose(rows["stand"].base_position, [0.0, -0.8], atol=1e-12)
-    assert rows["stand"].base_heading == pytest.approx(np.arctan2(0.8, 0.5))
-    towards = np.array([0.5, 0.8, 0.0]) / np.hypot(0.5, 0.8)
-    pointing = towards * np.cos(0.1) - np.array([0.0, 0.0, np.sin(0.1)])           # 0.1 rad down by default
-    np.testing.assert_allclose(quat.rotate(rows["reach"].ee_orientation, X), pointing, atol=1e-12)
-    np.testing.assert_allclose(rows["approach"].ee_position, np.array([0.5, 0.0, 1.0]) - 0.1 * towards, atol=1e-12)
-    for k, angle in enumerate((0.3, 0.6, 0.9)):
-        p = rows[f"arc_{k}"].ee_position
-        assert np.hypot(p[0], p[1]) == pytest.approx(0.5) and p[2] == pytest.approx(1.0)
-        assert np.arctan2(-p[1], p[0]) == pytest.approx(angle)         # swung out by `angle`
-        # the welded hand turns with the door: about the hinge axis (-z) by `angle`
-        turned = quat.rotate(rows[f"arc_{k}"].ee_orientation, X)
-        expected = np.array([np.cos(-angle) * pointing[0] - np.sin(-angle) * pointing[1],
-                             np.sin(-angle) * pointing[0] + np.cos(-angle) * pointing[1], pointing[2]])
-        np.testing.assert_allclose(turned, expected, atol=1e-12)
-    for k, angle in enumerate((1.3, 1.8)):
-        # behind the door's free edge: the edge point minus 0.08 m along the outer normal
-        edge = np.array([0.5 * np.cos(angle), -0.5 * np.sin(angle), 1.0])
-        outer = np.array([-np.sin(angle), -np.cos(angle), 0.0])
-        np.testing.assert_allclose(rows[f"push_{k}"].ee_position, edge - 0.08 * outer, atol=1e-12)
-    assert rows["grasp"].gripper == 1.0 and rows["release"].gripper == -1.0
-    by_default = open_door("open_fridge", _fridge(), q=0.0)
-    assert [st.name for st in by_default.steps] == ["stand", "approach", "reach", "grasp"] + [
-        f"arc_{k}" for k in range(6)] + ["release", "retreat", "back_off", "clear"]    # no push by default
-    clear = by_default.steps[-1].goal          # 1.4 m before the opening's centre (x 0.25), facing it (+y)
-    np.testing.assert_allclose(clear.base_position, [0.25, -1.4], atol=1e-12)
-    assert clear.base_heading == pytest.approx(np.pi / 2)
+def test_door_close_pushes_the_outer_face():
+    # (open_door's goal table: tests/models/skills/test_articulation_door.py)
     rows = _rows(close_door("close_fridge", _fridge(), q=1.8, close=(1.2, 0.6, 0.0), standoff=0.06))
     assert list(rows)[:6] == ["stand", "contact", "push_0", "push_1", "push_2", "back_off"]
     np.testing.assert_allclose(rows["push_2"].ee_position, [0.5, -0.06, 1.0], atol=1e-12)

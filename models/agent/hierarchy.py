@@ -109,7 +109,9 @@ def build_agent_graph(facts: TaskFacts, chain: KinematicChain, geometry: BaseGeo
     if config.retry:        # no approach left: the skill level fails the pick or place, the task hears it
         report_exhausted(m, retry, "skill.give_up")
     planner = GridAStar(planning, clearance_cost(planning, COMFORT, ROUTE_PENALTY))
-    navigation = declare_navigation(m, planner, parent="skill", arrived_port="skill.arrived")
+    # a passage narrower than the margin: planned on the footprint's own free space
+    narrow = lambda: GridAStar(footprint, clearance_cost(footprint, COMFORT, ROUTE_PENALTY))     # noqa: E731
+    navigation = declare_navigation(m, planner, parent="skill", arrived_port="skill.arrived", fallback=narrow)
     link_command(m, task.skill, skills)
     link_start(m, task.skill, retry)
     if config.retry:

@@ -19,6 +19,7 @@ route), so q = normalise(B q . A[o]) at every other tick. On entering `arrived` 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
@@ -163,10 +164,12 @@ class NavigationHandles:
 def declare_navigation(model_or_graph: Model | Graph, planner: GridAStar, *, level: str = "navigation",
                        parent: str | None = None, rules: RouteRules = RouteRules(), max_waypoints: int = 32,
                        advance: float = 0.1, jump: float = 0.01, eps: float = 1e-4, arm_joints: np.ndarray = ARM_REST,
-                       arrived_port: str | None = None, arrived_observation: int = 0) -> NavigationHandles:
-    """Declare the level (clock: every step) on `planner`'s free space; see the module docstring."""
+                       arrived_port: str | None = None, arrived_observation: int = 0,
+                       fallback: Callable[[], GridAStar] | None = None) -> NavigationHandles:
+    """Declare the level (clock: every step) on `planner`'s free space (`fallback`: Route's); see
+    the module docstring."""
     m = as_model(model_or_graph)
-    route = Route(planner, rules, max_waypoints)
+    route = Route(planner, rules, max_waypoints, fallback)
     table: list[GoalSet] = []
     with m.level(level, clock="step", parent=parent):
         states = waypoint_states(max_waypoints)

@@ -5,10 +5,13 @@ the base pose to the goal, `observe(pose)` advances the active waypoint (reached
 `pass_radius`, or skipped when a later waypoint is in line of sight and nearer the goal), tells when
 Move is done (within 0.8 m and 0.3 rad of the goal pose, HAB_REFERENCE.md) and replans when the
 distance to the active waypoint has not shrunk by `min_progress` within `stall_ticks` observations.
+A goal the planner cannot join to the base (a passage narrower than its margin) is planned on the
+`fallback` planner (built on first use), and only then, failing that too, driven to straight.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
@@ -39,8 +42,10 @@ class RouteRules:
 class Route:
     """waypoints (m, 2) world; goal (3,) x, y, heading (NaN heading: any heading); active index."""
 
-    def __init__(self, planner: GridAStar, rules: RouteRules = RouteRules(), max_waypoints: int = 32) -> None:
+    def __init__(self, planner: GridAStar, rules: RouteRules = RouteRules(), max_waypoints: int = 32,
+                 fallback: Callable[[], GridAStar] | None = None) -> None:
         self.planner, self.rules = planner, rules
+        self._make_fallback, self._fallback = fallback, None
         #: a longer plan keeps its first max_waypoints points and is replanned at the last of them
         self.max_waypoints = int(max_waypoints)
         self.truncated = False
@@ -75,17 +80,28 @@ class Route:
         already there) and end at the goal position itself when it is traversable."""
         self.active, self._best, self._since_best = 0, np.inf, 0
         self.revision += 1
-        try:
-            points = plan_waypoints(self.planner, pose[:2], self.goal[:2])
-        except NoPathError:
+        for planner in self._planners():
+            try:
+                points = plan_waypoints(planner, pose[:2], self.goal[:2])
+                break
+            except NoPathError:
+                continue
+        else:
             self.failed, self.waypoints = True, self.goal[None, :2].copy()
             return
         self.failed = False
         points = points[1:] if len(points) > 1 else points
-        if self.planner.space.is_traversable(self.goal[:2]):
+        if planner.space.is_traversable(self.goal[:2]):
             points[-1] = self.goal[:2]
         self.truncated = len(points) > self.max_waypoints
         self.waypoints = points[: self.max_waypoints]
+
+    def _planners(self):
+        yield self.planner
+        if self._make_fallback is not None:
+            if self._fallback is None:
+                self._fallback = self._make_fallback()
+            yield self._fallback
 
     # --- progress --------------------------------------------------------------------------------
     @property

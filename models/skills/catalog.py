@@ -134,9 +134,11 @@ def before_the_opening(art: ArticulationFacts, clearance: float,
 
 def skill_catalog(facts: TaskFacts, structure: TaskStructure, space: FreeSpace, approaches: Sequence[Approach],
                   drawer_open: float = 0.45, door_open: float = 2.2, top_grasp_limit: float = 0.95,
-                  cabinet_clearance: float = 0.70, stands: StandCheck | None = None) -> SkillCatalog:
+                  cabinet_clearance: float = 0.70, stands: StandCheck | None = None,
+                  place_back: float = 0.2) -> SkillCatalog:
     """stands: moves a pick's or place's stand (outside the fridge) where the folded arm clears the
-    furniture (models.skills.stands); None keeps every approach as it is."""
+    furniture (models.skills.stands); None keeps every approach as it is. place_back (m): places on
+    open surfaces stand this much farther back (the whole body closes the gap while it reaches)."""
     if len(structure.targets) != len(facts.targets):
         raise SkillError(f"structure has {len(structure.targets)} targets, facts {len(facts.targets)}")
     arts = {a.name: a for a in facts.articulations}
@@ -148,9 +150,13 @@ def skill_catalog(facts: TaskFacts, structure: TaskStructure, space: FreeSpace, 
     def side_only(point: np.ndarray, inside: str | None) -> bool:
         return point[2] > top_grasp_limit or (inside is not None and arts[inside].kind is JointKind.HINGE)
 
-    def adapt(point: np.ndarray, inside: str | None) -> Callable[[Approach], Approach]:
+    def adapt(point: np.ndarray, inside: str | None, back: float = 0.0) -> Callable[[Approach], Approach]:
+        """back (m): stand that much farther from an open-surface target (a place: the object
+        hanging from the folded hand must not meet the receptacle's edge on the way in)."""
         grasp = from_the_side if side_only(point, inside) else (lambda a: a)
         if inside is None or arts[inside].kind is not JointKind.HINGE:
+            if inside is None and back > 0.0:
+                grasp = (lambda g: lambda a: g(replace(a, stand_distance=a.stand_distance + back)))(grasp)
             if stands is None:
                 return grasp
             heading = front(point, inside)
@@ -183,7 +189,7 @@ def skill_catalog(facts: TaskFacts, structure: TaskStructure, space: FreeSpace, 
     for i, t in enumerate(facts.targets):
         t = replace(t, start=while_open(t.start, t.start_inside), goal=while_open(t.goal, t.goal_inside))
         f_pick, f_place = front(t.start, t.start_inside), front(t.goal, t.goal_inside)
-        a_pick, a_place = adapt(t.start, t.start_inside), adapt(t.goal, t.goal_inside)
+        a_pick, a_place = adapt(t.start, t.start_inside), adapt(t.goal, t.goal_inside, place_back)
         held_pick, held_place = through(t.start_inside), through(t.goal_inside)
         builders[f"pick_{i}"] = lambda a, t=t, f=f_pick, i=i, ad=a_pick, h=held_pick: h(pick(f"pick_{i}", t.start, f, ad(a)))
         builders[f"place_{i}"] = lambda a, t=t, f=f_place, i=i, ad=a_place, h=held_place: h(

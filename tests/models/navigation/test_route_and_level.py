@@ -89,3 +89,28 @@ def test_level_posterior_is_exact_bayes_and_arrival_is_reported():
     assert [e.modality for e in events] == ["skill.arrived"] and events[0].observation == 0
     np.testing.assert_allclose(flag.probs, [1.0, 0.0], atol=1e-12)
     assert nav.goal_table[K].base_heading == pytest.approx(0.0)   # align: the goal heading
+
+
+def test_a_passage_narrower_than_the_margin_is_planned_on_the_fallback():
+    occupied = np.zeros((30, 80), bool)
+    occupied[:, 40] = True
+    occupied[13:17, 40] = False                  # a 0.2 m gap in a wall at x = 2.0
+    grid = OccupancyGrid((0.0, 0.0), 0.05, occupied)
+    wide, narrow = FreeSpace(grid, footprint=0.1, margin_cells=2.0), FreeSpace(grid, footprint=0.05, margin_cells=0.0)
+    built = []
+
+    def fallback():
+        built.append(1)
+        return GridAStar(narrow)
+
+    route = Route(GridAStar(wide), fallback=fallback)
+    route.set_goal(np.array([3.5, 1.3, 0.0]))
+    route.observe(np.array([0.5, 1.3, 0.0]))
+    assert not route.failed and built == [1]
+    path = np.vstack([[0.5, 1.3], route.waypoints])
+    assert all(narrow.line_of_sight(a, b) for a, b in zip(path, path[1:]))          # through the gap
+    assert np.allclose(route.waypoints[-1], [3.5, 1.3]) and len(route.waypoints) >= 2
+    alone = Route(GridAStar(wide))
+    alone.set_goal(np.array([3.5, 1.3, 0.0]))
+    alone.observe(np.array([0.5, 1.3, 0.0]))
+    assert alone.failed and np.allclose(alone.waypoints, [[3.5, 1.3]])      # the straight-line last resort

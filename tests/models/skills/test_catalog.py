@@ -39,7 +39,8 @@ def test_catalog_follows_the_task_controls():
     free = space.nearest_free(np.array([1.0, 2.6]))
     front = np.arctan2(free[1] - 2.6, free[0] - 1.0)
     assert front == pytest.approx(-np.pi / 2, abs=0.1)
-    np.testing.assert_allclose(goals["move_to_place_0"][:2], [1.0 + 0.65 * np.cos(front), 2.6 + 0.65 * np.sin(front)])
+    # a place on an open surface stands place_back (0.2 m) farther than the approach's 0.65 m
+    np.testing.assert_allclose(goals["move_to_place_0"][:2], [1.0 + 0.85 * np.cos(front), 2.6 + 0.85 * np.sin(front)])
     assert all(np.isnan(goals[s]).all() for s in structure.skills if not s.startswith("move_to"))
     pull = catalog.skills[structure.skills.index("open_drawer")].steps[4]
     np.testing.assert_allclose(pull.goal.ee_position, [5.0, 2.0, 0.6])                 # to the end stop, 0.5 m

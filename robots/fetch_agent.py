@@ -10,7 +10,10 @@ from robots.haif import fetch_chain, fetch_geometry
 
 def make_agent(retry: bool = True, replan: bool = True, map: str = "privileged", **controller) -> ActiveInferenceAgent:
     """The `aif` agent of `aif episode` / `aif bench` (aif-noretry: retry=False; aif-noreplan:
-    replan=False; map: "privileged" or "vbgs", models.agent.perception.MAP_CHOICES).
+    replan=False; map: "privileged", "vbgs" or "vbgs-nav", models.agent.perception.MAP_CHOICES).
     controller: models.haif.whole_body.declare_whole_body's parameters."""
+    perception = perception_for(map)
+    if perception is not None:            # the map's obstacle schedule, unless the caller sets its own
+        controller = {**perception.controller_params(), **controller}
     return ActiveInferenceAgent(fetch_chain(), fetch_geometry(), AgentConfig(retry=retry, replan=replan),
-                                perception=perception_for(map), **controller)
+                                perception=perception, **controller)

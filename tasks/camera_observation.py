@@ -66,8 +66,14 @@ class SelfFilter:
         aabb = self.model.geom_aabb[geoms]                                 # (g, 6): centre, half sizes (geom frame)
         rotations = self.data.geom_xmat[geoms].reshape(-1, 3, 3)
         centres = self.data.geom_xpos[geoms] + np.einsum("gij,gj->gi", rotations, aabb[:, :3])
-        local = np.einsum("gji,gnj->gni", rotations, points[None] - centres[:, None])   # (g, n, 3)
-        return (np.abs(local) <= aabb[:, None, 3:] + self.margin).all(axis=2).any(axis=0)
+        # only points within the sphere around every box are tested box by box
+        middle = 0.5 * (centres.min(axis=0) + centres.max(axis=0))
+        reach = (np.linalg.norm(centres - middle, axis=1) + np.linalg.norm(aabb[:, 3:], axis=1)).max() + self.margin
+        near = np.flatnonzero(np.einsum("ni,ni->n", points - middle, points - middle) <= reach ** 2)
+        local = np.einsum("gji,gnj->gni", rotations, points[near][None] - centres[:, None])   # (g, n, 3)
+        inside = np.zeros(len(points), dtype=bool)
+        inside[near] = (np.abs(local) <= aabb[:, None, 3:] + self.margin).all(axis=2).any(axis=0)
+        return inside
 
 
 class CameraObserver:

@@ -1,5 +1,6 @@
 """The agent's `map` level: camera observations feed a VBGS map that answers the controller's
-obstacle port and plans navigation's routes (`--map vbgs`; the default is the privileged floor grid).
+obstacle port and plans navigation's routes (`--map vbgs`; `--map vbgs-nav` routes only; the
+default is the privileged floor grid).
 
     perception = MapPerception(MapSettings(every=15))
     agent = ActiveInferenceAgent(chain, geometry, perception=perception)
@@ -25,12 +26,14 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from fg_engine.exponential import MixturePrior
+from fg_engine.exponential import MixturePrior, StreamingCAVI
 from models.agent.hierarchy import PLAN_MARGIN, AgentLevels
 from models.agent.map_navigation import MapRouting
+from models.haif.schedule import FlowParams
 from models.obstacles import NO_OBSTACLES, ObstacleQuery
 from models.occupancy import OccupancyGrid
-from models.vbgs import CameraFrame, EllipsoidObstacles, MapHandles, PinholeIntrinsics, declare_map
+from models.vbgs import (CameraFrame, EllipsoidObstacles, MapHandles, PinholeIntrinsics, TreeNearestComponents,
+                         declare_map)
 
 CAMERAS = ("head", "arm")          # observation prefixes; ports are "<camera>_camera"
 
@@ -48,7 +51,12 @@ class MapSettings:
     camera's empty reading); arm_reach: metres around the base within which components are the
     arm's obstacles; target_clearance: metres around the current target (obj_start, obj_goal)
     within which components are not obstacles (the hand must reach them); min_changed: floor cells
-    that must change before navigation takes a new grid."""
+    that must change before navigation takes a new grid; arm_obstacles: whether the map fills the
+    controller's obstacle port (off: the port stays empty, as with the privileged map, and the map
+    serves navigation only); obstacle_range, obstacle_step: the controller's FlowParams while the
+    port is filled (its defaults, 1 m and h = 1, keep the general rules on near any furniture and
+    the base then crawls: TidyHouse val 0 moved 0.7 m in 400 steps, against 5 m with the fused
+    plan)."""
 
     every: int = 15
     components: int = 4000
@@ -60,6 +68,9 @@ class MapSettings:
     arm_reach: float = 1.6
     target_clearance: float = 0.15
     min_changed: int = 20
+    arm_obstacles: bool = True
+    obstacle_range: float = 0.3
+    obstacle_step: float = 20.0
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -73,7 +84,8 @@ class MapSettings:
                                   f"{self.band}, {self.min_count}, {self.target_clearance}")
 
     def as_dict(self) -> dict:
-        return {"map": "vbgs", **{k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(self).items()}}
+        return {"map": "vbgs" if self.arm_obstacles else "vbgs-nav",
+                **{k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(self).items()}}
 
 
 def camera_frames(obs: dict, max_range: float) -> dict[str, CameraFrame]:
@@ -142,7 +154,8 @@ class MapLevel:
         if self.handles.mixture.frames != self._absorbed:
             self._absorbed = self.handles.mixture.frames
             pose = np.asarray(obs["base_pose"], float)
-            self.obstacles.update(self.handles, pose[:2], np.stack([obs["obj_start"], obs["obj_goal"]]))
+            if self.settings.arm_obstacles:
+                self.obstacles.update(self.handles, pose[:2], np.stack([obs["obj_start"], obs["obj_goal"]]))
             self.routing.update(self.floor(), pose)
         for port, frame in camera_frames(obs, self.settings.max_range).items():
             self.graph.observe(port, frame)
@@ -166,18 +179,28 @@ class MapPerception:
         """The environment options the map needs: cameras on, rendered on the map's clock."""
         return {"cameras": True, "camera_every": self.settings.every}
 
+    def controller_params(self) -> dict:
+        """declare_whole_body keywords for an agent with this map (its obstacle schedule)."""
+        if not self.settings.arm_obstacles:
+            return {}
+        return {"flow": FlowParams(obstacle_range=self.settings.obstacle_range, obstacle_step=self.settings.obstacle_step)}
+
     def declare(self, levels: AgentLevels) -> MapLevel:
         """Add the map level to the episode's graph (before its scheduler first runs)."""
         s = self.settings
         handles = declare_map(levels.graph, "map", every=s.every, cameras=tuple(f"{c}_camera" for c in CAMERAS),
                               components=s.components, seed=s.seed,
-                              prior=MixturePrior(covariance=np.eye(3) * s.sigma ** 2))
+                              prior=MixturePrior(covariance=np.eye(3) * s.sigma ** 2),
+                              # exact k nearest by KD-tree: a view into an unmapped room stays cheap
+                              rule=StreamingCAVI(TreeNearestComponents()))
         return MapLevel(s, handles, levels)
 
 
 #: the agent's map choices (`aif episode --map`, `aif bench --map`): name -> the perception to give
-#: the agent (None: navigation on the privileged floor grid, no obstacles)
-MAP_CHOICES = {"privileged": lambda: None, "vbgs": MapPerception}
+#: the agent (None: navigation on the privileged floor grid, no obstacles; vbgs-nav: the map routes
+#: navigation and leaves the obstacle port empty, like for like with the privileged map)
+MAP_CHOICES = {"privileged": lambda: None, "vbgs": MapPerception,
+               "vbgs-nav": lambda: MapPerception(MapSettings(arm_obstacles=False))}
 
 
 def perception_for(choice: str) -> MapPerception | None:

@@ -23,7 +23,7 @@ EXTRAS = {"mink": 'pip install -e ".[bench]"  (or pip install mink)',
 
 #: the map choices of `--map` (models.agent.perception.MAP_CHOICES; named here so that parsing the
 #: command line imports no model)
-MAPS = ("privileged", "vbgs")
+MAPS = ("privileged", "vbgs", "vbgs-nav")
 DEFAULT_MAP = "privileged"
 
 

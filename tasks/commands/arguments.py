@@ -156,9 +156,10 @@ def add_episode_arguments(parser: argparse.ArgumentParser, *, default_split: str
 
 
 def add_map_argument(parser: argparse.ArgumentParser) -> None:
-    """--map privileged|vbgs: where the aif agent's navigation grid and obstacles come from."""
+    """--map privileged|vbgs|vbgs-nav: where the aif agent's navigation grid and obstacles come from."""
     from tasks.bench.agents import DEFAULT_MAP, MAPS
 
     parser.add_argument("--map", choices=MAPS, default=DEFAULT_MAP,
-                        help=f"the aif agent's map: privileged (the scene's floor grid, default) or vbgs "
-                             f"(its camera-built perception map: obstacles and navigation grid)")
+                        help="the aif agent's map: privileged (the scene's floor grid, default), vbgs (its "
+                             "camera-built perception map: obstacles and navigation grid) or vbgs-nav (the map's "
+                             "navigation grid only)")

@@ -1,4 +1,4 @@
-"""`aif bench --task T|all --split S --episodes N --seeds K --agent LIST [--map privileged|vbgs] --out DIR`:
+"""`aif bench --task T|all --split S --episodes N --seeds K --agent LIST [--map privileged|vbgs|vbgs-nav] --out DIR`:
 benchmark episodes.
 
 Episodes 0..N-1 of each task, seeds 0..K-1, for each agent of LIST (names of tasks.bench.agents

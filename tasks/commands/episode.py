@@ -1,4 +1,4 @@
-"""`aif episode --task T --split S --index I [--seed K] [--agent A] [--map privileged|vbgs]
+"""`aif episode --task T --split S --index I [--seed K] [--agent A] [--map privileged|vbgs|vbgs-nav]
 [--max-steps N] [--record out.rrd] [--json]`: one episode through the Gymnasium environment, judged
 by the benchmark's stage metrics.
 

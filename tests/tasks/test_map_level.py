@@ -154,3 +154,18 @@ def test_a_recording_draws_the_map_as_ellipsoids(mapped_episode, tmp_path):
         pytest.skip("the rerun command is not installed")
     printed = subprocess.run(["rerun", "rrd", "print", "-v", str(path)], capture_output=True, text=True).stdout
     assert "/map/ellipsoids@Ellipsoids3D:half_sizes" in printed and "/map/ellipsoids@Ellipsoids3D:colors" in printed
+
+
+def test_vbgs_nav_routes_on_the_map_but_leaves_the_obstacle_port_empty():
+    from models.obstacles import NO_OBSTACLES
+
+    agent = make_agent(map="vbgs-nav")
+    env = SetTableEnv(split="val", index=0, **agent.env_options())
+    obs, info = env.reset(seed=0)
+    agent.reset(obs, info)
+    for _ in range(17):
+        obs, *_ = env.step(agent.step(obs))
+    (port,) = agent.levels.graph.port_factors(agent.levels.controller.ports.obstacles)
+    assert agent.map.handles.mixture.frames == 4 and port.query is NO_OBSTACLES
+    assert agent.levels.navigation.route.planner is agent.map.routing.planner
+    env.close()

@@ -22,9 +22,9 @@ def _outcome(argv, capsys) -> tuple[int, list[str]]:
 
 @pytest.mark.parametrize("argv, message", [
     (["episode", "--task", "SetTable", "--map", "lidar"],
-     "aif episode: error: argument --map: invalid choice: 'lidar' (choose from 'privileged', 'vbgs')"),
+     "aif episode: error: argument --map: invalid choice: 'lidar' (choose from 'privileged', 'vbgs', 'vbgs-nav')"),
     (["bench", "--map", "lidar", "--out", "b"],
-     "aif bench: error: argument --map: invalid choice: 'lidar' (choose from 'privileged', 'vbgs')"),
+     "aif bench: error: argument --map: invalid choice: 'lidar' (choose from 'privileged', 'vbgs', 'vbgs-nav')"),
     (["episode", "--task", "SetTable", "--agent", "baseline", "--map", "vbgs"],
      "aif episode: error: agent 'baseline' has no map level, so it cannot use --map vbgs (the aif agents can; "
      "use --map privileged for 'baseline')"),

@@ -122,5 +122,21 @@ def test_bad_settings_are_refused(change, words):
 def test_map_choices():
     assert perception_for("privileged") is None
     assert perception_for("vbgs").env_options() == {"cameras": True, "camera_every": 15}
+    assert perception_for("vbgs").controller_params()["flow"].obstacle_range == 0.3
+    assert perception_for("vbgs-nav").controller_params() == {}
+    assert perception_for("vbgs-nav").settings.as_dict()["map"] == "vbgs-nav"
     with pytest.raises(PerceptionError, match="unknown map 'lidar'"):
         perception_for("lidar")
+
+
+def test_the_tree_search_finds_the_exact_nearest_means_also_far_outside_them():
+    from models.vbgs import TreeNearestComponents
+
+    rng = np.random.default_rng(3)
+    means = rng.uniform([0, 0, 0], [3, 3, 2], (300, 3))
+    ids = np.arange(1000, 1300)
+    points = np.vstack([rng.uniform([0, 0, 0], [3, 3, 2], (200, 3)), rng.uniform([8, 0, 0], [12, 3, 2], (200, 3))])
+    got = TreeNearestComponents(16).candidates(means, ids, points)
+    brute = ids[np.argsort(np.linalg.norm(points[:, None] - means[None], axis=2), axis=1)[:, :16]]
+    np.testing.assert_array_equal(np.sort(got, axis=1), np.sort(brute, axis=1))
+    assert TreeNearestComponents(16).candidates(means[:5], ids[:5], points).shape == (1, 5)    # few: all of them

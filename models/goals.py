@@ -64,7 +64,9 @@ class GoalSet:
     base_position (2,) world x, y; base_heading float (rad, wrapped to (-pi, pi]); face_goal: the
     heading goal is the direction from the base to `base_position` (ignored without one; exclusive
     with `base_heading`); joints (7,) arm angles, NaN entries are free joints; gripper: +1 grasp,
-    -1 release, 0 keep (values in [-1, 1]; averages of commands are fractions); gains: `GoalGains`.
+    -1 release, 0 keep (values in [-1, 1]; averages of commands are fractions); gains: `GoalGains`;
+    tolerance: every term's goal-reached tolerance times this (> 0; a waypoint of the hand that the
+    next step refines needs no precision: it would spend seconds on the last centimetres).
     """
 
     ee_position: np.ndarray | None = None
@@ -75,6 +77,7 @@ class GoalSet:
     joints: np.ndarray | None = None
     gripper: float = 0.0
     gains: GoalGains = field(default_factory=GoalGains)
+    tolerance: float = 1.0
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -102,6 +105,9 @@ class GoalSet:
         set_(self, "gripper", gripper)
         if not isinstance(self.gains, GoalGains):
             raise GoalSetError(f"goal term 'gains' must be a GoalGains, got {type(self.gains).__name__}")
+        if not (np.isfinite(self.tolerance) and self.tolerance > 0):
+            raise GoalSetError(f"goal tolerance scale must be finite and > 0, got {self.tolerance}")
+        set_(self, "tolerance", float(self.tolerance))
 
     @property
     def has_heading_goal(self) -> bool:
@@ -182,7 +188,7 @@ def average_goal_sets(table: list[GoalSet], weights) -> GoalSet:
     face_goal holds when rows with face_goal carry more than half the weight (then no explicit
     heading). Orientation:
     sign-aligned normalised mean. Joints: per joint over the rows that fix it (NaN = free).
-    Gripper: q @ values. When one row holds all the weight, that row itself is returned.
+    Gripper and tolerance: q @ values. When one row holds all the weight, that row itself is returned.
     """
     if not table:
         raise GoalSetError("goal-set table is empty")
@@ -213,4 +219,5 @@ def average_goal_sets(table: list[GoalSet], weights) -> GoalSet:
         joints=_joint_mean(table, q),
         gripper=float(np.clip(q @ np.array([g.gripper for g in table]), -1.0, 1.0)),   # rounding may pass 1
         gains=GoalGains(*gains),
+        tolerance=float(q @ np.array([g.tolerance for g in table])),
     )

@@ -83,7 +83,8 @@ class SensedState(NamedTuple):
 
 
 def goal_error(goal: GoalSet, sensed: SensedState, params: EventParams) -> float:
-    """max over the goal's active terms of error / tolerance (< 1: reached); inf without a goal.
+    """max over the goal's active terms of error / (tolerance * goal.tolerance) (< 1: reached); inf
+    without a goal.
 
     A face-the-goal heading is a means of driving, not a goal: only an explicit heading counts."""
     ratios = []
@@ -99,7 +100,7 @@ def goal_error(goal: GoalSet, sensed: SensedState, params: EventParams) -> float
             ratios.append(np.linalg.norm(sensed.base_pose[:2] - goal.base_position) / params.base_tolerance)
         if goal.base_heading is not None:
             ratios.append(abs(float(wrap(sensed.base_pose[2] - goal.base_heading))) / params.heading_tolerance)
-    return float(max(ratios)) if ratios else np.inf
+    return float(max(ratios)) / goal.tolerance if ratios else np.inf
 
 
 class GoalProgress:

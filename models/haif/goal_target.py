@@ -53,7 +53,8 @@ def same_goal(a: GoalSet, b: GoalSet) -> bool:
     """Term-by-term equality (NaN joints equal NaN)."""
     return (all(_same_term(getattr(a, name), getattr(b, name))
                 for name in ("ee_position", "ee_orientation", "base_position", "base_heading", "joints"))
-            and a.face_goal == b.face_goal and a.gripper == b.gripper and a.gains == b.gains)
+            and a.face_goal == b.face_goal and a.gripper == b.gripper and a.gains == b.gains
+            and a.tolerance == b.tolerance)
 
 
 GRIPPER_DEADBAND = 0.5

@@ -27,6 +27,9 @@ from models.skills.posture import ARM_READY, ARM_REST, hand_down, hand_pointing
 from models.skills.steps import Signal, Skill, Step
 
 FOLDED = GoalSet(joints=ARM_REST)
+#: the tolerance scale of the hand's waypoints that the next step refines (pre-grasp, lift,
+#: pre-place, retreat): twice the controller's (the grasp closes from 0.15 m)
+WAYPOINT = 2.0
 #: a recovery fails (and so the skill) on a timeout or when the pick & place level gives up
 GIVE_UP = (Signal.TIMEOUT, Signal.GIVE_UP)
 
@@ -76,10 +79,10 @@ def pick(name: str, target: np.ndarray, front: float, approach: Approach, lift: 
     steps = (
         Step("stand", _stand(approach, target, front)),
         Step("unfold", GoalSet(joints=ARM_READY)),
-        Step("pregrasp", GoalSet(ee_position=pre, ee_orientation=hand, joints=ARM_READY)),
+        Step("pregrasp", GoalSet(ee_position=pre, ee_orientation=hand, joints=ARM_READY, tolerance=WAYPOINT)),
         Step("grasp", GoalSet(ee_position=target, ee_orientation=hand, gripper=1.0),
              ends_on=Signal.GRASPED, fails_on=(Signal.GRASP_FAILED, Signal.TIMEOUT)),
-        Step("lift", GoalSet(ee_position=target + np.array([0.0, 0.0, lift]))),     # any hand orientation
+        Step("lift", GoalSet(ee_position=target + np.array([0.0, 0.0, lift]), tolerance=WAYPOINT)),   # any hand orientation
         Step("fold", FOLDED),
         _back_up(approach, target, front),
     )
@@ -96,10 +99,10 @@ def place(name: str, goal: np.ndarray, front: float, approach: Approach, drop: f
     steps = (
         Step("stand", _stand(approach, goal, front)),
         Step("unfold", GoalSet(joints=ARM_READY)),
-        Step("preplace", GoalSet(ee_position=pre, ee_orientation=hand, joints=ARM_READY)),
+        Step("preplace", GoalSet(ee_position=pre, ee_orientation=hand, joints=ARM_READY, tolerance=WAYPOINT)),
         Step("lower", GoalSet(ee_position=low, ee_orientation=hand)),
         Step("release", GoalSet(ee_position=low, ee_orientation=hand, gripper=-1.0)),
-        Step("retreat", GoalSet(ee_position=pre)),
+        Step("retreat", GoalSet(ee_position=pre, tolerance=WAYPOINT)),
         Step("fold", FOLDED),
         _back_up(approach, goal, front),
     )

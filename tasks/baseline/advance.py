@@ -77,7 +77,7 @@ def goal_met(goal: GoalSet, reading: Reading, rule: AdvanceRule) -> bool:
                  "heading": rule.heading_tolerance, "joints": rule.joint_tolerance}
     if goal.gripper > 0 and not reading.holding or goal.gripper < 0 and reading.holding:
         return False
-    return all(error <= tolerance[term] for term, error in goal_errors(goal, reading).items())
+    return all(error <= tolerance[term] * goal.tolerance for term, error in goal_errors(goal, reading).items())
 
 
 class StepMonitor:

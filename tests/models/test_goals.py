@@ -101,3 +101,15 @@ def test_a_term_only_improbable_rows_define_is_no_goal_and_gains_follow_the_beli
     np.testing.assert_allclose(half.base_position, [2.2, 1.0])
     assert half.gains.base == pytest.approx(0.6 * 2.0 + 0.4 * 1.0)
     assert mean.gains.joints == pytest.approx(1e-5 * 1.0 + (1 - 1e-5) * 3.0, rel=1e-9)
+
+
+def test_tolerance_scale_is_validated_averaged_and_scales_goal_error():
+    from models.haif.events import EventParams, SensedState, goal_error
+    with pytest.raises(GoalSetError, match="tolerance"):
+        GoalSet(ee_position=[0, 0, 1], tolerance=0.0)
+    loose, tight = GoalSet(ee_position=[0, 0, 1], tolerance=2.0), GoalSet(ee_position=[0, 0, 1.1])
+    assert average_goal_sets([loose, tight], [0.25, 0.75]).tolerance == pytest.approx(0.25 * 2.0 + 0.75)
+    sensed = SensedState(np.array([0.0, 0.03, 1.0]), np.array([1.0, 0, 0, 0]), np.zeros(7), None)
+    params = EventParams(ee_tolerance=0.02)
+    assert goal_error(tight, sensed, params) == pytest.approx(np.hypot(0.03, 0.1) / 0.02)
+    assert goal_error(loose, sensed, params) == pytest.approx(0.03 / 0.04)       # reached at twice the tolerance

@@ -1,0 +1,183 @@
+"""Property: whatever a user changes between ticks, the fused plan computes what the general rules
+compute. Two controllers (FlowParams(fused=False), the general rules; fused=True, the lowered
+plan) are fed the same observations for 300 ticks while random changes hit both alike: g_e,
+dynamics and proprioceptive precisions (in place and replaced), goal gains, the hand's max speed,
+the attractor coupling N, joint-limit repulsors, the base coupling kappa, new goals, and spheres
+appearing next to the arm, kept 8 or 11 cm from its segments (inside the repulsors' 12 cm range)
+as it moves, and leaving. Commands and beliefs agree to 1e-9 every tick.
+
+Closer, the repulsors' 1/d^5 curvature makes the comparison meaningless: at 3 cm the implicit
+step's system has condition numbers 1e14 to 1e20 (measured on the general path), and at 5 cm the
+flow amplifies rounding: the two paths, whose factor terms agree to 1e-16 relative, drift apart
+from 1e-15 to 1e-12 in 40 ticks and to 1e-3 in 160 (measured, whole body); not compared there."""
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import HealthCheck, given, settings, strategies as st
+
+from arms import compiled
+from fg_engine.continuous import Precision
+from models.goals import GoalGains, GoalSet
+from models.haif.arm import ArmParams
+from models.haif.schedule import FlowParams
+from models.haif.standalone import standalone_arm, standalone_whole_body
+from models.haif.whole_body import BaseGeometry
+from models.obstacles import MovingSpheres
+from robots.chain import extract_chain
+
+TICKS = 300
+FAR = np.array([[20.0, 20.0, 20.0]] * 3)
+RADIUS = 0.05
+DECLARED: dict[int, dict] = {}              # controller -> factor name -> its declared precision
+
+scale = st.sampled_from([0.3, 0.5, 2.0, 10.0])     # times the declared value
+change = st.one_of(
+    st.tuples(st.just("precision"), st.sampled_from(["g_e0", "g_e3", "g_ee", "ee_dynamics", "joint_dynamics2",
+                                                      "link_dynamics4"]), scale, st.booleans()),
+    st.tuples(st.just("proprio"), scale),
+    st.tuples(st.just("joint_gain"), st.integers(0, 6), st.sampled_from([0.0, 0.3, 2.0])),
+    st.tuples(st.just("ee_gain"), st.sampled_from([0.5, 1.0, 3.0])),
+    st.tuples(st.just("max_speed"), st.sampled_from([0.02, 0.1, np.inf])),
+    st.tuples(st.just("coupling"), st.integers(0, 2 ** 16)),
+    st.tuples(st.just("limits"), st.integers(0, 6), st.sampled_from([0.0, 0.002, 0.05]), st.sampled_from([0.05, 0.3])),
+    st.tuples(st.just("spheres"), st.integers(0, 2 ** 16), st.sampled_from([0.08, 0.11, None])),
+    st.tuples(st.just("goal"), st.integers(0, 2 ** 16)),
+    st.tuples(st.just("kappa"), st.sampled_from([0.2, 1.0, 4.0])),
+)
+schedule = st.lists(st.tuples(st.integers(0, TICKS - 1), change), min_size=4, max_size=14)
+
+
+def apply(controller, spheres, item, root: str) -> None:
+    """One change, by names, to a controller (the same change is applied to both)."""
+    graph, arm = controller.graph, controller.handles.arm
+    kind, *args = item
+    declared = DECLARED.setdefault(id(controller), {})
+    if kind == "precision":
+        factor = graph.factors[f"{root}.{args[0]}"]
+        value = declared.setdefault(factor.name, factor.precision.value.copy()) * args[1]
+        if args[2]:
+            factor.precision.value[:] = value
+        else:
+            factor.precision = Precision(value, value.size, factor.name)
+    elif kind == "proprio":
+        factor = arm.proprioception
+        factor.pi[:factor.n] = declared.setdefault(factor.name, factor.pi[:factor.n].copy()) * args[0]
+    elif kind == "joint_gain":
+        arm.joint_goals[args[0]].gain = args[1]
+        arm.joint_goals[args[0]].setpoint[0] = 0.3
+    elif kind == "ee_gain":
+        arm.ee_goal.gain = args[0]
+    elif kind == "max_speed":
+        arm.ee_goal.max_speed = args[0]
+    elif kind == "coupling":
+        rng = np.random.default_rng(args[0])
+        coupling = np.zeros((7, 7))
+        coupling[:3, :3] = rng.normal(scale=0.05, size=(3, 3))
+        if args[0] % 2:
+            arm.ee_goal.coupling = coupling                     # replaced
+        else:
+            arm.ee_goal.coupling[:] = coupling                  # in place
+    elif kind == "limits":
+        limits = graph.factors[f"{root}.joint_dynamics{args[0]}"].forces[1][0]
+        limits.gain, limits.gamma = args[1], args[2]
+    elif kind == "goal":
+        rng = np.random.default_rng(args[0])
+        target = controller.handles.ee_position(rng.uniform(-0.8, 0.8, 7), *(() if root == "arm" else (np.zeros(3),)))
+        controller.write_goal(GoalSet(ee_position=target, gains=GoalGains(ee=float(rng.uniform(0.5, 2.0)))))
+    elif kind == "kappa" and root != "arm":
+        graph.factors["wb.g_root"].weights[0] = args[0]
+
+
+class SphereSchedule:
+    """Spheres kept each tick at `clearance` (m) from chosen points of the arm's segments (None:
+    far away); the same centres are fed to both controllers, computed from the general one."""
+
+    def __init__(self) -> None:
+        self.clearance, self.anchors = None, []
+
+    def set(self, seed: int, clearance) -> None:
+        rng = np.random.default_rng(seed)
+        self.clearance = clearance
+        self.anchors = [(int(rng.integers(7)), rng.uniform(), rng.normal(size=3)) for _ in range(3)]
+
+    def centres(self, arm) -> np.ndarray:
+        if self.clearance is None:
+            return FAR
+        ends = np.array([p.mean[0, :3] for p in arm.segment_points])
+        samples = (ends[:-1, None] + np.linspace(0, 1, 9)[None, :, None] * (ends[1:] - ends[:-1])[:, None]).reshape(-1, 3)
+        centres = []
+        for a, s, d in self.anchors:
+            anchor, direction = ends[a] + s * (ends[a + 1] - ends[a]), d / np.linalg.norm(d)
+            offset = RADIUS + self.clearance
+            # no segment nearer than `clearance` (the anchor's is the nearest, or the sphere moves out)
+            while np.min(np.linalg.norm(samples - (anchor + offset * direction), axis=1)) < RADIUS + self.clearance:
+                offset += 0.01
+            centres.append(anchor + offset * direction)
+        return np.array(centres)
+
+
+def assert_same(general, fused, out_general, out_fused) -> None:
+    np.testing.assert_allclose(out_fused, out_general, rtol=0, atol=1e-9)
+    g, f = general.handles.arm, fused.handles.arm
+    for a, b in zip(g.thetas + g.links + [g.ee], f.thetas + f.links + [f.ee]):
+        np.testing.assert_allclose(b.mean, a.mean, rtol=0, atol=1e-9)
+
+
+def run(build, root: str, changes, whole_body: bool) -> None:
+    sphere_sources = [MovingSpheres(FAR, np.full(3, RADIUS)) for _ in range(2)]
+    general, fused = (build(FlowParams(fused=f), source) for f, source in zip((False, True), sphere_sources))
+    q, velocity, wheels, pose = np.zeros(7), np.zeros(7), np.zeros(2), np.zeros(3)
+    observe = lambda: ({"joint": q, "joint_vel": velocity, "wheel_pos": wheels, "base_pose": pose,   # noqa: E731
+                        "is_holding": np.zeros(1)} if whole_body else {"joint": q, "joint_vel": velocity})
+    for controller in (general, fused):
+        controller.reset(observe())
+    by_tick: dict[int, list] = {}
+    for tick, item in changes:
+        by_tick.setdefault(tick, []).append(item)
+    apply(general, sphere_sources[0], ("goal", 7), root)
+    apply(fused, sphere_sources[1], ("goal", 7), root)
+    spheres = SphereSchedule()
+    for tick in range(TICKS):
+        for item in by_tick.get(tick, []):
+            if item[0] == "spheres":
+                spheres.set(*item[1:])
+                continue
+            for controller, source in zip((general, fused), sphere_sources):
+                apply(controller, source, item, root)
+        centres = spheres.centres(general.handles.arm)
+        for source in sphere_sources:
+            source.move(centres)
+        out_general, out_fused = general.step(observe()), fused.step(observe())
+        assert_same(general, fused, out_general, out_fused)
+        command = out_general[2:9]
+        if whole_body:
+            from robots.base_drive import wheel_increments
+            forward, turn = out_general[0], out_general[1]
+            new = pose + np.array([forward * np.cos(pose[2]), forward * np.sin(pose[2]), turn]) / 30.0
+            wheels = wheels + np.array(wheel_increments(*pose, *new))
+            pose = new
+        q, velocity = q + command / 30.0, command
+
+
+def chain_of(name: str):
+    model, data, ee, root = compiled(name)
+    return extract_chain(model, ee, root=root, data=data)
+
+
+@settings(max_examples=3, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(changes=schedule)
+def test_fused_arm_equals_general_under_random_changes(changes):
+    chain = chain_of("fetch")
+    build = lambda flow, spheres: standalone_arm(chain, obstacles=spheres, flow=flow,   # noqa: E731
+                                                 arm=ArmParams(velocity_precision=1e-4))
+    run(build, "arm", changes, whole_body=False)
+
+
+@settings(max_examples=2, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(changes=schedule)
+def test_fused_whole_body_equals_general_under_random_changes(changes):
+    from robots.fetch import WHEEL_RADIUS, WHEEL_SEPARATION
+    chain = chain_of("fetch")
+    geometry = BaseGeometry(WHEEL_RADIUS, WHEEL_SEPARATION, tuple(chain.root_pos), tuple(chain.root_quat))
+    build = lambda flow, spheres: standalone_whole_body(chain, geometry, obstacles=spheres, flow=flow)  # noqa: E731
+    run(build, "wb.arm", changes, whole_body=True)

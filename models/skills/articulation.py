@@ -121,7 +121,7 @@ def close_drawer(name: str, art: ArticulationFacts, q: float, standoff: float = 
 
 
 def open_door(name: str, art: ArticulationFacts, q: float,
-              arc: Sequence[float] = (0.2, 0.4, 0.6, 0.8, 1.0, 1.2, 1.4, 1.6, 1.8),
+              arc: Sequence[float] = (0.45, 0.9, 1.35, 1.8),
               standoff: float = 0.10, clear: float = 1.4, pitch: float = 0.1) -> Skill:
     """arc: the door angles (rad) the hand pulls the handle through, in order."""
     _kind(art, JointKind.HINGE, "open_door")
@@ -159,17 +159,28 @@ def open_door(name: str, art: ArticulationFacts, q: float,
     return Skill(name, tuple(steps), rest=LET_GO)
 
 
-def close_door(name: str, art: ArticulationFacts, q: float, close: Sequence[float] = (1.2, 0.6, 0.0),
-               standoff: float = 0.06, stand_distance: float = 0.75) -> Skill:
+def close_door(name: str, art: ArticulationFacts, q: float, arc: Sequence[float] | None = None,
+               standoff: float = 0.10, pitch: float = 0.1) -> Skill:
+    """Close the door open at about q (rad): from the open's stand, grasp its handle there and pull
+    it back round the hinge through `arc` (default every 0.45 rad below q, then 0 and -0.1: the last
+    point lies behind the closed door, and the pull ends pressing it shut)."""
     _kind(art, JointKind.HINGE, "close_door")
-    outside = art.front_at(q)
-    stand_xy = art.handle_at(q)[:2] + stand_distance * outside[:2]
+    arc = tuple(float(a) for a in np.arange(q - 0.45, 0.2, -0.45)) + (0.0, -0.1) if arc is None else tuple(arc)
+    pose = door_stand(art)
+    towards = np.append(art.handle_at(q)[:2] - pose[:2], 0.0)
+    towards /= np.linalg.norm(towards)
+    heading = float(np.arctan2(towards[1], towards[0]))
+    hand = hand_pointing(towards - np.array([0.0, 0.0, np.tan(pitch)]))
     steps = [
-        Step("stand", GoalSet(base_position=stand_xy, base_heading=float(np.arctan2(-outside[1], -outside[0])),
-                              joints=ARM_READY)),
-        Step("contact", GoalSet(ee_position=_at_handle(art, q, standoff), ee_orientation=hand_pointing(-outside))),
+        Step("stand", GoalSet(base_position=pose[:2], base_heading=heading, joints=ARM_REST)),
+        Step("approach", GoalSet(ee_position=art.handle_at(q) - standoff * towards, ee_orientation=hand,
+                                 joints=ARM_READY, base_heading=heading)),
+        Step("reach", GoalSet(ee_position=art.handle_at(q), ee_orientation=hand, base_heading=heading)),
+        Step("grasp", GoalSet(ee_position=art.handle_at(q), ee_orientation=hand, gripper=1.0, base_heading=heading),
+             ends_on=Signal.GRASPED, fails_on=(Signal.GRASP_FAILED, Signal.TIMEOUT)),
     ]
-    steps += [Step(f"push_{k}", GoalSet(ee_position=_at_handle(art, a, standoff))) for k, a in enumerate(close)
-              if a < q]
-    steps.append(Step("back_off", FOLDED))
+    steps += [Step(f"arc_{k}", GoalSet(ee_position=art.handle_at(a), base_heading=heading),
+                   fails_on=(), also_ends_on=(Signal.TIMEOUT,)) for k, a in enumerate(arc)]
+    steps += [Step("release", GoalSet(gripper=-1.0, base_heading=heading)),
+              Step("back_off", GoalSet(joints=ARM_REST, base_heading=heading))]
     return Skill(name, tuple(steps), rest=LET_GO)

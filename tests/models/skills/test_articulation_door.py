@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 from models.agent.facts import ArticulationFacts, JointKind
-from models.skills.articulation import door_stand, open_door
+from models.skills.articulation import close_door, door_stand, open_door
 from models.skills.steps import Signal
 from tasks.env import SetTableEnv
 
-ARC = (0.2, 0.4, 0.6, 0.8, 1.0, 1.2, 1.4, 1.6, 1.8)
+ARC = (0.45, 0.9, 1.35, 1.8)
 
 
 def _fridge():
@@ -46,6 +46,24 @@ def test_open_door_pulls_the_handle_round_the_hinge_from_one_heading():
     clear = steps["clear"].goal           # 1.4 m before the opening's centre (x 0.25), facing it (+y)
     np.testing.assert_allclose(clear.base_position, [0.25, -1.4], atol=1e-12)
     assert clear.base_heading == pytest.approx(np.pi / 2)
+
+
+def test_close_door_pulls_the_handle_back_from_the_open_stand():
+    skill = close_door("close_fridge", _fridge(), q=2.2)
+    steps = {st.name: st for st in skill.steps}
+    angles = (1.75, 1.3, 0.85, 0.4, 0.0, -0.1)         # every 0.45 rad down, then shut and pressed past 0
+    assert list(steps) == ["stand", "approach", "reach", "grasp"] + [f"arc_{k}" for k in range(len(angles))] + [
+        "release", "back_off"]
+    np.testing.assert_allclose(steps["stand"].goal.base_position, [0.0, -0.8], atol=1e-12)   # the open's stand
+    handle = np.array([0.5 * np.cos(2.2), -0.5 * np.sin(2.2), 1.0])
+    np.testing.assert_allclose(steps["grasp"].goal.ee_position, handle, atol=1e-12)
+    heading = np.arctan2(handle[1] + 0.8, handle[0])            # facing the open door's handle
+    for k, angle in enumerate(angles):
+        arc = steps[f"arc_{k}"]
+        np.testing.assert_allclose(arc.goal.ee_position, [0.5 * np.cos(angle), -0.5 * np.sin(angle), 1.0],
+                                   atol=1e-12)
+        assert arc.goal.base_heading == pytest.approx(heading) and arc.ends(Signal.TIMEOUT)
+    assert steps["release"].goal.gripper == -1.0
 
 
 @pytest.fixture(scope="module")

@@ -5,7 +5,7 @@ import pytest
 from models import quaternion as quat
 from models.agent.facts import ArticulationFacts, JointKind
 from models.pick_place import Approach, Grasp
-from models.skills.articulation import close_door, close_drawer, open_drawer
+from models.skills.articulation import close_drawer, open_drawer
 from models.skills.manipulation import move, pick, place
 from models.skills.posture import ARM_REST
 from models.skills.steps import Signal
@@ -82,20 +82,3 @@ def test_drawer_pull_and_push_follow_the_slide_line():
     np.testing.assert_allclose(rows["approach"].ee_position, [2.55, 0.0, 0.5])
     np.testing.assert_allclose(rows["push"].ee_position, [2.0, 0.0, 0.5])
     np.testing.assert_allclose(rows["back_off"].ee_position, [2.2, 0.0, 0.5])
-
-
-def _fridge():
-    # hinge on the z axis through the origin, handle 0.5 m from it, front facing -y (the room);
-    # the door swings out into the room (axis -z)
-    return ArticulationFacts("fridge", JointKind.HINGE, axis=[0, 0, -1], anchor=[0, 0, 0], handle=[0.5, 0, 1.0],
-                             front=[0, -1, 0], q=0.0, open_at=1.42, closed_at=0.15, upper=2.36)
-
-
-def test_door_close_pushes_the_outer_face():
-    # (open_door's goal table: tests/models/skills/test_articulation_door.py)
-    rows = _rows(close_door("close_fridge", _fridge(), q=1.8, close=(1.2, 0.6, 0.0), standoff=0.06))
-    assert list(rows)[:6] == ["stand", "contact", "push_0", "push_1", "push_2", "back_off"]
-    np.testing.assert_allclose(rows["push_2"].ee_position, [0.5, -0.06, 1.0], atol=1e-12)
-    outer = np.array([-np.sin(1.8), -np.cos(1.8)])
-    np.testing.assert_allclose(rows["stand"].base_position,
-                               np.array([0.5 * np.cos(1.8), -0.5 * np.sin(1.8)]) + 0.75 * outer, atol=1e-12)

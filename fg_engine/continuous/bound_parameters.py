@@ -5,12 +5,12 @@ weights, coupling, a limit's bounds, a function's offsets) into its packed table
 owner's attribute as a view of that row: an in-place edit (`goal.setpoint[:3] = p`,
 `factor.precision.value *= 10`) is then what the kernel reads. `stale()` is the version check of a
 tick: the indices whose attribute was replaced by another object since it was bound (compared by
-identity, C-level maps); `rebind(i)` copies the new value in and re-binds it. Scalars (gains,
+identity, in one C-level pass); `rebind(i)` copies the new value in and re-binds it. Scalars (gains,
 speeds) are read every tick by the groups themselves.
 """
 from __future__ import annotations
 
-from operator import attrgetter, is_
+from operator import is_
 
 import numpy as np
 
@@ -24,8 +24,6 @@ class BoundParameters:
         self.owners: list = []
         self.names: list[str] = []
         self.views: list[np.ndarray] = []
-        #: attribute name -> (its getter, indices bound under that name): one C-level pass each
-        self._by_name: dict[str, tuple] = {}
 
     def bind(self, owner, name: str, view: np.ndarray) -> int:
         """Copy owner.<name> into `view` (same size) and re-bind the attribute to it; its index."""
@@ -33,19 +31,12 @@ class BoundParameters:
         self.names.append(name)
         self.views.append(view)
         index = len(self.views) - 1
-        self._by_name.setdefault(name, (attrgetter(name), [], [], []))
-        getter, indices, owners, views = self._by_name[name]
-        indices.append(index)
-        owners.append(owner)
-        views.append(view)
         self.rebind(index)
         return index
 
     def replace_owner(self, index: int, owner) -> None:
         """Bind parameter `index` on a new owner (e.g. a factor's replaced Precision)."""
         self.owners[index] = owner
-        _, indices, owners, _ = self._by_name[self.names[index]]
-        owners[indices.index(index)] = owner
 
     def fits(self, index: int) -> bool:
         """Whether the current value of parameter `index` has the size of its packed row."""
@@ -64,8 +55,7 @@ class BoundParameters:
 
     def stale(self) -> list[int]:
         """Indices whose attribute is no longer the bound view (empty in a tick without changes)."""
-        out = []
-        for getter, indices, owners, views in self._by_name.values():
-            if not all(map(is_, map(getter, owners), views)):
-                out += [i for i, owner, view in zip(indices, owners, views) if getter(owner) is not view]
-        return out
+        if all(map(is_, map(getattr, self.owners, self.names), self.views)):
+            return []
+        return [i for i, (owner, name, view) in enumerate(zip(self.owners, self.names, self.views))
+                if getattr(owner, name) is not view]

@@ -23,7 +23,7 @@ from fg_engine.factor import Factor
 from fg_engine.level import UpdateRule
 from fg_engine.lowering import Lowering
 from fg_engine.variables import Variable
-from fg_engine.continuous.layout import LevelLayout, clear_system, implicit_update
+from fg_engine.continuous.layout import LevelLayout, implicit_update
 from fg_engine.continuous.sparse_lu import mark_block, symbolic_lu
 from fg_engine.continuous.variables import Constrained
 
@@ -68,9 +68,10 @@ class TermGroup(ABC):
     def refresh(self) -> None:
         """Once per tick, before the steps: re-read parameters and per-tick data of the factors."""
 
-    def switched(self) -> list[tuple]:
+    def switched(self) -> list[tuple | None]:
         """Blocks written only while their term exists (e.g. a repulsor with no obstacle near),
-        left out of the sparsity pattern while it does not; one per entry of `switches()`."""
+        left out of the sparsity pattern while it does not; one per entry of `switches()` (None:
+        an entry whose block is in the static pattern)."""
         return []
 
     def switches(self) -> np.ndarray:
@@ -155,7 +156,7 @@ class FusedGaussNewton(UpdateRule):
             pattern = self.pattern.copy()
             for grp, on in zip(self.switched, signature):
                 for block, written in zip(grp.switched(), np.frombuffer(on, np.bool_)):
-                    if written:
+                    if written and block is not None:
                         mark_block(pattern, *block)
             lu = symbolic_lu(pattern)
             self._factored[signature] = (tuple(lu[k] for k in ("lower_ptr", "lower_idx", "upper_ptr", "upper_runs")),
@@ -163,6 +164,7 @@ class FusedGaussNewton(UpdateRule):
         self.lu, self.flat = self._factored[signature]
         self._signature = signature
         self.H[:] = 0.0                       # entries outside the new pattern must read zero
+        self.g[:] = 0.0
 
     def sweep(self, graph=None, level=None, variables=None) -> None:
         self.layout.check()
@@ -172,15 +174,14 @@ class FusedGaussNewton(UpdateRule):
             grp.refresh()
         if self.switched:
             self._select(tuple(grp.switches().tobytes() for grp in self.switched))
-        X, H, g = self.layout.X, self.H, self.g
+        X, H, g = self.layout.X, self.H, self.g           # cleared: at the plan's start, after each step
         for _ in range(self.flow.iterations):
-            clear_system(H, g, self.flat)
             for grp in self.groups:
                 grp.assemble(H, g)
             if self.general:
                 self._add_general(H, g)
             implicit_update(X, H, g, self.delta, self.flow.step_size, self.flow.damping, self.var_rows, *self.lu,
-                            self.unit_blocks, self.wrapped)
+                            self.unit_blocks, self.wrapped, self.flat)
             for v in self.projected:
                 v.project()
 

@@ -71,21 +71,15 @@ class LevelLayout:
 
 
 @numba.njit(cache=True)
-def clear_system(H, g, flat):
-    """H <- 0 on its pattern (flat indices), g <- 0."""
-    clear_pattern(H, flat)
-    g[:] = 0.0
-
-
-@numba.njit(cache=True)
 def implicit_update(X, H, g, delta, h, damping, var_rows, lower_ptr, lower_idx, upper_ptr, upper_runs,
-                    unit_blocks, wrapped):
+                    unit_blocks, wrapped, flat):
     """One linearly implicit step in place on X from the assembled (H (N, N), g (N,)).
 
     var_rows (R, 5) per updated (variable, row): X offset of the row, dim, its slot, the slot of
     the next row (-1 if that row is not updated), whether a next row exists (its value drifts
     this one). unit_blocks (U, 2): X offset and size of blocks put back on the unit sphere;
-    wrapped (W,): X offsets of angles wrapped to (-pi, pi].
+    wrapped (W,): X offsets of angles wrapped to (-pi, pi]. H and g are left cleared (H on its
+    pattern, flat indices `flat`) for the next step's assembly.
     """
     N = H.shape[0]
     for i in range(N):
@@ -114,3 +108,5 @@ def implicit_update(X, H, g, delta, h, damping, var_rows, lower_ptr, lower_idx, 
             X[start + i] /= norm
     for a in wrapped:
         X[a] = wrap_compiled(X[a])
+    clear_pattern(H, flat)
+    g[:] = 0.0

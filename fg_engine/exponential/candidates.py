@@ -13,7 +13,6 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from fg_engine.errors import ModelError
 from fg_engine.exponential.nearest import k_nearest
@@ -57,6 +56,7 @@ class NearestComponents(CandidateSearch):
 
     def affected(self, means: np.ndarray, xyz: np.ndarray, reach: float) -> np.ndarray:
         """Only the points within `reach` (m) of an added component."""
+        from scipy.spatial import cKDTree        # lazily: scipy.spatial costs 0.25 s at import
         distance, _ = cKDTree(means).query(xyz, k=1, distance_upper_bound=reach, workers=1)
         return np.isfinite(distance)
 

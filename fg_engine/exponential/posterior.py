@@ -17,10 +17,22 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
-from scipy.special import digamma, gammaln
 
 from fg_engine.exponential.prior import DIM, MixturePrior
 from fg_engine.exponential.statistics import SufficientStatistics
+
+
+def digamma(x):
+    """scipy.special.digamma, imported on first use (scipy.special costs ~0.2 s at import, which
+    every `import fg_engine` paid through the default rules' CAVI module)."""
+    from scipy.special import digamma as function
+    return function(x)
+
+
+def gammaln(x):
+    """scipy.special.gammaln, imported on first use (see `digamma`)."""
+    from scipy.special import gammaln as function
+    return function(x)
 
 LOG_2PI = float(np.log(2.0 * np.pi))
 

@@ -76,13 +76,13 @@ class DynamicsGroup(TermGroup):
         # factors with a force that always exists (limits, rest) are in the static pattern; the
         # others (goals that may be off, repulsors with nothing near) only while they exist
         always = [any(CODES[type(force)] in (LIMIT, REST) for force, _, _ in f.forces) for f in self.factors]
-        self.switch_index = np.flatnonzero(~np.array(always, bool))
-        self._switched = [blocks[k] for k in self.switch_index]
+        self._switched = [None if a else b for b, a in zip(blocks, always)]
         self.active = np.zeros(len(self.factors), np.bool_)
         blocks = [b for b, a in zip(blocks, always) if a]
         self.fac, self.cols = np.array(fac, np.int64).reshape(-1, 8), np.array(cols, np.int64)
         self.frc, self.sources = np.array(frc, np.int64).reshape(-1, 4), np.array(sources, np.int64).reshape(-1, 3)
         self.force_on, self.enabled = np.ones(len(frc), np.bool_), np.ones(len(self.factors), np.bool_)
+        self.all_enabled = True
         self.scalar_rows = [(attrgetter(name), owners, np.array(index, np.int64))
                             for name, (owners, index) in self.scalars.items()]
         self._segment_batches()
@@ -121,6 +121,8 @@ class DynamicsGroup(TermGroup):
             self.batches.append((entries[0][1].obstacles, entries[0][1].fractions, index, own, other, par_at,
                                  [e[1] for e in entries]))
             self.force_on[index] = False
+        self.segment_index = np.array([e[0] for e in self.segments], np.int64)
+        self.any_near = False
 
     def refresh(self):
         current = list(map(_PRECISION, self.factors))
@@ -150,17 +152,20 @@ class DynamicsGroup(TermGroup):
         for k, (f, precision) in enumerate(zip(self.factors, self.precisions)):
             self.enabled[k] = precision.diagonal and precision.value is self.bound.views[self.precision_index[k]] \
                 and not any(id(force) in unfit for force, _, _ in f.forces)
+        self.all_enabled = bool(self.enabled.all())
 
     def switched(self):
         return self._switched
 
     def switches(self):
-        return self.active[self.switch_index]
+        return self.active
 
     def _refresh_segments(self, query, fractions, index, own_idx, other_idx, par_at, forces) -> None:
         """SegmentRepulsor.refresh for every force of one query, with one call of the query."""
         X = self.layout.X
         if getattr(query, "empty", False):
+            if not self.any_near:
+                return                                    # nothing near before, nothing now
             near = np.zeros(len(forces), bool)
         else:
             own, other = X[own_idx], X[other_idx]
@@ -176,6 +181,7 @@ class DynamicsGroup(TermGroup):
             self.par[(par_at + 4)[:, None] + np.arange(3)] = closest[rows, best]
         before = self.force_on[index]
         self.force_on[index] = near
+        self.any_near = bool(self.force_on[self.segment_index].any()) if len(self.batches) > 1 else bool(near.any())
         for k in np.flatnonzero(near | before):           # the forces' own state, as their refresh leaves it
             force = forces[k]
             if near[k]:
@@ -188,7 +194,7 @@ class DynamicsGroup(TermGroup):
     def assemble(self, H, g):
         dynamics_terms(H, g, self.layout.X, self.fac, self.cols, self.pi, self.frc, self.par, self.mask, self.sources,
                        self.force_on, self.enabled)
-        if not self.enabled.all():
+        if not self.all_enabled:
             for k in np.flatnonzero(~self.enabled):
                 place_linearization(H, g, self.slots, self.factors[k])
 

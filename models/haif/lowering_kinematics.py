@@ -43,6 +43,7 @@ class _PackedGroup(TermGroup):
         self.precision_index: list[int] = []          # per factor: its precision values' bound index
         self.precisions: list = []
         self.slots = None
+        self.all_enabled = True
 
     def bind_precision(self, factor, view: np.ndarray) -> None:
         self.precisions.append(factor.precision)
@@ -68,8 +69,11 @@ class _PackedGroup(TermGroup):
         for k, (factor, precision) in enumerate(zip(self.factors, self.precisions)):
             enabled[k] = precision.diagonal and precision.value is self.bound.views[self.precision_index[k]] \
                 and not ({id(factor), id(factor.function), id(getattr(factor.function, "outer", None))} & unfit)
+        self.all_enabled = bool(enabled.all())
 
     def fallback(self, H, g, enabled) -> None:
+        if self.all_enabled:
+            return
         for k in np.flatnonzero(~enabled):
             place_linearization(H, g, self.slots, self.factors[k])
 
@@ -104,8 +108,7 @@ class PoseGroup(_PackedGroup):
 
     def assemble(self, H, g):
         pose_terms(H, g, self.layout.X, self.idx, self.par, self.enabled)
-        if not self.enabled.all():
-            self.fallback(H, g, self.enabled)
+        self.fallback(H, g, self.enabled)
 
 
 class DriveGroup(_PackedGroup):
@@ -158,8 +161,7 @@ class DriveGroup(_PackedGroup):
     def assemble(self, H, g):
         drive_terms(H, g, self.layout.X, self.base_idx, self.base_par, self.root_idx, self.root_par, self.sensed,
                     self.enabled)
-        if not self.enabled.all():
-            self.fallback(H, g, self.enabled)
+        self.fallback(H, g, self.enabled)
 
 
 class PoseLowering(GaussNewtonLowering):

@@ -9,12 +9,15 @@
    configuration and velocity limits and the other dofs frozen (DofFreezingTask), then
    `Configuration.integrate_inplace` (the same kinematic update).
 4. The whole-body tick: the same `step` of the whole-body declaration on the simulated Fetch, arm
-   and base together, with no obstacle (the fused plan), with 20 boxes fed to the obstacle port
-   but more than 3 m away (`whole_body_far_boxes_tick_ms`: fused plan, plus the range check), and
-   with a sphere that stays within the obstacle range of the arm (`whole_body_obstacle_tick_ms`:
-   the general rules run every tick).
+   and base together (the fused plan, every factor lowered), with no obstacle, with 20 boxes fed
+   to the obstacle port but more than 3 m away (`whole_body_far_boxes_tick_ms`), with a sphere
+   that stays 0.3 m beside the hand, within the obstacle range (`whole_body_obstacle_tick_ms`: the
+   short step), and with 20 spheres of radius 0.05 m placed 0.1 to 0.2 m beside the hand's path
+   of the obstacle-free run (`whole_body_obstacles_tick_ms`; `repulsor_ticks`: the ticks in which
+   some obstacle repulsor acted).
 Prints one JSON line: {"haif_update_ms", "mink_step_ms", "whole_body_tick_ms",
-"whole_body_far_boxes_tick_ms", "whole_body_obstacle_tick_ms", ...} (medians).
+"whole_body_far_boxes_tick_ms", "whole_body_obstacle_tick_ms", "whole_body_obstacles_tick_ms",
+...} (medians).
 
     python examples/benchmarks/haif_step.py [--ticks 300] [--seed 0]
 """
@@ -34,7 +37,8 @@ import numpy as np
 from models.goals import GoalSet
 from models.haif.arm import ArmParams
 from models.haif.standalone import standalone_arm
-from models.obstacles import BoxObstacles, MovingSpheres, StaticObstacles
+from models.haif.obstacle_force import SegmentRepulsor
+from models.obstacles import BoxObstacles, MovingSpheres, SphereObstacles, StaticObstacles
 from robots.chain import extract_chain
 from robots.fetch import ARM_JOINTS, ARM_REST, fetch_spec
 from robots.haif import fetch_whole_body
@@ -110,9 +114,20 @@ def far_boxes(count: int = 20, seed: int = 0) -> StaticObstacles:
     return StaticObstacles(BoxObstacles(centres, np.full((count, 3), 0.3), np.tile(np.eye(3), (count, 1, 1))))
 
 
-def time_whole_body(ticks, obstacle: bool = False, source=None) -> list[float]:
+def path_spheres(path: np.ndarray, count: int = 20, radius: float = 0.05, seed: int = 0) -> StaticObstacles:
+    """`count` spheres 0.1 to 0.2 m (surface) beside evenly spaced points of a hand path (n, 3)."""
+    rng = np.random.default_rng(seed)
+    points = path[np.linspace(len(path) // 10, len(path) - 1, count).astype(int)]
+    directions = rng.normal(size=(count, 3))
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    centres = points + directions * (radius + rng.uniform(0.1, 0.2, size=(count, 1)))
+    return StaticObstacles(SphereObstacles(centres, np.full(count, radius)))
+
+
+def time_whole_body(ticks, obstacle: bool = False, source=None, record=None) -> list[float]:
     """obstacle: a sphere kept 0.3 m beside the end effector, inside the obstacle range (so the
-    level runs its general rules every tick); source: another obstacle source to feed."""
+    level takes its short step every tick); source: another obstacle source to feed; record: a
+    dict that gets the hand path ("path") and the ticks with an acting repulsor ("repulsor_ticks")."""
     spec = fetch_spec()
     model = spec.compile()
     data = mujoco.MjData(model)
@@ -121,7 +136,9 @@ def time_whole_body(ticks, obstacle: bool = False, source=None) -> list[float]:
     sphere = MovingSpheres(np.zeros((1, 3)), np.array([0.05])) if obstacle else None
     controller = fetch_whole_body(robot, obstacles=sphere or source)
     controller.write_goal(GoalSet(ee_position=np.array([2.5, 0.5, 0.75])))
-    samples = []
+    samples, path, acting = [], [], 0
+    repulsors = [force for factor in controller.graph.factors.values() for force, _, _ in getattr(factor, "forces", ())
+                 if isinstance(force, SegmentRepulsor)]
     for _ in range(ticks):
         obs = robot.observe()
         if sphere is not None:
@@ -130,6 +147,10 @@ def time_whole_body(ticks, obstacle: bool = False, source=None) -> list[float]:
         action = controller.step(obs)
         samples.append(time.perf_counter() - start)
         robot.step(action)
+        path.append(obs["ee_pos"].copy())
+        acting += any(force.active for force in repulsors)
+    if record is not None:
+        record.update(path=np.array(path), repulsor_ticks=acting)
     return samples
 
 
@@ -146,11 +167,16 @@ def main(argv=None) -> dict:
     time_mink(model, joints, goals[:1], 5)
     haif = time_haif(model, joints, goals, args.ticks)
     peer = time_mink(model, joints, goals, args.ticks)
-    whole = time_whole_body(min(args.ticks, 200))
+    free: dict = {}
+    whole = time_whole_body(min(args.ticks, 200), record=free)
     boxes = time_whole_body(min(args.ticks, 200), source=far_boxes())
     near = time_whole_body(min(args.ticks, 200), obstacle=True)
+    crowded: dict = {}
+    spheres = time_whole_body(min(args.ticks, 200), source=path_spheres(free["path"], seed=args.seed), record=crowded)
     result = {"haif_update_ms": median_ms(haif), "mink_step_ms": median_ms(peer), "whole_body_tick_ms": median_ms(whole),
-              "whole_body_far_boxes_tick_ms": median_ms(boxes), "whole_body_obstacle_tick_ms": median_ms(near), "ticks": len(haif), "mink_version": metadata.version("mink")}
+              "whole_body_far_boxes_tick_ms": median_ms(boxes), "whole_body_obstacle_tick_ms": median_ms(near),
+              "whole_body_obstacles_tick_ms": median_ms(spheres), "repulsor_ticks": crowded["repulsor_ticks"],
+              "whole_body_ticks": len(spheres), "ticks": len(haif), "mink_version": metadata.version("mink")}
     print(json.dumps(result))
     return result
 

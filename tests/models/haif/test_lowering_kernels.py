@@ -1,0 +1,99 @@
+"""Each lowered kind writes into the Gauss-Newton system exactly what its factor's own
+`linearize` (checked against finite differences by tests/fg_engine/jacobian_harness.py) gives,
+placed as GaussNewtonFlow places it: per factor, at random beliefs, goals with coupling and
+saturation, joint limits in range and obstacle repulsors acting. And the compiled sphere query
+returns SphereObstacles.nearest's numbers bit for bit."""
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings, strategies as st
+
+from arms import compiled
+from fg_engine import Gaussian
+from fg_engine.continuous.fused_flow import place_linearization
+from models.goals import GoalSet
+from models.haif.obstacle_force import sphere_nearest
+from models.haif.standalone import standalone_whole_body
+from models.haif.whole_body import BaseGeometry
+from models.obstacles import MovingSpheres, SphereObstacles
+from robots.chain import extract_chain
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2 ** 32 - 1), count=st.integers(0, 25))
+def test_compiled_sphere_query_equals_sphere_obstacles(seed, count):
+    rng = np.random.default_rng(seed)
+    spheres = SphereObstacles(rng.normal(size=(count, 3)), rng.uniform(0.0, 0.3, count))
+    points = rng.normal(size=(40, 3))
+    expected, got = spheres.nearest(points), sphere_nearest(points, spheres.centres, spheres.radii)
+    np.testing.assert_array_equal(got[0], expected[0])
+    np.testing.assert_array_equal(got[1], expected[1])
+
+
+def _controller():
+    from robots.fetch import WHEEL_RADIUS, WHEEL_SEPARATION
+    model, data, ee, root = compiled("fetch")
+    chain = extract_chain(model, ee, root=root, data=data)
+    geometry = BaseGeometry(WHEEL_RADIUS, WHEEL_SEPARATION, tuple(chain.root_pos), tuple(chain.root_quat))
+    spheres = MovingSpheres(np.full((2, 3), 20.0), np.full(2, 0.05))
+    return standalone_whole_body(chain, geometry, obstacles=spheres), spheres
+
+
+@settings(max_examples=6, deadline=None)
+@given(seed=st.integers(0, 2 ** 32 - 1))
+def test_every_lowered_factor_writes_its_own_linearization(seed):
+    rng = np.random.default_rng(seed)
+    controller, spheres = _controller()
+    q = rng.uniform(-1.0, 1.0, 7)
+    obs = {"joint": q, "joint_vel": rng.normal(size=7) * 0.2, "wheel_pos": rng.normal(size=2),
+           "base_pose": rng.normal(size=3), "is_holding": np.zeros(1)}
+    controller.reset(obs)
+    controller.write_goal(GoalSet(ee_position=rng.normal(size=3), base_position=rng.normal(size=2), face_goal=True))
+    arm = controller.handles.arm
+    arm.ee_goal.max_speed = 0.05                                            # saturated
+    arm.ee_goal.coupling[:3, :3] = rng.normal(scale=0.1, size=(3, 3))
+    arm.joint_goals[2].gain, arm.joint_goals[2].setpoint[0] = 0.7, 0.2
+    limits = controller.graph.factors["wb.arm.joint_dynamics1"].forces[1][0]
+    limits.gamma = 3.0                                                      # in range
+    controller.step(obs)
+    for belief in [controller.handles.pose, controller.handles.wheels] + arm.thetas + arm.links + [arm.ee]:
+        belief.mean += rng.normal(scale=0.02, size=belief.mean.shape)    # off the fixed point
+    ends = [p.mean[0, :3] for p in arm.segment_points]
+    spheres.move(np.array([ends[2] + [0.0, 0.0, 0.12], 0.5 * (ends[4] + ends[5]) + [0.1, 0.0, 0.0]]))
+    controller.binding.feed(obs)
+    plan = controller.scheduler.running_rules(controller.handles.level)[Gaussian].far
+    assert not plan.general
+    for group in plan.groups:
+        group.refresh()
+    for factor in (f for group in plan.groups for f in group.factors):
+        factor.refresh()                                                    # the general path's refresh
+    acting = 0
+    for group in plan.groups:
+        for k, factor in enumerate(group.factors):
+            n = plan.slots.size
+            packed, own = (np.zeros((n, n)), np.zeros(n)), (np.zeros((n, n)), np.zeros(n))
+            only = [f is factor for f in group.factors]
+            _assemble_only(group, only, *packed)
+            place_linearization(*own, plan.slots, factor)
+            scale = max(1.0, np.abs(own[0]).max())
+            np.testing.assert_allclose(packed[0], own[0], rtol=0, atol=1e-12 * scale, err_msg=factor.name)
+            np.testing.assert_allclose(packed[1], own[1], rtol=0, atol=1e-12 * scale, err_msg=factor.name)
+            acting += any(getattr(force, "point", None) is not None for force, _, _ in getattr(factor, "forces", ()))
+    assert acting >= 2                                                      # repulsors were compared acting
+
+
+def _assemble_only(group, only, H, g) -> None:
+    """The group's kernel with just one factor on (by its `enabled` flags, or its own list)."""
+    if hasattr(group, "enabled"):
+        saved = group.enabled.copy()
+        group.enabled[:] = only
+        group.all_enabled = True
+        group.assemble(H, g)
+        group.enabled[:] = saved
+        return
+    saved = {a: getattr(group, a) for a in ("factors", "comps", "dts", "sensitivities") if hasattr(group, a)}
+    for name, values in saved.items():
+        setattr(group, name, [v for v, on in zip(values, only) if on])
+    group.assemble(H, g)
+    for name, values in saved.items():
+        setattr(group, name, values)

@@ -29,7 +29,7 @@ from models.pick_place import (Approach, PickPlaceHandles, declare_pick_place, d
                                report_exhausted)
 from models.skills.catalog import SkillCatalog, skill_catalog
 from models.skills.goal_link import link_controller_goals
-from models.skills.posture import ARM_REST
+from models.skills.posture import ARM_CARRY, ARM_REST
 from models.skills.stands import StandCheck, arm_points
 from models.skills.level import SignalPorts, SkillHandles, declare_skills, link_approach, link_command
 from models.task.level import TaskHandles, announce, declare_task
@@ -94,9 +94,11 @@ def build_agent_graph(facts: TaskFacts, chain: KinematicChain, geometry: BaseGeo
     task = declare_task(m, structure, policy_len=config.policy_len)
     retry = declare_pick_place(m, config.approaches, parent="task")
     footprint = FreeSpace(facts.floor)
-    folded = arm_points(chain, ARM_REST, np.asarray(geometry.root_offset_pos), np.asarray(geometry.root_offset_quat))
-    stands = StandCheck(footprint, facts.obstacle_centres, facts.obstacle_halves, facts.obstacle_rotations, folded)
-    catalog = skill_catalog(facts, structure, footprint, config.approaches, stands=stands)
+    boxes = (facts.obstacle_centres, facts.obstacle_halves, facts.obstacle_rotations)
+    root = (np.asarray(geometry.root_offset_pos), np.asarray(geometry.root_offset_quat))
+    stands = StandCheck(footprint, *boxes, arm_points(chain, ARM_REST, *root))
+    place_stands = StandCheck(footprint, *boxes, arm_points(chain, ARM_CARRY, *root))
+    catalog = skill_catalog(facts, structure, footprint, config.approaches, stands=stands, place_stands=place_stands)
     controller.setdefault("events", AGENT_EVENTS)
     events = controller["events"]
     report = task.outcome_events if config.replan else _successes_only(task)
@@ -116,7 +118,7 @@ def build_agent_graph(facts: TaskFacts, chain: KinematicChain, geometry: BaseGeo
     link_start(m, task.skill, retry)
     if config.retry:
         link_approach(m, retry, skills, catalog.builders)
-    link_navigation_goal(m, task.skill, catalog.navigation_goals, navigation)
+    link_navigation_goal(m, task.skill, catalog.navigation_goals, navigation, arms=catalog.navigation_arms)
     controller_handles = declare_whole_body(m.graph, CONTROLLER, CONTROLLER, chain, geometry, parent="navigation",
                                             **controller)
     link_controller_goals(m.graph, skills, navigation, controller_handles)

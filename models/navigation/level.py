@@ -124,15 +124,22 @@ class WaypointProgress(TableFactor, Observed):
 
 class NavigationGoalLink(Link):
     """Top-down: the goal pose of the most probable action of `control` (goals (n_actions, 3),
-    NaN x for "no navigation") becomes the route's goal each time the control's level runs."""
+    NaN x for "no navigation") becomes the route's goal each time the control's level runs, and
+    its arm posture (arms (n_actions, 7), or None: the level's own) the arm's goal while driving."""
 
-    def __init__(self, name: str, control: Control, goals: np.ndarray, handles: "NavigationHandles") -> None:
+    def __init__(self, name: str, control: Control, goals: np.ndarray, handles: "NavigationHandles",
+                 arms: np.ndarray | None = None) -> None:
         super().__init__(name, control.level, handles.level)
         goals = np.asarray(goals, float)
         if goals.shape != (control.size, 3):
             raise ShapeError(f"navigation goal link from {control.name!r}: goals must be ({control.size}, 3), "
                              f"got {goals.shape}")
-        self.control, self.goals, self.handles = control, goals, handles
+        if arms is not None:
+            arms = np.asarray(arms, float)
+            if arms.shape != (control.size, len(handles.progress.arm_joints)):
+                raise ShapeError(f"navigation goal link from {control.name!r}: arm postures must be "
+                                 f"({control.size}, {len(handles.progress.arm_joints)}), got {arms.shape}")
+        self.control, self.goals, self.handles, self.arms = control, goals, handles, arms
 
     def reads(self) -> str:
         return self.control.name
@@ -141,7 +148,12 @@ class NavigationGoalLink(Link):
         return self.handles.waypoint.name
 
     def propagate(self, graph: Graph) -> None:
-        row = self.goals[int(np.argmax(self.control.probs))]
+        k = int(np.argmax(self.control.probs))
+        row = self.goals[k]
+        progress = self.handles.progress
+        if self.arms is not None and not np.array_equal(self.arms[k], progress.arm_joints):
+            progress.arm_joints = self.arms[k]
+            progress.rewrite_goals()
         self.handles.route.set_goal(None if np.isnan(row[0]) else row)
 
 
@@ -185,8 +197,10 @@ def declare_navigation(model_or_graph: Model | Graph, planner: GridAStar, *, lev
 
 
 def link_navigation_goal(model_or_graph: Model | Graph, control: Control, goals: np.ndarray,
-                         handles: NavigationHandles, name: str | None = None) -> NavigationGoalLink:
-    """Declare the goal link from `control` (a level above) to the navigation level."""
+                         handles: NavigationHandles, name: str | None = None,
+                         arms: np.ndarray | None = None) -> NavigationGoalLink:
+    """Declare the goal link from `control` (a level above) to the navigation level (arms: the arm
+    posture of each action while driving, see NavigationGoalLink)."""
     m = as_model(model_or_graph)
-    link = NavigationGoalLink(name or f"{control.name}->{handles.level}.goal", control, goals, handles)
+    link = NavigationGoalLink(name or f"{control.name}->{handles.level}.goal", control, goals, handles, arms)
     return m.graph.add_link(link)

@@ -31,6 +31,7 @@ from models.pick_place.approaches import Approach, Grasp
 from models.skills.articulation import (DRAWER_STAND, close_door, close_drawer, door_stand, open_door, open_drawer,
                                        stand_before)
 from models.skills.manipulation import front_towards_floor, move, pick, place, wait
+from models.skills.posture import ARM_CARRY, ARM_REST
 from models.skills.stands import StandCheck, feasible_approach
 from models.skills.steps import Skill, SkillError, Step
 from models.task.structure import WAIT, TaskStructure
@@ -40,12 +41,14 @@ from models.task.structure import WAIT, TaskStructure
 class SkillCatalog:
     """skills: one per task control state, in its order; builders: pick_i / place_i as functions of
     the approach; retried: their names; navigation_goals (n_skills, 3): stand pose (x, y, heading)
-    of each move, NaN rows for the other skills."""
+    of each move, NaN rows for the other skills; navigation_arms (n_skills, 7): the arm posture
+    while driving (ARM_CARRY for a move to a place, ARM_REST otherwise)."""
 
     skills: list[Skill]
     builders: dict[str, Callable[[Approach], Skill]]
     retried: list[str]
     navigation_goals: np.ndarray
+    navigation_arms: np.ndarray
 
 
 def _heading(vector: np.ndarray) -> float:
@@ -135,9 +138,10 @@ def before_the_opening(art: ArticulationFacts, clearance: float,
 def skill_catalog(facts: TaskFacts, structure: TaskStructure, space: FreeSpace, approaches: Sequence[Approach],
                   drawer_open: float = 0.45, door_open: float = 2.2, top_grasp_limit: float = 0.95,
                   cabinet_clearance: float = 0.70, stands: StandCheck | None = None,
-                  place_back: float = 0.2) -> SkillCatalog:
+                  place_stands: StandCheck | None = None, place_back: float = 0.2) -> SkillCatalog:
     """stands: moves a pick's or place's stand (outside the fridge) where the folded arm clears the
-    furniture (models.skills.stands); None keeps every approach as it is. place_back (m): places on
+    furniture (models.skills.stands; place_stands, with the carry posture's arm, for places: default
+    `stands`); None keeps every approach as it is. place_back (m): places on
     open surfaces stand this much farther back (the whole body closes the gap while it reaches)."""
     if len(structure.targets) != len(facts.targets):
         raise SkillError(f"structure has {len(structure.targets)} targets, facts {len(facts.targets)}")
@@ -150,17 +154,20 @@ def skill_catalog(facts: TaskFacts, structure: TaskStructure, space: FreeSpace, 
     def side_only(point: np.ndarray, inside: str | None) -> bool:
         return point[2] > top_grasp_limit or (inside is not None and arts[inside].kind is JointKind.HINGE)
 
-    def adapt(point: np.ndarray, inside: str | None, back: float = 0.0) -> Callable[[Approach], Approach]:
+    place_check = place_stands if place_stands is not None else stands
+
+    def adapt(point: np.ndarray, inside: str | None, back: float = 0.0,
+              check: StandCheck | None = stands) -> Callable[[Approach], Approach]:
         """back (m): stand that much farther from an open-surface target (a place: the object
         hanging from the folded hand must not meet the receptacle's edge on the way in)."""
         grasp = from_the_side if side_only(point, inside) else (lambda a: a)
         if inside is None or arts[inside].kind is not JointKind.HINGE:
             if inside is None and back > 0.0:
                 grasp = (lambda g: lambda a: g(replace(a, stand_distance=a.stand_distance + back)))(grasp)
-            if stands is None:
+            if check is None:
                 return grasp
             heading = front(point, inside)
-            return lambda a: feasible_approach(stands, grasp(a), point, heading)
+            return lambda a: feasible_approach(check, grasp(a), point, heading)
         art = arts[inside]
         stand = before_the_opening(art, cabinet_clearance)
         return lambda a: stand(point, grasp(a))
@@ -189,7 +196,7 @@ def skill_catalog(facts: TaskFacts, structure: TaskStructure, space: FreeSpace, 
     for i, t in enumerate(facts.targets):
         t = replace(t, start=while_open(t.start, t.start_inside), goal=while_open(t.goal, t.goal_inside))
         f_pick, f_place = front(t.start, t.start_inside), front(t.goal, t.goal_inside)
-        a_pick, a_place = adapt(t.start, t.start_inside), adapt(t.goal, t.goal_inside, place_back)
+        a_pick, a_place = adapt(t.start, t.start_inside), adapt(t.goal, t.goal_inside, place_back, place_check)
         held_pick, held_place = through(t.start_inside), through(t.goal_inside)
         builders[f"pick_{i}"] = lambda a, t=t, f=f_pick, i=i, ad=a_pick, h=held_pick: h(pick(f"pick_{i}", t.start, f, ad(a)))
         builders[f"place_{i}"] = lambda a, t=t, f=f_place, i=i, ad=a_place, h=held_place: h(
@@ -210,7 +217,7 @@ def skill_catalog(facts: TaskFacts, structure: TaskStructure, space: FreeSpace, 
         if name in builders:
             skills.append(builders[name](first))
         elif name in goals:
-            skills.append(move(name))
+            skills.append(move(name, arm_while_driving(name)))
         elif name == WAIT:
             skills.append(wait(name))
         else:                                              # open_<articulation>, close_<articulation>
@@ -221,5 +228,11 @@ def skill_catalog(facts: TaskFacts, structure: TaskStructure, space: FreeSpace, 
                 opened = max(door_open, art.q)
                 skills.append(open_door(name, art, art.q) if kind == "open" else close_door(name, art, opened))
     table = np.array([goals.get(name, [np.nan] * 3) for name in structure.skills], float)
+    arms = np.array([arm_while_driving(name) for name in structure.skills], float)
     retried = [n for n in structure.skills if n in builders]
-    return SkillCatalog(skills, builders, retried, table)
+    return SkillCatalog(skills, builders, retried, table, arms)
+
+
+def arm_while_driving(skill: str) -> np.ndarray:
+    """The arm's posture (7,) during a Move: carrying on the way to a place, folded otherwise."""
+    return ARM_CARRY if skill.startswith("move_to_place") else ARM_REST

@@ -3,16 +3,16 @@
 Pick: stand (base at the approach's stand pose, arm folded) -> unfold (joint goal) -> pregrasp
 (ee above / before the object, hand oriented for the grasp, rolls level) -> grasp (ee at the object
 centre, gripper closed; ends when grasped, fails when the grasp fails) -> lift (ee `lift` above the
-object centre) -> fold (rest configuration) -> back up (the base BACK_UP m away from its stand;
+object centre) -> fold (the carry posture, ARM_CARRY) -> back up (the base BACK_UP m away from its stand;
 its timeout ends it too). Its recovery folds the arm with the gripper open (whatever failed: a
 stand the base could not reach, a reach or a grasp) and starts over (with the pick & place level's next approach); it fails the skill when the pick &
 place level gives up (no approach left) or on a timeout.
-Place mirrors it at the goal: stand -> unfold -> preplace (above / before the goal) -> lower (ee at
+Place mirrors it at the goal: stand (arm in the carry posture) -> unfold -> preplace (above / before the goal) -> lower (ee at
 the goal centre plus `drop` m) -> release (gripper open) -> retreat (ee back at the preplace point)
--> fold -> back up. Its recovery folds the arm holding the object. Lift and retreat constrain
+-> fold (rest) -> back up. Its recovery takes the carry posture holding the object. Lift and retreat constrain
 the position only (with the hand orientation too, a side grasp's lift is out of the Fetch's reach
 by about 0.05 m at table height, kinematically).
-Move: one step, the arm folded, ended by the navigation level's arrival (the navigation level
+Move: one step, the arm folded (or carrying), ended by the navigation level's arrival (the navigation level
 drives the base). Wait: hold the folded arm until the controller's timeout.
 Every position is the end-effector point (0.08 m past gripper_link) in the world frame.
 """
@@ -23,10 +23,11 @@ import numpy as np
 from models.goals import GoalSet
 from models.navigation import FreeSpace
 from models.pick_place.approaches import Approach, Grasp
-from models.skills.posture import ARM_READY, ARM_REST, hand_down, hand_pointing
+from models.skills.posture import ARM_CARRY, ARM_READY, ARM_REST, hand_down, hand_pointing
 from models.skills.steps import Signal, Skill, Step
 
 FOLDED = GoalSet(joints=ARM_REST)
+CARRYING = GoalSet(joints=ARM_CARRY)
 #: the tolerance scale of the hand's waypoints that the next step refines (pre-grasp, lift,
 #: pre-place, retreat): twice the controller's (the grasp closes from 0.15 m)
 WAYPOINT = 2.0
@@ -52,9 +53,9 @@ def hand_for(approach: Approach, front: float) -> np.ndarray:
     return hand_pointing(np.append(inwards, 0.0))
 
 
-def _stand(approach: Approach, point: np.ndarray, front: float) -> GoalSet:
+def _stand(approach: Approach, point: np.ndarray, front: float, arm: np.ndarray = ARM_REST) -> GoalSet:
     pose = approach.stand(point, front)
-    return GoalSet(base_position=pose[:2], base_heading=pose[2], joints=ARM_REST)
+    return GoalSet(base_position=pose[:2], base_heading=pose[2], joints=arm)
 
 
 #: m the base backs away from its stand after a pick or a place: reaching pulls the base towards
@@ -62,12 +63,12 @@ def _stand(approach: Approach, point: np.ndarray, front: float) -> GoalSet:
 BACK_UP = 0.3
 
 
-def _back_up(approach: Approach, point: np.ndarray, front: float) -> Step:
+def _back_up(approach: Approach, point: np.ndarray, front: float, arm: np.ndarray = ARM_REST) -> Step:
     """Back away from the stand; worth trying, not worth failing for: its timeout ends it too (a
     pick whose object is held is done although something behind the base stopped it)."""
     pose = approach.stand(point, front)
     xy = pose[:2] + BACK_UP * approach.stand_direction(front)
-    return Step("back_up", GoalSet(base_position=xy, base_heading=pose[2], joints=ARM_REST),
+    return Step("back_up", GoalSet(base_position=xy, base_heading=pose[2], joints=arm),
                 fails_on=(), also_ends_on=(Signal.TIMEOUT,))
 
 
@@ -83,11 +84,11 @@ def pick(name: str, target: np.ndarray, front: float, approach: Approach, lift: 
         Step("grasp", GoalSet(ee_position=target, ee_orientation=hand, gripper=1.0),
              ends_on=Signal.GRASPED, fails_on=(Signal.GRASP_FAILED, Signal.TIMEOUT)),
         Step("lift", GoalSet(ee_position=target + np.array([0.0, 0.0, lift]), tolerance=WAYPOINT)),   # any hand orientation
-        Step("fold", FOLDED),
-        _back_up(approach, target, front),
+        Step("fold", CARRYING),
+        _back_up(approach, target, front, ARM_CARRY),
     )
     recovery = Step("back_off", GoalSet(joints=ARM_REST, gripper=-1.0), fails_on=GIVE_UP)
-    return Skill(name, steps, rest=FOLDED, recovery=recovery)
+    return Skill(name, steps, rest=CARRYING, recovery=recovery)
 
 
 def place(name: str, goal: np.ndarray, front: float, approach: Approach, drop: float = 0.05) -> Skill:
@@ -97,7 +98,7 @@ def place(name: str, goal: np.ndarray, front: float, approach: Approach, drop: f
     pre = approach.pregrasp_point(goal, front) + np.array([0.0, 0.0, drop])
     low = goal + np.array([0.0, 0.0, drop])
     steps = (
-        Step("stand", _stand(approach, goal, front)),
+        Step("stand", _stand(approach, goal, front, ARM_CARRY)),
         Step("unfold", GoalSet(joints=ARM_READY)),
         Step("preplace", GoalSet(ee_position=pre, ee_orientation=hand, joints=ARM_READY, tolerance=WAYPOINT)),
         Step("lower", GoalSet(ee_position=low, ee_orientation=hand)),
@@ -106,7 +107,7 @@ def place(name: str, goal: np.ndarray, front: float, approach: Approach, drop: f
         Step("fold", FOLDED),
         _back_up(approach, goal, front),
     )
-    recovery = Step("back_off", FOLDED, fails_on=GIVE_UP)
+    recovery = Step("back_off", CARRYING, fails_on=GIVE_UP)
     return Skill(name, steps, rest=FOLDED, recovery=recovery)
 
 
@@ -115,6 +116,8 @@ def wait(name: str = "wait") -> Skill:
     return Skill(name, (Step("hold", FOLDED, ends_on=Signal.TIMEOUT, fails_on=()),), rest=FOLDED)
 
 
-def move(name: str) -> Skill:
-    """Drive to the navigation level's goal with the arm folded; ends on arrival, fails on timeout."""
-    return Skill(name, (Step("navigate", FOLDED, ends_on=Signal.ARRIVED),), rest=FOLDED)
+def move(name: str, arm: np.ndarray = ARM_REST) -> Skill:
+    """Drive to the navigation level's goal with the arm in posture `arm` (7,) (folded; ARM_CARRY
+    holding an object); ends on arrival, fails on timeout."""
+    posture = GoalSet(joints=arm)
+    return Skill(name, (Step("navigate", posture, ends_on=Signal.ARRIVED),), rest=posture)

@@ -12,6 +12,11 @@ from models import quaternion as quat
 
 #: habitat's Fetch rest configuration (rad): the folded arm while driving and after a skill
 ARM_REST = np.array([-0.45, -1.08, 0.1, 0.935, -0.001, 1.573, 0.005])
+#: carrying an object: the rest pose with the shoulder raised, the elbow opened and the wrist bent
+#: down, so the hand is at 1.09 m (0.18 m higher than at rest, 0.11 m nearer the base) and the
+#: object hanging from it clears counter tops (0.9 m) and chair backs; every link within 0.62 m of
+#: the base centre, each joint at least 0.07 rad inside its limits
+ARM_CARRY = np.array([-0.45, -1.15, 0.1, 0.45, -0.001, 2.05, 0.005])
 #: the unfolded arm: the three roll joints level, the rest free for the end-effector goal
 ARM_READY = np.array([np.nan, np.nan, 0.0, np.nan, 0.0, np.nan, 0.0])
 #: metres past gripper_link of the end-effector point; the magic grasp's reach

@@ -114,3 +114,27 @@ def test_a_passage_narrower_than_the_margin_is_planned_on_the_fallback():
     alone.set_goal(np.array([3.5, 1.3, 0.0]))
     alone.observe(np.array([0.5, 1.3, 0.0]))
     assert alone.failed and np.allclose(alone.waypoints, [[3.5, 1.3]])      # the straight-line last resort
+
+
+def test_each_move_drives_with_its_own_arm_posture():
+    m = Model("nav")
+    go = _upper_level(m)
+    nav = declare_navigation(m, _planner(), parent="skill", max_waypoints=4)
+    carry = np.array([-0.45, -1.15, 0.1, 0.45, 0.0, 2.05, 0.0])
+    arms = np.stack([np.zeros(7), carry])
+    link = link_navigation_goal(m, go, np.array([[np.nan] * 3, [3.5, 0.5, 0.0]]), nav, arms=arms)
+    graph = m.build()
+    scheduler = Scheduler(graph)
+    graph.observe(nav.pose_port, [0.5, 0.5, 0.0])
+    scheduler.step()
+    go.probs = np.array([0.0, 1.0])
+    link.propagate(graph)
+    graph.observe(nav.pose_port, [0.5, 0.5, 0.0])
+    scheduler.step()
+    assert nav.route.has_plan
+    assert all(np.array_equal(row.joints, carry) for row in nav.goal_table)
+    go.probs = np.array([1.0, 0.0])
+    link.propagate(graph)
+    assert all(np.array_equal(row.joints, np.zeros(7)) for row in nav.goal_table)
+    with pytest.raises(Exception, match="arm postures"):
+        link_navigation_goal(m, go, np.array([[np.nan] * 3] * 2), nav, arms=np.zeros((2, 3)))

@@ -7,7 +7,7 @@ from models.agent.facts import ArticulationFacts, JointKind
 from models.pick_place import Approach, Grasp
 from models.skills.articulation import close_drawer, open_drawer
 from models.skills.manipulation import move, pick, place
-from models.skills.posture import ARM_REST
+from models.skills.posture import ARM_CARRY, ARM_REST
 from models.skills.steps import Signal
 
 X = np.array([1.0, 0.0, 0.0])
@@ -30,8 +30,10 @@ def test_pick_from_the_front_with_a_top_grasp():
     assert rows["grasp"].gripper == 1.0 and rows["back_off"].gripper == -1.0
     np.testing.assert_allclose(rows["lift"].ee_position, [1.0, 2.0, 0.90])     # lift: 0.10 m
     np.testing.assert_allclose(quat.rotate(rows["grasp"].ee_orientation, X), [0, 0, -1], atol=1e-12)
-    np.testing.assert_allclose(rows["fold"].joints, ARM_REST)
+    np.testing.assert_allclose(rows["fold"].joints, ARM_CARRY)                  # holding: the carry posture
+    np.testing.assert_allclose(rows["back_off"].joints, ARM_REST)               # a failure: folded, hand open
     np.testing.assert_allclose(rows["back_up"].base_position, [1.95, 2.0])      # 0.3 m farther from the target
+    np.testing.assert_allclose(rows["back_up"].joints, ARM_CARRY)
     assert rows["back_up"].base_heading == rows["stand"].base_heading
     skill = pick("pick_0", target, 0.0, Approach(0.0))
     assert skill.steps[3].ends_on is Signal.GRASPED and Signal.GRASP_FAILED in skill.steps[3].fails_on
@@ -48,11 +50,15 @@ def test_side_grasp_and_place_at_an_angle():
     rows = _rows(place("place_1", goal, front=np.pi, approach=Approach(0.0, pregrasp=0.2), drop=0.05))
     assert list(rows)[:8] == ["stand", "unfold", "preplace", "lower", "release", "retreat", "fold", "back_up"]
     np.testing.assert_allclose(rows["stand"].base_position, [1.35, -1.0])
-    np.testing.assert_allclose(rows["preplace"].ee_position, [2.0, -1.0, 1.0])
+    np.testing.assert_allclose(rows["stand"].joints, ARM_CARRY)                 # arrives carrying
+    np.testing.assert_allclose(rows["fold"].joints, ARM_REST)                   # the hand is empty again
+    np.testing.assert_allclose(rows["back_off"].joints, ARM_CARRY)
     np.testing.assert_allclose(rows["lower"].ee_position, [2.0, -1.0, 0.8])
     assert rows["lower"].gripper == 0.0 and rows["release"].gripper == -1.0
     navigate = move("move_to_pick_1").steps[0]
     assert navigate.ends_on is Signal.ARRIVED and navigate.goal.base_position is None
+    np.testing.assert_allclose(navigate.goal.joints, ARM_REST)
+    np.testing.assert_allclose(move("move_to_place_1", ARM_CARRY).steps[0].goal.joints, ARM_CARRY)
 
 
 def _drawer():

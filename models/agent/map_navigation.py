@@ -5,8 +5,8 @@
 graph is rebuilt only when a plan is asked for on a new space. `MapRouting.update(grid, pose)` takes
 the map's latest floor grid: when it differs from the planned-on grid in at least `min_changed`
 cells, the free space is replaced, and when the rest of the current route (from the base through
-its active waypoint and the ones after it) is no longer traversable and in line of sight on the
-new free space, the route is re-planned from the base pose at once. Cells the map has not seen are free (an optimistic planner: a wall
+its active waypoint and the ones after it) is no longer traversable and in line of sight for the
+footprint on the new grid, the route is re-planned from the base pose at once. Cells the map has not seen are free (an optimistic planner: a wall
 enters the plan once the cameras have seen it).
 """
 from __future__ import annotations
@@ -52,16 +52,21 @@ class MapPlanner:
 
 
 class MapRouting:
-    """Keeps `route` planning on the map's floor grid. margin_cells: FreeSpace's margin (the
-    agent's planning clearance); min_changed: cells that must differ before the grid is replaced;
-    search: MapPlanner's A* builder."""
+    """Keeps `route` planning on the map's floor grid. margin_cells: the planner's FreeSpace margin
+    (the agent's planning clearance); min_changed: cells that must differ before the grid is
+    replaced; search: MapPlanner's A* builder. The route's fallback planner (for a passage
+    narrower than the margin) becomes a MapPlanner on the map's footprint-only free space, so that
+    no route is ever planned on the privileged grid."""
 
     def __init__(self, route: Route, first: OccupancyGrid, margin_cells: float, min_changed: int = 20,
                  search: Callable[[FreeSpace], GridAStar] = GridAStar) -> None:
         self.route, self.margin_cells, self.min_changed = route, float(margin_cells), int(min_changed)
         self.grid = first
         self.planner = MapPlanner(FreeSpace(first, margin_cells=self.margin_cells), search)
+        self.fallback = MapPlanner(FreeSpace(first), search)
         route.planner = self.planner
+        # Route takes its fallback only at construction (models.navigation.route): set here, privately
+        route._make_fallback, route._fallback = (lambda: self.fallback), None
         self.updates = 0                 # grids taken
         self.replans = 0                 # routes re-planned because the map blocked them
 
@@ -71,6 +76,7 @@ class MapRouting:
             return False
         self.grid = grid
         self.planner.space = FreeSpace(grid, margin_cells=self.margin_cells)
+        self.fallback.space = FreeSpace(grid)
         self.updates += 1
         if self.route.goal is None or not self.route.has_plan or self._clear(np.asarray(pose, float)[:2]):
             return False
@@ -80,8 +86,9 @@ class MapRouting:
 
     def _clear(self, xy: np.ndarray) -> bool:
         """Whether the route from the base (from its nearest free cell when it stands on an inflated
-        one) through the active waypoint and the rest is traversable and in line of sight."""
-        space = self.planner.space
+        one) through the active waypoint and the rest is traversable and in line of sight for the
+        footprint (a route through a passage narrower than the margin stays clear)."""
+        space = self.fallback.space
         start = xy if space.is_traversable(xy) else space.nearest_free(xy)
         rest = np.vstack([start[None], self.route.waypoints[self.route.active:]])
         return bool(space.is_traversable(rest).all()) and all(space.line_of_sight(a, b) for a, b in zip(rest[:-1], rest[1:]))

@@ -27,9 +27,10 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from fg_engine.exponential import MixturePrior, StreamingCAVI
-from models.agent.hierarchy import PLAN_MARGIN, AgentLevels
+from models.agent.hierarchy import COMFORT, PLAN_MARGIN, ROUTE_PENALTY, AgentLevels
 from models.agent.map_navigation import MapRouting
 from models.haif.schedule import FlowParams
+from models.navigation import FreeSpace, GridAStar, clearance_cost
 from models.obstacles import NO_OBSTACLES, ObstacleQuery
 from models.occupancy import OccupancyGrid
 from models.vbgs import (CameraFrame, EllipsoidObstacles, MapHandles, PinholeIntrinsics, TreeNearestComponents,
@@ -131,6 +132,11 @@ class MapObstacles:
         self.query = EllipsoidObstacles(means[keep], mixture.covariances[keep], s.factor) if keep.any() else NO_OBSTACLES
 
 
+def _route_search(space: FreeSpace) -> GridAStar:
+    """A* on the map's free space with the agent's clearance cost (as models.agent.hierarchy plans)."""
+    return GridAStar(space, clearance_cost(space, COMFORT, ROUTE_PENALTY))
+
+
 class MapLevel:
     """The declared map level of one episode: feed(obs) each step (see the module docstring)."""
 
@@ -140,7 +146,7 @@ class MapLevel:
         floor = levels.facts.floor
         self._frame = (floor.origin, floor.shape, floor.resolution)
         self.routing = MapRouting(levels.navigation.route, self.floor(), PLAN_MARGIN / floor.resolution,
-                                  settings.min_changed)
+                                  settings.min_changed, search=_route_search)
         self._absorbed = handles.mixture.frames
         self.fed = 0                       # camera frames fed to the ports
 

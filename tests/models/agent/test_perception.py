@@ -85,6 +85,7 @@ def test_a_grid_that_blocks_the_route_replans_it_and_a_small_change_is_ignored()
     assert route.waypoints[:, 1].max() > 40 * 0.05            # round the wall's open end
     assert not routing.update(_corridor(False), pose)        # the wall gone: new grid, route still clear
     assert routing.updates == 2 and routing.replans == 1
+    assert next(iter(route._planners())) is routing.planner and list(route._planners())[1] is routing.fallback
 
 
 def _camera_obs(fresh: float) -> dict:

@@ -108,7 +108,9 @@ class HeadingGoal(Force):
     there, then it turns to final_heading (and keeps it until it is pushed back beyond twice the
     radius: hysteresis, so the two headings do not alternate at the boundary). A goal within
     `reverse_radius` (m) and within 30 degrees of straight behind the final heading is backed
-    into, keeping the heading (turning on the spot next to furniture is what a retreat avoids).
+    into, keeping the heading (turning on the spot next to furniture is what a retreat avoids);
+    once backing it goes on while the goal stays anywhere behind (hysteresis again: a base that
+    turned a little while backing would otherwise turn round to face a goal a few cm away).
 
     target (2,): the goal position; setpoint (3,): what the force pulls to this tick. While driving,
     setpoint[:2] = x + clip(target - x, lookahead) (the pull saturates, as the hand's does, so the
@@ -136,6 +138,7 @@ class HeadingGoal(Force):
         self.drive_radius = 0.1
         self.reverse_radius = 1.0
         self._arrived = False
+        self._backing = False
 
     @property
     def active(self) -> bool:
@@ -159,8 +162,9 @@ class HeadingGoal(Force):
             distance = float(np.hypot(dx, dy))
             self._arrived = distance <= (2.0 if self._arrived else 1.0) * self.drive_radius
             bearing = float(np.arctan2(dy, dx))
-            backing = distance <= self.reverse_radius and np.cos(wrap(bearing - self.final_heading)) < -REVERSE_COS
-            if self._arrived or backing:             # there, or a short way straight back: keep the heading
+            behind = -np.cos(wrap(bearing - self.final_heading))
+            self._backing = distance <= self.reverse_radius and behind > (0.0 if self._backing else REVERSE_COS)
+            if self._arrived or self._backing:       # there, or a short way straight back: keep the heading
                 self.setpoint[2] = self.final_heading
                 return False
             self.setpoint[2] = bearing

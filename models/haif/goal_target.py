@@ -134,4 +134,4 @@ class GoalTarget:
         if goal.base_heading is not None:
             base.setpoint[2], base.mask[2] = goal.base_heading, gains.heading
             if goal.base_position is not None:          # a pose: drive there facing it, then turn
-                base.final_heading, base._arrived = goal.base_heading, False
+                base.final_heading, base._arrived, base._backing = goal.base_heading, False, False

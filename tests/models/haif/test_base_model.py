@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "fg_engine"))
 from jacobian_harness import check_factor, check_function  # noqa: E402
@@ -143,3 +144,18 @@ def test_drive_pull_saturates_at_the_lookahead_and_waits_for_the_heading():
     half = np.arccos((1.0 + np.cos(goal.turn_limit)) / 2.0)          # halfway in cosine: a quarter of the pull
     goal.refresh(np.array([0.0, 0.0, np.arctan2(4.0, 3.0) - half]))
     np.testing.assert_allclose(goal.weights[:2], [0.25, 0.25])
+
+
+def test_backing_into_a_goal_goes_on_while_it_stays_behind():
+    goal = HeadingGoal()
+    goal.gain, goal.target[:] = 1.0, [0.0, -0.3]
+    goal.mask[:] = [1.0, 1.0, 0.5]
+    goal.final_heading = np.pi / 2                                   # facing +y, the goal straight behind
+    goal.refresh(np.array([0.0, 0.0, np.pi / 2]))
+    assert goal.setpoint[2] == pytest.approx(np.pi / 2)              # backs, keeping the heading
+    goal.refresh(np.array([0.12, -0.1, np.pi / 2]))                  # the goal now 31 degrees off straight behind
+    assert goal.setpoint[2] == pytest.approx(np.pi / 2)              # still backing (hysteresis)
+    fresh = HeadingGoal()
+    fresh.gain, fresh.target[:], fresh.final_heading = 1.0, [0.0, -0.3], np.pi / 2
+    fresh.refresh(np.array([0.12, -0.1, np.pi / 2]))                 # starting there: drives facing it
+    assert fresh.setpoint[2] == pytest.approx(np.arctan2(-0.2, -0.12))

@@ -155,11 +155,13 @@ class FusedActionFlow(UpdateRule):
                 flow.sweep_one(graph, level, variable)
                 continue
             factor, lowering = entry
+            box = type(variable) is Action             # its projection is the clip to its bounds
             for _ in range(flow.iterations):
-                if lowering.newton_step(factor, self.layout, flow.gain, flow.damping):
+                if not lowering.newton_step(factor, self.layout, flow.gain, flow.damping,
+                                            (variable.low, variable.high) if box else None):
+                    flow.newton_iteration(graph, level, variable)     # parameters the kernel does not take now
+                elif not box:
                     variable.project()
-                else:                           # parameters the kernel does not take this tick
-                    flow.newton_iteration(graph, level, variable)
 
 
 class Hold(UpdateRule):

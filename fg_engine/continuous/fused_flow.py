@@ -23,6 +23,7 @@ from fg_engine.factor import Factor
 from fg_engine.level import UpdateRule
 from fg_engine.lowering import Lowering
 from fg_engine.variables import Variable
+from fg_engine.continuous.fast_call import FastCall
 from fg_engine.continuous.layout import LevelLayout, implicit_update
 from fg_engine.continuous.sparse_lu import mark_block, symbolic_lu
 from fg_engine.continuous.variables import Constrained
@@ -47,6 +48,9 @@ class Slots:
 
 class TermGroup(ABC):
     """The factors of one lowering in one plan, packed for its kernels."""
+
+    #: False for groups of factors without energy: the plan neither refreshes nor assembles them
+    writes = True
 
     def __init__(self, layout: LevelLayout) -> None:
         self.layout = layout
@@ -96,8 +100,9 @@ class ActionNewtonLowering(Lowering):
     """A factor kind whose action Newton step (fg_engine.continuous.flow.ActionFlow) is compiled."""
 
     @abstractmethod
-    def newton_step(self, factor: Factor, layout: LevelLayout, gain: float, damping: float) -> bool:
-        """a <- a - gain (S^T Pi S + damping I)^-1 S^T Pi eps for `factor`'s action (no clipping);
+    def newton_step(self, factor: Factor, layout: LevelLayout, gain: float, damping: float, bounds=None) -> bool:
+        """a <- a - gain (S^T Pi S + damping I)^-1 S^T Pi eps for `factor`'s action, then clipped
+        to bounds (low, high) if given (an Action's projection; None: the caller projects);
         False (nothing done) when the factor's parameters of the moment are not what it packs."""
 
 
@@ -123,6 +128,7 @@ class FusedGaussNewton(UpdateRule):
             for block in grp.finish(slots):
                 mark_block(pattern, *block)
         self.switched = [grp for grp in groups if grp.switched()]
+        self.groups = [grp for grp in groups if grp.writes]
         self._general_slots = []
         for f in general:
             cols = [s for v in f.variables for row in range(getattr(v, "order", 1))
@@ -133,6 +139,7 @@ class FusedGaussNewton(UpdateRule):
                 pattern[np.arange(slots(v, row), slots(v, row) + v.dim),
                         np.arange(slots(v, row + 1), slots(v, row + 1) + v.dim)] = True
         self.pattern, self._factored, self._signature = pattern, {}, None
+        self._update = FastCall(implicit_update)
         self.H, self.g, self.delta = np.zeros((slots.size, slots.size)), np.zeros(slots.size), np.zeros(slots.size)
         self._select(tuple(grp.switches().tobytes() for grp in self.switched))
         unit, wrapped, self.projected = [], [], []
@@ -180,7 +187,7 @@ class FusedGaussNewton(UpdateRule):
                 grp.assemble(H, g)
             if self.general:
                 self._add_general(H, g)
-            implicit_update(X, H, g, self.delta, self.flow.step_size, self.flow.damping, self.var_rows, *self.lu,
+            self._update(X, H, g, self.delta, self.flow.step_size, self.flow.damping, self.var_rows, *self.lu,
                             self.unit_blocks, self.wrapped, self.flat)
             for v in self.projected:
                 v.project()

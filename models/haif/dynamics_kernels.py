@@ -20,7 +20,8 @@ ATTRACTOR, LIMIT, REST, HEADING, SEGMENT = 0, 1, 2, 3, 4
 
 
 @numba.njit(cache=True)
-def _attractor(X, o, par, mask, sources, s0, s1, x_off, dim, f, Jz):
+def _attractor(X, o, par, mask, sources, s0, s1, x_off, dim, f, Jz, pull, d_pull, projected):
+    """pull (dim,), d_pull and projected (dim, columns of Jz): scratch."""
     gain, max_speed = par[o], par[o + 1]
     w, sp = o + 2 + dim, o + 2
     if gain == 0.0:
@@ -35,8 +36,7 @@ def _attractor(X, o, par, mask, sources, s0, s1, x_off, dim, f, Jz):
     for r in range(s0, s1):
         total += sources[r, 1]
     n_off = o + 2 + 2 * dim
-    pull = np.empty(dim)
-    d_pull = np.zeros((dim, Jz.shape[1]))
+    d_pull[:, :] = 0.0
     norm2 = 0.0
     for i in range(dim):
         goal = par[sp + i] if mask[sp + i] else 0.0
@@ -55,7 +55,6 @@ def _attractor(X, o, par, mask, sources, s0, s1, x_off, dim, f, Jz):
     norm = np.sqrt(norm2)
     if norm > max_speed:
         ratio = max_speed / norm
-        projected = np.empty_like(d_pull)
         for i in range(dim):
             for c in range(d_pull.shape[1]):
                 acc = 0.0
@@ -161,6 +160,7 @@ def dynamics_terms(H, g, X, fac, cols, pi, frc, par, mask, sources, force_on, en
         rows = max(rows, fac[k, 1])
     f_scratch, Jz_scratch, J_scratch, eps_scratch = np.empty(rows), np.empty((rows, width)), np.empty((rows, width)), \
         np.empty(rows)
+    pull_scratch, d_pull_scratch, projected_scratch = np.empty(rows), np.empty((rows, width)), np.empty((rows, width))
     for k in range(fac.shape[0]):
         if not enabled[k]:
             continue
@@ -174,7 +174,8 @@ def dynamics_terms(H, g, X, fac, cols, pi, frc, par, mask, sources, force_on, en
             if not _force_exists(frc, par, force_on, j, dim):
                 continue
             if code == ATTRACTOR:
-                _attractor(X, o, par, mask, sources, s0, s1, x_off, dim, f, Jz)
+                _attractor(X, o, par, mask, sources, s0, s1, x_off, dim, f, Jz, pull_scratch[:dim],
+                           d_pull_scratch[:dim, :nc - dim], projected_scratch[:dim, :nc - dim])
             elif code == LIMIT:
                 _limit(X, o, par, x_off, dim, f, Jz)
             elif code == HEADING:

@@ -10,12 +10,13 @@ models.haif.dynamics_kernels.dynamics_terms.
 """
 from __future__ import annotations
 
-from operator import attrgetter, is_
+from operator import attrgetter, is_  # noqa: F401
 
 import numpy as np
 
 from fg_engine.continuous import Attractor, DynamicsFactor, LimitRepulsor, Rest
 from fg_engine.continuous.bound_parameters import BoundParameters
+from fg_engine.continuous.fast_call import FastCall
 from fg_engine.continuous.fused_flow import GaussNewtonLowering, TermGroup, place_linearization
 from models.haif.base import HeadingGoal
 from models.haif.dynamics_kernels import ATTRACTOR, HEADING, LIMIT, REST, SEGMENT, dynamics_terms, factor_activity
@@ -83,9 +84,12 @@ class DynamicsGroup(TermGroup):
         self.frc, self.sources = np.array(frc, np.int64).reshape(-1, 4), np.array(sources, np.int64).reshape(-1, 3)
         self.force_on, self.enabled = np.ones(len(frc), np.bool_), np.ones(len(self.factors), np.bool_)
         self.all_enabled = True
-        self.scalar_rows = [(attrgetter(name), owners, np.array(index, np.int64))
-                            for name, (owners, index) in self.scalars.items()]
+        # every scalar parameter in one C-level pass of getattr over (owners, names)
+        self.scalar_owners = [o for owners, _ in self.scalars.values() for o in owners]
+        self.scalar_names = [name for name, (owners, _) in self.scalars.items() for _ in owners]
+        self.scalar_index = np.array([i for _, index in self.scalars.values() for i in index], np.int64)
         self._segment_batches()
+        self.terms, self.activity = FastCall(dynamics_terms), FastCall(factor_activity)
         return blocks
 
     def _bind(self, force, code, o, dim, total) -> None:
@@ -129,14 +133,13 @@ class DynamicsGroup(TermGroup):
         if not all(map(is_, current, self.precisions)) or self.bound.stale():
             self._follow(current)
         par = self.par
-        for getter, owners, index in self.scalar_rows:
-            par[index] = list(map(getter, owners))
+        par[self.scalar_index] = list(map(getattr, self.scalar_owners, self.scalar_names))
         for j, force, factor in self.refreshed:
             force.refresh(factor.variable.mean[0])
             self.force_on[j] = force.active
         for batch in self.batches:
             self._refresh_segments(*batch)
-        factor_activity(self.fac, self.frc, par, self.force_on, self.active)
+        self.activity(self.fac, self.frc, par, self.force_on, self.active)
 
     def _follow(self, current) -> None:
         """Re-bind replaced precisions and parameters; a factor whose precision is a full matrix
@@ -192,7 +195,7 @@ class DynamicsGroup(TermGroup):
                 force.point = None
 
     def assemble(self, H, g):
-        dynamics_terms(H, g, self.layout.X, self.fac, self.cols, self.pi, self.frc, self.par, self.mask, self.sources,
+        self.terms(H, g, self.layout.X, self.fac, self.cols, self.pi, self.frc, self.par, self.mask, self.sources,
                        self.force_on, self.enabled)
         if not self.all_enabled:
             for k in np.flatnonzero(~self.enabled):

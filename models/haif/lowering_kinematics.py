@@ -16,6 +16,7 @@ from operator import attrgetter, is_
 import numpy as np
 
 from fg_engine.continuous.bound_parameters import BoundParameters
+from fg_engine.continuous.fast_call import FastCall
 from fg_engine.continuous.fused_flow import GaussNewtonLowering, TermGroup, place_linearization
 from models.haif.base import BaseToRoot, DiffDrive
 from models.haif.compiled_base_kernels import drive_terms
@@ -44,6 +45,7 @@ class _PackedGroup(TermGroup):
         self.precisions: list = []
         self.slots = None
         self.all_enabled = True
+        self.pose_terms, self.drive_terms = FastCall(pose_terms), FastCall(drive_terms)
 
     def bind_precision(self, factor, view: np.ndarray) -> None:
         self.precisions.append(factor.precision)
@@ -107,7 +109,7 @@ class PoseGroup(_PackedGroup):
         self.refresh_bound(self.enabled)
 
     def assemble(self, H, g):
-        pose_terms(H, g, self.layout.X, self.idx, self.par, self.enabled)
+        self.pose_terms(H, g, self.layout.X, self.idx, self.par, self.enabled)
         self.fallback(H, g, self.enabled)
 
 
@@ -159,7 +161,7 @@ class DriveGroup(_PackedGroup):
             par[5], par[6], par[kappa] = drive.radius, drive.separation, factor.weights[0]
 
     def assemble(self, H, g):
-        drive_terms(H, g, self.layout.X, self.base_idx, self.base_par, self.root_idx, self.root_par, self.sensed,
+        self.drive_terms(H, g, self.layout.X, self.base_idx, self.base_par, self.root_idx, self.root_par, self.sensed,
                     self.enabled)
         self.fallback(H, g, self.enabled)
 

@@ -15,6 +15,7 @@ import numpy as np
 
 from fg_engine.angles import wrap_compiled
 from fg_engine.continuous import Proprioception
+from fg_engine.continuous.fast_call import FastCall
 from fg_engine.continuous.fused_flow import ActionNewtonLowering, GaussNewtonLowering, TermGroup, \
     place_linearization
 
@@ -45,7 +46,8 @@ def proprio_terms(H, g, X, comp, sensed, applied, pi, dt, periodic):
 
 
 @numba.njit(cache=True)
-def proprio_action(X, comp, sensed, applied, pi, dt, periodic, gain, damping):
+def proprio_action(X, comp, sensed, applied, pi, dt, periodic, gain, damping, low, high, clip):
+    """The Newton step on the action's components; then clipped to [low, high] if `clip`."""
     n = comp.shape[0]
     step = np.empty(n)
     for j in range(n):
@@ -53,6 +55,8 @@ def proprio_action(X, comp, sensed, applied, pi, dt, periodic, gain, damping):
         step[j] = gain * (dt * pi[j] * position + pi[n + j] * velocity) / (dt * dt * pi[j] + pi[n + j] + damping)
     for j in range(n):
         X[comp[j, 2]] -= step[j]
+        if clip:
+            X[comp[j, 2]] = min(max(X[comp[j, 2]], low[j]), high[j])
 
 
 def _velocity_control_dt(factor: Proprioception) -> float | None:
@@ -83,6 +87,7 @@ class ProprioGroup(TermGroup):
         self.comps = [_components(f, self.layout, slots) for f in self.factors]
         self.dts = [_velocity_control_dt(f) for f in self.factors]
         self.sensitivities = [f.sensitivity for f in self.factors]
+        self.terms = [FastCall(proprio_terms) for _ in self.factors]
         blocks = []
         for comp in self.comps:                    # the diagonal only: each column its own row range
             columns = comp[:, 3:5].ravel()
@@ -94,13 +99,13 @@ class ProprioGroup(TermGroup):
 
     def assemble(self, H, g):
         X = self.layout.X
-        for f, comp, dt, S in zip(self.factors, self.comps, self.dts, self.sensitivities):
+        for f, comp, dt, S, terms in zip(self.factors, self.comps, self.dts, self.sensitivities, self.terms):
             if f.sensed is None:
                 continue
             if f.sensitivity is not S:
                 place_linearization(H, g, self.slots, f)
                 continue
-            proprio_terms(H, g, X, comp, f.sensed, f.applied, f.pi, dt, f.periodic)
+            terms(H, g, X, comp, f.sensed, f.applied, f.pi, dt, f.periodic)
 
 
 class ProprioLowering(GaussNewtonLowering, ActionNewtonLowering):
@@ -108,6 +113,7 @@ class ProprioLowering(GaussNewtonLowering, ActionNewtonLowering):
 
     def __init__(self) -> None:
         self._packed: dict[int, tuple] = {}         # id(factor) -> (layout, components, dt, S, factor)
+        self._none = np.zeros(0)
 
     def accepts(self, factor) -> bool:
         return isinstance(factor, Proprioception) and _velocity_control_dt(factor) is not None
@@ -115,15 +121,19 @@ class ProprioLowering(GaussNewtonLowering, ActionNewtonLowering):
     def new_group(self, layout):
         return ProprioGroup(layout)
 
-    def newton_step(self, factor, layout, gain, damping) -> bool:
+    def newton_step(self, factor, layout, gain, damping, bounds=None) -> bool:
         packed = self._packed.get(id(factor))
         if packed is None or packed[0] is not layout or packed[3] is not factor.sensitivity or packed[4] is not factor:
             dt = _velocity_control_dt(factor)
             if dt is None:
                 return False
-            packed = self._packed[id(factor)] = (layout, _components(factor, layout), dt, factor.sensitivity, factor)
+            packed = self._packed[id(factor)] = (layout, _components(factor, layout), dt, factor.sensitivity, factor,
+                                                 FastCall(proprio_action))
+        low, high = bounds if bounds is not None else (self._none, self._none)
         if factor.sensed is None:
+            if bounds is not None:
+                factor.action.project()
             return True
-        proprio_action(layout.X, packed[1], factor.sensed, factor.applied, factor.pi, packed[2], factor.periodic,
-                       gain, damping)
+        packed[5](layout.X, packed[1], factor.sensed, factor.applied, factor.pi, packed[2], factor.periodic,
+                       gain, damping, low, high, bounds is not None)
         return True

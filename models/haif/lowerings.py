@@ -27,6 +27,8 @@ from models.haif.obstacle_force import ObstaclePort
 class NoTermGroup(TermGroup):
     """Factors without energy (clamps, the obstacle port): nothing to write."""
 
+    writes = False
+
     def columns(self, factor):
         return []
 

@@ -91,7 +91,7 @@ def _assemble_only(group, only, H, g) -> None:
         group.assemble(H, g)
         group.enabled[:] = saved
         return
-    saved = {a: getattr(group, a) for a in ("factors", "comps", "dts", "sensitivities") if hasattr(group, a)}
+    saved = {a: getattr(group, a) for a in ("factors", "comps", "dts", "sensitivities", "terms") if hasattr(group, a)}
     for name, values in saved.items():
         setattr(group, name, [v for v, on in zip(values, only) if on])
     group.assemble(H, g)

@@ -13,8 +13,8 @@ pushed towards the nearest surface point instead (e mirrored for the tick). Inpu
 
 `ObstaclePort` is the controller's obstacle input: an observation factor (no energy) on a port
 that an obstacle source fills every tick with an `ObstacleQuery`; it answers `nearest` itself
-(with the latest query; no obstacle before the first datum; spheres through the compiled twin
-`sphere_nearest`), so the repulsors declared from the start follow whatever the port was last fed
+(with the latest query; no obstacle before the first datum; spheres and boxes through their
+compiled twins `sphere_nearest`, `box_nearest`), so the repulsors declared from the start follow whatever the port was last fed
 (a moving sphere, the map) without a new controller.
 """
 from __future__ import annotations
@@ -25,7 +25,7 @@ import numpy as np
 from fg_engine.continuous import ContinuousFactor, Force
 from fg_engine.errors import ObservationError
 from fg_engine.observation import Observed
-from models.obstacles import NO_OBSTACLES, ObstacleQuery, SphereObstacles
+from models.obstacles import NO_OBSTACLES, BoxObstacles, ObstacleQuery, SphereObstacles
 
 
 @numba.njit(cache=True)
@@ -48,6 +48,48 @@ def sphere_nearest(points, centres, radii):
         for c in range(3):
             closest[i, c] = centres[best, c] + (points[i, c] - centres[best, c]) / scale * radii[best]
         distance[i] = max(best_surface, 0.0)
+    return distance, closest
+
+
+@numba.njit(cache=True)
+def box_nearest(points, centres, halves, rotations):
+    """The numba twin of models.obstacles.BoxObstacles.nearest (tested equal to it to 1e-12): the
+    distance (n,) to the nearest box surface (0 inside) and that surface point (n, 3)."""
+    n, m = points.shape[0], centres.shape[0]
+    distance, closest = np.full(n, np.inf), np.full((n, 3), np.nan)
+    if m == 0:
+        return distance, closest
+    local, clamped = np.empty(3), np.empty(3)
+    for i in range(n):
+        best, best_gap = 0, np.inf
+        for k in range(m):
+            gap2 = 0.0
+            for c in range(3):
+                value = 0.0
+                for j in range(3):
+                    value += (points[i, j] - centres[k, j]) * rotations[k, j, c]
+                bounded = min(max(value, -halves[k, c]), halves[k, c])
+                gap2 += (value - bounded) * (value - bounded)
+            gap = np.sqrt(gap2)
+            if gap < best_gap or k == 0:
+                best, best_gap = k, gap
+        for c in range(3):
+            value = 0.0
+            for j in range(3):
+                value += (points[i, j] - centres[best, j]) * rotations[best, j, c]
+            local[c] = value
+            clamped[c] = min(max(value, -halves[best, c]), halves[best, c])
+        if best_gap <= 0.0:                 # inside: to the nearest face, the axis of least depth
+            axis, depth = 0, np.inf
+            for c in range(3):
+                if halves[best, c] - abs(local[c]) < depth:
+                    axis, depth = c, halves[best, c] - abs(local[c])
+            clamped[:] = local
+            clamped[axis] = (1.0 if local[axis] >= 0 else -1.0) * halves[best, axis]
+        for r in range(3):
+            closest[i, r] = centres[best, r] + (rotations[best, r, 0] * clamped[0] + rotations[best, r, 1] * clamped[1]
+                                                + rotations[best, r, 2] * clamped[2])
+        distance[i] = best_gap
     return distance, closest
 
 
@@ -78,8 +120,11 @@ class ObstaclePort(Observed, ContinuousFactor):
 
     def nearest(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         query = self.query
-        if type(query) is SphereObstacles:           # the compiled twin: the same numbers, ~50 x faster
+        if type(query) is SphereObstacles:           # the compiled twins: the same numbers, ~10-50 x faster
             return sphere_nearest(np.ascontiguousarray(points, dtype=float).reshape(-1, 3), query.centres, query.radii)
+        if type(query) is BoxObstacles:
+            return box_nearest(np.ascontiguousarray(points, dtype=float).reshape(-1, 3), query.centres, query.halves,
+                               query.rotations)
         return query.nearest(points)
 
     def energy(self) -> float:

@@ -2,7 +2,8 @@
 `linearize` (checked against finite differences by tests/fg_engine/jacobian_harness.py) gives,
 placed as GaussNewtonFlow places it: per factor, at random beliefs, goals with coupling and
 saturation, joint limits in range and obstacle repulsors acting. And the compiled sphere query
-returns SphereObstacles.nearest's numbers bit for bit."""
+returns SphereObstacles.nearest's numbers bit for bit, the compiled box query BoxObstacles.nearest's
+to 1e-12 (points inside boxes included)."""
 from __future__ import annotations
 
 import numpy as np
@@ -12,10 +13,10 @@ from arms import compiled
 from fg_engine import Gaussian
 from fg_engine.continuous.fused_flow import place_linearization
 from models.goals import GoalSet
-from models.haif.obstacle_force import sphere_nearest
+from models.haif.obstacle_force import box_nearest, sphere_nearest
 from models.haif.standalone import standalone_whole_body
 from models.haif.whole_body import BaseGeometry
-from models.obstacles import MovingSpheres, SphereObstacles
+from models.obstacles import BoxObstacles, MovingSpheres, SphereObstacles
 from robots.chain import extract_chain
 
 
@@ -28,6 +29,18 @@ def test_compiled_sphere_query_equals_sphere_obstacles(seed, count):
     expected, got = spheres.nearest(points), sphere_nearest(points, spheres.centres, spheres.radii)
     np.testing.assert_array_equal(got[0], expected[0])
     np.testing.assert_array_equal(got[1], expected[1])
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2 ** 32 - 1), count=st.integers(0, 25))
+def test_compiled_box_query_equals_box_obstacles(seed, count):
+    rng = np.random.default_rng(seed)
+    rotations = np.array([np.linalg.qr(rng.normal(size=(3, 3)))[0] for _ in range(count)]).reshape(-1, 3, 3)
+    boxes = BoxObstacles(rng.normal(size=(count, 3)), rng.uniform(0.05, 0.6, (count, 3)), rotations)
+    points = rng.normal(size=(60, 3)) * 0.8
+    expected, got = boxes.nearest(points), box_nearest(points, boxes.centres, boxes.halves, boxes.rotations)
+    np.testing.assert_allclose(got[0], expected[0], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(got[1], expected[1], rtol=0, atol=1e-12)
 
 
 def _controller():

@@ -42,7 +42,8 @@ def default_rules() -> RuleRegistry:
 
 def default_lowerings() -> Lowerings:
     """The discrete kinds: priors, likelihoods and unrolled transition steps (their log-tables),
-    planners (the fused expected-free-energy kernel). Gaussian kinds register here when lowered."""
+    planners (the fused expected-free-energy kernel). Gaussian kinds are lowered by the models that
+    declare them (models.haif.lowerings, added on the controller's level by models.haif.schedule)."""
     tables = LogTableLowering()
     return (Lowerings()
             .register(StatePrior, tables)

@@ -5,6 +5,6 @@ controller level, its ports, goal-set target, action variables and events to a g
 someone else ticks (the agent); `standalone` wraps either in a graph and scheduler of its own.
 Parts: the arm (any serial hinge chain), the differential-drive base, goals (attractors from a
 models.goals.GoalSet, `goal_target`; linked from above by `links.GoalSetLink`), repulsors (joint
-limits; obstacles through the port `<prefix>.obstacles`), events (`events`) and the fused plan
-of the level's update (`compiled`, used away from obstacles: `schedule`).
+limits; obstacles through the port `<prefix>.obstacles`), events (`events`) and the lowerings of
+its factor kinds into the fused Gauss-Newton plan of the level's update (`lowerings`, `schedule`).
 """

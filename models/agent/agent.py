@@ -82,6 +82,8 @@ class ActiveInferenceAgent:
         task = self.levels.task
         sensors = controller.sensors() + [SensorPort("base_pose", self.levels.navigation.pose_port),
                                           SensorPort("is_holding", task.ports["hand"], convert=_hand_outcome),
+                                          SensorPort(("obj_start", "obj_goal"), self.levels.sighting_port,
+                                                     convert=np.concatenate),
                                           ObstacleFeed(obstacles, controller.ports.obstacles)]
         self.binding = ObservationBinding(graph, sensors)
         self.reader = ActionReader(graph, controller.actions, self.geometry.wheel_radius, self.geometry.wheel_separation)

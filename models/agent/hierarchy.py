@@ -9,7 +9,8 @@
 Links down: task skill -> skill level's first step (and pick_place's start, navigation's goal);
 pick_place approach -> the retried skills' goal rows; skill step and navigation waypoint -> the
 controller's goal set (models.skills.goal_link: the waypoint while driving, the skill's step
-otherwise). Events up: controller -> skill level (goal reached, grasped, grasp failed, timeout),
+otherwise); the goal sensors' sighting of the stage's object (a port of the skill level) -> the
+goals of its pick (models.skills.sighting). Events up: controller -> skill level (goal reached, grasped, grasp failed, timeout),
 navigation arrival -> skill level, skill outcomes -> task level and pick_place.
 """
 from __future__ import annotations
@@ -30,6 +31,7 @@ from models.pick_place import (Approach, PickPlaceHandles, declare_pick_place, d
 from models.skills.catalog import SkillCatalog, skill_catalog
 from models.skills.goal_link import link_controller_goals
 from models.skills.posture import ARM_CARRY, ARM_REST
+from models.skills.sighting import declare_sighting
 from models.skills.stands import StandCheck, arm_points
 from models.skills.level import SignalPorts, SkillHandles, declare_skills, link_approach, link_command
 from models.task.level import TaskHandles, announce, declare_task
@@ -74,6 +76,7 @@ class AgentLevels:
     navigation: NavigationHandles
     controller: WholeBodyHandles
     catalog: SkillCatalog
+    sighting_port: str           # [obj_start, obj_goal] (6,): models.skills.sighting
 
 
 def _successes_only(task: TaskHandles):
@@ -122,6 +125,8 @@ def build_agent_graph(facts: TaskFacts, chain: KinematicChain, geometry: BaseGeo
     controller_handles = declare_whole_body(m.graph, CONTROLLER, CONTROLLER, chain, geometry, parent="navigation",
                                             **controller)
     link_controller_goals(m.graph, skills, navigation, controller_handles)
+    approach = retry.approach if config.retry else (lambda: config.approaches[0])
+    sighting_port, _ = declare_sighting(m, skills, catalog, approach, CONTROLLER)
     announce(m, task, skills.command_port, retry.outcome_port)
     graph = m.build()
-    return AgentLevels(graph, facts, task, retry, skills, navigation, controller_handles, catalog)
+    return AgentLevels(graph, facts, task, retry, skills, navigation, controller_handles, catalog, sighting_port)

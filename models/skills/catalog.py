@@ -42,13 +42,17 @@ class SkillCatalog:
     """skills: one per task control state, in its order; builders: pick_i / place_i as functions of
     the approach; retried: their names; navigation_goals (n_skills, 3): stand pose (x, y, heading)
     of each move, NaN rows for the other skills; navigation_arms (n_skills, 7): the arm posture
-    while driving (ARM_CARRY for a move to a place, ARM_REST otherwise)."""
+    while driving (ARM_CARRY for a move to a place, ARM_REST otherwise); starts (n_targets, 3):
+    where each pick's builder takes its object from (writable: models.skills.sighting moves it to
+    where the object is seen); goals (n_targets, 3): each target's goal centre as the facts give it."""
 
     skills: list[Skill]
     builders: dict[str, Callable[[Approach], Skill]]
     retried: list[str]
     navigation_goals: np.ndarray
     navigation_arms: np.ndarray
+    starts: np.ndarray
+    goals: np.ndarray
 
 
 def _heading(vector: np.ndarray) -> float:
@@ -193,12 +197,13 @@ def skill_catalog(facts: TaskFacts, structure: TaskStructure, space: FreeSpace, 
 
     builders: dict[str, Callable[[Approach], Skill]] = {}
     goals: dict[str, np.ndarray] = {}
+    starts = np.array([while_open(t.start, t.start_inside) for t in facts.targets], float).reshape(-1, 3)
     for i, t in enumerate(facts.targets):
-        t = replace(t, start=while_open(t.start, t.start_inside), goal=while_open(t.goal, t.goal_inside))
+        t = replace(t, start=starts[i].copy(), goal=while_open(t.goal, t.goal_inside))
         f_pick, f_place = front(t.start, t.start_inside), front(t.goal, t.goal_inside)
         a_pick, a_place = adapt(t.start, t.start_inside), adapt(t.goal, t.goal_inside, place_back, place_check)
         held_pick, held_place = through(t.start_inside), through(t.goal_inside)
-        builders[f"pick_{i}"] = lambda a, t=t, f=f_pick, i=i, ad=a_pick, h=held_pick: h(pick(f"pick_{i}", t.start, f, ad(a)))
+        builders[f"pick_{i}"] = lambda a, f=f_pick, i=i, ad=a_pick, h=held_pick: h(pick(f"pick_{i}", starts[i], f, ad(a)))
         builders[f"place_{i}"] = lambda a, t=t, f=f_place, i=i, ad=a_place, h=held_place: h(
             place(f"place_{i}", t.goal, f, ad(a)))
         goals[f"move_to_pick_{i}"] = a_pick(first).stand(t.start, f_pick)
@@ -230,7 +235,8 @@ def skill_catalog(facts: TaskFacts, structure: TaskStructure, space: FreeSpace, 
     table = np.array([goals.get(name, [np.nan] * 3) for name in structure.skills], float)
     arms = np.array([arm_while_driving(name) for name in structure.skills], float)
     retried = [n for n in structure.skills if n in builders]
-    return SkillCatalog(skills, builders, retried, table, arms)
+    facts_goals = np.array([t.goal for t in facts.targets], float).reshape(-1, 3)
+    return SkillCatalog(skills, builders, retried, table, arms, starts, facts_goals)
 
 
 def arm_while_driving(skill: str) -> np.ndarray:

@@ -1,7 +1,7 @@
 """numba kernel of the lowered dynamics factors x' ~ N(sum of forces, 1/pi) (models.haif.lowering_dynamics).
 
 Per factor, the forces' f and df/dz (z = [x, sources]) are summed as DynamicsFactor.flow sums
-them, eps = x' - f, J = [I | -df/dz], accumulated into (H, g) densely. Force codes and their
+them, eps = x' - f, J = [I | -df/dz], accumulated into (H, g) with its identity block written out. Force codes and their
 parameters (par, from the force's offset): ATTRACTOR: gain, max_speed, set-point (d), weights (d),
 coupling N (d, total) (the mask in `mask`, at the set-point's entries); LIMIT: gain, gamma, lower (d), upper (d); REST: none;
 HEADING: gain, set-point (3), weights (3); SEGMENT: gain, gamma, s, inside, point (3) (its one
@@ -14,7 +14,6 @@ import numba
 import numpy as np
 
 from fg_engine.angles import wrap_compiled
-from models.haif.compiled_ops import _accumulate
 
 ATTRACTOR, LIMIT, REST, HEADING, SEGMENT = 0, 1, 2, 3, 4
 
@@ -119,6 +118,40 @@ def _segment(X, o, par, x_off, other_off, other_col, f, Jz):
 
 
 @numba.njit(cache=True)
+def _accumulate_dynamics(H, g, Jz, cols, pi, eps, dim):
+    """J = [I | -Jz] over the slots cols (x' first, then z = [x, sources]): H += J^T Pi J and
+    g += J^T Pi eps, with the identity block written out (the products by its zeros skipped)."""
+    nz = Jz.shape[1]
+    for i in range(dim):
+        s = cols[i]
+        if s >= 0:
+            H[s, s] += pi[i]
+            g[s] += pi[i] * eps[i]
+    for a in range(nz):
+        sa = cols[dim + a]
+        if sa < 0:
+            continue
+        acc = 0.0
+        for i in range(dim):
+            acc -= Jz[i, a] * pi[i] * eps[i]
+        g[sa] += acc
+        for i in range(dim):                  # the x' x z blocks: -Pi Jz and its transpose
+            s = cols[i]
+            if s >= 0:
+                value = -pi[i] * Jz[i, a]
+                H[s, sa] += value
+                H[sa, s] += value
+        for b in range(nz):
+            sb = cols[dim + b]
+            if sb < 0:
+                continue
+            acc = 0.0
+            for i in range(dim):
+                acc += Jz[i, a] * pi[i] * Jz[i, b]
+            H[sa, sb] += acc
+
+
+@numba.njit(cache=True)
 def _force_exists(frc, par, force_on, j, dim):
     if not force_on[j]:
         return False
@@ -158,8 +191,7 @@ def dynamics_terms(H, g, X, fac, cols, pi, frc, par, mask, sources, force_on, en
     rows = 1
     for k in range(fac.shape[0]):
         rows = max(rows, fac[k, 1])
-    f_scratch, Jz_scratch, J_scratch, eps_scratch = np.empty(rows), np.empty((rows, width)), np.empty((rows, width)), \
-        np.empty(rows)
+    f_scratch, Jz_scratch, eps_scratch = np.empty(rows), np.empty((rows, width)), np.empty(rows)
     pull_scratch, d_pull_scratch, projected_scratch = np.empty(rows), np.empty((rows, width)), np.empty((rows, width))
     for k in range(fac.shape[0]):
         if not enabled[k]:
@@ -185,11 +217,7 @@ def dynamics_terms(H, g, X, fac, cols, pi, frc, par, mask, sources, force_on, en
             active = True
         if not active:
             continue
-        J, eps = J_scratch[:dim, :nc], eps_scratch[:dim]
-        J[:, :dim] = 0.0
+        eps = eps_scratch[:dim]
         for i in range(dim):
-            J[i, i] = 1.0
             eps[i] = X[x_off + dim + i] - f[i]
-            for c in range(nc - dim):
-                J[i, dim + c] = -Jz[i, c]
-        _accumulate(H, g, J, cols[c0:c0 + nc], pi[p0:p0 + dim], eps)
+        _accumulate_dynamics(H, g, Jz, cols[c0:c0 + nc], pi[p0:p0 + dim], eps, dim)

@@ -1,8 +1,8 @@
 """numba kernel of the lowered dynamics factors x' ~ N(sum of forces, 1/pi) (models.haif.lowering_dynamics).
 
 Per factor, the forces' f and df/dz (z = [x, sources]) are summed as DynamicsFactor.flow sums
-them, eps = x' - f, J = [I | -df/dz], accumulated into (H, g) with its identity block written out. Force codes and their
-parameters (par, from the force's offset): ATTRACTOR: gain, max_speed, set-point (d), weights (d),
+them, eps = x' - f, J = [I | -df/dz], accumulated into (H, g) with its identity block written
+out. Force codes and their parameters (par, from the force's offset): ATTRACTOR: gain, max_speed, set-point (d), weights (d),
 coupling N (d, total) (the mask in `mask`, at the set-point's entries); LIMIT: gain, gamma, lower (d), upper (d); REST: none;
 HEADING: gain, set-point (3), weights (3); SEGMENT: gain, gamma, s, inside, point (3) (its one
 source is the other end of the segment). The same equations as fg_engine.continuous.forces,

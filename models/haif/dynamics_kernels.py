@@ -19,8 +19,9 @@ ATTRACTOR, LIMIT, REST, HEADING, SEGMENT = 0, 1, 2, 3, 4
 
 
 @numba.njit(cache=True)
-def _attractor(X, o, par, mask, sources, s0, s1, x_off, dim, f, Jz, pull, d_pull, projected):
-    """pull (dim,), d_pull and projected (dim, columns of Jz): scratch."""
+def _attractor(X, o, par, mask, sources, s0, s1, x_off, dim, nz, f, Jz, pull, d_pull, projected):
+    """Adds into f[:dim], Jz[:dim, :nz]; pull, d_pull and projected: scratch (whole arrays are
+    passed and indexed: a slice per call costs reference counting)."""
     gain, max_speed = par[o], par[o + 1]
     w, sp = o + 2 + dim, o + 2
     if gain == 0.0:
@@ -35,7 +36,9 @@ def _attractor(X, o, par, mask, sources, s0, s1, x_off, dim, f, Jz, pull, d_pull
     for r in range(s0, s1):
         total += sources[r, 1]
     n_off = o + 2 + 2 * dim
-    d_pull[:, :] = 0.0
+    for i in range(dim):
+        for c in range(nz):
+            d_pull[i, c] = 0.0
     norm2 = 0.0
     for i in range(dim):
         goal = par[sp + i] if mask[sp + i] else 0.0
@@ -55,19 +58,19 @@ def _attractor(X, o, par, mask, sources, s0, s1, x_off, dim, f, Jz, pull, d_pull
     if norm > max_speed:
         ratio = max_speed / norm
         for i in range(dim):
-            for c in range(d_pull.shape[1]):
+            for c in range(nz):
                 acc = 0.0
                 for k in range(dim):
                     acc += ((1.0 if i == k else 0.0) - pull[i] * pull[k] / norm2) * d_pull[k, c]
                 projected[i, c] = ratio * acc
         for i in range(dim):
             f[i] += ratio * pull[i]
-            for c in range(d_pull.shape[1]):
+            for c in range(nz):
                 Jz[i, c] += projected[i, c]
     else:
         for i in range(dim):
             f[i] += pull[i]
-            for c in range(d_pull.shape[1]):
+            for c in range(nz):
                 Jz[i, c] += d_pull[i, c]
 
 
@@ -118,36 +121,36 @@ def _segment(X, o, par, x_off, other_off, other_col, f, Jz):
 
 
 @numba.njit(cache=True)
-def _accumulate_dynamics(H, g, Jz, cols, pi, eps, dim):
-    """J = [I | -Jz] over the slots cols (x' first, then z = [x, sources]): H += J^T Pi J and
-    g += J^T Pi eps, with the identity block written out (the products by its zeros skipped)."""
-    nz = Jz.shape[1]
+def _accumulate_dynamics(H, g, Jz, cols, c0, pi, p0, eps, dim, nz):
+    """J = [I | -Jz[:dim, :nz]] over the slots cols[c0:] (x' first, then z = [x, sources]):
+    H += J^T Pi J and g += J^T Pi eps (Pi = pi[p0:p0 + dim]), with the identity block written
+    out (the products by its zeros skipped)."""
     for i in range(dim):
-        s = cols[i]
+        s = cols[c0 + i]
         if s >= 0:
-            H[s, s] += pi[i]
-            g[s] += pi[i] * eps[i]
+            H[s, s] += pi[p0 + i]
+            g[s] += pi[p0 + i] * eps[i]
     for a in range(nz):
-        sa = cols[dim + a]
+        sa = cols[c0 + dim + a]
         if sa < 0:
             continue
         acc = 0.0
         for i in range(dim):
-            acc -= Jz[i, a] * pi[i] * eps[i]
+            acc -= Jz[i, a] * pi[p0 + i] * eps[i]
         g[sa] += acc
         for i in range(dim):                  # the x' x z blocks: -Pi Jz and its transpose
-            s = cols[i]
+            s = cols[c0 + i]
             if s >= 0:
-                value = -pi[i] * Jz[i, a]
+                value = -pi[p0 + i] * Jz[i, a]
                 H[s, sa] += value
                 H[sa, s] += value
         for b in range(nz):
-            sb = cols[dim + b]
+            sb = cols[c0 + dim + b]
             if sb < 0:
                 continue
             acc = 0.0
             for i in range(dim):
-                acc += Jz[i, a] * pi[i] * Jz[i, b]
+                acc += Jz[i, a] * pi[p0 + i] * Jz[i, b]
             H[sa, sb] += acc
 
 
@@ -197,17 +200,20 @@ def dynamics_terms(H, g, X, fac, cols, pi, frc, par, mask, sources, force_on, en
         if not enabled[k]:
             continue
         x_off, dim, f0, nf, c0, nc, p0 = fac[k, 0], fac[k, 1], fac[k, 2], fac[k, 3], fac[k, 4], fac[k, 5], fac[k, 6]
-        f, Jz = f_scratch[:dim], Jz_scratch[:dim, :nc - dim]
-        f[:] = 0.0
-        Jz[:, :] = 0.0
+        nz = nc - dim
+        f, Jz = f_scratch, Jz_scratch
+        for i in range(dim):
+            f[i] = 0.0
+            for c in range(nz):
+                Jz[i, c] = 0.0
         active = False
         for j in range(f0, f0 + nf):
             code, o, s0, s1 = frc[j, 0], frc[j, 1], frc[j, 2], frc[j, 3]
             if not _force_exists(frc, par, force_on, j, dim):
                 continue
             if code == ATTRACTOR:
-                _attractor(X, o, par, mask, sources, s0, s1, x_off, dim, f, Jz, pull_scratch[:dim],
-                           d_pull_scratch[:dim, :nc - dim], projected_scratch[:dim, :nc - dim])
+                _attractor(X, o, par, mask, sources, s0, s1, x_off, dim, nz, f, Jz, pull_scratch, d_pull_scratch,
+                           projected_scratch)
             elif code == LIMIT:
                 _limit(X, o, par, x_off, dim, f, Jz)
             elif code == HEADING:
@@ -217,7 +223,7 @@ def dynamics_terms(H, g, X, fac, cols, pi, frc, par, mask, sources, force_on, en
             active = True
         if not active:
             continue
-        eps = eps_scratch[:dim]
+        eps = eps_scratch
         for i in range(dim):
             eps[i] = X[x_off + dim + i] - f[i]
-        _accumulate_dynamics(H, g, Jz, cols[c0:c0 + nc], pi[p0:p0 + dim], eps, dim)
+        _accumulate_dynamics(H, g, Jz, cols, c0, pi, p0, eps, dim, nz)

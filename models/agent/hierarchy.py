@@ -21,6 +21,7 @@ import numpy as np
 
 from fg_engine import Graph, Model
 from models.agent.facts import TaskFacts
+from models.haif.arm import ArmParams
 from models.haif.events import EventParams
 from models.haif.whole_body import BaseGeometry, WholeBodyHandles, declare_whole_body
 from models.kinematics import KinematicChain
@@ -48,6 +49,10 @@ COMFORT, ROUTE_PENALTY = 0.8, 3.0
 #: a grasp has 1 s to close on its object (the hand comes in from the pre-grasp point at <= 0.3 m/s)
 AGENT_EVENTS = EventParams(ee_tolerance=0.04, orientation_tolerance=0.15, base_tolerance=0.2, heading_tolerance=0.15,
                            grasp_ticks=30)
+#: the arm in the agent: the hand's pull saturates at 0.3 m/s, and the joint-velocity action tracks
+#: the belief with a P gain of about 8 /s (pi_p dt / (pi_p dt^2 + 3e-3) at 30 Hz; the default 1e-2,
+#: about 3 /s, left the sensed arm lagging its belief: pre-grasps took 60-150 ticks, now 13-25)
+AGENT_ARM = ArmParams(ee_max_speed=0.3, velocity_precision=3e-3)
 
 
 @dataclass(frozen=True)
@@ -103,6 +108,7 @@ def build_agent_graph(facts: TaskFacts, chain: KinematicChain, geometry: BaseGeo
     place_stands = StandCheck(footprint, *boxes, arm_points(chain, ARM_CARRY, *root))
     catalog = skill_catalog(facts, structure, footprint, config.approaches, stands=stands, place_stands=place_stands)
     controller.setdefault("events", AGENT_EVENTS)
+    controller.setdefault("arm", AGENT_ARM)
     events = controller["events"]
     report = task.outcome_events if config.replan else _successes_only(task)
     skills = declare_skills(m, catalog.skills, parent="pick_place", report=report,

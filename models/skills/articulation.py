@@ -120,6 +120,15 @@ def close_drawer(name: str, art: ArticulationFacts, q: float, standoff: float = 
     return Skill(name, steps, rest=LET_GO)
 
 
+def _letting_go(heading: float) -> list[Step]:
+    """Release the handle and fold the arm, the base keeping `heading`. Once the door has moved, these
+    steps end on their timeout too: a skill failed here made the task level open an open door again
+    (its grasp at the closed handle then waited on nothing)."""
+    return [Step("release", GoalSet(gripper=-1.0, base_heading=heading), fails_on=(), also_ends_on=(Signal.TIMEOUT,)),
+            Step("back_off", GoalSet(joints=ARM_REST, base_heading=heading), fails_on=(),
+                 also_ends_on=(Signal.TIMEOUT,))]
+
+
 def open_door(name: str, art: ArticulationFacts, q: float,
               arc: Sequence[float] = (0.45, 0.9, 1.35, 1.8),
               standoff: float = 0.10, clear: float = 1.4, pitch: float = 0.1) -> Skill:
@@ -148,14 +157,13 @@ def open_door(name: str, art: ArticulationFacts, q: float,
     # (the arm stretched, some 6 cm off) ends on its timeout: the next point pulls on from there.
     steps += [Step(f"arc_{k}", GoalSet(ee_position=art.handle_at(a), base_heading=heading),
                    fails_on=(), also_ends_on=(Signal.TIMEOUT,)) for k, a in enumerate(arc)]
-    steps += [Step("release", GoalSet(gripper=-1.0, base_heading=heading)),
-              Step("back_off", GoalSet(joints=ARM_REST, base_heading=heading))]
+    steps += _letting_go(heading)
     # the arc leaves the base on the door's outer side, and the straight drive to a stand before the
     # opening would push the door shut: first round its free edge to `clear` m before the opening
     front = art.front[:2] / np.linalg.norm(art.front[:2])
     centre = 0.5 * (art.anchor[:2] + art.handle_at(0.0)[:2]) + clear * front
     steps.append(Step("clear", GoalSet(base_position=centre, base_heading=float(np.arctan2(-front[1], -front[0])),
-                                       joints=ARM_REST)))
+                                       joints=ARM_REST), fails_on=(), also_ends_on=(Signal.TIMEOUT,)))
     return Skill(name, tuple(steps), rest=LET_GO)
 
 
@@ -181,6 +189,5 @@ def close_door(name: str, art: ArticulationFacts, q: float, arc: Sequence[float]
     ]
     steps += [Step(f"arc_{k}", GoalSet(ee_position=art.handle_at(a), base_heading=heading),
                    fails_on=(), also_ends_on=(Signal.TIMEOUT,)) for k, a in enumerate(arc)]
-    steps += [Step("release", GoalSet(gripper=-1.0, base_heading=heading)),
-              Step("back_off", GoalSet(joints=ARM_REST, base_heading=heading))]
+    steps += _letting_go(heading)
     return Skill(name, tuple(steps), rest=LET_GO)

@@ -43,6 +43,8 @@ def test_open_door_pulls_the_handle_round_the_hinge_from_one_heading():
         # a stalled pull goes on to the next point instead of failing the skill
         assert arc.ends(Signal.TIMEOUT) and arc.fails_on == ()
     assert steps["release"].goal.gripper == -1.0
+    # once the door has moved nothing fails the skill (a failure made the task level open it again)
+    assert all(steps[n].fails_on == () and steps[n].ends(Signal.TIMEOUT) for n in ("release", "back_off", "clear"))
     clear = steps["clear"].goal           # 1.4 m before the opening's centre (x 0.25), facing it (+y)
     np.testing.assert_allclose(clear.base_position, [0.25, -1.4], atol=1e-12)
     assert clear.base_heading == pytest.approx(np.pi / 2)

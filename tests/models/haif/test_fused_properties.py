@@ -1,9 +1,9 @@
 """Property: whatever a user changes between ticks, the fused plan computes what the general rules
 compute. Two controllers (FlowParams(fused=False), the general rules; fused=True, the lowered
 plan) are fed the same observations for 300 ticks while random changes hit both alike: g_e,
-dynamics and proprioceptive precisions (in place and replaced), goal gains, the hand's max speed,
-the attractor coupling N, joint-limit repulsors, the base coupling kappa, new goals, and spheres
-appearing next to the arm, kept 8 or 11 cm from its segments (inside the repulsors' 12 cm range)
+dynamics and proprioceptive precisions (in place and replaced), goal gains, the hand's and the
+joint attractors' max speeds, the attractor coupling N, joint-limit repulsors, the base coupling
+kappa, new goals, and spheres appearing next to the arm, kept 8 or 11 cm from its segments (inside the repulsors' 12 cm range)
 as it moves, and leaving. Commands and beliefs agree to 1e-9 every tick.
 
 Closer, the repulsors' 1/d^5 curvature makes the comparison meaningless: at 3 cm the implicit
@@ -38,6 +38,7 @@ change = st.one_of(
     st.tuples(st.just("joint_gain"), st.integers(0, 6), st.sampled_from([0.0, 0.3, 2.0])),
     st.tuples(st.just("ee_gain"), st.sampled_from([0.5, 1.0, 3.0])),
     st.tuples(st.just("max_speed"), st.sampled_from([0.02, 0.1, np.inf])),
+    st.tuples(st.just("joint_speed"), st.integers(0, 6), st.sampled_from([0.05, 0.5, np.inf])),
     st.tuples(st.just("coupling"), st.integers(0, 2 ** 16)),
     st.tuples(st.just("limits"), st.integers(0, 6), st.sampled_from([0.0, 0.002, 0.05]), st.sampled_from([0.05, 0.3])),
     st.tuples(st.just("spheres"), st.integers(0, 2 ** 16), st.sampled_from([0.08, 0.11, None])),
@@ -69,6 +70,8 @@ def apply(controller, spheres, item, root: str) -> None:
         arm.ee_goal.gain = args[0]
     elif kind == "max_speed":
         arm.ee_goal.max_speed = args[0]
+    elif kind == "joint_speed":
+        arm.joint_goals[args[0]].max_speed = args[1]
     elif kind == "coupling":
         rng = np.random.default_rng(args[0])
         coupling = np.zeros((7, 7))

@@ -177,18 +177,20 @@ class FusedGaussNewton(UpdateRule):
         self.layout.check()
         for factor in self.general:
             factor.refresh()
-        for grp in self.groups:
+        groups = self.groups
+        for grp in groups:
             grp.refresh()
         if self.switched:
-            self._select(tuple(grp.switches().tobytes() for grp in self.switched))
-        X, H, g = self.layout.X, self.H, self.g           # cleared: at the plan's start, after each step
+            self._select(tuple([grp.switches().tobytes() for grp in self.switched]))
+        X, H, g, general = self.layout.X, self.H, self.g, self.general   # H, g cleared: at the start, after each step
+        step, damping, delta, var_rows, lu = self.flow.step_size, self.flow.damping, self.delta, self.var_rows, self.lu
+        unit_blocks, wrapped, flat, update = self.unit_blocks, self.wrapped, self.flat, self._update
         for _ in range(self.flow.iterations):
-            for grp in self.groups:
+            for grp in groups:
                 grp.assemble(H, g)
-            if self.general:
+            if general:
                 self._add_general(H, g)
-            self._update(X, H, g, self.delta, self.flow.step_size, self.flow.damping, self.var_rows, *self.lu,
-                            self.unit_blocks, self.wrapped, self.flat)
+            update(X, H, g, delta, step, damping, var_rows, *lu, unit_blocks, wrapped, flat)
             for v in self.projected:
                 v.project()
 

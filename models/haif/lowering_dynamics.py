@@ -129,9 +129,8 @@ class DynamicsGroup(TermGroup):
         self.any_near = False
 
     def refresh(self):
-        current = list(map(_PRECISION, self.factors))
-        if not all(map(is_, current, self.precisions)) or self.bound.stale():
-            self._follow(current)
+        if not all(map(is_, map(_PRECISION, self.factors), self.precisions)) or self.bound.stale():
+            self._follow(list(map(_PRECISION, self.factors)))
         par = self.par
         par[self.scalar_index] = list(map(getattr, self.scalar_owners, self.scalar_names))
         for j, force, factor in self.refreshed:

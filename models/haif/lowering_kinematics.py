@@ -53,11 +53,9 @@ class _PackedGroup(TermGroup):
 
     def refresh_bound(self, enabled: np.ndarray) -> None:
         """Follow replaced precisions and parameters; disable (fall back for) what does not fit."""
-        current = list(map(_PRECISION, self.factors))
-        same = all(map(is_, current, self.precisions))
-        stale = self.bound.stale()
-        if same and not stale:
+        if all(map(is_, map(_PRECISION, self.factors), self.precisions)) and not self.bound.stale():
             return                                    # the tick's version check: nothing replaced
+        current = list(map(_PRECISION, self.factors))
         for k, precision in enumerate(current):
             if precision is not self.precisions[k]:
                 self.precisions[k] = precision

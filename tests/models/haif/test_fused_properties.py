@@ -3,8 +3,8 @@ compute. Two controllers (FlowParams(fused=False), the general rules; fused=True
 plan) are fed the same observations for 300 ticks while random changes hit both alike: g_e,
 dynamics and proprioceptive precisions (in place and replaced), goal gains, the hand's and the
 joint attractors' max speeds, the attractor coupling N, joint-limit repulsors, the base coupling
-kappa, new goals, and spheres appearing next to the arm, kept 8 or 11 cm from its segments (inside the repulsors' 12 cm range)
-as it moves, and leaving. Commands and beliefs agree to 1e-9 every tick.
+kappa, new goals, and spheres appearing next to the arm, kept 8 or 11 cm from its segments
+(inside the repulsors' 12 cm range) as it moves, and leaving. Commands and beliefs agree to 1e-9 every tick.
 
 Closer, the repulsors' 1/d^5 curvature makes the comparison meaningless: at 3 cm the implicit
 step's system has condition numbers 1e14 to 1e20 (measured on the general path), and at 5 cm the

@@ -23,7 +23,7 @@ from models.haif.compiled_base_kernels import drive_terms
 from models.haif.compiled_kernels import POSE_HI, POSE_LO, pose_terms
 from models.haif.kinematic_functions import OffsetJoint
 
-_PRECISION = attrgetter("precision")
+_PRECISION, _FUNCTION = attrgetter("precision"), attrgetter("function")
 
 
 def _block(slot: int, dim: int) -> list[int]:
@@ -43,17 +43,20 @@ class _PackedGroup(TermGroup):
         self.bound = BoundParameters()
         self.precision_index: list[int] = []          # per factor: its precision values' bound index
         self.precisions: list = []
+        self.functions: list = []                     # per factor: the function it was packed with
         self.slots = None
         self.all_enabled = True
         self.pose_terms, self.drive_terms = FastCall(pose_terms), FastCall(drive_terms)
 
     def bind_precision(self, factor, view: np.ndarray) -> None:
+        self.functions.append(factor.function)
         self.precisions.append(factor.precision)
         self.precision_index.append(self.bound.bind(factor.precision, "value", view))
 
     def refresh_bound(self, enabled: np.ndarray) -> None:
         """Follow replaced precisions and parameters; disable (fall back for) what does not fit."""
-        if all(map(is_, map(_PRECISION, self.factors), self.precisions)) and not self.bound.stale():
+        if all(map(is_, map(_PRECISION, self.factors), self.precisions)) and not self.bound.stale() \
+                and all(map(is_, map(_FUNCTION, self.factors), self.functions)):
             return                                    # the tick's version check: nothing replaced
         current = list(map(_PRECISION, self.factors))
         for k, precision in enumerate(current):
@@ -67,9 +70,20 @@ class _PackedGroup(TermGroup):
         # a precision that is a full matrix now, or a parameter of another size: that factor
         # linearises itself (until it fits again)
         for k, (factor, precision) in enumerate(zip(self.factors, self.precisions)):
+            # a replaced function (another kind, maybe): that factor linearises itself from now on
             enabled[k] = precision.diagonal and precision.value is self.bound.views[self.precision_index[k]] \
+                and factor.function is self.functions[k] \
                 and not ({id(factor), id(factor.function), id(getattr(factor.function, "outer", None))} & unfit)
         self.all_enabled = bool(enabled.all())
+        self.fallbacks = ~enabled
+
+    def switched(self):
+        """Per factor, its dense block: written while the factor linearises itself (a full precision
+        matrix fills what the kernels' sparse blocks leave out)."""
+        return self.dense
+
+    def switches(self):
+        return self.fallbacks
 
     def fallback(self, H, g, enabled) -> None:
         if self.all_enabled:
@@ -101,6 +115,7 @@ class PoseGroup(_PackedGroup):
             # the kernel's weights are (prev, theta), the factor's (theta, prev): a reversed view
             self.bound.bind(f, "weights", self.par[k, 17:19][::-1] if joint else self.par[k, 17:18])
             blocks.append((_block(slots(f.output), 7) + _block(slots(prev), 7) + [slots(theta)], POSE_LO, POSE_HI))
+        self.dense, self.fallbacks = [(b[0],) for b in blocks], np.zeros(len(blocks), np.bool_)
         return blocks
 
     def refresh(self):
@@ -149,6 +164,7 @@ class DriveGroup(_PackedGroup):
                 self.drives.append(f.function.inner)
             blocks.append((_block(slots(f.output), dim) + _block(slots(wheels), 2),))
         self.n_base = len(base)
+        self.dense, self.fallbacks = [(b[0],) for b in blocks], np.zeros(len(blocks), np.bool_)
         return blocks
 
     def refresh(self):

@@ -143,3 +143,34 @@ def test_obstacle_port_switches_to_the_short_step_only_in_range_and_follows_a_mo
     assert np.abs(pushed - plain).max() > 1e-6
     # the push points away from the sphere: the ee belief ends lower than the free twin's
     assert with_sphere.handles.arm.ee.mean[0, 2] < free.handles.arm.ee.mean[0, 2]
+
+
+def test_replaced_function_and_full_precision_fall_back_to_the_factors_own_linearization():
+    """Mid-run, one g_e factor gets a new OffsetJoint (another offset) and another a full
+    precision matrix: the fused plan linearises those two through the factors themselves from
+    then on and still equals the general rules."""
+    from fg_engine.continuous import Precision
+    from models.haif.kinematic_functions import OffsetJoint
+    model, data, ee, root = compiled("fetch")
+    chain = extract_chain(model, ee, root=root, data=data)
+    controllers = [standalone_arm(chain, flow=FlowParams(fused=f)) for f in (False, True)]
+    q, velocity = np.zeros(7), np.zeros(7)
+    target = controllers[0].handles.ee_position(np.full(7, 0.25))
+    for controller in controllers:
+        controller.reset({"joint": q})
+        controller.write_goal(GoalSet(ee_position=target))
+    for tick in range(20):
+        if tick == 5:
+            for controller in controllers:
+                factor = controller.graph.factors["arm.g_e2"]
+                old = factor.function
+                factor.function = OffsetJoint(old.offset_pos + [0.0, 0.02, 0.0], old.offset_quat, old.axis)
+                full = np.diag(np.full(7, 100.0))
+                full[0, 1] = full[1, 0] = 20.0
+                controller.graph.factors["arm.g_e4"].precision = Precision(full, 7, "arm.g_e4")
+        command = controllers[0].step({"joint": q, "joint_vel": velocity})
+        np.testing.assert_allclose(controllers[1].step({"joint": q, "joint_vel": velocity}), command, rtol=0, atol=1e-10)
+        q, velocity = q + command[2:9] / 30.0, command[2:9]
+    pose_group = far_rule(controllers[1]).groups[0]
+    names = [f.name for f, on in zip(pose_group.factors, pose_group.enabled) if not on]
+    assert names == ["arm.g_e2", "arm.g_e4"]

@@ -110,3 +110,45 @@ def _assemble_only(group, only, H, g) -> None:
     group.assemble(H, g)
     for name, values in saved.items():
         setattr(group, name, values)
+
+
+@settings(max_examples=10, deadline=None)
+@given(seed=st.integers(0, 2 ** 32 - 1), max_speed=st.sampled_from([0.05, 0.5, np.inf]))
+def test_attractor_with_sources_lowered_equals_general(seed, max_speed):
+    """mu* = N [x; s] + n* over two beliefs (x, s (3,), order 2), saturated or not, with a joint
+    limit and a Gaussian prior that has no lowering: the fused GaussNewtonFlow (the dynamics kind
+    lowered, the prior general beside it) equals the general one step for step."""
+    from fg_engine import Graph, Scheduler
+    from fg_engine.continuous import Attractor, Constant, DynamicsFactor, GaussianFactor, GaussNewtonFlow, \
+        LimitRepulsor
+    from fg_engine.lowering import Lowerings
+    from models.haif.lowering_dynamics import DynamicsLowering
+
+    results = []
+    for lowered in (False, True):
+        graph = Graph("attractor")
+        level = graph.add_level("flow")
+        x = graph.add_variable(Gaussian("x", dim=3, order=2, level="flow", mean=np.full((2, 3), 0.3)))
+        s = graph.add_variable(Gaussian("s", dim=3, order=2, level="flow", mean=np.full((2, 3), -0.2)))
+        goal = Attractor(3, 1.5, setpoint=np.array([0.5, -0.1, 0.2]), source_dims=(3,),
+                         coupling=np.random.default_rng(seed).normal(scale=0.3, size=(3, 6)), max_speed=max_speed)
+        limits = LimitRepulsor(np.full(3, -0.4), np.full(3, 0.45), 0.01, 0.3)
+        graph.add_factor(DynamicsFactor("x_dynamics", x, [(goal, (s,)), (limits, ())], [1.0, 2.0, 0.5], level="flow"))
+        graph.add_factor(GaussianFactor("s_prior", s, (), Constant([0.1, 0.0, -0.3]), 3.0, level="flow"))
+        level.rules[Gaussian] = GaussNewtonFlow(step=0.5, iterations=2)
+        scheduler = Scheduler(graph, lowerings=Lowerings().register(DynamicsFactor, DynamicsLowering()) if lowered
+                              else Lowerings())
+        trace = []
+        for tick in range(15):
+            if tick == 7:
+                goal.coupling[:, 3:] *= -1.0                                   # changed in place mid-run
+                goal.gain = 0.7
+            scheduler.step()
+            trace.append(np.concatenate([x.mean.ravel(), s.mean.ravel()]))
+        rule = scheduler.running_rules("flow")[Gaussian]
+        assert (type(rule).__name__ == "FusedGaussNewton") == lowered
+        if lowered:
+            assert [f.name for f in rule.general] == ["s_prior"]
+        results.append(np.array(trace))
+    np.testing.assert_allclose(results[1], results[0], rtol=0, atol=1e-12)
+    assert np.abs(results[0][-1] - results[0][0]).max() > 1e-3                 # it moved

@@ -20,7 +20,7 @@ from fg_engine.continuous.fast_call import FastCall
 from fg_engine.continuous.fused_flow import GaussNewtonLowering, TermGroup, place_linearization
 from models.haif.base import HeadingGoal
 from models.haif.dynamics_kernels import ATTRACTOR, HEADING, LIMIT, REST, SEGMENT, dynamics_terms, factor_activity
-from models.haif.obstacle_force import SegmentRepulsor
+from models.haif.obstacle_force import SegmentRepulsor, nearest_samples, segment_samples
 
 CODES = {Attractor: ATTRACTOR, LimitRepulsor: LIMIT, Rest: REST, HeadingGoal: HEADING, SegmentRepulsor: SEGMENT}
 #: per code: the scalar attributes read every tick, at parameter offsets 0, 1, ...
@@ -164,32 +164,26 @@ class DynamicsGroup(TermGroup):
 
     def _refresh_segments(self, query, fractions, index, own_idx, other_idx, par_at, forces) -> None:
         """SegmentRepulsor.refresh for every force of one query, with one call of the query."""
-        X = self.layout.X
         if getattr(query, "empty", False):
             if not self.any_near:
                 return                                    # nothing near before, nothing now
-            near = np.zeros(len(forces), bool)
+            near = np.zeros(len(forces), np.bool_)
         else:
-            own, other = X[own_idx], X[other_idx]
-            points = own[:, None, :] + fractions[None, :, None] * (other - own)[:, None, :]
-            distance, closest = query.nearest(points.reshape(-1, 3))
-            distance, closest = distance.reshape(len(forces), -1), closest.reshape(len(forces), -1, 3)
-            best = np.argmin(distance, axis=1)
-            rows = np.arange(len(forces))
-            nearest = distance[rows, best]
-            near = np.isfinite(nearest) & (nearest < self.par[par_at + 1])
-            self.par[par_at + 2] = fractions[best]
-            self.par[par_at + 3] = nearest <= 0.0
-            self.par[(par_at + 4)[:, None] + np.arange(3)] = closest[rows, best]
+            points = segment_samples(self.layout.X, own_idx[:, 0], other_idx[:, 0], fractions)
+            distance, closest = query.nearest(points)
+            n = len(forces)
+            near, s, inside, point = np.empty(n, np.bool_), np.empty(n), np.empty(n, np.bool_), np.empty((n, 3))
+            nearest_samples(np.asarray(distance, float), np.asarray(closest, float), fractions,
+                            self.par[par_at + 1], s, inside, point, near)
+            self.par[par_at + 2], self.par[par_at + 3] = s, inside
+            self.par[(par_at + 4)[:, None] + np.arange(3)] = point
         before = self.force_on[index]
         self.force_on[index] = near
         self.any_near = bool(self.force_on[self.segment_index].any()) if len(self.batches) > 1 else bool(near.any())
         for k in np.flatnonzero(near | before):           # the forces' own state, as their refresh leaves it
             force = forces[k]
             if near[k]:
-                o = par_at[k]
-                force.s, force.point, force.inside = float(self.par[o + 2]), self.par[o + 4:o + 7].copy(), \
-                    bool(self.par[o + 3])
+                force.s, force.point, force.inside = float(s[k]), point[k].copy(), bool(inside[k])
             else:
                 force.point = None
 

@@ -93,6 +93,42 @@ def box_nearest(points, centres, halves, rotations):
     return distance, closest
 
 
+@numba.njit(cache=True)
+def segment_samples(X, own, other, fractions):
+    """The points SegmentRepulsor.refresh asks for, for n repulsors at once (the same operations):
+    own, other (n,): X offsets of the two ends' positions; returns (n * S, 3), S = fractions.size."""
+    n, S = own.shape[0], fractions.shape[0]
+    points = np.empty((n * S, 3))
+    for k in range(n):
+        for j in range(S):
+            for c in range(3):
+                start = X[own[k] + c]
+                points[k * S + j, c] = start + fractions[j] * (X[other[k] + c] - start)
+    return points
+
+
+@numba.njit(cache=True)
+def nearest_samples(distance, closest, fractions, gamma, s, inside, point, near):
+    """SegmentRepulsor.refresh's choice per repulsor k from the answers for its S samples
+    (distance (n * S,), closest (n * S, 3)): the nearest sample (np.argmin: the first minimum, or
+    the first NaN), in range if finite and below gamma[k]; writes s, inside, point (n, 3), near."""
+    S = fractions.shape[0]
+    for k in range(gamma.shape[0]):
+        best = 0
+        for j in range(S):
+            d = distance[k * S + j]
+            if np.isnan(d):
+                best = j
+                break
+            if d < distance[k * S + best]:
+                best = j
+        d = distance[k * S + best]
+        near[k] = np.isfinite(d) and d < gamma[k]
+        s[k], inside[k] = fractions[best], d <= 0.0
+        for c in range(3):
+            point[k, c] = closest[k * S + best, c]
+
+
 class ObstaclePort(Observed, ContinuousFactor):
     """Observation factor on `port` whose datum is an ObstacleQuery; attached to `variable` (a
     link belief) only so that it sits on the controller's level. No energy, no gradient."""

@@ -123,7 +123,9 @@ class TaskFacts:
     """Everything privileged an agent receives at `reset`.
 
     obstacle_boxes: static scene geometry near which the arm must not pass, as oriented boxes:
-    centres (n, 3), half extents (n, 3), rotations (n, 3, 3) (world from box frame).
+    centres (n, 3), half extents (n, 3), rotations (n, 3, 3) (world from box frame). PRIVILEGED
+    beyond the seed paper's list (it had the 2-D floor map only): read by models.skills.stands to
+    choose stands where the folded arm clears the furniture.
     """
 
     task: str

@@ -31,6 +31,10 @@ from models.skills.steps import Signal, Skill, SkillError, Step
 FOLDED = GoalSet(joints=ARM_REST)
 #: held once an articulation skill is done or failed: a failure mid-pull must not leave the handle welded
 LET_GO = GoalSet(joints=ARM_REST, gripper=-1.0)
+#: goal-reached tolerance scale of the arc's points: held by a point some 3 cm from the hand's
+#: end-effector point, the pull settled 5-6 cm short of each, and every point waited out the
+#: 5 s stall (aif: 150 ticks a point); twice the tolerance is 0.12 rad of the door's angle
+ARC_TOLERANCE = 2.0
 #: m from a drawer handle (0.75 m high) to the base centre: the hand level at the handle puts the
 #: wrist flex joint 0.39 m behind it, and from closer stands the elbow would need more than its
 #: 2.25 rad limit (at 0.65 m: 2.47 rad); at 0.95 m it bends 1.6 rad
@@ -144,9 +148,13 @@ def open_door(name: str, art: ArticulationFacts, q: float,
     hand = hand_pointing(towards - np.array([0.0, 0.0, np.tan(pitch)]))
     steps = [
         Step("stand", GoalSet(base_position=pose[:2], base_heading=heading, joints=ARM_REST)),
+        # the approach point is a waypoint the reach refines, and the grasp takes the handle from
+        # 0.15 m: neither fails the skill when the hand stalls short of it
         Step("approach", GoalSet(ee_position=art.handle_at(q) - standoff * towards, ee_orientation=hand,
-                                 joints=ARM_READY, base_heading=heading)),
-        Step("reach", GoalSet(ee_position=art.handle_at(q), ee_orientation=hand, base_heading=heading)),
+                                 joints=ARM_READY, base_heading=heading, tolerance=ARC_TOLERANCE),
+             fails_on=(), also_ends_on=(Signal.TIMEOUT,)),
+        Step("reach", GoalSet(ee_position=art.handle_at(q), ee_orientation=hand, base_heading=heading),
+             fails_on=(), also_ends_on=(Signal.TIMEOUT,)),
         Step("grasp", GoalSet(ee_position=art.handle_at(q), ee_orientation=hand, gripper=1.0, base_heading=heading),
              ends_on=Signal.GRASPED, fails_on=(Signal.GRASP_FAILED, Signal.TIMEOUT)),
     ]
@@ -155,7 +163,7 @@ def open_door(name: str, art: ArticulationFacts, q: float,
     # base keeps the stand's heading, its position free (with neither held the whole body spun the
     # base round; with both, the diff drive fought the arm). An arc point the pull stalls short of
     # (the arm stretched, some 6 cm off) ends on its timeout: the next point pulls on from there.
-    steps += [Step(f"arc_{k}", GoalSet(ee_position=art.handle_at(a), base_heading=heading),
+    steps += [Step(f"arc_{k}", GoalSet(ee_position=art.handle_at(a), base_heading=heading, tolerance=ARC_TOLERANCE),
                    fails_on=(), also_ends_on=(Signal.TIMEOUT,)) for k, a in enumerate(arc)]
     steps += _letting_go(heading)
     # the arc leaves the base on the door's outer side, and the straight drive to a stand before the
@@ -170,10 +178,10 @@ def open_door(name: str, art: ArticulationFacts, q: float,
 def close_door(name: str, art: ArticulationFacts, q: float, arc: Sequence[float] | None = None,
                standoff: float = 0.10, pitch: float = 0.1) -> Skill:
     """Close the door open at about q (rad): from the open's stand, grasp its handle there and pull
-    it back round the hinge through `arc` (default every 0.45 rad below q, then 0 and -0.1: the last
-    point lies behind the closed door, and the pull ends pressing it shut)."""
+    it back round the hinge through `arc` (default every 0.45 rad below q, then 0). The last point is
+    reached at the controller's own tolerance (0.06 rad of the door's angle; closed is <= 0.15)."""
     _kind(art, JointKind.HINGE, "close_door")
-    arc = tuple(float(a) for a in np.arange(q - 0.45, 0.2, -0.45)) + (0.0, -0.1) if arc is None else tuple(arc)
+    arc = tuple(float(a) for a in np.arange(q - 0.45, 0.2, -0.45)) + (0.0,) if arc is None else tuple(arc)
     pose = door_stand(art)
     towards = np.append(art.handle_at(q)[:2] - pose[:2], 0.0)
     towards /= np.linalg.norm(towards)
@@ -181,13 +189,18 @@ def close_door(name: str, art: ArticulationFacts, q: float, arc: Sequence[float]
     hand = hand_pointing(towards - np.array([0.0, 0.0, np.tan(pitch)]))
     steps = [
         Step("stand", GoalSet(base_position=pose[:2], base_heading=heading, joints=ARM_REST)),
+        # the approach point is a waypoint the reach refines, and the grasp takes the handle from
+        # 0.15 m: neither fails the skill when the hand stalls short of it
         Step("approach", GoalSet(ee_position=art.handle_at(q) - standoff * towards, ee_orientation=hand,
-                                 joints=ARM_READY, base_heading=heading)),
-        Step("reach", GoalSet(ee_position=art.handle_at(q), ee_orientation=hand, base_heading=heading)),
+                                 joints=ARM_READY, base_heading=heading, tolerance=ARC_TOLERANCE),
+             fails_on=(), also_ends_on=(Signal.TIMEOUT,)),
+        Step("reach", GoalSet(ee_position=art.handle_at(q), ee_orientation=hand, base_heading=heading),
+             fails_on=(), also_ends_on=(Signal.TIMEOUT,)),
         Step("grasp", GoalSet(ee_position=art.handle_at(q), ee_orientation=hand, gripper=1.0, base_heading=heading),
              ends_on=Signal.GRASPED, fails_on=(Signal.GRASP_FAILED, Signal.TIMEOUT)),
     ]
-    steps += [Step(f"arc_{k}", GoalSet(ee_position=art.handle_at(a), base_heading=heading),
+    steps += [Step(f"arc_{k}", GoalSet(ee_position=art.handle_at(a), base_heading=heading,
+                                       tolerance=ARC_TOLERANCE if k + 1 < len(arc) else 1.0),
                    fails_on=(), also_ends_on=(Signal.TIMEOUT,)) for k, a in enumerate(arc)]
     steps += _letting_go(heading)
     return Skill(name, tuple(steps), rest=LET_GO)

@@ -32,6 +32,8 @@ def test_open_door_pulls_the_handle_round_the_hinge_from_one_heading():
     heading = np.arctan2(0.8, 0.5)
     assert steps["stand"].goal.base_heading == pytest.approx(heading)
     assert steps["grasp"].goal.gripper == 1.0 and steps["grasp"].ends_on is Signal.GRASPED
+    assert steps["grasp"].fails_on == (Signal.GRASP_FAILED, Signal.TIMEOUT)          # the one failure
+    assert steps["approach"].ends(Signal.TIMEOUT) and steps["reach"].ends(Signal.TIMEOUT)
     for k, angle in enumerate(ARC):
         arc = steps[f"arc_{k}"]
         p = arc.goal.ee_position
@@ -40,8 +42,8 @@ def test_open_door_pulls_the_handle_round_the_hinge_from_one_heading():
         # the grasp holds a point: no hand orientation; the base keeps the stand's heading
         assert arc.goal.ee_orientation is None and arc.goal.base_position is None
         assert arc.goal.base_heading == pytest.approx(heading)
-        # a stalled pull goes on to the next point instead of failing the skill
-        assert arc.ends(Signal.TIMEOUT) and arc.fails_on == ()
+        # a stalled pull goes on to the next point instead of failing the skill; twice the tolerance
+        assert arc.ends(Signal.TIMEOUT) and arc.fails_on == () and arc.goal.tolerance == 2.0
     assert steps["release"].goal.gripper == -1.0
     # once the door has moved nothing fails the skill (a failure made the task level open it again)
     assert all(steps[n].fails_on == () and steps[n].ends(Signal.TIMEOUT) for n in ("release", "back_off", "clear"))
@@ -53,7 +55,7 @@ def test_open_door_pulls_the_handle_round_the_hinge_from_one_heading():
 def test_close_door_pulls_the_handle_back_from_the_open_stand():
     skill = close_door("close_fridge", _fridge(), q=2.2)
     steps = {st.name: st for st in skill.steps}
-    angles = (1.75, 1.3, 0.85, 0.4, 0.0, -0.1)         # every 0.45 rad down, then shut and pressed past 0
+    angles = (1.75, 1.3, 0.85, 0.4, 0.0)               # every 0.45 rad down, then shut
     assert list(steps) == ["stand", "approach", "reach", "grasp"] + [f"arc_{k}" for k in range(len(angles))] + [
         "release", "back_off"]
     np.testing.assert_allclose(steps["stand"].goal.base_position, [0.0, -0.8], atol=1e-12)   # the open's stand
@@ -65,6 +67,8 @@ def test_close_door_pulls_the_handle_back_from_the_open_stand():
         np.testing.assert_allclose(arc.goal.ee_position, [0.5 * np.cos(angle), -0.5 * np.sin(angle), 1.0],
                                    atol=1e-12)
         assert arc.goal.base_heading == pytest.approx(heading) and arc.ends(Signal.TIMEOUT)
+        # the points on the way are waypoints (twice the tolerance); the door is closed at the last
+        assert arc.goal.tolerance == (2.0 if k + 1 < len(angles) else 1.0)
     assert steps["release"].goal.gripper == -1.0
 
 

@@ -7,6 +7,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from models import quaternion as quat
 from models.agent.facts import ArticulationFacts, JointKind
 from models.skills.articulation import close_door, door_stand, open_door
 from models.skills.steps import Signal
@@ -118,14 +119,23 @@ def test_baseline_pulls_the_real_door_open_from_its_stand():
     obs = env.robot.observe()
     agent = BaselineAgent()
     agent.reset(obs, dict(info, facts=facts))
-    held, q = set(), []
+    model, data = env.model, env.data
+    hand, link, site = model.body("gripper_link").id, model.body(door.body).id, model.site(door.handle).id
+    held, q, spans, turns = set(), [], [], []
     for step in range(700):
         obs, *_ = env.step(agent.step(obs))
         held.add(env.robot.held)
         q.append(env.world.joint(door.joint))
+        if env.robot.held == door.body:
+            # the grasp holds the handle by a point: its distance to the hand is kept, the hand's
+            # orientation relative to the door is not (MuJoCo's own poses)
+            spans.append(np.linalg.norm(data.site_xpos[site] - data.xpos[hand]))
+            turns.append(quat.angle_between(quat.multiply(quat.conjugate(data.xquat[hand]), data.xquat[link]),
+                                            np.array([1.0, 0.0, 0.0, 0.0])))
         if q[-1] >= 1.42 and env.robot.held is None:
             break
     assert door.body in held                           # opened by its handle, let go once open
     assert q[-1] >= 1.42 and step < 699                # past the benchmark's open threshold within 700 steps
+    assert np.ptp(spans) < 0.01 and np.ptp(turns) > 0.3
     assert agent.current.skill.name == "open_fridge_door"
     env.close()

@@ -1,4 +1,4 @@
-"""A* over the traversable cells of a FreeSpace with networkx's `astar_path`.
+"""Cheapest paths over the traversable cells of a FreeSpace.
 
 The grid graph is 8-connected: nodes are flat cell indices iy * nx + ix, edges join traversable
 neighbours with their centre distance (1 or sqrt 2 cells, in metres) as weight, optionally times a
@@ -6,8 +6,10 @@ per-cell cost >= 1 (the mean of the two ends); the heuristic is the Euclidean di
 centres, which never overestimates, so paths are the cheapest. `clearance_cost` makes cells closer
 to obstacles than a comfortable clearance dearer, so routes keep to the middle of passages (the
 folded arm reaches past the footprint when the base turns).
-The graph is built once per FreeSpace (vectorised edge lists; about a second for a full apartment
-grid, see examples/benchmarks/astar_speed.py) and searched per query.
+`GridAStar` searches the same edge lists with scipy's compiled Dijkstra (`scipy.sparse.csgraph`,
+single source, stopped at no target): with the clearance cost, networkx's `astar_path` expanded
+most of an apartment per query (about 0.15 s; examples/benchmarks/astar_speed.py measures both in
+one run); `grid_graph` (networkx) stays for breadth-first reachability in `tasks`.
 """
 from __future__ import annotations
 
@@ -15,6 +17,8 @@ import math
 
 import networkx as nx
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import dijkstra
 
 from models.navigation.free_space import FreeSpace
 
@@ -33,13 +37,13 @@ def clearance_cost(space: FreeSpace, comfort: float, penalty: float) -> np.ndarr
     return 1.0 + penalty * np.clip(comfort - space.clearance, 0.0, None) / comfort
 
 
-def grid_graph(free: np.ndarray, resolution: float = 1.0, cost: np.ndarray | None = None) -> nx.Graph:
-    """Undirected 8-connected graph over the True cells of `free` (ny, nx); node = flat index,
-    edge attribute `weight` = centre distance in metres (resolution per cell), times the mean
-    `cost` (ny, nx) of its two cells when given."""
+def grid_edges(free: np.ndarray, resolution: float = 1.0,
+               cost: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Edges (src, dst, weight) of the 8-connected grid over the True cells of `free` (ny, nx),
+    each once; node = flat index, weight = centre distance in metres (resolution per cell), times
+    the mean `cost` (ny, nx) of its two cells when given."""
     ny, nx_ = free.shape
-    graph = nx.Graph()
-    graph.add_nodes_from(np.flatnonzero(free).tolist())
+    sources, targets, weights = [], [], []
     for dy, dx in _HALF_MOVES:
         y0, y1 = 0, ny - dy
         x0, x1 = max(0, -dx), nx_ - max(0, dx)
@@ -51,39 +55,47 @@ def grid_graph(free: np.ndarray, resolution: float = 1.0, cost: np.ndarray | Non
         weight = np.full(len(src), resolution * math.hypot(dy, dx))
         if cost is not None:
             weight *= 0.5 * (cost.ravel()[src] + cost.ravel()[dst])
-        graph.add_weighted_edges_from(zip(src.tolist(), dst.tolist(), weight.tolist()))
+        sources.append(src), targets.append(dst), weights.append(weight)
+    return np.concatenate(sources), np.concatenate(targets), np.concatenate(weights)
+
+
+def grid_graph(free: np.ndarray, resolution: float = 1.0, cost: np.ndarray | None = None) -> nx.Graph:
+    """The networkx graph of `grid_edges` (edge attribute `weight`), every True cell a node."""
+    graph = nx.Graph()
+    graph.add_nodes_from(np.flatnonzero(free).tolist())
+    src, dst, weight = grid_edges(free, resolution, cost)
+    graph.add_weighted_edges_from(zip(src.tolist(), dst.tolist(), weight.tolist()))
     return graph
 
 
 class GridAStar:
-    """Cheapest 8-connected paths on `space.traversable` (networkx A*, Euclidean heuristic);
-    cost (ny, nx) >= 1 per cell, or None for shortest paths."""
+    """Cheapest 8-connected paths on `space.traversable` (scipy's compiled Dijkstra on the grid's
+    edges); cost (ny, nx) >= 1 per cell, or None for shortest paths."""
 
     def __init__(self, space: FreeSpace, cost: np.ndarray | None = None) -> None:
         if cost is not None and (np.shape(cost) != space.grid.shape or not np.all(np.asarray(cost) >= 1.0)):
             raise ValueError(f"A* cell costs need the grid's shape {space.grid.shape} and values >= 1")
         self.space = space
         self.nx = space.grid.shape[1]
-        self.graph = grid_graph(np.asarray(space.traversable), space.grid.resolution, cost)
-        self.expanded = 0          # heuristic calls of the last search (a proxy for its work)
-
-    def _heuristic(self, a: int, b: int) -> float:
-        self.expanded += 1
-        ay, ax = divmod(a, self.nx)
-        by, bx = divmod(b, self.nx)
-        return self.space.grid.resolution * math.hypot(ay - by, ax - bx)
+        self.free = np.asarray(space.traversable, bool)
+        n = self.free.size
+        src, dst, weight = grid_edges(self.free, space.grid.resolution, cost)
+        self.edges = coo_matrix((weight, (src, dst)), shape=(n, n)).tocsr()
 
     def cells(self, start: tuple[int, int], goal: tuple[int, int]) -> np.ndarray:
         """Cells (n, 2) as (iy, ix) from start to goal, both included; NoPathError if none."""
-        s, g = start[0] * self.nx + start[1], goal[0] * self.nx + goal[1]
-        if s not in self.graph or g not in self.graph:
+        ny = self.free.shape[0]
+        inside = all(0 <= c[0] < ny and 0 <= c[1] < self.nx for c in (start, goal))
+        if not inside or not (self.free[tuple(start)] and self.free[tuple(goal)]):
             raise NoPathError(f"start {start} or goal {goal} is not a traversable cell")
-        self.expanded = 0
-        try:
-            path = nx.astar_path(self.graph, s, g, heuristic=self._heuristic, weight="weight")
-        except nx.NetworkXNoPath:
-            raise NoPathError(f"no traversable path from {start} to {goal}") from None
-        return np.array([divmod(c, self.nx) for c in path], dtype=int).reshape(-1, 2)
+        s, g = int(start[0]) * self.nx + int(start[1]), int(goal[0]) * self.nx + int(goal[1])
+        distances, previous = dijkstra(self.edges, directed=False, indices=s, return_predecessors=True)
+        if not np.isfinite(distances[g]):
+            raise NoPathError(f"no traversable path from {start} to {goal}")
+        path = [g]
+        while path[-1] != s:
+            path.append(int(previous[path[-1]]))
+        return np.array([divmod(c, self.nx) for c in reversed(path)], dtype=int).reshape(-1, 2)
 
     def length(self, cells: np.ndarray) -> float:
         """Length (m) of a cell path (n, 2)."""

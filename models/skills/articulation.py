@@ -104,7 +104,10 @@ def open_drawer(name: str, art: ArticulationFacts, q: float, q_open: float | Non
         Step("reach", _square_to(art, q, ee_position=art.handle_at(q), ee_orientation=hand)),
         Step("grasp", _square_to(art, q, ee_position=art.handle_at(q), ee_orientation=hand, gripper=1.0),
              ends_on=Signal.GRASPED, fails_on=(Signal.GRASP_FAILED, Signal.TIMEOUT)),
-        Step("pull", _square_to(art, q, ee_position=art.handle_at(q_open), ee_orientation=hand)),
+        # the hand's position only (the magic grasp holds the handle by a point, so the hand turns
+        # about it under the pull's load), reached at twice the tolerance: the handle then lies past
+        # open_at (0.4 of 0.5 m) although it lags the hand
+        Step("pull", _square_to(art, q, ee_position=art.handle_at(q_open), tolerance=2.0)),
         Step("release", GoalSet(ee_position=art.handle_at(q_open), ee_orientation=hand, gripper=-1.0)),
         Step("back_off", _square_to(art, q, ee_position=_at_handle(art, q_open, standoff), ee_orientation=hand)),
     )

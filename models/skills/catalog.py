@@ -86,9 +86,7 @@ def through_the_front(skill: Skill, front_point: np.ndarray, front: np.ndarray, 
     opening: `in_front` (after `unfold`) puts the hand `margin` m before the opening's plane
     (through `front_point` (3,), outward normal `front` (3,)) level with the pre-grasp point, and
     `out` (before `fold`) brings it back there, so that neither the folding arm nor the unfolding
-    one sweeps through the cabinet's walls and shelf edge; the recovery retreats there too. A pick
-    also gets `reach` (the hand at the object, open) before `grasp`: on a crowded shelf the object
-    nearest the pre-grasp point is often another one."""
+    one sweeps through the cabinet's walls and shelf edge; the recovery retreats there too."""
     names = [st.name for st in skill.steps]
     if "unfold" not in names or "fold" not in names or len(names) < names.index("unfold") + 2:
         raise SkillError(f"skill {skill.name!r} has no unfold ... fold steps to go through a front: {names}")
@@ -103,8 +101,6 @@ def through_the_front(skill: Skill, front_point: np.ndarray, front: np.ndarray, 
     for st in skill.steps:
         if st.name == "fold":
             steps.append(reach_out)
-        if st.name == "grasp":      # the magic grasp takes the object nearest the hand: close it at the target
-            steps.append(Step("reach", replace(st.goal, gripper=0.0)))
         steps.append(st)
         if st.name == "unfold":
             steps.append(reach_in)

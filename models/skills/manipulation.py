@@ -1,8 +1,8 @@
 """Pick, Place and Move as goal sequences (the seed paper's appendix, "Whole-body Skills").
 
 Pick: stand (base at the approach's stand pose, arm folded) -> unfold (joint goal) -> pregrasp
-(ee above / before the object, hand oriented for the grasp, rolls level) -> grasp (ee at the object
-centre, gripper closed; ends when grasped, fails when the grasp fails) -> lift (ee `lift` above the
+(ee above / before the object, hand oriented for the grasp, rolls level) -> reach (ee at the object
+centre, open) -> grasp (the gripper closed there; ends when grasped, fails when the grasp fails) -> lift (ee `lift` above the
 object centre) -> fold (the carry posture, ARM_CARRY) -> back up (the base BACK_UP m away from its stand;
 its timeout ends it too). Its recovery folds the arm with the gripper open (whatever failed: a
 stand the base could not reach, a reach or a grasp) and starts over (with the pick & place level's next approach); it fails the skill when the pick &
@@ -81,6 +81,9 @@ def pick(name: str, target: np.ndarray, front: float, approach: Approach, lift: 
         Step("stand", _stand(approach, target, front)),
         Step("unfold", GoalSet(joints=ARM_READY)),
         Step("pregrasp", GoalSet(ee_position=pre, ee_orientation=hand, joints=ARM_READY, tolerance=WAYPOINT)),
+        # the magic grasp takes the object nearest the hand: the hand goes to the target open, and
+        # closes there (closing on the way in took a neighbour on crowded shelves and in drawers)
+        Step("reach", GoalSet(ee_position=target, ee_orientation=hand)),
         Step("grasp", GoalSet(ee_position=target, ee_orientation=hand, gripper=1.0),
              ends_on=Signal.GRASPED, fails_on=(Signal.GRASP_FAILED, Signal.TIMEOUT)),
         Step("lift", GoalSet(ee_position=target + np.array([0.0, 0.0, lift]), tolerance=WAYPOINT)),   # any hand orientation
@@ -112,8 +115,10 @@ def place(name: str, goal: np.ndarray, front: float, approach: Approach, drop: f
 
 
 def wait(name: str = "wait") -> Skill:
-    """Hold the folded arm until the controller's timeout, then report (the task level looks again)."""
-    return Skill(name, (Step("hold", FOLDED, ends_on=Signal.TIMEOUT, fails_on=()),), rest=FOLDED)
+    """Fold the arm, then report (the task level looks again): ends when folded, or on the
+    controller's timeout (a goal reached never times out, so a wait on its timeout alone never ended)."""
+    return Skill(name, (Step("hold", FOLDED, ends_on=Signal.TIMEOUT, fails_on=(),
+                             also_ends_on=(Signal.GOAL_REACHED,)),), rest=FOLDED)
 
 
 def move(name: str, arm: np.ndarray = ARM_REST) -> Skill:

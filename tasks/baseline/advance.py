@@ -121,7 +121,7 @@ class StepMonitor:
             return reading.holding
         if ends is Signal.ARRIVED:
             return bool(self.arrived(reading.base_pose))
-        if ends is Signal.GOAL_REACHED:
+        if self.step.ends(Signal.GOAL_REACHED):
             self._met_for = self._met_for + 1 if goal_met(self.step.goal, reading, self.rule) else 0
             return self._met_for >= self.rule.reached_ticks
         return False

@@ -15,6 +15,7 @@ from models.goals import GoalSet
 from models.navigation import FreeSpace
 from models.pick_place.approaches import default_approaches
 from models.skills.catalog import skill_catalog
+from models.skills.manipulation import wait
 from models.skills.posture import ARM_READY, ARM_REST, hand_down
 from models.skills.steps import Signal, Step
 from models.task.structure import from_facts
@@ -153,6 +154,9 @@ def test_move_ends_on_the_route_rule_and_wait_on_its_timeout():
     hold = Step("hold", GoalSet(joints=ARM_REST), ends_on=Signal.TIMEOUT, fails_on=())
     waiting = StepMonitor(hold, AdvanceRule(timeout_ticks=3))
     assert [waiting.update(_reading()) for _ in range(3)] == [Outcome.RUNNING, Outcome.RUNNING, Outcome.DONE]
+    # the catalog's wait ends once the arm is folded (a reached goal never times out)
+    folded = StepMonitor(wait().steps[0], AdvanceRule(reached_ticks=2, timeout_ticks=100))
+    assert [folded.update(_reading(joints=ARM_REST)) for _ in range(2)] == [Outcome.RUNNING, Outcome.DONE]
 
 
 # --- sequencer, sensing and pursuit ---------------------------------------------------------------

@@ -20,13 +20,15 @@ def _rows(skill):
 def test_pick_from_the_front_with_a_top_grasp():
     target = np.array([1.0, 2.0, 0.8])
     rows = _rows(pick("pick_0", target, front=0.0, approach=Approach(0.0, stand_distance=0.65, pregrasp=0.15)))
-    assert list(rows) == ["stand", "unfold", "pregrasp", "grasp", "lift", "fold", "back_up", "back_off", "done",
+    assert list(rows) == ["stand", "unfold", "pregrasp", "reach", "grasp", "lift", "fold", "back_up", "back_off", "done",
                           "failed"]
     np.testing.assert_allclose(rows["stand"].base_position, [1.65, 2.0])
     assert np.cos(rows["stand"].base_heading) == pytest.approx(-1.0)    # facing the target (heading pi)
     np.testing.assert_allclose(rows["stand"].joints, ARM_REST)
     np.testing.assert_allclose(rows["pregrasp"].ee_position, [1.0, 2.0, 0.95])
     np.testing.assert_allclose(rows["grasp"].ee_position, target)
+    np.testing.assert_allclose(rows["reach"].ee_position, target)
+    assert rows["reach"].gripper == 0.0                                # open at the target, then closed
     assert rows["grasp"].gripper == 1.0 and rows["back_off"].gripper == -1.0
     np.testing.assert_allclose(rows["lift"].ee_position, [1.0, 2.0, 0.90])     # lift: 0.10 m
     np.testing.assert_allclose(quat.rotate(rows["grasp"].ee_orientation, X), [0, 0, -1], atol=1e-12)
@@ -36,7 +38,7 @@ def test_pick_from_the_front_with_a_top_grasp():
     np.testing.assert_allclose(rows["back_up"].joints, ARM_CARRY)
     assert rows["back_up"].base_heading == rows["stand"].base_heading
     skill = pick("pick_0", target, 0.0, Approach(0.0))
-    assert skill.steps[3].ends_on is Signal.GRASPED and Signal.GRASP_FAILED in skill.steps[3].fails_on
+    assert skill.steps[4].ends_on is Signal.GRASPED and Signal.GRASP_FAILED in skill.steps[4].fails_on
 
 
 def test_side_grasp_and_place_at_an_angle():

@@ -57,15 +57,16 @@ def test_events_advance_the_steps_by_exact_bayes_and_a_failure_goes_to_pick_plac
     A = {s: np.append(signal_likelihood(skills, s, 1e-6), 1.0 - 1e-6) for s in Signal}
     expected_states = []
     reached, failed = (Signal.GOAL_REACHED, "whole_body.goal_reached"), (Signal.GRASP_FAILED, "whole_body.grasp_failed")
-    for signal, port in [reached] * 4 + [failed]:
+    for signal, port in [reached] * 5 + [failed]:
         q = step.probs.copy()
         events = scheduler.step([Event(port, 1 if signal is Signal.GRASP_FAILED else 0)])   # EventParams' indices
         expected = (B @ q) * A[signal]
         np.testing.assert_allclose(step.probs, expected / expected.sum(), atol=1e-12)
         expected_states.append(handles.active())
-    # stand -> unfold -> pregrasp -> grasp; a goal reached during the grasp is ignored; a failed
-    # grasp enters the recovery and tells pick_place, which moves to the next approach
-    assert expected_states == ["pick_0.unfold", "pick_0.pregrasp", "pick_0.grasp", "pick_0.grasp", "pick_0.back_off"]
+    # stand -> unfold -> pregrasp -> reach -> grasp; a goal reached during the grasp is ignored; a
+    # failed grasp enters the recovery and tells pick_place, which moves to the next approach
+    assert expected_states == ["pick_0.unfold", "pick_0.pregrasp", "pick_0.reach", "pick_0.grasp", "pick_0.grasp",
+                               "pick_0.back_off"]
     assert [(e.modality, e.observation) for e in events] == [("pick_place.outcome", "failure")]
     assert retry.approach() == default_approaches()[1]
     retried = pick("pick_0", TARGET, 0.0, default_approaches()[1])
@@ -82,7 +83,7 @@ def test_a_successful_pick_reports_to_the_task_and_pick_place():
     scheduler.step()
     _command(graph, scheduler, u, handles, "pick_0")
     events = []
-    for port in ["goal_reached"] * 3 + ["grasped"] + ["goal_reached"] * 3:
+    for port in ["goal_reached"] * 4 + ["grasped"] + ["goal_reached"] * 3:
         events = scheduler.step([Event(f"whole_body.{port}", 0)])
     assert handles.active() == "pick_0.done"
     assert [(e.modality, e.observation) for e in events] == [("task.report", "pick_0:ok"),
@@ -107,7 +108,7 @@ def test_when_every_approach_failed_the_skill_fails_and_the_task_hears_it():
     _command(graph, scheduler, u, handles, "pick_0")
     approaches = []
     for attempt in range(len(default_approaches())):
-        for _ in range(3):                                             # stand, unfold, pregrasp
+        for _ in range(4):                                             # stand, unfold, pregrasp, reach
             scheduler.step([Event("whole_body.goal_reached", 0)])
         assert handles.active() == "pick_0.grasp"
         approaches.append(retry.approach())
@@ -127,7 +128,7 @@ def test_a_pick_whose_back_up_times_out_is_done_holding_its_object():
     scheduler = Scheduler(graph)
     scheduler.step()
     _command(graph, scheduler, u, handles, "pick_0")
-    for port in ["goal_reached"] * 3 + ["grasped"] + ["goal_reached"] * 2:
+    for port in ["goal_reached"] * 4 + ["grasped"] + ["goal_reached"] * 2:
         scheduler.step([Event(f"whole_body.{port}", 0)])
     assert handles.active() == "pick_0.back_up"
     q = handles.step.probs.copy()
@@ -142,7 +143,7 @@ def test_a_pick_whose_back_up_times_out_is_done_holding_its_object():
                                                              ("pick_place.outcome", "success")]
     # a timeout one step earlier (the fold) still fails into the recovery
     _command(graph, scheduler, u, handles, "pick_0")
-    for port in ["goal_reached"] * 3 + ["grasped"] + ["goal_reached"]:
+    for port in ["goal_reached"] * 4 + ["grasped"] + ["goal_reached"]:
         scheduler.step([Event(f"whole_body.{port}", 0)])
     assert handles.active() == "pick_0.fold"
     scheduler.step([Event("whole_body.timeout", 0)])

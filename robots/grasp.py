@@ -1,10 +1,10 @@
 """Magic grasp: one weld equality from the hand to whatever is held, switched at run time.
 
 Free objects snap (their centre of mass to the end-effector point, orientation kept); a handle's
-link (a site `handle_<link>`) is dragged along its own joint: a door's (a hinged link) is held by a
-point, as habitat's snap to a marker holds it (a ball joint: the weld's torque scale 0, its anchor
-at the handle site), so the hand turns freely against the swinging door; a drawer's is welded at
-its current pose relative to the hand. What is held keeps colliding with the world.
+link (a site `handle_<link>`) is held by a point, as habitat's snap to a marker holds it (a ball
+joint: the weld's torque scale 0, its anchor at the handle site), so drawers and doors are dragged
+along their own joints while the hand turns freely against them. What is held keeps colliding
+with the world.
 """
 from __future__ import annotations
 
@@ -166,19 +166,14 @@ class MagicGrasp:
         self._data.qvel[dof:dof + 6] = 0.0
 
     def _attach_link(self, k: int) -> None:
-        """Hold handle k's link: a link on a hinge (a door) by the handle site's point (where it is now,
-        in the hand's frame and in the link's), its orientation free, as a weld with torque scale 0;
-        any other link (a drawer) welded at its current pose relative to the hand."""
+        """Hold handle k's link by the handle site's point (where it is now, in the hand's frame and in
+        the link's), its orientation free: a weld with torque scale 0 constrains that point only."""
         body, site = int(self._handle_links[k]), int(self._handle_sites[k])
-        hand_pos, _ = self._hand_frame()
-        to_hand = self._data.xmat[self._hand].reshape(3, 3).T
-        joint = self._model.body_jntadr[body]
-        if joint < 0 or self._model.jnt_type[joint] != mujoco.mjtJoint.mjJNT_HINGE:
-            self._attach(body, np.zeros(3), to_hand @ (self._data.xpos[body] - hand_pos), self._relative_quat(body))
-            return
         point = self._data.site_xpos[site]
+        hand_pos, _ = self._hand_frame()
+        in_hand = self._data.xmat[self._hand].reshape(3, 3).T @ (point - hand_pos)
         in_link = self._data.xmat[body].reshape(3, 3).T @ (point - self._data.xpos[body])
-        self._attach(body, in_link, to_hand @ (point - hand_pos), self._relative_quat(body), torquescale=0.0)
+        self._attach(body, in_link, in_hand, self._relative_quat(body), torquescale=0.0)
 
     def holding_object(self) -> bool:
         """True while a free object (not a handle's link) is held."""

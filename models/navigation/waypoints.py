@@ -14,9 +14,8 @@ from models.navigation.free_space import FreeSpace
 
 def thin_by_line_of_sight(space: FreeSpace, points: np.ndarray, slack: float | None = None) -> np.ndarray:
     """points (n, 2) along a traversable path -> the subsequence (m, 2) with the first and last
-    point, each kept point the furthest later point in line of sight of the previous one (searched
-    from the end; a path hugging a corner has short blind stretches, so a forward scan that stops
-    at the first blocked point would keep far more waypoints). A shortcut must also keep the
+    point, each kept point a far later point in line of sight of the previous one (the end itself
+    when visible, else found by bisection between the next point and the end). A shortcut must also keep the
     clearance of the stretch it replaces, less `slack` m (default one cell): a path planned
     through the middle of a room does not become one that grazes its corners."""
     points = np.asarray(points, float)
@@ -24,11 +23,21 @@ def thin_by_line_of_sight(space: FreeSpace, points: np.ndarray, slack: float | N
         return points.copy()
     slack = space.grid.resolution if slack is None else float(slack)
     clearance = space.clearance_at(points)
+
+    def visible(i: int, j: int) -> bool:
+        return space.line_of_sight(points[i], points[j], clearance[i:j + 1].min() - slack)
+
     kept, i = [0], 0
     while i < len(points) - 1:
-        j = len(points) - 1
-        while j > i + 1 and not space.line_of_sight(points[i], points[j], clearance[i:j + 1].min() - slack):
-            j -= 1
+        # the furthest visible point by bisection (log n sight checks; sight along a path is nearly
+        # monotone, and every kept segment is checked, so a miss only keeps one more waypoint)
+        lo, hi = i + 1, len(points) - 1
+        if visible(i, hi):
+            lo = hi
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            lo, hi = (mid, hi) if visible(i, mid) else (lo, mid)
+        j = lo
         kept.append(j)
         i = j
     return points[kept]

@@ -166,8 +166,14 @@ def skill_catalog(facts: TaskFacts, structure: TaskStructure, space: FreeSpace, 
                 grasp = (lambda g: lambda a: g(replace(a, stand_distance=a.stand_distance + back)))(grasp)
             if check is None:
                 return grasp
-            heading = front(point, inside)
-            return lambda a: feasible_approach(check, grasp(a), point, heading)
+            heading, chosen = front(point, inside), {}
+
+            def feasible(a: Approach) -> Approach:
+                # memoised: the approach link rebuilds every retried skill whenever the retry level runs
+                if a not in chosen:
+                    chosen[a] = feasible_approach(check, grasp(a), point, heading)
+                return chosen[a]
+            return feasible
         art = arts[inside]
         stand = before_the_opening(art, cabinet_clearance)
         return lambda a: stand(point, grasp(a))

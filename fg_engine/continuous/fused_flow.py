@@ -199,15 +199,9 @@ class FusedGaussNewton(UpdateRule):
             place_linearization(H, g, self.slots, factor)
 
 
-def place_linearization(H: np.ndarray, g: np.ndarray, slots: Slots, factor) -> None:
-    """Add `factor`'s own linearisation into (H, g) as GaussNewtonFlow.system places it (the
-    general path beside packed factors, and a group's fallback for a factor whose parameters of
-    the moment its kernel does not take, e.g. a precision replaced by a full matrix)."""
-    lin = factor.linearize()
-    if lin is None:
-        return
-    placed = [(slots(factor.variables[i], row), jac) for i, row, jac in lin.blocks]
-    placed = [(s, jac) for s, jac in placed if s >= 0]
+def add_linearisation(H: np.ndarray, g: np.ndarray, lin, placed: list[tuple[int, np.ndarray]]) -> None:
+    """H += J^T P J and g += J^T P eps for a factor's linearisation `lin`, its Jacobian blocks
+    `placed` as (offset into the state, block (m, k)) pairs (none: nothing to add)."""
     if not placed:
         return
     P = lin.precision.matrix()
@@ -217,6 +211,17 @@ def place_linearization(H: np.ndarray, g: np.ndarray, slots: Slots, factor) -> N
         pja = ja.T @ P
         for ob, jb in placed:
             H[oa:oa + ja.shape[1], ob:ob + jb.shape[1]] += pja @ jb
+
+
+def place_linearization(H: np.ndarray, g: np.ndarray, slots: Slots, factor) -> None:
+    """Add `factor`'s own linearisation into (H, g) as GaussNewtonFlow.system places it (the
+    general path beside packed factors, and a group's fallback for a factor whose parameters of
+    the moment its kernel does not take, e.g. a precision replaced by a full matrix)."""
+    lin = factor.linearize()
+    if lin is None:
+        return
+    placed = [(slots(factor.variables[i], row), jac) for i, row, jac in lin.blocks]
+    add_linearisation(H, g, lin, [(s, jac) for s, jac in placed if s >= 0])
 
 
 def split_gauss_newton(factors: list, layout: LevelLayout, lowerings) -> tuple[list[TermGroup], list]:

@@ -22,7 +22,7 @@ from fg_engine.level import Level, UpdateRule
 from fg_engine.variables import Variable
 from fg_engine.continuous.factors import ContinuousFactor
 from fg_engine.continuous.flow import _neighbour_factors
-from fg_engine.continuous.fused_flow import FusedGaussNewton, split_gauss_newton
+from fg_engine.continuous.fused_flow import FusedGaussNewton, add_linearisation, split_gauss_newton
 from fg_engine.continuous.layout import LevelLayout
 from fg_engine.continuous.linalg import solve
 from fg_engine.continuous.variables import Constrained
@@ -96,15 +96,7 @@ class GaussNewtonFlow(UpdateRule):
                 offset = slots.offsets.get((id(factor.variables[index]), row))
                 if offset is not None:
                     placed.append((offset, jac))
-            if not placed:
-                continue
-            P = lin.precision.matrix()
-            weighted = P @ lin.eps
-            for oa, ja in placed:
-                g[oa:oa + ja.shape[1]] += ja.T @ weighted
-                pja = ja.T @ P
-                for ob, jb in placed:
-                    H[oa:oa + ja.shape[1], ob:ob + jb.shape[1]] += pja @ jb
+            add_linearisation(H, g, lin, placed)
         return H, g
 
     def step(self, factors: list[ContinuousFactor], slots: SlotIndex) -> None:

@@ -65,8 +65,8 @@ class MapRouting:
         self.planner = MapPlanner(FreeSpace(first, margin_cells=self.margin_cells), search)
         self.fallback = MapPlanner(FreeSpace(first), search)
         route.planner = self.planner
-        # Route takes its fallback only at construction (models.navigation.route): set here, privately
-        route._make_fallback, route._fallback = (lambda: self.fallback), None
+        # the route's fallback plans on the map's own footprint grid, never on the privileged one
+        route.set_fallback(lambda: self.fallback)
         self.updates = 0                 # grids taken
         self.replans = 0                 # routes re-planned because the map blocked them
 

@@ -96,6 +96,10 @@ class Route:
         self.truncated = len(points) > self.max_waypoints
         self.waypoints = points[: self.max_waypoints]
 
+    def set_fallback(self, fallback: Callable[[], GridAStar] | None) -> None:
+        """A new factory for the fallback planner (None: none); the next plan builds it anew."""
+        self._make_fallback, self._fallback = fallback, None
+
     def _planners(self):
         yield self.planner
         if self._make_fallback is not None:

@@ -10,8 +10,9 @@ Links down: task skill -> skill level's first step (and pick_place's start, navi
 pick_place approach -> the retried skills' goal rows; skill step and navigation waypoint -> the
 controller's goal set (models.skills.goal_link: the waypoint while driving, the skill's step
 otherwise); the goal sensors' sighting of the stage's object (a port of the skill level) -> the
-goals of its pick (models.skills.sighting). Events up: controller -> skill level (goal reached, grasped, grasp failed, timeout),
-navigation arrival -> skill level, skill outcomes -> task level and pick_place.
+goals of its pick (models.skills.sighting). Events up: controller -> skill level (goal reached,
+grasped, grasp failed, timeout), navigation arrival -> skill level, skill outcomes -> task level
+and pick_place.
 """
 from __future__ import annotations
 

@@ -205,7 +205,8 @@ def skill_catalog(facts: TaskFacts, structure: TaskStructure, space: FreeSpace, 
         f_pick, f_place = front(t.start, t.start_inside), front(t.goal, t.goal_inside)
         a_pick, a_place = adapt(t.start, t.start_inside), adapt(t.goal, t.goal_inside, place_back, place_check)
         held_pick, held_place = through(t.start_inside), through(t.goal_inside)
-        builders[f"pick_{i}"] = lambda a, f=f_pick, i=i, ad=a_pick, h=held_pick: h(pick(f"pick_{i}", starts[i], f, ad(a)))
+        builders[f"pick_{i}"] = lambda a, f=f_pick, i=i, ad=a_pick, h=held_pick: h(
+            pick(f"pick_{i}", starts[i], f, ad(a)))
         builders[f"place_{i}"] = lambda a, t=t, f=f_place, i=i, ad=a_place, h=held_place: h(
             place(f"place_{i}", t.goal, f, ad(a)))
         goals[f"move_to_pick_{i}"] = a_pick(first).stand(t.start, f_pick)

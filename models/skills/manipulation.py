@@ -1,19 +1,21 @@
 """Pick, Place and Move as goal sequences (the seed paper's appendix, "Whole-body Skills").
 
 Pick: stand (base at the approach's stand pose, arm folded) -> unfold (joint goal) -> pregrasp
-(ee above / before the object, hand oriented for the grasp, rolls level) -> reach (ee at the object
-centre, open) -> grasp (the gripper closed there; ends when grasped, fails when the grasp fails) -> lift (ee `lift` above the
-object centre) -> fold (the carry posture, ARM_CARRY) -> back up (the base BACK_UP m away from its stand;
-its timeout ends it too). Its recovery folds the arm with the gripper open (whatever failed: a
-stand the base could not reach, a reach or a grasp) and starts over (with the pick & place level's next approach); it fails the skill when the pick &
-place level gives up (no approach left) or on a timeout.
-Place mirrors it at the goal: stand (arm in the carry posture) -> unfold -> preplace (above / before the goal) -> lower (ee at
-the goal centre plus `drop` m) -> release (gripper open) -> retreat (ee back at the preplace point)
--> fold (rest) -> back up. Its recovery takes the carry posture holding the object. Lift and retreat constrain
-the position only (with the hand orientation too, a side grasp's lift is out of the Fetch's reach
-by about 0.05 m at table height, kinematically).
-Move: one step, the arm folded (or carrying), ended by the navigation level's arrival (the navigation level
-drives the base). Wait: hold the folded arm until the controller's timeout.
+(ee above / before the object, hand oriented for the grasp, rolls level) -> reach (ee at the
+object centre, open) -> grasp (the gripper closed there; ends when grasped, fails when the grasp
+fails) -> lift (ee `lift` above the object centre) -> fold (the carry posture, ARM_CARRY) -> back
+up (the base BACK_UP m away from its stand; its timeout ends it too). Its recovery folds the arm
+with the gripper open, whatever failed (a stand the base could not reach, a reach, a grasp), and
+starts over with the pick & place level's next approach; it fails the skill when that level gives
+up (no approach left) or on a timeout.
+Place mirrors it at the goal: stand (arm in the carry posture) -> unfold -> preplace (above /
+before the goal) -> lower (ee at the goal centre plus `drop` m) -> release (gripper open) ->
+retreat (ee back at the preplace point) -> fold (rest) -> back up. Its recovery takes the carry
+posture holding the object. Lift and retreat constrain the position only (with the hand
+orientation too, a side grasp's lift is out of the Fetch's reach by about 0.05 m at table height).
+The hand's waypoints that a next step refines are reached at WAYPOINT times the tolerance.
+Move: one step, the arm folded (or carrying), ended by the navigation level's arrival (the
+navigation level drives the base). Wait: fold the arm, ended once folded or by the timeout.
 Every position is the end-effector point (0.08 m past gripper_link) in the world frame.
 """
 from __future__ import annotations
@@ -86,7 +88,8 @@ def pick(name: str, target: np.ndarray, front: float, approach: Approach, lift: 
         Step("reach", GoalSet(ee_position=target, ee_orientation=hand)),
         Step("grasp", GoalSet(ee_position=target, ee_orientation=hand, gripper=1.0),
              ends_on=Signal.GRASPED, fails_on=(Signal.GRASP_FAILED, Signal.TIMEOUT)),
-        Step("lift", GoalSet(ee_position=target + np.array([0.0, 0.0, lift]), tolerance=WAYPOINT)),   # any hand orientation
+        # any hand orientation
+        Step("lift", GoalSet(ee_position=target + np.array([0.0, 0.0, lift]), tolerance=WAYPOINT)),
         Step("fold", CARRYING),
         _back_up(approach, target, front, ARM_CARRY),
     )

@@ -53,6 +53,19 @@ class BoundParameters:
             view[...] = value.reshape(view.shape)
             setattr(owner, name, view)
 
+    def follow(self, precisions: list, current: list, indices) -> set[int]:
+        """After replacements: each precisions[k] (updated in place) that `current[k]` replaced is
+        re-bound at parameter indices[k], and every stale parameter whose new value fits its row is
+        re-bound. Returns the ids of the owners still unfit (their factors linearise themselves)."""
+        for k, precision in enumerate(current):
+            if precision is not precisions[k]:
+                precisions[k] = precision
+                self.replace_owner(indices[k], precision)
+        for i in self.stale():
+            if self.fits(i):
+                self.rebind(i)
+        return {id(self.owners[i]) for i in self.stale()}
+
     def stale(self) -> list[int]:
         """Indices whose attribute is no longer the bound view (empty in a tick without changes)."""
         if all(map(is_, map(getattr, self.owners, self.names), self.views)):

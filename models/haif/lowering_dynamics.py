@@ -143,14 +143,7 @@ class DynamicsGroup(TermGroup):
     def _follow(self, current) -> None:
         """Re-bind replaced precisions and parameters; a factor whose precision is a full matrix
         now, or one of whose forces has a parameter of another size, linearises itself."""
-        for k, precision in enumerate(current):
-            if precision is not self.precisions[k]:
-                self.precisions[k] = precision
-                self.bound.replace_owner(self.precision_index[k], precision)
-        for i in self.bound.stale():
-            if self.bound.fits(i):
-                self.bound.rebind(i)
-        unfit = {id(self.bound.owners[i]) for i in self.bound.stale()}
+        unfit = self.bound.follow(self.precisions, current, self.precision_index)
         for k, (f, precision) in enumerate(zip(self.factors, self.precisions)):
             self.enabled[k] = precision.diagonal and precision.value is self.bound.views[self.precision_index[k]] \
                 and not any(id(force) in unfit for force, _, _ in f.forces)

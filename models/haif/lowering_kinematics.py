@@ -58,15 +58,7 @@ class _PackedGroup(TermGroup):
         if all(map(is_, map(_PRECISION, self.factors), self.precisions)) and not self.bound.stale() \
                 and all(map(is_, map(_FUNCTION, self.factors), self.functions)):
             return                                    # the tick's version check: nothing replaced
-        current = list(map(_PRECISION, self.factors))
-        for k, precision in enumerate(current):
-            if precision is not self.precisions[k]:
-                self.precisions[k] = precision
-                self.bound.replace_owner(self.precision_index[k], precision)
-        for i in self.bound.stale():
-            if self.bound.fits(i):
-                self.bound.rebind(i)
-        unfit = {id(self.bound.owners[i]) for i in self.bound.stale()}
+        unfit = self.bound.follow(self.precisions, list(map(_PRECISION, self.factors)), self.precision_index)
         # a precision that is a full matrix now, or a parameter of another size: that factor
         # linearises itself (until it fits again)
         for k, (factor, precision) in enumerate(zip(self.factors, self.precisions)):

@@ -136,20 +136,21 @@ def _letting_go(heading: float) -> list[Step]:
                  also_ends_on=(Signal.TIMEOUT,))]
 
 
-def open_door(name: str, art: ArticulationFacts, q: float,
-              arc: Sequence[float] = (0.45, 0.9, 1.35, 1.8),
-              standoff: float = 0.10, clear: float = 1.4, pitch: float = 0.1) -> Skill:
-    """arc: the door angles (rad) the hand pulls the handle through, in order."""
-    _kind(art, JointKind.HINGE, "open_door")
-    pose = door_stand(art)
-    heading = float(pose[2])
-    # the hand points from the stand at the handle: with the arm's rolls level, the hand's direction
-    # is the arm's vertical plane, which passes through the shoulder (above the base centre); pitched
-    # `pitch` rad down, where the arm settles at the 1.3 m handle from this stand
+def _towards_handle(art: ArticulationFacts, q: float, pose: np.ndarray) -> np.ndarray:
+    """Horizontal unit vector (3,) from the stand pose's position to the handle at q."""
     towards = np.append(art.handle_at(q)[:2] - pose[:2], 0.0)
-    towards /= np.linalg.norm(towards)
+    return towards / np.linalg.norm(towards)
+
+
+def _take_handle(art: ArticulationFacts, q: float, pose: np.ndarray, heading: float, standoff: float,
+                 pitch: float) -> list[Step]:
+    """Stand at the door's stand `pose` facing `heading`, approach the handle at q, reach and grasp
+    it. The hand points from the stand at the handle: with the arm's rolls level, the hand's
+    direction is the arm's vertical plane, which passes through the shoulder (above the base
+    centre); pitched `pitch` rad down, where the arm settles at the 1.3 m handle from this stand."""
+    towards = _towards_handle(art, q, pose)
     hand = hand_pointing(towards - np.array([0.0, 0.0, np.tan(pitch)]))
-    steps = [
+    return [
         Step("stand", GoalSet(base_position=pose[:2], base_heading=heading, joints=ARM_REST)),
         # the approach point is a waypoint the reach refines, and the grasp takes the handle from
         # 0.15 m: neither fails the skill when the hand stalls short of it
@@ -161,6 +162,16 @@ def open_door(name: str, art: ArticulationFacts, q: float,
         Step("grasp", GoalSet(ee_position=art.handle_at(q), ee_orientation=hand, gripper=1.0, base_heading=heading),
              ends_on=Signal.GRASPED, fails_on=(Signal.GRASP_FAILED, Signal.TIMEOUT)),
     ]
+
+
+def open_door(name: str, art: ArticulationFacts, q: float,
+              arc: Sequence[float] = (0.45, 0.9, 1.35, 1.8),
+              standoff: float = 0.10, clear: float = 1.4, pitch: float = 0.1) -> Skill:
+    """arc: the door angles (rad) the hand pulls the handle through, in order."""
+    _kind(art, JointKind.HINGE, "open_door")
+    pose = door_stand(art)
+    heading = float(pose[2])
+    steps = _take_handle(art, q, pose, heading, standoff, pitch)
     # the magic grasp holds the handle by a point (robots.grasp): the hand turns freely against the
     # door, so the arc asks for the hand's position only, on the handle's circle about the hinge; the
     # base keeps the stand's heading, its position free (with neither held the whole body spun the
@@ -186,22 +197,9 @@ def close_door(name: str, art: ArticulationFacts, q: float, arc: Sequence[float]
     _kind(art, JointKind.HINGE, "close_door")
     arc = tuple(float(a) for a in np.arange(q - 0.45, 0.2, -0.45)) + (0.0,) if arc is None else tuple(arc)
     pose = door_stand(art)
-    towards = np.append(art.handle_at(q)[:2] - pose[:2], 0.0)
-    towards /= np.linalg.norm(towards)
+    towards = _towards_handle(art, q, pose)
     heading = float(np.arctan2(towards[1], towards[0]))
-    hand = hand_pointing(towards - np.array([0.0, 0.0, np.tan(pitch)]))
-    steps = [
-        Step("stand", GoalSet(base_position=pose[:2], base_heading=heading, joints=ARM_REST)),
-        # the approach point is a waypoint the reach refines, and the grasp takes the handle from
-        # 0.15 m: neither fails the skill when the hand stalls short of it
-        Step("approach", GoalSet(ee_position=art.handle_at(q) - standoff * towards, ee_orientation=hand,
-                                 joints=ARM_READY, base_heading=heading, tolerance=ARC_TOLERANCE),
-             fails_on=(), also_ends_on=(Signal.TIMEOUT,)),
-        Step("reach", GoalSet(ee_position=art.handle_at(q), ee_orientation=hand, base_heading=heading),
-             fails_on=(), also_ends_on=(Signal.TIMEOUT,)),
-        Step("grasp", GoalSet(ee_position=art.handle_at(q), ee_orientation=hand, gripper=1.0, base_heading=heading),
-             ends_on=Signal.GRASPED, fails_on=(Signal.GRASP_FAILED, Signal.TIMEOUT)),
-    ]
+    steps = _take_handle(art, q, pose, heading, standoff, pitch)
     steps += [Step(f"arc_{k}", GoalSet(ee_position=art.handle_at(a), base_heading=heading,
                                        tolerance=ARC_TOLERANCE if k + 1 < len(arc) else 1.0),
                    fails_on=(), also_ends_on=(Signal.TIMEOUT,)) for k, a in enumerate(arc)]

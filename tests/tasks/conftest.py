@@ -23,3 +23,18 @@ def sample_episodes():
     from tasks.episode_generation import make_episode
 
     return [make_episode(task, split, index) for task in TASK_NAMES for split, index in SAMPLE]
+
+
+@pytest.fixture
+def run_cli(capsys):
+    """A function argv -> (exit status, stderr lines) of `aif` (tasks.cli.main), SystemExit caught."""
+    from tasks.cli import main
+
+    def run(argv) -> tuple[int, list[str]]:
+        capsys.readouterr()
+        try:
+            code = main(argv)
+        except SystemExit as exit_:
+            code = exit_.code
+        return code, capsys.readouterr().err.splitlines()
+    return run

@@ -64,27 +64,18 @@ CASES = [
 ]
 
 
-def outcome(argv, capsys) -> tuple[int, list[str]]:
-    capsys.readouterr()
-    try:
-        code = main(argv)
-    except SystemExit as exit_:
-        code = exit_.code
-    return code, capsys.readouterr().err.splitlines()
-
-
 @pytest.mark.parametrize("argv, message", CASES, ids=[" ".join(argv) for argv, _ in CASES])
-def test_a_user_mistake_is_one_line_and_exit_2(argv, message, capsys, tmp_path, monkeypatch):
+def test_a_user_mistake_is_one_line_and_exit_2(argv, message, run_cli, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)                    # nothing is written, and nothing would land in the repo
-    assert outcome(argv, capsys) == (2, [message])
+    assert run_cli(argv) == (2, [message])
     assert list(tmp_path.iterdir()) == []           # a refused command creates no folder
 
 
-def test_an_output_that_is_a_file_or_under_a_file(tmp_path, capsys):
+def test_an_output_that_is_a_file_or_under_a_file(tmp_path, run_cli):
     (tmp_path / "taken").write_text("x")
-    assert outcome([*BENCH, str(tmp_path / "taken")], capsys) == (
+    assert run_cli([*BENCH, str(tmp_path / "taken")]) == (
         2, [f"aif bench: error: --out {tmp_path / 'taken'} is a file, not a folder"])
-    assert outcome(["robot", "fetch", "--out", str(tmp_path / "taken" / "fetch.xml")], capsys) == (
+    assert run_cli(["robot", "fetch", "--out", str(tmp_path / "taken" / "fetch.xml")]) == (
         2, [f"aif robot: error: cannot create the folder '{tmp_path / 'taken'}' (File exists)"])
 
 
@@ -137,6 +128,6 @@ def test_missing_osmesa_is_a_render_error_not_null_function_error():
     (["episode", "--task", "SetTable", "--record", "out.mp4"], "aif episode: error: argument --record: unsupported suffix"),
     (["episode", "--task", "SetTable", "--agent", "nobody"], "aif episode: error: unknown agent 'nobody'"),
 ])
-def test_episode_mistakes_are_one_line_and_exit_2(argv, message, capsys):
-    status, lines = outcome(argv, capsys)
+def test_episode_mistakes_are_one_line_and_exit_2(argv, message, run_cli):
+    status, lines = run_cli(argv)
     assert status == 2 and len(lines) == 1 and lines[0].startswith(message)

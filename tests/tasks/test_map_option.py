@@ -7,17 +7,7 @@ import pytest
 from tasks.bench.agents import AgentSpecError, MAPS, resolve
 from tasks.bench.jobs import execute, make_jobs
 from tasks.bench.store import RunMismatchError, RunStore
-from tasks.cli import main
 from tasks.faults import Faults
-
-
-def _outcome(argv, capsys) -> tuple[int, list[str]]:
-    capsys.readouterr()
-    try:
-        code = main(argv)
-    except SystemExit as exit_:
-        code = exit_.code
-    return code, capsys.readouterr().err.splitlines()
 
 
 @pytest.mark.parametrize("argv, message", [
@@ -32,9 +22,9 @@ def _outcome(argv, capsys) -> tuple[int, list[str]]:
      "aif bench: error: agent 'oracle' has no map level, so it cannot use --map vbgs (the aif agents can; "
      "use --map privileged for 'oracle')"),
 ])
-def test_a_bad_map_choice_is_one_line_and_exit_2(argv, message, capsys, tmp_path, monkeypatch):
+def test_a_bad_map_choice_is_one_line_and_exit_2(argv, message, run_cli, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    code, err = _outcome(argv, capsys)
+    code, err = run_cli(argv)
     assert (code, err) == (2, [message])
     assert not (tmp_path / "b").exists()
 

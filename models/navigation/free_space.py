@@ -33,7 +33,8 @@ class FreeSpace:
         padded = np.pad(~grid.occupied, 1, constant_values=False)      # outside the grid is a wall
         distances, nearest = ndimage.distance_transform_edt(padded, return_indices=True)
         self.clearance = distances[1:-1, 1:-1] * res
-        self.traversable = self.clearance > self.footprint + margin_cells * res
+        self.limit = self.footprint + margin_cells * res                # traversable: clearance above it
+        self.traversable = self.clearance > self.limit
         self.traversable.setflags(write=False)
         labels, count = ndimage.label(self.traversable, structure=np.ones((3, 3)))
         sizes = np.bincount(labels.ravel(), minlength=count + 1)
@@ -85,9 +86,10 @@ class FreeSpace:
         a, b = np.asarray(a, float), np.asarray(b, float)
         samples = max(2, int(np.ceil(4 * np.linalg.norm(b - a) / self.grid.resolution)) + 1)
         points = a + np.linspace(0.0, 1.0, samples)[:, None] * (b - a)
-        if not self.is_traversable(points).all():
-            return False
-        return clearance <= 0.0 or bool((self.clearance_at(points) >= clearance).all())
+        # one lookup for both: a traversable cell is one whose clearance exceeds the limit (off the
+        # grid the clearance reads 0, so it is not)
+        found = self.clearance_at(points)
+        return bool(((found > self.limit) & (found >= clearance)).all())
 
     def connected(self, a: tuple[int, int], b: tuple[int, int]) -> bool:
         """Whether cells a and b (iy, ix) are traversable and in the same 8-connected component."""

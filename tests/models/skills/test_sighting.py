@@ -8,16 +8,14 @@ from models.skills.level import SignalPorts, declare_skills, link_command
 from models.skills.manipulation import move, pick
 from models.skills.posture import ARM_REST
 from models.skills.sighting import declare_sighting
+from task_stub import declare_task_stub
 
 START, GOAL = np.array([1.0, 2.0, 0.8]), np.array([3.0, 0.0, 0.7])
 
 
 def _agent():
     m = Model("agent")
-    with m.level("task", clock="event"):
-        s = m.categorical("task.s", 2)
-        u = m.control("task.skill", ["move_to_pick_0", "pick_0"])
-        m.transition(s, given=(s,), by=u, table=np.stack([np.eye(2)] * 2, axis=-1))
+    u = declare_task_stub(m)
     approach = default_approaches()[0]
     starts = START[None].copy()
     builders = {"pick_0": lambda a: pick("pick_0", starts[0], 0.0, a)}

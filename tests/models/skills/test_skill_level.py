@@ -7,6 +7,7 @@ from models.skills.level import (SignalPorts, declare_skills, link_approach, lin
                                  skill_transition)
 from models.skills.manipulation import move, pick
 from models.skills.steps import Signal
+from task_stub import declare_task_stub
 
 TARGET = np.array([1.0, 2.0, 0.8])
 REPORTS = ["move_to_pick_0:ok", "move_to_pick_0:failed", "pick_0:ok", "pick_0:failed"]
@@ -18,12 +19,7 @@ def _report(name, success):
 
 def _agent():
     m = Model("agent")
-    with m.level("task", clock="event"):
-        s = m.categorical("task.s", 2)
-        u = m.control("task.skill", ["move_to_pick_0", "pick_0"])
-        m.transition(s, given=(s,), by=u, table=np.stack([np.eye(2)] * 2, axis=-1))
-        heard = m.categorical("task.heard", len(REPORTS))
-        m.likelihood("task.report", of=heard, table=np.eye(len(REPORTS)), outcomes=REPORTS)
+    u = declare_task_stub(m, REPORTS)
     approaches = default_approaches()
     retry = declare_pick_place(m, approaches, parent="task")
     skills = [move("move_to_pick_0"), pick("pick_0", TARGET, 0.0, approaches[0])]

@@ -160,23 +160,21 @@ def skill_catalog(facts: TaskFacts, structure: TaskStructure, space: FreeSpace, 
               check: StandCheck | None = stands) -> Callable[[Approach], Approach]:
         """back (m): stand that much farther from an open-surface target (a place: the object
         hanging from the folded hand must not meet the receptacle's edge on the way in)."""
-        grasp = from_the_side if side_only(point, inside) else (lambda a: a)
-        if inside is None or arts[inside].kind is not JointKind.HINGE:
-            if inside is None and back > 0.0:
-                grasp = (lambda g: lambda a: g(replace(a, stand_distance=a.stand_distance + back)))(grasp)
-            if check is None:
-                return grasp
-            heading, chosen = front(point, inside), {}
+        side = side_only(point, inside)
+        if inside is not None and arts[inside].kind is JointKind.HINGE:
+            stand = before_the_opening(arts[inside], cabinet_clearance)
+            return lambda a: stand(point, from_the_side(a) if side else a)
+        heading, chosen = front(point, inside), {}
+        farther = back if inside is None else 0.0
 
-            def feasible(a: Approach) -> Approach:
-                # memoised: the approach link rebuilds every retried skill whenever the retry level runs
-                if a not in chosen:
-                    chosen[a] = feasible_approach(check, grasp(a), point, heading)
-                return chosen[a]
-            return feasible
-        art = arts[inside]
-        stand = before_the_opening(art, cabinet_clearance)
-        return lambda a: stand(point, grasp(a))
+        def adapted(a: Approach) -> Approach:
+            # memoised: the approach link rebuilds every retried skill whenever the retry level runs
+            if a not in chosen:
+                b = replace(a, stand_distance=a.stand_distance + farther) if farther > 0.0 else a
+                b = from_the_side(b) if side else b
+                chosen[a] = b if check is None else feasible_approach(check, b, point, heading)
+            return chosen[a]
+        return adapted
 
     def while_open(point: np.ndarray, inside: str | None) -> np.ndarray:
         """Where a target inside a drawer is while the drawer is open (it rides along)."""

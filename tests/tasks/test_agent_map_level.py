@@ -83,16 +83,22 @@ def test_the_self_mask_covers_every_pixel_of_the_robot_and_of_the_held_object():
     env.close()
 
 
-@pytest.fixture(scope="module")
-def mapped_episode():
-    agent = make_agent(map="vbgs")
+def _run(map_choice: str, steps: int):
+    """The aif agent with `map_choice` on SetTable val 0 after `steps` control steps: (agent, env, obs)."""
+    agent = make_agent(map=map_choice)
     env = SetTableEnv(split="val", index=0, **agent.env_options())
     obs, info = env.reset(seed=0)
     agent.reset(obs, info)
-    for _ in range(32):
+    for _ in range(steps):
         obs, *_ = env.step(agent.step(obs))
-    yield agent, env, obs
-    env.close()
+    return agent, env, obs
+
+
+@pytest.fixture(scope="module")
+def mapped_episode():
+    run = _run("vbgs", 32)
+    yield run
+    run[1].close()
 
 
 def test_the_map_level_is_in_the_agents_graph_only_with_the_map_on(mapped_episode):
@@ -159,12 +165,7 @@ def test_a_recording_draws_the_map_as_ellipsoids(mapped_episode, tmp_path):
 def test_vbgs_nav_routes_on_the_map_but_leaves_the_obstacle_port_empty():
     from models.obstacles import NO_OBSTACLES
 
-    agent = make_agent(map="vbgs-nav")
-    env = SetTableEnv(split="val", index=0, **agent.env_options())
-    obs, info = env.reset(seed=0)
-    agent.reset(obs, info)
-    for _ in range(17):
-        obs, *_ = env.step(agent.step(obs))
+    agent, env, obs = _run("vbgs-nav", 17)
     (port,) = agent.levels.graph.port_factors(agent.levels.controller.ports.obstacles)
     assert agent.map.handles.mixture.frames == 4 and port.query is NO_OBSTACLES
     assert agent.levels.navigation.route.planner is agent.map.routing.planner

@@ -8,8 +8,8 @@ Drawer, open: stand (base DRAWER_STAND m before the handle, facing it) -> approa
 in front of the handle, hand pointing at it) -> reach (ee at the handle) -> grasp (gripper closed;
 ends when grasped) -> pull (ee to the handle's position at `q_open`, default the end stop: a
 straight line along the slide axis) -> release -> back off; the base keeps facing the front with
-its position free from approach on. Drawer, close: stand before the open handle -> approach ->
-push (ee to the handle's position at q = 0) -> back off.
+its position free from approach on. Drawer, close: the same with the open handle, pushed to
+its position at q = 0.
 Door, open (the seed paper's PickFromFridge): stand (door_stand) -> approach, reach, grasp (the hand
 pointing from the stand at the handle) -> arc (ee to the handle's positions at `arc` angles, the
 base keeping the stand's heading; the grasp holds the handle by a point, the hand turns freely)
@@ -88,42 +88,49 @@ def _square_to(art: ArticulationFacts, q: float, **terms) -> GoalSet:
     return GoalSet(base_heading=float(np.arctan2(-front[1], -front[0])), **terms)
 
 
-def open_drawer(name: str, art: ArticulationFacts, q: float, q_open: float | None = None,
-                standoff: float = 0.10, stand: float = DRAWER_STAND) -> Skill:
-    """q_open: where the pull takes the hand, as a joint position (default the end stop `art.upper`:
-    the weld lags the hand by about 4 cm, and goal-reached allows 4 more)."""
-    _kind(art, JointKind.SLIDE, "open_drawer")
-    q_open = art.upper if q_open is None else q_open
+def _drawer_grasp(art: ArticulationFacts, q: float, standoff: float, stand: float) -> tuple[Step, ...]:
+    """Stand before the drawer's handle at q, approach it, reach it and grasp it."""
     hand = _facing(art, q)
-    steps = (
+    return (
         Step("stand", _stand_before(art, q, stand, joints=ARM_REST)),
         Step("approach", _square_to(art, q, ee_position=_at_handle(art, q, standoff), ee_orientation=hand,
                                     joints=ARM_READY)),
-        # the magic grasp welds the handle wherever it lies within 0.15 m of the hand, and the pull
+        # the magic grasp welds the handle wherever it lies within 0.15 m of the hand, and the slide
         # carries that offset: the hand first goes to the handle (within the 4 cm goal tolerance)
         Step("reach", _square_to(art, q, ee_position=art.handle_at(q), ee_orientation=hand)),
         Step("grasp", _square_to(art, q, ee_position=art.handle_at(q), ee_orientation=hand, gripper=1.0),
              ends_on=Signal.GRASPED, fails_on=(Signal.GRASP_FAILED, Signal.TIMEOUT)),
-        # the hand's position only (the magic grasp holds the handle by a point, so the hand turns
-        # about it under the pull's load), reached at twice the tolerance: the handle then lies past
-        # open_at (0.4 of 0.5 m) although it lags the hand
-        Step("pull", _square_to(art, q, ee_position=art.handle_at(q_open), tolerance=2.0)),
-        Step("release", GoalSet(ee_position=art.handle_at(q_open), ee_orientation=hand, gripper=-1.0)),
-        Step("back_off", _square_to(art, q, ee_position=_at_handle(art, q_open, standoff), ee_orientation=hand)),
     )
+
+
+def _drawer_slide(art: ArticulationFacts, q: float, to: float, standoff: float, stand: float, name: str) -> tuple[Step, ...]:
+    """The held handle moved along the slide from q to joint position `to`, let go, and the hand backed
+    off: the hand's position only (the magic grasp holds the handle by a point, so the hand turns
+    about it under the load), reached at twice the tolerance (the handle lags the hand by a few cm)."""
+    hand = _facing(art, q)
+    return (
+        Step(name, _square_to(art, q, ee_position=art.handle_at(to), tolerance=2.0)),
+        Step("release", GoalSet(ee_position=art.handle_at(to), ee_orientation=hand, gripper=-1.0)),
+        Step("back_off", _square_to(art, q, ee_position=_at_handle(art, to, standoff), ee_orientation=hand)),
+    )
+
+
+def open_drawer(name: str, art: ArticulationFacts, q: float, q_open: float | None = None,
+                standoff: float = 0.10, stand: float = DRAWER_STAND) -> Skill:
+    """q_open: where the pull takes the hand, as a joint position (default the end stop `art.upper`:
+    the weld lags the hand by about 4 cm, and goal-reached allows 4 more, so the handle then lies
+    past open_at, 0.4 of 0.5 m)."""
+    _kind(art, JointKind.SLIDE, "open_drawer")
+    q_open = art.upper if q_open is None else q_open
+    steps = _drawer_grasp(art, q, standoff, stand) + _drawer_slide(art, q, q_open, standoff, stand, "pull")
     return Skill(name, steps, rest=LET_GO)
 
 
 def close_drawer(name: str, art: ArticulationFacts, q: float, standoff: float = 0.10, stand: float = DRAWER_STAND) -> Skill:
+    """The handle is grasped and pushed to the closed stop, as open_drawer pulls it: an open hand
+    pushing the handle slid off it (up or down) and the wrist then pressed on the counter's front."""
     _kind(art, JointKind.SLIDE, "close_drawer")
-    hand = _facing(art, q)
-    steps = (
-        Step("stand", _stand_before(art, q, stand, joints=ARM_REST)),
-        Step("approach", _square_to(art, q, ee_position=_at_handle(art, q, standoff), ee_orientation=hand,
-                                    joints=ARM_READY)),
-        Step("push", _square_to(art, q, ee_position=art.handle_at(0.0), ee_orientation=hand)),
-        Step("back_off", _square_to(art, q, ee_position=_at_handle(art, 0.0, 2 * standoff), ee_orientation=hand)),
-    )
+    steps = _drawer_grasp(art, q, standoff, stand) + _drawer_slide(art, q, 0.0, standoff, stand, "push")
     return Skill(name, steps, rest=LET_GO)
 
 

@@ -30,7 +30,7 @@ from models.navigation import FreeSpace
 from models.pick_place.approaches import Approach, Grasp
 from models.skills.articulation import (DRAWER_STAND, close_door, close_drawer, door_stand, open_door, open_drawer,
                                        stand_before)
-from models.skills.manipulation import front_towards_floor, move, pick, place, wait
+from models.skills.manipulation import WAYPOINT, front_towards_floor, move, pick, place, wait
 from models.skills.posture import ARM_CARRY, ARM_REST
 from models.skills.stands import StandCheck, feasible_approach
 from models.skills.steps import Skill, SkillError, Step
@@ -94,9 +94,11 @@ def through_the_front(skill: Skill, front_point: np.ndarray, front: np.ndarray, 
     pre = np.asarray(inside.ee_position, float)
     out = pre + (float(np.dot(np.asarray(front_point, float)[:2] - pre[:2], front[:2])) + margin) * np.append(front[:2], 0.0)
     heading = skill.steps[0].goal.base_heading
+    # waypoints that the next step refines (as the pre-grasp): a shelf 1.26 m high was reached
+    # 4 cm low, and the step timed out
     reach_in = Step("in_front", GoalSet(ee_position=out, ee_orientation=inside.ee_orientation,
-                                        joints=inside.joints, base_heading=heading))
-    reach_out = Step("out", GoalSet(ee_position=out, base_heading=heading))
+                                        joints=inside.joints, base_heading=heading, tolerance=WAYPOINT))
+    reach_out = Step("out", GoalSet(ee_position=out, base_heading=heading, tolerance=WAYPOINT))
     steps = []
     for st in skill.steps:
         if st.name == "fold":

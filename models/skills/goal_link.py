@@ -28,7 +28,7 @@ class ControllerGoalLink(GoalSetLink):
         super().__init__(name, navigation.waypoint, controller.goal, controller.level, navigation.goal_table)
         self.skills, self.navigation = skills, navigation
         self.idle = navigation.waypoint.index("idle")
-        self._stage: tuple[str, int] | None = None
+        self._stage: tuple[str, int, int] | None = None
         self._key = None
 
     def _source(self):
@@ -44,9 +44,11 @@ class ControllerGoalLink(GoalSetLink):
     def propagate(self, graph: Graph) -> None:
         """Write the averaged goal; entering a new step or waypoint re-arms the controller's events
         even when its goal equals the last one (a stand where navigation arrived is a new goal to
-        reach and to time out, although it asks for the same pose)."""
+        reach and to time out, although it asks for the same pose), and so does a step entered again
+        within one tick (a failed skill chosen again: `SkillHandles.entries`)."""
         source = self._source()
-        stage = (source.name, int(np.argmax(source.probs)))
+        entered = self.skills.entries.count if source is self.skills.step else 0
+        stage = (source.name, int(np.argmax(source.probs)), entered)
         table = self.skills.goal_table if source is self.skills.step else self.navigation.goal_table
         # the average is a pure function of the belief and the table's rows: skip it when neither
         # changed (most ticks: the skill level runs on events only)

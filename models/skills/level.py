@@ -157,15 +157,37 @@ class OnEntering(EventSource):
         return list(self.events)
 
 
+class StepEntries(EventSource):
+    """Counts entries into the most probable state of `variable`: polled after every run of its
+    level, `count` grows whenever that state differs from the one after the last run. A skill that
+    fails and is chosen again within one tick goes failed -> first step in two runs of the level;
+    the controller's goal link sees only the tick's end, the same step as before, and re-arms its
+    events on the count (its timeout would otherwise stay spent and the step wait forever)."""
+
+    def __init__(self, variable: Categorical) -> None:
+        self.variable, self.count, self._last = variable, 0, None
+
+    def modalities(self) -> tuple[str, ...]:
+        return ()
+
+    def poll(self, graph) -> list[Event]:
+        state = int(np.argmax(self.variable.probs))
+        if state != self._last:
+            self.count += 1
+            self._last = state
+        return []
+
+
 @dataclass
 class SkillHandles:
     """The level name, its state, the skills in state order and the goal table (one GoalSet per
-    state of `step`, rewritten in place by the approach link)."""
+    state of `step`, rewritten in place by the approach link); entries: counts the steps entered."""
 
     level: str
     step: Categorical
     skills: tuple[Skill, ...]
     goal_table: list[GoalSet]
+    entries: StepEntries
 
     @property
     def command_port(self) -> str:
@@ -236,7 +258,8 @@ def declare_skills(model_or_graph: Model | Graph, skills: Sequence[Skill], *, le
                 m.emit(OnEntering(step, done, success))
             if failure:
                 m.emit(OnEntering(step, failed, failure))
-    return SkillHandles(level, step, skills, table)
+        entries = m.emit(StepEntries(step))
+    return SkillHandles(level, step, skills, table, entries)
 
 
 def link_command(model_or_graph: Model | Graph, control: Control, handles: SkillHandles,

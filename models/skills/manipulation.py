@@ -55,9 +55,13 @@ def hand_for(approach: Approach, front: float) -> np.ndarray:
     return hand_pointing(np.append(inwards, 0.0))
 
 
-def _stand(approach: Approach, point: np.ndarray, front: float, arm: np.ndarray = ARM_REST) -> GoalSet:
+def _stand(approach: Approach, point: np.ndarray, front: float, arm: np.ndarray = ARM_REST) -> Step:
+    """Drive to the approach's stand with the arm in posture `arm`; its timeout ends it too: a stand
+    almost reached (the folded hand touching the furniture holds a joint 0.06 rad off its posture)
+    is still where the arm unfolds from, and failing there made every retry fail the same way."""
     pose = approach.stand(point, front)
-    return GoalSet(base_position=pose[:2], base_heading=pose[2], joints=arm)
+    return Step("stand", GoalSet(base_position=pose[:2], base_heading=pose[2], joints=arm),
+                fails_on=(), also_ends_on=(Signal.TIMEOUT,))
 
 
 #: m the base backs away from its stand after a pick or a place: reaching pulls the base towards
@@ -80,7 +84,7 @@ def pick(name: str, target: np.ndarray, front: float, approach: Approach, lift: 
     hand = hand_for(approach, front)
     pre = approach.pregrasp_point(target, front)
     steps = (
-        Step("stand", _stand(approach, target, front)),
+        _stand(approach, target, front),
         Step("unfold", GoalSet(joints=ARM_READY)),
         Step("pregrasp", GoalSet(ee_position=pre, ee_orientation=hand, joints=ARM_READY, tolerance=WAYPOINT)),
         # the magic grasp takes the object nearest the hand: the hand goes to the target open, and
@@ -104,14 +108,16 @@ def place(name: str, goal: np.ndarray, front: float, approach: Approach, drop: f
     pre = approach.pregrasp_point(goal, front) + np.array([0.0, 0.0, drop])
     low = goal + np.array([0.0, 0.0, drop])
     steps = (
-        Step("stand", _stand(approach, goal, front, ARM_CARRY)),
+        _stand(approach, goal, front, ARM_CARRY),
         Step("unfold", GoalSet(joints=ARM_READY)),
         Step("preplace", GoalSet(ee_position=pre, ee_orientation=hand, joints=ARM_READY, tolerance=WAYPOINT)),
         Step("lower", GoalSet(ee_position=low, ee_orientation=hand)),
         Step("release", GoalSet(ee_position=low, ee_orientation=hand, gripper=-1.0)),
         Step("retreat", GoalSet(ee_position=pre, tolerance=WAYPOINT)),
-        Step("fold", FOLDED),
-        _back_up(approach, goal, front),
+        # into the carry posture it came with (the rest posture's hand, 0.91 m high, lay on counters
+        # and the fold timed out with the object placed); worth trying, not worth failing for
+        Step("fold", CARRYING, fails_on=(), also_ends_on=(Signal.TIMEOUT,)),
+        _back_up(approach, goal, front, ARM_CARRY),
     )
     recovery = Step("back_off", CARRYING, fails_on=GIVE_UP)
     return Skill(name, steps, rest=FOLDED, recovery=recovery)

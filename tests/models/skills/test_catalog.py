@@ -85,6 +85,7 @@ def test_fridge_picks_stand_before_the_opening_and_go_in_and_out_through_it():
     np.testing.assert_allclose(steps["pregrasp"].ee_position, [*pre, 1.26], atol=1e-9)
     np.testing.assert_allclose(steps["in_front"].ee_position, [pre[0], 2.38, 1.26], atol=1e-9)
     np.testing.assert_allclose(steps["out"].ee_position, [pre[0], 2.38, 1.26], atol=1e-9)
+    assert steps["in_front"].tolerance == steps["out"].tolerance == steps["pregrasp"].tolerance == 2.0  # waypoints
     assert steps["reach"].gripper == 0.0 and steps["grasp"].gripper == 1.0
     np.testing.assert_allclose(steps["reach"].ee_position, [1.2, 2.8, 1.26])
     np.testing.assert_allclose(skill.recovery.goal.ee_position, [pre[0], 2.38, 1.26], atol=1e-9)

@@ -5,6 +5,7 @@ import numpy as np
 
 from fg_engine import Event, Model, Scheduler
 from models.goals import average_goal_sets
+from models.haif.goal_target import same_goal
 from models.navigation import FreeSpace, GridAStar
 from models.navigation.level import declare_navigation
 from models.occupancy import OccupancyGrid
@@ -51,3 +52,51 @@ def test_the_link_writes_the_skill_goal_or_the_waypoint():
         scheduler.step()
     np.testing.assert_allclose(target.written[-1].base_position, nav.route.waypoints[0], atol=1e-3)
     assert target.written[-1].face_goal and target.written[-1].ee_position is None
+
+
+class ArmedTarget(RecordingTarget):
+    """Writes like the controller's GoalTarget (an equal goal changes nothing) and counts re-arms."""
+
+    def __init__(self):
+        super().__init__()
+        self.rearms = 0
+
+    def write(self, goal):
+        if self.written and same_goal(goal, self.written[-1]):
+            return False
+        return super().write(goal)
+
+    def rearm(self):
+        self.rearms += 1
+
+
+def test_a_step_entered_again_within_one_tick_rearms_the_controller():
+    """A failed skill chosen again in the same tick ends the tick in the step it ended the last one
+    in (its first), with the same goal: the link must still re-arm the controller's events, or the
+    step's spent timeout leaves it waiting forever."""
+    m = Model("agent")
+    skills = declare_skills(m, [move("move_to_pick_0"), pick("pick_0", np.array([3.0, 1.0, 0.8]), 0.0, Approach())])
+    nav = declare_navigation(m, GridAStar(FreeSpace(OccupancyGrid((0.0, 0.0), 0.05, np.zeros((40, 80), bool)))),
+                             parent="skill", arrived_port="skill.arrived", max_waypoints=4)
+    graph = m.graph
+    graph.add_level("whole_body", parent="navigation")
+    target = ArmedTarget()
+    link_controller_goals(graph, skills, nav, SimpleNamespace(goal=target, level="whole_body", prefix="wb"))
+    scheduler = Scheduler(graph)
+    first = np.eye(skills.step.size)[skills.first_state("pick_0")]
+    graph.factors[f"D[{skills.step.name}]"].reset(first)
+    graph.observe(nav.pose_port, [0.5, 0.5, 0.0])
+    scheduler.step([Event(skills.command_port, "pick_0")])
+    for _ in range(3):                                 # standing: the same goal tick after tick, no re-arm
+        graph.observe(nav.pose_port, [0.5, 0.5, 0.0])
+        scheduler.step()
+    assert skills.active() == "pick_0.stand" and target.rearms == 0
+    # the skill level's two runs of one tick: into failed, then (chosen again) back into its first step
+    stand = skills.step.probs.copy()
+    skills.step.probs[:] = np.eye(skills.step.size)[skills.step.index("pick_0.failed")]
+    skills.entries.poll(graph)
+    skills.step.probs[:] = stand
+    skills.entries.poll(graph)
+    graph.observe(nav.pose_port, [0.5, 0.5, 0.0])
+    scheduler.step()
+    assert skills.active() == "pick_0.stand" and target.rearms == 1

@@ -39,6 +39,8 @@ def test_pick_from_the_front_with_a_top_grasp():
     assert rows["back_up"].base_heading == rows["stand"].base_heading
     skill = pick("pick_0", target, 0.0, Approach(0.0))
     assert skill.steps[4].ends_on is Signal.GRASPED and Signal.GRASP_FAILED in skill.steps[4].fails_on
+    # a stand almost reached is where the arm unfolds from: its timeout ends it, never fails it
+    assert skill.steps[0].name == "stand" and skill.steps[0].ends(Signal.TIMEOUT) and skill.steps[0].fails_on == ()
 
 
 def test_side_grasp_and_place_at_an_angle():
@@ -53,7 +55,10 @@ def test_side_grasp_and_place_at_an_angle():
     assert list(rows)[:8] == ["stand", "unfold", "preplace", "lower", "release", "retreat", "fold", "back_up"]
     np.testing.assert_allclose(rows["stand"].base_position, [1.35, -1.0])
     np.testing.assert_allclose(rows["stand"].joints, ARM_CARRY)                 # arrives carrying
-    np.testing.assert_allclose(rows["fold"].joints, ARM_REST)                   # the hand is empty again
+    # back into the carry posture (the rest posture's hand lies on counters); not worth failing for
+    np.testing.assert_allclose(rows["fold"].joints, ARM_CARRY)
+    fold = place("place_1", goal, np.pi, Approach(0.0)).steps[6]
+    assert fold.name == "fold" and fold.fails_on == () and fold.ends(Signal.TIMEOUT)
     np.testing.assert_allclose(rows["back_off"].joints, ARM_CARRY)
     np.testing.assert_allclose(rows["lower"].ee_position, [2.0, -1.0, 0.8])
     assert rows["lower"].gripper == 0.0 and rows["release"].gripper == -1.0
@@ -85,8 +90,12 @@ def test_drawer_pull_and_push_follow_the_slide_line():
     by_default = _rows(open_drawer("open_drawer_0", _drawer(), q=0.0, standoff=0.1))
     np.testing.assert_allclose(by_default["pull"].ee_position, [2.5, 0.0, 0.5])   # to the end stop, upper = 0.5
     rows = _rows(close_drawer("close_drawer_0", _drawer(), q=0.45, standoff=0.1))
-    assert list(rows)[:4] == ["stand", "approach", "push", "back_off"]
+    # the open handle is grasped and pushed to the closed stop, as the pull takes it out
+    assert list(rows)[:7] == ["stand", "approach", "reach", "grasp", "push", "release", "back_off"]
     np.testing.assert_allclose(rows["stand"].base_position, [3.4, 0.0])           # 0.95 m before the open handle
     np.testing.assert_allclose(rows["approach"].ee_position, [2.55, 0.0, 0.5])
+    np.testing.assert_allclose(rows["grasp"].ee_position, [2.45, 0.0, 0.5])
+    assert rows["reach"].gripper == 0.0 and rows["grasp"].gripper == 1.0 and rows["release"].gripper == -1.0
     np.testing.assert_allclose(rows["push"].ee_position, [2.0, 0.0, 0.5])
-    np.testing.assert_allclose(rows["back_off"].ee_position, [2.2, 0.0, 0.5])
+    assert rows["push"].ee_orientation is None and rows["push"].tolerance == 2.0  # the hand turns about the handle
+    np.testing.assert_allclose(rows["back_off"].ee_position, [2.1, 0.0, 0.5])

@@ -16,10 +16,11 @@ from models.task.structure import from_facts
 
 X = np.array([1.0, 0.0, 0.0])
 #: controller events that end each skill's steps, in order (Move ends on the navigation level)
-SIGNALS = {"open_drawer": ["goal_reached"] * 3 + ["grasped"] + ["goal_reached"] * 3,
+DRAWER = ["goal_reached"] * 3 + ["grasped"] + ["goal_reached"] * 3     # stand, approach, reach, grasp, slide, ...
+SIGNALS = {"open_drawer": DRAWER,
            "pick_0": ["goal_reached"] * 4 + ["grasped"] + ["goal_reached"] * 3,     # stand, unfold, pregrasp, reach
            "place_0": ["goal_reached"] * 8,
-           "close_drawer": ["goal_reached"] * 4}
+           "close_drawer": DRAWER}
 
 
 def _facts() -> TaskFacts:

@@ -113,9 +113,16 @@ class HeadingGoal(Force):
     turned a little while backing would otherwise turn round to face a goal a few cm away).
 
     target (2,): the goal position; setpoint (3,): what the force pulls to this tick. While driving,
-    setpoint[:2] = x + clip(target - x, lookahead) (the pull saturates, as the hand's does, so the
-    base neither races at far goals nor swings wide arcs) and the position pull is scaled by
-    `turn_first(heading error, turn_limit)`.
+    the position setpoint is x + clip(target - x, lookahead) (the pull saturates, as the hand's
+    does, so the base neither races at far goals nor swings wide arcs) blended by
+    s = `turn_first(heading error, turn_limit)` with the `anchor`: s (x + clip(...)) + (1 - s) anchor,
+    the heading error the sensed one (a blocked base's belief has turned where the base has not).
+
+    anchor: the variable holding the sensed base pose (3,) (mean row 0; the controller's
+    declaration binds it), or None (then the position pull is scaled by s instead). A base that turns on the spot holds where it is: the
+    belief's lead from driving (wheel angles ahead of the sensed ones) is pulled back, where scaling
+    the pull left it commanding forward speed, and a base that had run into furniture pressed on
+    against it and could not turn.
     """
 
     input_dims, output_dim = (3,), 3
@@ -130,7 +137,8 @@ class HeadingGoal(Force):
         #: drives while facing away swings into furniture)
         self.weights = self.mask.copy()
         self.lookahead = 0.8
-        self.turn_limit = 0.6
+        self.turn_limit = 0.8
+        self.anchor = None
         self.face_goal = False
         self.face_radius = 0.15
         self.fresh = True
@@ -153,7 +161,12 @@ class HeadingGoal(Force):
             distance = float(np.hypot(offset[0], offset[1]))
             if distance > self.lookahead:
                 self.setpoint[:2] = pose[:2] + offset * (self.lookahead / distance)
-            self.weights[:2] *= turn_first(wrap(self.setpoint[2] - pose[2]), self.turn_limit)
+            if self.anchor is None:
+                self.weights[:2] *= turn_first(wrap(self.setpoint[2] - pose[2]), self.turn_limit)
+            else:
+                sensed = self.anchor.mean[0]
+                share = turn_first(wrap(self.setpoint[2] - sensed[2]), self.turn_limit)
+                self.setpoint[:2] = share * self.setpoint[:2] + (1.0 - share) * sensed[:2]
 
     def _refresh_heading(self, pose: np.ndarray) -> bool:
         """Set this tick's heading setpoint; True while the heading is the direction of travel."""

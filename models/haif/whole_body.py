@@ -185,6 +185,7 @@ def declare_whole_body(graph: Graph, level: str, prefix: str, chain: KinematicCh
         sync_action=True, differenced=True, level=level))
     add_f(DynamicsFactor(f"{prefix}.wheel_dynamics", wheels, [(Rest(2), ())], base.wheel_dynamics_precision, level=level))
     base_goal = HeadingGoal()
+    base_goal.anchor = sensed_pose
     add_f(DynamicsFactor(f"{prefix}.base_dynamics", pose, [(base_goal, ())], base.base_dynamics_precision, level=level))
     arm_order = [v for pair in zip(arm_model.thetas, arm_model.links) for v in pair]
     order = [pose, wheels, arm_model.root] + arm_order + [arm_model.ee]

@@ -13,7 +13,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "fg_engine"))
 from jacobian_harness import check_factor, check_function  # noqa: E402
 
 from fg_engine import Gaussian  # noqa: E402
-from fg_engine.continuous import Composite, DynamicsFactor  # noqa: E402
+from fg_engine.continuous import Clamped, Composite, DynamicsFactor  # noqa: E402
 from models import quaternion as quat  # noqa: E402
 from models.haif.base import BasePoseFactor, BaseToRoot, DiffDrive, HeadingGoal  # noqa: E402
 from models.haif.beliefs import PoseBelief, PoseFactor  # noqa: E402
@@ -144,6 +144,27 @@ def test_drive_pull_saturates_at_the_lookahead_and_waits_for_the_heading():
     half = np.arccos((1.0 + np.cos(goal.turn_limit)) / 2.0)          # halfway in cosine: a quarter of the pull
     goal.refresh(np.array([0.0, 0.0, np.arctan2(4.0, 3.0) - half]))
     np.testing.assert_allclose(goal.weights[:2], [0.25, 0.25])
+
+
+def test_with_an_anchor_the_turn_share_blends_the_setpoint_towards_the_sensed_pose():
+    """The share comes from the sensed heading, and what it withholds pulls the belief back to the
+    sensed position: a blocked base whose belief has turned already must not drive on."""
+    goal = HeadingGoal()
+    goal.gain, goal.target[:], goal.face_goal = 1.0, [3.0, 4.0], True
+    sensed = Clamped("sensed_pose", dim=3, order=1)
+    goal.anchor = sensed
+    bearing = np.arctan2(4.0, 3.0)
+    sensed.mean[0] = [0.1, -0.1, bearing + goal.turn_limit + 0.01]   # the base has not turned yet
+    goal.refresh(np.array([0.0, 0.0, bearing]))                      # the belief faces the goal
+    np.testing.assert_allclose(goal.setpoint[:2], [0.1, -0.1])      # hold where the base is
+    np.testing.assert_allclose(goal.weights, [1.0, 1.0, 1.0])
+    half = np.arccos((1.0 + np.cos(goal.turn_limit)) / 2.0)          # a quarter of the drive's setpoint
+    sensed.mean[0] = [0.0, 0.0, bearing - half]
+    goal.refresh(np.array([0.0, 0.0, bearing]))
+    np.testing.assert_allclose(goal.setpoint[:2], 0.25 * np.array([0.6, 0.8]) * goal.lookahead)
+    sensed.mean[0] = [0.0, 0.0, bearing]                             # facing it: the full lookahead
+    goal.refresh(np.array([0.0, 0.0, bearing + 1.0]))
+    np.testing.assert_allclose(goal.setpoint[:2], np.array([0.6, 0.8]) * goal.lookahead)
 
 
 def test_backing_into_a_goal_goes_on_while_it_stays_behind():

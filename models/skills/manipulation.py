@@ -56,12 +56,12 @@ def hand_for(approach: Approach, front: float) -> np.ndarray:
 
 
 def _stand(approach: Approach, point: np.ndarray, front: float, arm: np.ndarray = ARM_REST) -> Step:
-    """Drive to the approach's stand with the arm in posture `arm`; its timeout ends it too: a stand
-    almost reached (the folded hand touching the furniture holds a joint 0.06 rad off its posture)
-    is still where the arm unfolds from, and failing there made every retry fail the same way."""
+    """Drive to the approach's stand with the arm in posture `arm`, reached at WAYPOINT times the
+    tolerance: the folded hand touching the furniture holds a joint 0.06 rad off its posture, and the
+    arm unfolds from there anyway (a stand that is not reached at all still times out, and the pick
+    & place level moves to the next approach)."""
     pose = approach.stand(point, front)
-    return Step("stand", GoalSet(base_position=pose[:2], base_heading=pose[2], joints=arm),
-                fails_on=(), also_ends_on=(Signal.TIMEOUT,))
+    return Step("stand", GoalSet(base_position=pose[:2], base_heading=pose[2], joints=arm, tolerance=WAYPOINT))
 
 
 #: m the base backs away from its stand after a pick or a place: reaching pulls the base towards

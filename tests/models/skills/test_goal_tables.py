@@ -39,8 +39,9 @@ def test_pick_from_the_front_with_a_top_grasp():
     assert rows["back_up"].base_heading == rows["stand"].base_heading
     skill = pick("pick_0", target, 0.0, Approach(0.0))
     assert skill.steps[4].ends_on is Signal.GRASPED and Signal.GRASP_FAILED in skill.steps[4].fails_on
-    # a stand almost reached is where the arm unfolds from: its timeout ends it, never fails it
-    assert skill.steps[0].name == "stand" and skill.steps[0].ends(Signal.TIMEOUT) and skill.steps[0].fails_on == ()
+    # a stand is where the arm unfolds from, reached loosely; one not reached times out into the recovery
+    assert skill.steps[0].name == "stand" and skill.steps[0].goal.tolerance == 2.0
+    assert skill.steps[0].fails_on == (Signal.TIMEOUT,)
 
 
 def test_side_grasp_and_place_at_an_angle():

@@ -74,7 +74,9 @@ def _geom(body: mujoco.MjsBody, kind_: ObjectKind, geom_type, size, pos=(0, 0, 0
     OBJECT.apply(geom)
     geom.group = GROUP_OBJECT
     geom.friction = [kind_.friction, 0.01, APPLE_ROLLING if kind_.shape == "sphere" else 0.002]
-    geom.condim = 6 if kind_.shape == "sphere" else 4     # rolling resistance keeps the apple still
+    # rolling resistance keeps the apple still, and a can put down on its side (a side grasp placed
+    # with the hand pointing down) from rolling off its goal at 6 mm/s, as no real can does for long
+    geom.condim = 6
     geom.solref = [0.01, 1.0]
     return geom
 

@@ -91,12 +91,13 @@ def test_levels_are_updated_only_inside_the_schedulers_step(episode):
 def test_without_replanning_a_failed_skill_is_never_reported_to_the_task_level(episode):
     _, obs, info = episode
     from models.agent.hierarchy import AgentConfig, build_agent_graph
+    from models.skills.level import OnEntering
     from robots.haif import fetch_chain, fetch_geometry
 
     for replan, expected in ((True, 2), (False, 0)):
         levels = build_agent_graph(info["facts"], fetch_chain(), fetch_geometry(), AgentConfig(replan=replan))
         failed = [source for source in levels.graph.level("skill").event_sources
-                  if getattr(source, "variable", None) is levels.skills.step
+                  if isinstance(source, OnEntering) and source.variable is levels.skills.step
                   and levels.skills.step.states[source.index] == "pick_0.failed"]
         events = [e for source in failed for e in source.events]
         assert len(events) == expected                      # pick: object and hand reports, or none

@@ -80,6 +80,16 @@ class ArticulationFacts:
             return self.handle + delta * self.axis
         return self.anchor + quat.rotate(quat.from_axis_angle(self.axis, delta), self.handle - self.anchor)
 
+    def joint_at(self, handle: np.ndarray) -> float:
+        """The joint position at which the handle is nearest `handle` (3,) (the inverse of
+        handle_at): the offset along the slide, or the angle about the hinge's axis."""
+        seen = np.asarray(handle, float).reshape(3) - self.anchor
+        if self.kind is JointKind.SLIDE:
+            return self.q + float(np.dot(seen - (self.handle - self.anchor), self.axis))
+        here = self.handle - self.anchor
+        here, seen = here - np.dot(here, self.axis) * self.axis, seen - np.dot(seen, self.axis) * self.axis
+        return self.q + float(np.arctan2(np.dot(self.axis, np.cross(here, seen)), np.dot(here, seen)))
+
     def front_at(self, q: float) -> np.ndarray:
         """Horizontal unit normal (3,) of the handle's front when the joint is at q."""
         if self.kind is JointKind.SLIDE:

@@ -196,13 +196,22 @@ def open_door(name: str, art: ArticulationFacts, q: float,
     return Skill(name, tuple(steps), rest=LET_GO)
 
 
+def door_arc(q: float, points: int | None = None) -> tuple[float, ...]:
+    """The angles (rad) a close pulls the handle through from q: every 0.45 rad below q, then 0; or,
+    given `points`, that many even steps from q to 0 (a close rebuilt for the angle the door is seen
+    at keeps its steps)."""
+    if points is None:
+        return tuple(float(a) for a in np.arange(q - 0.45, 0.2, -0.45)) + (0.0,)
+    return tuple(float(a) for a in np.linspace(q, 0.0, int(points) + 1)[1:])
+
+
 def close_door(name: str, art: ArticulationFacts, q: float, arc: Sequence[float] | None = None,
                standoff: float = 0.10, pitch: float = 0.1) -> Skill:
     """Close the door open at about q (rad): from the open's stand, grasp its handle there and pull
-    it back round the hinge through `arc` (default every 0.45 rad below q, then 0). The last point is
-    reached at the controller's own tolerance (0.06 rad of the door's angle; closed is <= 0.15)."""
+    it back round the hinge through `arc` (default door_arc(q)). The last point is reached at the
+    controller's own tolerance (0.06 rad of the door's angle; closed is <= 0.15)."""
     _kind(art, JointKind.HINGE, "close_door")
-    arc = tuple(float(a) for a in np.arange(q - 0.45, 0.2, -0.45)) + (0.0,) if arc is None else tuple(arc)
+    arc = door_arc(q) if arc is None else tuple(arc)
     pose = door_stand(art)
     towards = _towards_handle(art, q, pose)
     heading = float(np.arctan2(towards[1], towards[0]))

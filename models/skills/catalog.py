@@ -17,7 +17,8 @@ current position when it starts open).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
+from functools import partial
 from typing import Callable, Sequence
 
 import numpy as np
@@ -28,7 +29,7 @@ from models.agent.facts import ArticulationFacts, JointKind, TaskFacts
 from models.goals import GoalSet
 from models.navigation import FreeSpace
 from models.pick_place.approaches import Approach, Grasp
-from models.skills.articulation import (DRAWER_STAND, close_door, close_drawer, door_stand, open_door, open_drawer,
+from models.skills.articulation import (DRAWER_STAND, close_door, close_drawer, door_arc, door_stand, open_door, open_drawer,
                                        stand_before)
 from models.skills.manipulation import WAYPOINT, front_towards_floor, move, pick, place, wait
 from models.skills.posture import ARM_CARRY, ARM_REST
@@ -44,7 +45,9 @@ class SkillCatalog:
     of each move, NaN rows for the other skills; navigation_arms (n_skills, 7): the arm posture
     while driving (ARM_CARRY for a move to a place, ARM_REST otherwise); starts (n_targets, 3):
     where each pick's builder takes its object from (writable: models.skills.sighting moves it to
-    where the object is seen); goals (n_targets, 3): each target's goal centre as the facts give it."""
+    where the object is seen); goals (n_targets, 3): each target's goal centre as the facts give it;
+    closings: each door close as (its door, the angle its goal rows are built for (writable, as
+    starts), the close as a function of the door's angle), for the sighting to rebuild."""
 
     skills: list[Skill]
     builders: dict[str, Callable[[Approach], Skill]]
@@ -53,6 +56,7 @@ class SkillCatalog:
     navigation_arms: np.ndarray
     starts: np.ndarray
     goals: np.ndarray
+    closings: dict[str, list] = field(default_factory=dict)
 
 
 def _heading(vector: np.ndarray) -> float:
@@ -219,7 +223,7 @@ def skill_catalog(facts: TaskFacts, structure: TaskStructure, space: FreeSpace, 
             goals[f"move_to_pick_{i}"] = (stand_before(holder, drawer_open, DRAWER_STAND)
                                           if holder.kind is JointKind.SLIDE else door_stand(holder))
         goals[f"move_to_place_{i}"] = a_place(first).stand(t.goal, f_place)
-    skills = []
+    skills, closings = [], {}
     for name in structure.skills:
         kind, _, rest = name.partition("_")
         if name in builders:
@@ -234,12 +238,21 @@ def skill_catalog(facts: TaskFacts, structure: TaskStructure, space: FreeSpace, 
                 skills.append(open_drawer(name, art, art.q) if kind == "open" else close_drawer(name, art, drawer_open))
             else:
                 opened = max(door_open, art.q)
-                skills.append(open_door(name, art, art.q) if kind == "open" else close_door(name, art, opened))
+                if kind == "open":
+                    skills.append(open_door(name, art, art.q))
+                else:
+                    build = partial(_close_door_at, name, art, len(door_arc(opened)))
+                    closings[name] = [art, opened, build]
+                    skills.append(build(opened))
     table = np.array([goals.get(name, [np.nan] * 3) for name in structure.skills], float)
     arms = np.array([arm_while_driving(name) for name in structure.skills], float)
     retried = [n for n in structure.skills if n in builders]
     facts_goals = np.array([t.goal for t in facts.targets], float).reshape(-1, 3)
-    return SkillCatalog(skills, builders, retried, table, arms, starts, facts_goals)
+    return SkillCatalog(skills, builders, retried, table, arms, starts, facts_goals, closings)
+
+
+def _close_door_at(name: str, art: ArticulationFacts, points: int, q: float) -> Skill:
+    return close_door(name, art, q, arc=door_arc(q, points))
 
 
 def arm_while_driving(skill: str) -> np.ndarray:

@@ -8,8 +8,10 @@ every retry fails the same way. The sighting is a clamped variable of the skill 
 `skill.sighting` [start (3), goal (3)] every tick; each time the skill level runs (a pick begins,
 a step ends, a grasp fails and the retry starts over) `SightingLink` rebuilds the goal rows of the
 pick whose target has that goal when, during that pick and before its grasp closes, the object
-lies more than `tolerance` m from the pick's target. The link runs down from the skill level to
-the controller's, whose goals the rows are.
+lies more than `tolerance` m from the pick's target; likewise a door close, before it holds the
+handle, is rebuilt for the door's angle when the handle (a Close stage's start) lies more than
+`tolerance` m from where its rows expect it. The link runs down from the skill level to the
+controller's, whose goals the rows are.
 """
 from __future__ import annotations
 
@@ -26,6 +28,8 @@ from models.skills.model_binding import as_model
 
 #: the pick's steps before its grasp closes: the target may still move there
 BEFORE_THE_GRASP = ("stand", "unfold", "in_front", "pregrasp", "reach", "grasp", "back_off")
+#: a door close's steps before it holds the handle
+BEFORE_THE_HANDLE = ("stand", "approach", "reach", "grasp")
 
 
 class SightingLink(Link):
@@ -48,17 +52,33 @@ class SightingLink(Link):
     def propagate(self, graph: Graph) -> None:
         seen = self.sighting.mean[0]
         start, goal = seen[:3], seen[3:]
+        skill, _, step = self.skills.active().partition(".")
+        if skill in self.catalog.closings:
+            self._follow_door(skill, step, start, goal)
+            return
         matches = np.flatnonzero(np.linalg.norm(self.catalog.goals - goal, axis=1) < 1e-6)
         if len(matches) != 1:
             return
         i = int(matches[0])
-        skill, _, step = self.skills.active().partition(".")
         if skill != f"pick_{i}" or step not in BEFORE_THE_GRASP:
             return
         if np.linalg.norm(start - self.catalog.starts[i]) <= self.tolerance:
             return
         self.catalog.starts[i] = start
         self.skills.write_skill(self.catalog.builders[skill](self.approach()))
+        self.retargets += 1
+
+    def _follow_door(self, skill: str, step: str, handle: np.ndarray, closed: np.ndarray) -> None:
+        """A door close before its grasp: rebuilt for the angle the handle is seen at (the door
+        swings on after the open lets go, 1.9 to 2.36 rad against the 2.2 it is built for)."""
+        closing = self.catalog.closings[skill]
+        door, built_for, build = closing
+        if step not in BEFORE_THE_HANDLE or np.linalg.norm(door.handle_at(0.0) - closed) > self.tolerance:
+            return
+        if np.linalg.norm(door.handle_at(built_for) - handle) <= self.tolerance:
+            return
+        closing[1] = door.joint_at(handle)
+        self.skills.write_skill(build(closing[1]))
         self.retargets += 1
 
 

@@ -23,6 +23,15 @@ def test_hinge_handle_turns_about_the_axis_through_the_anchor():
     np.testing.assert_allclose(art.front_at(np.pi / 2), [0.0, -1.0, 0.0], atol=1e-12)
 
 
+@pytest.mark.parametrize("q", [0.0, 0.4, 1.5, 2.3, -0.2])
+def test_joint_at_inverts_handle_at_for_hinges_and_slides(q):
+    for art in (door(), door(q=0.3), door(kind=JointKind.SLIDE, axis=[0.6, 0.8, 0.0])):
+        assert art.joint_at(art.handle_at(q)) == pytest.approx(q, abs=1e-12)
+    hinge = door()                                  # a point off the handle's circle: its angle about the axis
+    off = hinge.anchor + 1.3 * (hinge.handle_at(0.7) - hinge.anchor) + [0.0, 0.0, 0.2]
+    assert hinge.joint_at(off) == pytest.approx(0.7)
+
+
 @pytest.mark.parametrize("make, words", [
     (lambda: door(axis=[0, 0, 0]), "door.axis"),
     (lambda: door(handle=[1, 1]), "door.handle"),

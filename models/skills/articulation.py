@@ -206,14 +206,16 @@ def door_arc(q: float, points: int | None = None) -> tuple[float, ...]:
 
 
 def close_door(name: str, art: ArticulationFacts, q: float, arc: Sequence[float] | None = None,
-               standoff: float = 0.10, pitch: float = 0.1) -> Skill:
+               standoff: float = 0.10, pitch: float = 0.1, facing: float | None = None) -> Skill:
     """Close the door open at about q (rad): from the open's stand, grasp its handle there and pull
     it back round the hinge through `arc` (default door_arc(q)). The last point is reached at the
-    controller's own tolerance (0.06 rad of the door's angle; closed is <= 0.15)."""
+    controller's own tolerance (0.06 rad of the door's angle; closed is <= 0.15). The base keeps
+    facing the handle at `facing` (default q) throughout: the heading from which the pull's last
+    points are in reach."""
     _kind(art, JointKind.HINGE, "close_door")
     arc = door_arc(q) if arc is None else tuple(arc)
     pose = door_stand(art)
-    towards = _towards_handle(art, q, pose)
+    towards = _towards_handle(art, q if facing is None else facing, pose)
     heading = float(np.arctan2(towards[1], towards[0]))
     steps = _take_handle(art, q, pose, heading, standoff, pitch)
     steps += [Step(f"arc_{k}", GoalSet(ee_position=art.handle_at(a), base_heading=heading,

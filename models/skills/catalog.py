@@ -241,7 +241,7 @@ def skill_catalog(facts: TaskFacts, structure: TaskStructure, space: FreeSpace, 
                 if kind == "open":
                     skills.append(open_door(name, art, art.q))
                 else:
-                    build = partial(_close_door_at, name, art, len(door_arc(opened)))
+                    build = partial(_close_door_at, name, art, len(door_arc(opened)), opened)
                     closings[name] = [art, opened, build]
                     skills.append(build(opened))
     table = np.array([goals.get(name, [np.nan] * 3) for name in structure.skills], float)
@@ -251,8 +251,10 @@ def skill_catalog(facts: TaskFacts, structure: TaskStructure, space: FreeSpace, 
     return SkillCatalog(skills, builders, retried, table, arms, starts, facts_goals, closings)
 
 
-def _close_door_at(name: str, art: ArticulationFacts, points: int, q: float) -> Skill:
-    return close_door(name, art, q, arc=door_arc(q, points))
+def _close_door_at(name: str, art: ArticulationFacts, points: int, facing: float, q: float) -> Skill:
+    """The close of the door seen at q, with the steps and the base heading of the close built for
+    the angle `facing` (a heading turned with the seen angle put the pull's last points out of reach)."""
+    return close_door(name, art, q, arc=door_arc(q, points), facing=facing)
 
 
 def arm_while_driving(skill: str) -> np.ndarray:

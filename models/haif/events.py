@@ -26,7 +26,7 @@ from fg_engine.continuous import Clamp, Clamped, GoalReached, GoalTimeout, Grasp
 from fg_engine.errors import ModelError
 from models import quaternion
 from models.goals import GoalSet
-from models.haif.goal_target import GoalTarget
+from models.haif.goal_target import GRIPPER_DEADBAND, GoalTarget
 
 
 @dataclass(frozen=True)
@@ -134,12 +134,22 @@ def declare_events(graph: Graph, level: str, prefix: str, target: GoalTarget, pr
                    holding: Clamped, params: EventParams) -> EventModalities:
     """Add the four event sources to `level`; goal reached and the timeout re-arm on every new goal."""
     names = EventModalities.for_prefix(prefix)
-    reached = GoalReached(names.goal_reached, progress, 1.0, params.reached_ticks, params.goal_reached_observation,
-                          source=level)
-    timeout = GoalTimeout(names.timeout, progress, 1.0, params.timeout_ticks, params.stall_ticks, params.min_progress,
-                          params.timeout_observation, source=level, reached=lambda graph: reached.fired)
     attempted = lambda graph: target.grasp_commanded             # noqa: E731
     is_holding = lambda graph: holding.mean[0, 0] > 0.5          # noqa: E731
+
+    def grasp_reached(graph: Graph) -> float:
+        """The goal error, infinite while the goal asks to grasp and nothing is held: a grasp is
+        reached when it holds. (Reached while closing, the grasp sent goal reached events its step
+        ignores; each one made the skill level's belief that the grasp goes on a thousand times
+        less likely, and a stray thousandth in the skill's later steps reported it done.)"""
+        if target.goal.gripper > GRIPPER_DEADBAND and not is_holding(graph):
+            return np.inf
+        return progress(graph)
+
+    reached = GoalReached(names.goal_reached, grasp_reached, 1.0, params.reached_ticks,
+                          params.goal_reached_observation, source=level)
+    timeout = GoalTimeout(names.timeout, progress, 1.0, params.timeout_ticks, params.stall_ticks, params.min_progress,
+                          params.timeout_observation, source=level, reached=lambda graph: reached.fired)
     grasped = Grasped(names.grasped, attempted, is_holding, params.grasped_observation, source=level)
     failed = GraspFailed(names.grasp_failed, attempted, is_holding, params.grasp_ticks,
                          params.grasp_failed_observation, source=level)

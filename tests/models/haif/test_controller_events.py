@@ -84,3 +84,26 @@ def test_an_unreachable_goal_ends_in_one_timeout_event():
             expected = count - 1
             break
     assert fired[0] == expected
+
+
+def test_a_grasp_goal_is_reached_once_the_hand_holds():
+    """A goal that asks to grasp is reached when the hand holds, not when it arrives: at the target
+    while closing, its goal reached events were ignored by the grasp step and unsettled the skill
+    level's belief."""
+    chain, ee_at = offset_arm()
+    controller = standalone_arm(chain, arm=ArmParams(velocity_precision=1e-4),
+                                events=EventParams(ee_tolerance=TOLERANCE, reached_ticks=TICKS))
+    goal = ee_at(np.array([0.3, 0.4, -0.2, -0.8, 0.2, 0.9, 0.1]))
+    q, velocity, hold_from = np.zeros(7), np.zeros(7), 200
+    controller.reset({"joint": q})
+    controller.write_goal(GoalSet(ee_position=goal, gripper=1.0))
+    fired, within = [], []
+    for tick in range(260):
+        controller.graph.observe(controller.handles.ports.is_holding, [1.0 if tick >= hold_from else 0.0])
+        within.append(np.linalg.norm(ee_at(q) - goal) < TOLERANCE)
+        velocity = controller.step({"joint": q, "joint_vel": velocity})[2:9]
+        if "arm.goal_reached" in [e.modality for e in controller.events]:
+            fired.append(tick)
+        q = q + velocity / 30.0
+    assert all(within[hold_from - 50:])                     # at the target long before the hand holds
+    assert fired == [hold_from + TICKS - 1]

@@ -1,6 +1,6 @@
 """Path search speed on a full apartment floor grid (0.05 m cells), ours against networkx.
 
-Ours: `models.navigation.GridAStar` (scipy's compiled Dijkstra on the grid's edges), on the agent's
+Ours: `models.navigation.GridPlanner` (scipy's compiled Dijkstra on the grid's edges), on the agent's
 planning space (footprint + margin) with its clearance cost; the peer in the same run: networkx's
 `astar_path` (Euclidean heuristic) on the same edges. Prints one JSON line: grid shape,
 traversable cells, build times, median / max query times of both, the plan-with-thinning time, and
@@ -16,7 +16,7 @@ import networkx as nx
 import numpy as np
 
 from models.agent.hierarchy import COMFORT, PLAN_MARGIN, ROUTE_PENALTY
-from models.navigation import FreeSpace, GridAStar, clearance_cost, grid_graph, plan_waypoints
+from models.navigation import FreeSpace, GridPlanner, clearance_cost, grid_graph, plan_waypoints
 from tasks.context import layout_context
 
 
@@ -30,7 +30,7 @@ def main(macro: int = 3, micro: int = 0, queries: int = 30, seed: int = 0) -> di
     space = FreeSpace(grid, margin_cells=PLAN_MARGIN / grid.resolution)
     cost = clearance_cost(space, COMFORT, ROUTE_PENALTY)
     t1 = time.perf_counter()
-    planner = GridAStar(space, cost)
+    planner = GridPlanner(space, cost)
     t2 = time.perf_counter()
     graph = grid_graph(np.asarray(space.traversable), grid.resolution, cost)
     t3 = time.perf_counter()

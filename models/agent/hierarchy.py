@@ -26,7 +26,7 @@ from models.haif.arm import ArmParams
 from models.haif.events import EventParams
 from models.haif.whole_body import BaseGeometry, WholeBodyHandles, declare_whole_body
 from models.kinematics import KinematicChain
-from models.navigation import FreeSpace, GridAStar, clearance_cost
+from models.navigation import FreeSpace, GridPlanner, clearance_cost
 from models.navigation.level import NavigationHandles, declare_navigation, link_navigation_goal
 from models.pick_place import (Approach, PickPlaceHandles, declare_pick_place, default_approaches, link_start,
                                report_exhausted)
@@ -120,9 +120,9 @@ def build_agent_graph(facts: TaskFacts, chain: KinematicChain, geometry: BaseGeo
     planning = FreeSpace(facts.floor, margin_cells=PLAN_MARGIN / facts.floor.resolution)
     if config.retry:        # no approach left: the skill level fails the pick or place, the task hears it
         report_exhausted(m, retry, "skill.give_up")
-    planner = GridAStar(planning, clearance_cost(planning, COMFORT, ROUTE_PENALTY))
+    planner = GridPlanner(planning, clearance_cost(planning, COMFORT, ROUTE_PENALTY))
     # a passage narrower than the margin: planned on the footprint's own free space
-    narrow = lambda: GridAStar(footprint, clearance_cost(footprint, COMFORT, ROUTE_PENALTY))     # noqa: E731
+    narrow = lambda: GridPlanner(footprint, clearance_cost(footprint, COMFORT, ROUTE_PENALTY))     # noqa: E731
     navigation = declare_navigation(m, planner, parent="skill", arrived_port="skill.arrived", fallback=narrow)
     link_command(m, task.skill, skills)
     link_start(m, task.skill, retry)

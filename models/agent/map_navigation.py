@@ -1,6 +1,6 @@
 """Navigation on the perception map's floor grid: the route's planner follows the map.
 
-`MapPlanner` stands where the navigation level's route expects a `GridAStar` (it answers `space`,
+`MapPlanner` stands where the navigation level's route expects a `GridPlanner` (it answers `space`,
 `cells` and `length` the same way) over a free space that the map replaces as it grows; the A*
 graph is rebuilt only when a plan is asked for on a new space. `MapRouting.update(grid, pose)` takes
 the map's latest floor grid: when it differs from the planned-on grid in at least `min_changed`
@@ -15,16 +15,16 @@ import numpy as np
 
 from typing import Callable
 
-from models.navigation import FreeSpace, GridAStar
+from models.navigation import FreeSpace, GridPlanner
 from models.navigation.route import Route
 from models.occupancy import OccupancyGrid
 
 
 class MapPlanner:
-    """GridAStar's interface over a replaceable FreeSpace; `search(space)` builds the A* (default
-    GridAStar, e.g. a lambda adding a cell cost)."""
+    """GridPlanner's interface over a replaceable FreeSpace; `search(space)` builds the A* (default
+    GridPlanner, e.g. a lambda adding a cell cost)."""
 
-    def __init__(self, space: FreeSpace, search: Callable[[FreeSpace], GridAStar] = GridAStar) -> None:
+    def __init__(self, space: FreeSpace, search: Callable[[FreeSpace], GridPlanner] = GridPlanner) -> None:
         self._space, self._astar, self._make = space, None, search
 
     @property
@@ -35,7 +35,7 @@ class MapPlanner:
     def space(self, space: FreeSpace) -> None:
         self._space, self._astar = space, None
 
-    def _search(self) -> GridAStar:
+    def _search(self) -> GridPlanner:
         if self._astar is None:
             self._astar = self._make(self._space)
         return self._astar
@@ -59,7 +59,7 @@ class MapRouting:
     no route is ever planned on the privileged grid."""
 
     def __init__(self, route: Route, first: OccupancyGrid, margin_cells: float, min_changed: int = 20,
-                 search: Callable[[FreeSpace], GridAStar] = GridAStar) -> None:
+                 search: Callable[[FreeSpace], GridPlanner] = GridPlanner) -> None:
         self.route, self.margin_cells, self.min_changed = route, float(margin_cells), int(min_changed)
         self.grid = first
         self.planner = MapPlanner(FreeSpace(first, margin_cells=self.margin_cells), search)

@@ -30,7 +30,7 @@ from fg_engine.exponential import MixturePrior, StreamingCAVI
 from models.agent.hierarchy import COMFORT, PLAN_MARGIN, ROUTE_PENALTY, AgentLevels
 from models.agent.map_navigation import MapRouting
 from models.haif.schedule import FlowParams
-from models.navigation import FreeSpace, GridAStar, clearance_cost
+from models.navigation import FreeSpace, GridPlanner, clearance_cost
 from models.obstacles import NO_OBSTACLES, ObstacleQuery
 from models.occupancy import OccupancyGrid
 from models.vbgs import (CameraFrame, EllipsoidObstacles, MapHandles, PinholeIntrinsics, TreeNearestComponents,
@@ -132,9 +132,9 @@ class MapObstacles:
         self.query = EllipsoidObstacles(means[keep], mixture.covariances[keep], s.factor) if keep.any() else NO_OBSTACLES
 
 
-def _route_search(space: FreeSpace) -> GridAStar:
+def _route_search(space: FreeSpace) -> GridPlanner:
     """A* on the map's free space with the agent's clearance cost (as models.agent.hierarchy plans)."""
-    return GridAStar(space, clearance_cost(space, COMFORT, ROUTE_PENALTY))
+    return GridPlanner(space, clearance_cost(space, COMFORT, ROUTE_PENALTY))
 
 
 class MapLevel:

@@ -6,7 +6,7 @@ per-cell cost >= 1 (the mean of the two ends); the heuristic is the Euclidean di
 centres, which never overestimates, so paths are the cheapest. `clearance_cost` makes cells closer
 to obstacles than a comfortable clearance dearer, so routes keep to the middle of passages (the
 folded arm reaches past the footprint when the base turns).
-`GridAStar` searches the same edge lists with scipy's compiled Dijkstra (`scipy.sparse.csgraph`,
+`GridPlanner` searches the same edge lists with scipy's compiled Dijkstra (`scipy.sparse.csgraph`,
 single source, stopped at no target): with the clearance cost, networkx's `astar_path` expanded
 most of an apartment per query (about 0.15 s; examples/benchmarks/astar_speed.py measures both in
 one run); `grid_graph` (networkx) stays for breadth-first reachability in `tasks`.
@@ -68,13 +68,13 @@ def grid_graph(free: np.ndarray, resolution: float = 1.0, cost: np.ndarray | Non
     return graph
 
 
-class GridAStar:
+class GridPlanner:
     """Cheapest 8-connected paths on `space.traversable` (scipy's compiled Dijkstra on the grid's
     edges); cost (ny, nx) >= 1 per cell, or None for shortest paths."""
 
     def __init__(self, space: FreeSpace, cost: np.ndarray | None = None) -> None:
         if cost is not None and (np.shape(cost) != space.grid.shape or not np.all(np.asarray(cost) >= 1.0)):
-            raise ValueError(f"A* cell costs need the grid's shape {space.grid.shape} and values >= 1")
+            raise ValueError(f"grid planner cell costs need the grid's shape {space.grid.shape} and values >= 1")
         self.space = space
         self.nx = space.grid.shape[1]
         self.free = np.asarray(space.traversable, bool)

@@ -1,6 +1,6 @@
 """The `navigation` level: the active waypoint of an A* route as a categorical state.
 
-    handles = declare_navigation(model, planner=GridAStar(FreeSpace(facts.floor)), parent="skill",
+    handles = declare_navigation(model, planner=GridPlanner(FreeSpace(facts.floor)), parent="skill",
                                  arrived_port="skill.arrived")
     link_navigation_goal(model, task_skill_control, goals, handles)   # (n_actions, 3), NaN rows: none
     # each tick: graph.observe(handles.pose_port, obs["base_pose"]); the goal link of
@@ -30,7 +30,7 @@ from fg_engine.discrete.tensors import log_stable
 from fg_engine.errors import ObservationError, ShapeError
 from fg_engine.variables import Categorical, Control
 from models.goals import GoalSet
-from models.navigation.astar import GridAStar
+from models.navigation.astar import GridPlanner
 from models.navigation.route import Route, RouteRules
 from models.skills.model_binding import as_model
 
@@ -173,11 +173,11 @@ class NavigationHandles:
         return self.progress.port
 
 
-def declare_navigation(model_or_graph: Model | Graph, planner: GridAStar, *, level: str = "navigation",
+def declare_navigation(model_or_graph: Model | Graph, planner: GridPlanner, *, level: str = "navigation",
                        parent: str | None = None, rules: RouteRules = RouteRules(), max_waypoints: int = 32,
                        advance: float = 0.1, jump: float = 0.01, eps: float = 1e-4, arm_joints: np.ndarray = ARM_REST,
                        arrived_port: str | None = None, arrived_observation: int = 0,
-                       fallback: Callable[[], GridAStar] | None = None) -> NavigationHandles:
+                       fallback: Callable[[], GridPlanner] | None = None) -> NavigationHandles:
     """Declare the level (clock: every step) on `planner`'s free space (`fallback`: Route's); see
     the module docstring."""
     m = as_model(model_or_graph)

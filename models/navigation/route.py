@@ -16,7 +16,7 @@ from typing import Callable
 import numpy as np
 
 from fg_engine.angles import wrap
-from models.navigation.astar import GridAStar, NoPathError
+from models.navigation.astar import GridPlanner, NoPathError
 from models.navigation.waypoints import plan_waypoints
 
 
@@ -42,8 +42,8 @@ class RouteRules:
 class Route:
     """waypoints (m, 2) world; goal (3,) x, y, heading (NaN heading: any heading); active index."""
 
-    def __init__(self, planner: GridAStar, rules: RouteRules = RouteRules(), max_waypoints: int = 32,
-                 fallback: Callable[[], GridAStar] | None = None) -> None:
+    def __init__(self, planner: GridPlanner, rules: RouteRules = RouteRules(), max_waypoints: int = 32,
+                 fallback: Callable[[], GridPlanner] | None = None) -> None:
         self.planner, self.rules = planner, rules
         self._make_fallback, self._fallback = fallback, None
         #: a longer plan keeps its first max_waypoints points and is replanned at the last of them
@@ -96,7 +96,7 @@ class Route:
         self.truncated = len(points) > self.max_waypoints
         self.waypoints = points[: self.max_waypoints]
 
-    def set_fallback(self, fallback: Callable[[], GridAStar] | None) -> None:
+    def set_fallback(self, fallback: Callable[[], GridPlanner] | None) -> None:
         """A new factory for the fallback planner (None: none); the next plan builds it anew."""
         self._make_fallback, self._fallback = fallback, None
 

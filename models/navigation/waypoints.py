@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from models.navigation.astar import GridAStar
+from models.navigation.astar import GridPlanner
 from models.navigation.free_space import FreeSpace
 
 
@@ -43,7 +43,7 @@ def thin_by_line_of_sight(space: FreeSpace, points: np.ndarray, slack: float | N
     return points[kept]
 
 
-def plan_waypoints(planner: GridAStar, start: np.ndarray, goal: np.ndarray) -> np.ndarray:
+def plan_waypoints(planner: GridPlanner, start: np.ndarray, goal: np.ndarray) -> np.ndarray:
     """World waypoints (m, 2) from start (2,) to goal (2,): A* between their nearest free cells,
     thinned by line of sight; the first row is the start's free cell centre, the last the goal's.
     Raises NoPathError when they lie in different components."""

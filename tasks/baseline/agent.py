@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from models.agent.hierarchy import AGENT_EVENTS, PLAN_MARGIN
-from models.navigation import FreeSpace, GridAStar
+from models.navigation import FreeSpace, GridPlanner
 from models.navigation.route import Route
 from models.skills.steps import Signal
 from robots.action import make_action
@@ -55,7 +55,7 @@ class BaselineAgent:
         facts = info["facts"]
         # as the active-inference agent: skills on the footprint's free space, routes PLAN_MARGIN wider
         planning = FreeSpace(facts.floor, margin_cells=PLAN_MARGIN / facts.floor.resolution)
-        self.wide_planner, self._narrow_planner = GridAStar(planning), None
+        self.wide_planner, self._narrow_planner = GridPlanner(planning), None
         self.route = Route(self.wide_planner)
         footprint = FreeSpace(facts.floor)
         self.footprint = footprint
@@ -153,7 +153,7 @@ class BaselineAgent:
         """No route with the wide margin (a passage narrower than it): plan on the footprint's own
         free space instead of the Route's straight-line fallback through the furniture."""
         if self._narrow_planner is None:
-            self._narrow_planner = GridAStar(self.footprint)
+            self._narrow_planner = GridPlanner(self.footprint)
         self.route.planner = self._narrow_planner
         self.route.plan(np.asarray(pose, float))
 

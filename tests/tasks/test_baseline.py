@@ -216,13 +216,13 @@ def test_a_pick_is_built_where_the_object_is_seen(set_table):
 def test_pursuit_docks_along_the_goal_heading_and_backs_off_a_wall(robot):
     """Open 6 m square: the Move to a pose facing +y ends (route's Move-done rule) on the line the
     goal heading draws through the goal, facing along it; a base 0.6 m from a wall backs off first."""
-    from models.navigation import GridAStar
+    from models.navigation import GridPlanner
     from models.navigation.route import Route
     from models.occupancy import OccupancyGrid
     from tasks.baseline.pursuit import PurePursuit
 
     grid = OccupancyGrid((-3.0, -3.0), 0.05, np.zeros((120, 120), bool))
-    route = Route(GridAStar(FreeSpace(grid)))
+    route = Route(GridPlanner(FreeSpace(grid)))
     pursuit = PurePursuit(route)
     goal = np.array([1.5, 1.0, np.pi / 2])
     route.set_goal(goal)

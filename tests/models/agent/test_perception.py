@@ -10,7 +10,7 @@ from fg_engine.exponential import GaussianMixtureMap, MixturePrior
 from fg_engine.exponential.statistics import SufficientStatistics
 from models.agent.map_navigation import MapRouting
 from models.agent.perception import (MapObstacles, MapSettings, PerceptionError, camera_frames, perception_for)
-from models.navigation import FreeSpace, GridAStar
+from models.navigation import FreeSpace, GridPlanner
 from models.navigation.route import Route
 from models.occupancy import OccupancyGrid
 from models.vbgs import EllipsoidObstacles
@@ -67,7 +67,7 @@ def _corridor(blocked: bool) -> OccupancyGrid:
 
 
 def test_a_grid_that_blocks_the_route_replans_it_and_a_small_change_is_ignored():
-    route = Route(GridAStar(FreeSpace(_corridor(False))))
+    route = Route(GridPlanner(FreeSpace(_corridor(False))))
     routing = MapRouting(route, _corridor(False), margin_cells=1.0, min_changed=20)
     pose = np.array([0.5, 0.5, 0.0])
     route.set_goal(np.array([3.5, 0.5, np.nan]))

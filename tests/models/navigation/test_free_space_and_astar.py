@@ -6,7 +6,7 @@ import pytest
 from scipy.sparse import lil_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from models.navigation import (FreeSpace, GridAStar, NoPathError, clearance_cost, plan_waypoints,
+from models.navigation import (FreeSpace, GridPlanner, NoPathError, clearance_cost, plan_waypoints,
                                thin_by_line_of_sight)
 from models.occupancy import OccupancyGrid
 
@@ -68,7 +68,7 @@ def _dijkstra_lengths(free: np.ndarray, start: tuple[int, int], res: float, cost
 def test_astar_paths_are_shortest_8_connected_paths():
     grid = _grid(seed=7, density=0.2)
     space = FreeSpace(grid, footprint=0.0, margin_cells=0.0)
-    planner = GridAStar(space)
+    planner = GridPlanner(space)
     start = tuple(int(c) for c in np.argwhere(space.main)[0])
     lengths = _dijkstra_lengths(space.traversable, start, grid.resolution)
     rng = np.random.default_rng(0)
@@ -90,7 +90,7 @@ def test_clearance_cost_paths_are_cheapest_and_keep_off_walls():
     space = FreeSpace(grid, footprint=0.05, margin_cells=0.0)
     cost = clearance_cost(space, comfort=0.3, penalty=4.0)
     np.testing.assert_allclose(cost, 1.0 + 4.0 * np.clip(0.3 - space.clearance, 0.0, None) / 0.3)
-    planner, shortest = GridAStar(space, cost), GridAStar(space)
+    planner, shortest = GridPlanner(space, cost), GridPlanner(space)
     start = tuple(int(c) for c in np.argwhere(space.main)[0])
     costs = _dijkstra_lengths(space.traversable, start, grid.resolution, cost)
     goals = np.argwhere(space.main)
@@ -101,7 +101,7 @@ def test_clearance_cost_paths_are_cheapest_and_keep_off_walls():
         assert paid == pytest.approx(costs[tuple(goal)])
         assert planner.length(cells) >= planner.length(shortest.cells(start, tuple(goal))) - 1e-9
     with pytest.raises(ValueError, match="shape"):
-        GridAStar(space, np.ones((3, 3)))
+        GridPlanner(space, np.ones((3, 3)))
 
 
 def test_thinned_waypoints_keep_line_of_sight_and_ends():
@@ -110,7 +110,7 @@ def test_thinned_waypoints_keep_line_of_sight_and_ends():
     occupied[12:, 40] = True
     grid = OccupancyGrid((0.0, 0.0), 0.05, occupied)
     space = FreeSpace(grid, footprint=0.1)
-    planner = GridAStar(space)
+    planner = GridPlanner(space)
     start, goal = np.array([0.4, 0.4]), np.array([2.6, 1.8])
     cells = planner.cells(space.nearest_free_cell(start), space.nearest_free_cell(goal))
     points = plan_waypoints(planner, start, goal)

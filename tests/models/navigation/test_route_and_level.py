@@ -3,17 +3,17 @@ import numpy as np
 import pytest
 
 from fg_engine import Model, Scheduler
-from models.navigation import FreeSpace, GridAStar
+from models.navigation import FreeSpace, GridPlanner
 from models.navigation.level import (declare_navigation, link_navigation_goal, navigation_transition,
                                      progress_likelihood, waypoint_states)
 from models.navigation.route import Route, RouteRules
 from models.occupancy import OccupancyGrid
 
 
-def _planner() -> GridAStar:
+def _planner() -> GridPlanner:
     occupied = np.zeros((60, 80), bool)
     occupied[:30, 40] = True                     # a wall to drive round
-    return GridAStar(FreeSpace(OccupancyGrid((0.0, 0.0), 0.05, occupied)))
+    return GridPlanner(FreeSpace(OccupancyGrid((0.0, 0.0), 0.05, occupied)))
 
 
 def test_move_done_within_08_m_and_03_rad():
@@ -101,16 +101,16 @@ def test_a_passage_narrower_than_the_margin_is_planned_on_the_fallback():
 
     def fallback():
         built.append(1)
-        return GridAStar(narrow)
+        return GridPlanner(narrow)
 
-    route = Route(GridAStar(wide), fallback=fallback)
+    route = Route(GridPlanner(wide), fallback=fallback)
     route.set_goal(np.array([3.5, 1.3, 0.0]))
     route.observe(np.array([0.5, 1.3, 0.0]))
     assert not route.failed and built == [1]
     path = np.vstack([[0.5, 1.3], route.waypoints])
     assert all(narrow.line_of_sight(a, b) for a, b in zip(path, path[1:]))          # through the gap
     assert np.allclose(route.waypoints[-1], [3.5, 1.3]) and len(route.waypoints) >= 2
-    alone = Route(GridAStar(wide))
+    alone = Route(GridPlanner(wide))
     alone.set_goal(np.array([3.5, 1.3, 0.0]))
     alone.observe(np.array([0.5, 1.3, 0.0]))
     assert alone.failed and np.allclose(alone.waypoints, [[3.5, 1.3]])      # the straight-line last resort

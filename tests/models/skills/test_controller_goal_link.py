@@ -6,7 +6,7 @@ import numpy as np
 from fg_engine import Event, Model, Scheduler
 from models.goals import average_goal_sets
 from models.haif.goal_target import same_goal
-from models.navigation import FreeSpace, GridAStar
+from models.navigation import FreeSpace, GridPlanner
 from models.navigation.level import declare_navigation
 from models.occupancy import OccupancyGrid
 from models.pick_place import Approach
@@ -27,7 +27,7 @@ class RecordingTarget:
 def test_the_link_writes_the_skill_goal_or_the_waypoint():
     m = Model("agent")
     skills = declare_skills(m, [move("move_to_pick_0"), pick("pick_0", np.array([3.0, 1.0, 0.8]), 0.0, Approach())])
-    nav = declare_navigation(m, GridAStar(FreeSpace(OccupancyGrid((0.0, 0.0), 0.05, np.zeros((40, 80), bool)))),
+    nav = declare_navigation(m, GridPlanner(FreeSpace(OccupancyGrid((0.0, 0.0), 0.05, np.zeros((40, 80), bool)))),
                              parent="skill", arrived_port="skill.arrived", max_waypoints=4)
     graph = m.graph
     graph.add_level("whole_body", parent="navigation")
@@ -76,7 +76,7 @@ def test_a_step_entered_again_within_one_tick_rearms_the_controller():
     step's spent timeout leaves it waiting forever."""
     m = Model("agent")
     skills = declare_skills(m, [move("move_to_pick_0"), pick("pick_0", np.array([3.0, 1.0, 0.8]), 0.0, Approach())])
-    nav = declare_navigation(m, GridAStar(FreeSpace(OccupancyGrid((0.0, 0.0), 0.05, np.zeros((40, 80), bool)))),
+    nav = declare_navigation(m, GridPlanner(FreeSpace(OccupancyGrid((0.0, 0.0), 0.05, np.zeros((40, 80), bool)))),
                              parent="skill", arrived_port="skill.arrived", max_waypoints=4)
     graph = m.graph
     graph.add_level("whole_body", parent="navigation")

@@ -5,7 +5,7 @@ import numpy as np
 
 from fg_engine import Event, Model, Scheduler
 from models.agent.facts import ArticulationFacts, JointKind, TargetFacts, TaskFacts
-from models.navigation import FreeSpace, GridAStar
+from models.navigation import FreeSpace, GridPlanner
 from models.navigation.level import declare_navigation, link_navigation_goal
 from models.occupancy import OccupancyGrid
 from models.pick_place import declare_pick_place, default_approaches, link_start, report_exhausted
@@ -45,7 +45,7 @@ def _agent_levels(facts: TaskFacts):
                             retry_port=retry.outcome_port, retried=catalog.retried,
                             signals=SignalPorts.for_controller("whole_body", arrived="skill.arrived"))
     report_exhausted(m, retry, "skill.give_up")
-    nav = declare_navigation(m, GridAStar(space), parent="skill", arrived_port="skill.arrived")
+    nav = declare_navigation(m, GridPlanner(space), parent="skill", arrived_port="skill.arrived")
     link_command(m, task.skill, skills)
     link_start(m, task.skill, retry)
     link_approach(m, retry, skills, catalog.builders)

@@ -24,15 +24,20 @@ class RecordingTarget:
         return True
 
 
-def test_the_link_writes_the_skill_goal_or_the_waypoint():
+def _linked(target):
+    """A move and a pick on the skill level, navigation below it, the link into `target`."""
     m = Model("agent")
     skills = declare_skills(m, [move("move_to_pick_0"), pick("pick_0", np.array([3.0, 1.0, 0.8]), 0.0, Approach())])
     nav = declare_navigation(m, GridPlanner(FreeSpace(OccupancyGrid((0.0, 0.0), 0.05, np.zeros((40, 80), bool)))),
                              parent="skill", arrived_port="skill.arrived", max_waypoints=4)
     graph = m.graph
     graph.add_level("whole_body", parent="navigation")
-    target = RecordingTarget()
     link_controller_goals(graph, skills, nav, SimpleNamespace(goal=target, level="whole_body", prefix="wb"))
+    return graph, skills, nav, target
+
+
+def test_the_link_writes_the_skill_goal_or_the_waypoint():
+    graph, skills, nav, target = _linked(RecordingTarget())
     scheduler = Scheduler(graph)
     graph.observe(nav.pose_port, [0.5, 0.5, 0.0])
     assert scheduler.step() == [] and skills.active() == "idle"         # no command yet: idle, silent
@@ -74,14 +79,7 @@ def test_a_step_entered_again_within_one_tick_rearms_the_controller():
     """A failed skill chosen again in the same tick ends the tick in the step it ended the last one
     in (its first), with the same goal: the link must still re-arm the controller's events, or the
     step's spent timeout leaves it waiting forever."""
-    m = Model("agent")
-    skills = declare_skills(m, [move("move_to_pick_0"), pick("pick_0", np.array([3.0, 1.0, 0.8]), 0.0, Approach())])
-    nav = declare_navigation(m, GridPlanner(FreeSpace(OccupancyGrid((0.0, 0.0), 0.05, np.zeros((40, 80), bool)))),
-                             parent="skill", arrived_port="skill.arrived", max_waypoints=4)
-    graph = m.graph
-    graph.add_level("whole_body", parent="navigation")
-    target = ArmedTarget()
-    link_controller_goals(graph, skills, nav, SimpleNamespace(goal=target, level="whole_body", prefix="wb"))
+    graph, skills, nav, target = _linked(ArmedTarget())
     scheduler = Scheduler(graph)
     first = np.eye(skills.step.size)[skills.first_state("pick_0")]
     graph.factors[f"D[{skills.step.name}]"].reset(first)

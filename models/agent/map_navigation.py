@@ -21,8 +21,8 @@ from models.occupancy import OccupancyGrid
 
 
 class MapPlanner:
-    """GridPlanner's interface over a replaceable FreeSpace; `search(space)` builds the A* (default
-    GridPlanner, e.g. a lambda adding a cell cost)."""
+    """GridPlanner's interface over a replaceable FreeSpace; `search(space)` builds the planner
+    (default GridPlanner, e.g. a lambda adding a cell cost)."""
 
     def __init__(self, space: FreeSpace, search: Callable[[FreeSpace], GridPlanner] = GridPlanner) -> None:
         self._space, self._astar, self._make = space, None, search

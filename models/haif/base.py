@@ -119,10 +119,10 @@ class HeadingGoal(Force):
     the heading error the sensed one (a blocked base's belief has turned where the base has not).
 
     anchor: the variable holding the sensed base pose (3,) (mean row 0; the controller's
-    declaration binds it), or None (then the position pull is scaled by s instead). A base that turns on the spot holds where it is: the
-    belief's lead from driving (wheel angles ahead of the sensed ones) is pulled back, where scaling
-    the pull left it commanding forward speed, and a base that had run into furniture pressed on
-    against it and could not turn.
+    declaration binds it), or None (then the position pull is scaled by s instead). A base that
+    turns on the spot holds where it is: the belief's lead from driving (wheel angles ahead of the
+    sensed ones) is pulled back, where scaling the pull left it commanding forward speed, and a base
+    that had run into furniture pressed on against it and could not turn.
     """
 
     input_dims, output_dim = (3,), 3

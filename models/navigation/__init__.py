@@ -1,7 +1,7 @@
-"""Navigation: footprint-inflated free space, A* waypoints and the `navigation` level.
+"""Navigation: footprint-inflated free space, cheapest-path waypoints and the `navigation` level.
 
-free_space.FreeSpace (inflation and every free-space query), astar.GridPlanner (networkx A* on the
-8-connected grid graph), waypoints (line-of-sight thinning), progress (the waypoint tracker with
+free_space.FreeSpace (inflation and every free-space query), astar.GridPlanner (scipy's Dijkstra on
+the 8-connected grid graph), waypoints (line-of-sight thinning), progress (the waypoint tracker with
 Move-done and stall tests) and level.declare_navigation (the level in the agent's graph).
 """
 from models.navigation.astar import GridPlanner, NoPathError, clearance_cost, grid_graph

@@ -103,7 +103,7 @@ def _drawer_grasp(art: ArticulationFacts, q: float, standoff: float, stand: floa
     )
 
 
-def _drawer_slide(art: ArticulationFacts, q: float, to: float, standoff: float, stand: float, name: str) -> tuple[Step, ...]:
+def _drawer_slide(art: ArticulationFacts, q: float, to: float, standoff: float, name: str) -> tuple[Step, ...]:
     """The held handle moved along the slide from q to joint position `to`, let go, and the hand backed
     off: the hand's position only (the magic grasp holds the handle by a point, so the hand turns
     about it under the load), reached at twice the tolerance (the handle lags the hand by a few cm)."""
@@ -122,7 +122,7 @@ def open_drawer(name: str, art: ArticulationFacts, q: float, q_open: float | Non
     past open_at, 0.4 of 0.5 m)."""
     _kind(art, JointKind.SLIDE, "open_drawer")
     q_open = art.upper if q_open is None else q_open
-    steps = _drawer_grasp(art, q, standoff, stand) + _drawer_slide(art, q, q_open, standoff, stand, "pull")
+    steps = _drawer_grasp(art, q, standoff, stand) + _drawer_slide(art, q, q_open, standoff, "pull")
     return Skill(name, steps, rest=LET_GO)
 
 
@@ -130,7 +130,7 @@ def close_drawer(name: str, art: ArticulationFacts, q: float, standoff: float = 
     """The handle is grasped and pushed to the closed stop, as open_drawer pulls it: an open hand
     pushing the handle slid off it (up or down) and the wrist then pressed on the counter's front."""
     _kind(art, JointKind.SLIDE, "close_drawer")
-    steps = _drawer_grasp(art, q, standoff, stand) + _drawer_slide(art, q, 0.0, standoff, stand, "push")
+    steps = _drawer_grasp(art, q, standoff, stand) + _drawer_slide(art, q, 0.0, standoff, "push")
     return Skill(name, steps, rest=LET_GO)
 
 

@@ -29,8 +29,8 @@ from models.agent.facts import ArticulationFacts, JointKind, TaskFacts
 from models.goals import GoalSet
 from models.navigation import FreeSpace
 from models.pick_place.approaches import Approach, Grasp
-from models.skills.articulation import (DRAWER_STAND, close_door, close_drawer, door_arc, door_stand, open_door, open_drawer,
-                                       stand_before)
+from models.skills.articulation import (DRAWER_STAND, close_door, close_drawer, door_arc, door_stand, open_door,
+                                       open_drawer, stand_before)
 from models.skills.manipulation import WAYPOINT, front_towards_floor, move, pick, place, wait
 from models.skills.posture import ARM_CARRY, ARM_REST
 from models.skills.stands import StandCheck, feasible_approach

@@ -61,8 +61,10 @@ class Approach:
 
 
 def default_approaches() -> tuple[Approach, ...]:
-    """The retry order: straight in from the front with a top grasp, then 35 degrees to either
-    side, then a side grasp from the front, then a higher top pre-grasp from the front."""
+    """The retry order: straight in from the front with a top grasp, the same once more (a refused
+    grasp is retried from where the base stands: a new stand costs a drive and a turn on the spot
+    beside the furniture), then 35 degrees to either side, then a side grasp from the front, then
+    a higher top pre-grasp from the front."""
     side = np.deg2rad(35.0)
-    return (Approach(0.0), Approach(side), Approach(-side), Approach(0.0, grasp=Grasp.SIDE, pregrasp=0.12),
-            Approach(0.0, stand_distance=0.55, pregrasp=0.12))
+    return (Approach(0.0), Approach(0.0), Approach(side), Approach(-side),
+            Approach(0.0, grasp=Grasp.SIDE, pregrasp=0.12), Approach(0.0, stand_distance=0.55, pregrasp=0.12))

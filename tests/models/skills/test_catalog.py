@@ -71,7 +71,7 @@ def test_fridge_picks_stand_before_the_opening_and_go_in_and_out_through_it():
     apple = TargetFacts("apple", [1.2, 2.8, 1.26], [2.0, 1.0, 0.8], "fridge_shelf", "table", start_inside="fridge")
     facts = TaskFacts("T", grid, (apple,), (fridge,), ())
     catalog = skill_catalog(facts, from_facts(facts), FreeSpace(grid), default_approaches())
-    straight, slanted = default_approaches()[:2]
+    straight, slanted = default_approaches()[0], default_approaches()[2]
     skill = catalog.builders["pick_0"](straight)
     assert [s.name for s in skill.steps] == ["stand", "unfold", "in_front", "pregrasp", "reach", "grasp", "lift",
                                              "out", "fold", "back_up"]

@@ -64,13 +64,19 @@ def test_events_advance_the_steps_by_exact_bayes_and_a_failure_goes_to_pick_plac
     assert expected_states == ["pick_0.unfold", "pick_0.pregrasp", "pick_0.reach", "pick_0.grasp", "pick_0.grasp",
                                "pick_0.back_off"]
     assert [(e.modality, e.observation) for e in events] == [("pick_place.outcome", "failure")]
-    assert retry.approach() == default_approaches()[1]
-    retried = pick("pick_0", TARGET, 0.0, default_approaches()[1])
+    # the first retry is the same approach (a refused grasp is retried from the same stand)
+    assert retry.approach() == default_approaches()[1] == default_approaches()[0]
     first = step.index("pick_0.stand")
-    np.testing.assert_allclose(handles.goal_table[first].base_position, retried.steps[0].goal.base_position)
-    assert not np.allclose(handles.goal_table[first].base_position, skills[1].steps[0].goal.base_position)
+    np.testing.assert_allclose(handles.goal_table[first].base_position, skills[1].steps[0].goal.base_position)
     scheduler.step([Event("whole_body.goal_reached", 0)])            # backed off: start over
     assert handles.active() == "pick_0.stand"
+    for _ in range(4):                                                # stand, unfold, pregrasp, reach
+        scheduler.step([Event("whole_body.goal_reached", 0)])
+    scheduler.step([Event(failed[1], 1)])                             # failed again: the next approach's stand
+    assert handles.active() == "pick_0.back_off" and retry.approach() == default_approaches()[2]
+    retried = pick("pick_0", TARGET, 0.0, default_approaches()[2])
+    np.testing.assert_allclose(handles.goal_table[first].base_position, retried.steps[0].goal.base_position)
+    assert not np.allclose(handles.goal_table[first].base_position, skills[1].steps[0].goal.base_position)
 
 
 def test_a_successful_pick_reports_to_the_task_and_pick_place():

@@ -39,6 +39,16 @@ from models.task.structure import WAIT, TaskStructure
 
 
 @dataclass
+class DoorClosing:
+    """A door's close for the sighting to rebuild: the door, the angle (rad) its goal rows are
+    built for now (written when they are rebuilt) and the close as a function of that angle."""
+
+    door: ArticulationFacts
+    built_for: float
+    build: Callable[[float], Skill]
+
+
+@dataclass
 class SkillCatalog:
     """skills: one per task control state, in its order; builders: pick_i / place_i as functions of
     the approach; retried: their names; navigation_goals (n_skills, 3): stand pose (x, y, heading)
@@ -46,8 +56,7 @@ class SkillCatalog:
     while driving (ARM_CARRY for a move to a place, ARM_REST otherwise); starts (n_targets, 3):
     where each pick's builder takes its object from (writable: models.skills.sighting moves it to
     where the object is seen); goals (n_targets, 3): each target's goal centre as the facts give it;
-    closings: each door close as (its door, the angle its goal rows are built for (writable, as
-    starts), the close as a function of the door's angle), for the sighting to rebuild."""
+    closings: each door close's DoorClosing, by skill name."""
 
     skills: list[Skill]
     builders: dict[str, Callable[[Approach], Skill]]
@@ -56,7 +65,7 @@ class SkillCatalog:
     navigation_arms: np.ndarray
     starts: np.ndarray
     goals: np.ndarray
-    closings: dict[str, list] = field(default_factory=dict)
+    closings: dict[str, DoorClosing] = field(default_factory=dict)
 
 
 def _heading(vector: np.ndarray) -> float:
@@ -242,7 +251,7 @@ def skill_catalog(facts: TaskFacts, structure: TaskStructure, space: FreeSpace, 
                     skills.append(open_door(name, art, art.q))
                 else:
                     build = partial(_close_door_at, name, art, len(door_arc(opened)), opened)
-                    closings[name] = [art, opened, build]
+                    closings[name] = DoorClosing(art, opened, build)
                     skills.append(build(opened))
     table = np.array([goals.get(name, [np.nan] * 3) for name in structure.skills], float)
     arms = np.array([arm_while_driving(name) for name in structure.skills], float)

@@ -72,13 +72,13 @@ class SightingLink(Link):
         """A door close before its grasp: rebuilt for the angle the handle is seen at (the door
         swings on after the open lets go, 1.9 to 2.36 rad against the 2.2 it is built for)."""
         closing = self.catalog.closings[skill]
-        door, built_for, build = closing
+        door = closing.door
         if step not in BEFORE_THE_HANDLE or np.linalg.norm(door.handle_at(0.0) - closed) > self.tolerance:
             return
-        if np.linalg.norm(door.handle_at(built_for) - handle) <= self.tolerance:
+        if np.linalg.norm(door.handle_at(closing.built_for) - handle) <= self.tolerance:
             return
-        closing[1] = door.joint_at(handle)
-        self.skills.write_skill(build(closing[1]))
+        closing.built_for = door.joint_at(handle)
+        self.skills.write_skill(closing.build(closing.built_for))
         self.retargets += 1
 
 

@@ -4,7 +4,7 @@ import pytest
 
 from fg_engine import Event, Model, Scheduler
 from models.pick_place import default_approaches
-from models.skills.catalog import SkillCatalog
+from models.skills.catalog import DoorClosing, SkillCatalog
 from models.skills.level import SignalPorts, declare_skills, link_command
 from models.skills.manipulation import move, pick
 from models.skills.posture import ARM_REST
@@ -79,7 +79,7 @@ def test_a_door_close_is_rebuilt_for_the_angle_its_handle_is_seen_at():
     build = lambda q: close_door("close_fridge_door", door, q, arc=door_arc(q, 5))   # noqa: E731
     skills = [move("move_to_pick_0"), build(2.2)]
     catalog = SkillCatalog(skills, {}, [], np.full((2, 3), np.nan), np.stack([ARM_REST] * 2), np.zeros((0, 3)),
-                           np.zeros((0, 3)), {"close_fridge_door": [door, 2.2, build]})
+                           np.zeros((0, 3)), {"close_fridge_door": DoorClosing(door, 2.2, build)})
     handles = declare_skills(m, skills, parent="task", report=lambda name, ok: [],
                              signals=SignalPorts.for_controller("whole_body", "skill.arrived"))
     with m.level("whole_body", clock="step", parent="skill"):
@@ -98,7 +98,7 @@ def test_a_door_close_is_rebuilt_for_the_angle_its_handle_is_seen_at():
     grasp = handles.goal_table[handles.step.index("close_fridge_door.grasp")]
     assert handles.active() == "close_fridge_door.stand" and link.retargets == 1
     np.testing.assert_allclose(grasp.ee_position, door.handle_at(2.36), atol=1e-9)
-    assert catalog.closings["close_fridge_door"][1] == pytest.approx(2.36)
+    assert catalog.closings["close_fridge_door"].built_for == pytest.approx(2.36)
     first_pull = handles.goal_table[handles.step.index("close_fridge_door.arc_0")]
     np.testing.assert_allclose(first_pull.ee_position, door.handle_at(2.36 * 4 / 5), atol=1e-9)
     for _ in range(3):                                                        # stand, approach, reach

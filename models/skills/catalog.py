@@ -87,11 +87,11 @@ def heading_held(skill: Skill) -> Skill:
     if heading is None:
         return skill
 
-    def hold(step: Step | None) -> Step | None:
-        if step is None or step.goal.base_position is not None or step.goal.base_heading is not None:
+    def hold(step: Step) -> Step:
+        if step.goal.base_position is not None or step.goal.base_heading is not None:
             return step
         return replace(step, goal=replace(step.goal, base_heading=heading))
-    return replace(skill, steps=tuple(hold(s) for s in skill.steps), recovery=hold(skill.recovery))
+    return skill.map_steps(hold)
 
 
 def through_the_front(skill: Skill, front_point: np.ndarray, front: np.ndarray, margin: float = 0.12) -> Skill:

@@ -7,14 +7,15 @@
     link_approach(model, retry, skills, {"pick_0": lambda a: pick("pick_0", c, front, a), ...})
     # down: skills.goal_table (one GoalSet per state) is the table the whole-body goal link averages
 
-State `<level>.step` over every skill's states (`Skill.state_names`: its steps, its recovery, done,
-failed), then `idle` (the start, before the first command: absorbing, holding `idle_goal`).
+State `<level>.step` over every skill's states (`Skill.state_names`: its steps, its detours, its
+recovery, done, failed), then `idle` (the start, before the first command: absorbing, holding `idle_goal`).
 Event-clocked: it runs on the task level's command (port `<level>.command`, outcomes the
 skill names) and on each signal (one port per Signal, `SignalPorts`).
 
     B[s' | step j]: stays with `stay`, fails (into the recovery, else failed) with `fail` when the
-        step has failure signals, else goes on (to step j + 1, or done after the last step; the
-        recovery goes back to the first step); done and failed are absorbing.
+        step has failure signals, takes each branch with `fail`, else goes on (Skill.routes: to
+        step j + 1, or done after the last step, or a detour's `then`; the recovery goes back to
+        the first step); done and failed are absorbing.
     A_m[occurred | s']: 1 - eps when signal m leads into s' (the predecessor's ending or failing
         signal) or when s' is a step that ignores m (neither it nor a predecessor listens to m);
         eps otherwise. A_command[k | s']: 1 - eps for
@@ -25,7 +26,9 @@ So each event gives q = normalise(B q . A_m[occurred]): an ending signal advance
 likelihood sees only the new state, and most steps are both entered and ended by "goal reached",
 so it is B that tells advancing from staying: `stay` must be small (an advance keeps about
 (1 - stay - fail) / (1 - fail) of the mass) and eps smaller still (an ignored signal keeps about
-stay / (stay + eps)). On
+stay / (stay + eps)). The mass an advance leaves behind accumulates over a skill's steps, and a
+failure route carries only `fail` of the mass that takes it, so at stay = 1e-3 a second refused
+grasp left 2 % of the belief one step past the stand; 1e-4 (eps 1e-8) keeps it under 0.3 %. On
 entering done or failed the level sends `report(skill name, success)` up; entering a recovery sends
 "failure" and entering done "success" to `retry_port` (the pick & place level).
 """
@@ -73,27 +76,20 @@ class SignalPorts:
 
 
 def skill_transition(skills: Sequence[Skill], stay: float, fail: float) -> np.ndarray:
-    """B[s', s] over the concatenated state_names of `skills`."""
+    """B[s', s] over the concatenated state_names of `skills`: from each step `stay` on itself,
+    `fail` along each failure or branch route, the rest along its ending route."""
     n = sum(len(k.state_names) for k in skills)
     B = np.zeros((n, n))
     offset = 0
     for skill in skills:
-        steps = list(skill.steps) + ([skill.recovery] if skill.recovery else [])
-        count = len(skill.steps)
-        done, failed = offset + len(steps), offset + len(steps) + 1
-        recovery = offset + count if skill.recovery else None
-        for j, step in enumerate(steps):
-            here = offset + j
-            if step is skill.recovery:
-                nxt, on_fail = offset, failed
-            else:
-                nxt = here + 1 if j + 1 < count else done
-                on_fail = recovery if recovery is not None else failed
-            p_fail = fail if step.fails_on else 0.0
-            B[here, here] += stay
-            B[nxt, here] += 1.0 - stay - p_fail
-            B[on_fail, here] += p_fail
-        B[done, done] = B[failed, failed] = 1.0
+        routes = skill.routes()
+        for here, out in enumerate(routes):
+            B[offset + here, offset + here] += stay
+            for route in out:
+                weight = fail if route.kind != "end" else 1.0 - stay - fail * (len(out) - 1)
+                B[offset + route.target, offset + here] += weight
+        done = offset + len(routes)
+        B[done, done] = B[done + 1, done + 1] = 1.0
         offset += len(skill.state_names)
     return B
 
@@ -106,24 +102,15 @@ def signal_likelihood(skills: Sequence[Skill], signal: Signal, eps: float) -> np
     grasp failure would look as likely in the step after the grasp as in the recovery)."""
     occurred = []
     for skill in skills:
-        steps = list(skill.steps)
-        failing = [s for s in steps if s.fails_on]
-        preds = [[skill.recovery] if skill.recovery else []] + [[steps[j - 1]] for j in range(1, len(steps))]
-        leads = [skill.recovery is not None and skill.recovery.ends(signal)]      # into step 0
-        leads += [steps[j - 1].ends(signal) for j in range(1, len(steps))]
-        own = list(steps)
-        fails_any = any(signal in s.fails_on for s in steps)
-        if skill.recovery is not None:
-            leads.append(fails_any)
-            preds.append(failing)
-            own.append(skill.recovery)
-            into_failed = signal in skill.recovery.fails_on
-        else:
-            into_failed = fails_any
+        own = skill.all_steps()
+        leads = [False] * (len(own) + 2)
+        preds: list[list] = [[] for _ in leads]
+        for step, out in zip(own, skill.routes()):
+            for route in out:
+                leads[route.target] |= signal in route.signals
+                preds[route.target].append(step)
         ignores = [signal not in step.listens() and not any(signal in p.listens() for p in before)
-                   for step, before in zip(own, preds)]
-        leads += [steps[-1].ends(signal), into_failed]
-        ignores += [False, False]
+                   for step, before in zip(own, preds)] + [False, False]
         occurred += [a or b for a, b in zip(leads, ignores)]
     return np.where(np.array(occurred), 1.0 - eps, eps)
 
@@ -218,8 +205,8 @@ class SkillHandles:
 def declare_skills(model_or_graph: Model | Graph, skills: Sequence[Skill], *, level: str = "skill",
                    parent: str | None = None, signals: SignalPorts = SignalPorts.for_controller(),
                    report: Callable[[str, bool], Sequence[Event]] | None = None, retry_port: str | None = None,
-                   retried: Sequence[str] = (), stay: float = 1e-3, fail: float = 0.1,
-                   eps: float = 1e-6, idle_goal: GoalSet = GoalSet(joints=ARM_REST)) -> SkillHandles:
+                   retried: Sequence[str] = (), stay: float = 1e-4, fail: float = 0.1,
+                   eps: float = 1e-8, idle_goal: GoalSet = GoalSet(joints=ARM_REST)) -> SkillHandles:
     """Declare the skill level (event-clocked); see the module docstring. `retried`: names of the
     skills whose recoveries and successes are reported to `retry_port`."""
     skills = tuple(skills)

@@ -2,8 +2,9 @@
 
 Pick: stand (base at the approach's stand pose, arm folded) -> unfold (joint goal) -> pregrasp
 (ee above / before the object, hand oriented for the grasp, rolls level) -> reach (ee at the
-object centre, open) -> grasp (the gripper closed there; ends when grasped, fails when the grasp
-fails) -> lift (ee `lift` above the object centre) -> fold (the carry posture, ARM_CARRY) -> back
+object centre, open) -> grasp (the gripper closed there; ends when grasped; a refused grasp takes
+the detour reopen (the hand opened there) -> regrasp (closed again), which fails when refused
+again) -> lift (ee `lift` above the object centre) -> fold (the carry posture, ARM_CARRY) -> back
 up (the base BACK_UP m away from its stand; its timeout ends it too). Its recovery folds the arm
 with the gripper open, whatever failed (a stand the base could not reach, a reach, a grasp), and
 starts over with the pick & place level's next approach; it fails the skill when that level gives
@@ -19,6 +20,8 @@ navigation level drives the base). Wait: fold the arm, ended once folded or by t
 Every position is the end-effector point (0.08 m past gripper_link) in the world frame.
 """
 from __future__ import annotations
+
+from dataclasses import replace
 
 import numpy as np
 
@@ -83,6 +86,7 @@ def pick(name: str, target: np.ndarray, front: float, approach: Approach, lift: 
     target = np.asarray(target, float)
     hand = hand_for(approach, front)
     pre = approach.pregrasp_point(target, front)
+    closed = GoalSet(ee_position=target, ee_orientation=hand, gripper=1.0)
     steps = (
         _stand(approach, target, front),
         Step("unfold", GoalSet(joints=ARM_READY)),
@@ -90,15 +94,22 @@ def pick(name: str, target: np.ndarray, front: float, approach: Approach, lift: 
         # the magic grasp takes the object nearest the hand: the hand goes to the target open, and
         # closes there (closing on the way in took a neighbour on crowded shelves and in drawers)
         Step("reach", GoalSet(ee_position=target, ee_orientation=hand)),
-        Step("grasp", GoalSet(ee_position=target, ee_orientation=hand, gripper=1.0),
-             ends_on=Signal.GRASPED, fails_on=(Signal.GRASP_FAILED, Signal.TIMEOUT)),
+        # a grasp refused or not closing goes to the detour: it has no failure route of its own,
+        # which would lead into the recovery as the regrasp's refusal does, and split the belief
+        Step("grasp", closed, ends_on=Signal.GRASPED, fails_on=(),
+             branches=((Signal.GRASP_FAILED, "reopen"), (Signal.TIMEOUT, "reopen"))),
         # any hand orientation
         Step("lift", GoalSet(ee_position=target + np.array([0.0, 0.0, lift]), tolerance=WAYPOINT)),
         Step("fold", CARRYING),
         _back_up(approach, target, front, ARM_CARRY),
     )
+    # a refused grasp opens the hand where it is and closes it once more before the whole recovery
+    # (fold, stand, unfold, pre-grasp, reach: over a hundred steps)
+    detours = (Step("reopen", replace(closed, gripper=-1.0), then="regrasp"),
+               Step("regrasp", closed, ends_on=Signal.GRASPED, fails_on=(Signal.GRASP_FAILED, Signal.TIMEOUT),
+                    then="lift"))
     recovery = Step("back_off", GoalSet(joints=ARM_REST, gripper=-1.0), fails_on=GIVE_UP)
-    return Skill(name, steps, rest=CARRYING, recovery=recovery)
+    return Skill(name, steps, rest=CARRYING, recovery=recovery, detours=detours)
 
 
 def place(name: str, goal: np.ndarray, front: float, approach: Approach, drop: float = 0.05) -> Skill:

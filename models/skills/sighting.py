@@ -27,7 +27,7 @@ from models.skills.level import SkillHandles
 from models.skills.model_binding import as_model
 
 #: the pick's steps before its grasp closes: the target may still move there
-BEFORE_THE_GRASP = ("stand", "unfold", "in_front", "pregrasp", "reach", "grasp", "back_off")
+BEFORE_THE_GRASP = ("stand", "unfold", "in_front", "pregrasp", "reach", "grasp", "reopen", "regrasp", "back_off")
 #: a door close's steps before it holds the handle
 BEFORE_THE_HANDLE = ("stand", "approach", "reach", "grasp")
 

@@ -6,7 +6,8 @@ A step of models.skills.steps ends on its `ends_on` signal and fails on its `fai
   release command the hand empty) for `reached_ticks` consecutive ticks;
 - GRASPED: the observation's is_holding reads 1;
 - ARRIVED: the Move-done rule of the route (a callable on the base pose);
-- GRASP_FAILED: the ee has been at its goal position for `grasp_ticks` ticks and nothing is held;
+- GRASP_FAILED: the ee has been at its goal position for `grasp_ticks` ticks and nothing is held
+  (here a branch fails a step, as its failures do: the baseline takes no detours);
 - TIMEOUT: `timeout_ticks` ticks in the step, or (steps that end on goal reached or grasped) no
   fall of the summed goal error by `min_progress` within `stall_ticks` ticks.
 The rule's numbers are a models.haif.events.EventParams; the agent uses the active-inference
@@ -99,12 +100,13 @@ class StepMonitor:
         step, rule = self.step, self.rule
         if self._ended(reading):
             return Outcome.DONE
-        if Signal.GRASP_FAILED in step.fails_on and self._grasp_failed(reading):
+        # a branch is a detour the classical sequence does not take: there it fails the step
+        if Signal.GRASP_FAILED in step.leaves_on() and self._grasp_failed(reading):
             return Outcome.FAILED
         timed_out = Outcome.DONE if step.ends(Signal.TIMEOUT) else Outcome.FAILED
         if self.ticks >= rule.timeout_ticks:
             return timed_out
-        stalls = Signal.TIMEOUT in step.fails_on or (step.ends(Signal.TIMEOUT) and step.ends_on is not Signal.TIMEOUT)
+        stalls = Signal.TIMEOUT in step.leaves_on() or (step.ends(Signal.TIMEOUT) and step.ends_on is not Signal.TIMEOUT)
         if stalls and step.ends_on in (Signal.GOAL_REACHED, Signal.GRASPED):
             total = sum(goal_errors(step.goal, reading).values())
             if total < self._best - rule.min_progress:

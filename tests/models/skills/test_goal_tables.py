@@ -20,8 +20,8 @@ def _rows(skill):
 def test_pick_from_the_front_with_a_top_grasp():
     target = np.array([1.0, 2.0, 0.8])
     rows = _rows(pick("pick_0", target, front=0.0, approach=Approach(0.0, stand_distance=0.65, pregrasp=0.15)))
-    assert list(rows) == ["stand", "unfold", "pregrasp", "reach", "grasp", "lift", "fold", "back_up", "back_off", "done",
-                          "failed"]
+    assert list(rows) == ["stand", "unfold", "pregrasp", "reach", "grasp", "lift", "fold", "back_up", "reopen",
+                          "regrasp", "back_off", "done", "failed"]
     np.testing.assert_allclose(rows["stand"].base_position, [1.65, 2.0])
     assert np.cos(rows["stand"].base_heading) == pytest.approx(-1.0)    # facing the target (heading pi)
     np.testing.assert_allclose(rows["stand"].joints, ARM_REST)
@@ -30,6 +30,11 @@ def test_pick_from_the_front_with_a_top_grasp():
     np.testing.assert_allclose(rows["reach"].ee_position, target)
     assert rows["reach"].gripper == 0.0                                # open at the target, then closed
     assert rows["grasp"].gripper == 1.0 and rows["back_off"].gripper == -1.0
+    # a refused grasp: the hand opens where it closed, then closes again there
+    assert rows["reopen"].gripper == -1.0 and rows["regrasp"].gripper == 1.0
+    for row in ("reopen", "regrasp"):
+        np.testing.assert_allclose(rows[row].ee_position, target)
+        np.testing.assert_allclose(rows[row].ee_orientation, rows["grasp"].ee_orientation)
     np.testing.assert_allclose(rows["lift"].ee_position, [1.0, 2.0, 0.90])     # lift: 0.10 m
     np.testing.assert_allclose(quat.rotate(rows["grasp"].ee_orientation, X), [0, 0, -1], atol=1e-12)
     np.testing.assert_allclose(rows["fold"].joints, ARM_CARRY)                  # holding: the carry posture
@@ -38,7 +43,12 @@ def test_pick_from_the_front_with_a_top_grasp():
     np.testing.assert_allclose(rows["back_up"].joints, ARM_CARRY)
     assert rows["back_up"].base_heading == rows["stand"].base_heading
     skill = pick("pick_0", target, 0.0, Approach(0.0))
-    assert skill.steps[4].ends_on is Signal.GRASPED and Signal.GRASP_FAILED in skill.steps[4].fails_on
+    grasp, (reopen, regrasp) = skill.steps[4], skill.detours
+    assert grasp.ends_on is Signal.GRASPED and grasp.fails_on == ()
+    assert grasp.branches == ((Signal.GRASP_FAILED, "reopen"), (Signal.TIMEOUT, "reopen"))
+    assert (reopen.ends_on, reopen.then) == (Signal.GOAL_REACHED, "regrasp")
+    assert (regrasp.ends_on, regrasp.then) == (Signal.GRASPED, "lift")
+    assert Signal.GRASP_FAILED in regrasp.fails_on                  # refused twice: the whole recovery
     # a stand is where the arm unfolds from, reached loosely; one not reached times out into the recovery
     assert skill.steps[0].name == "stand" and skill.steps[0].goal.tolerance == 2.0
     assert skill.steps[0].fails_on == (Signal.TIMEOUT,)

@@ -49,30 +49,33 @@ def test_events_advance_the_steps_by_exact_bayes_and_a_failure_goes_to_pick_plac
     np.testing.assert_allclose(step.probs, np.eye(step.size)[step.index("pick_0.stand")], atol=1e-12)
     n = step.size                                             # the skills' states, then idle
     B = np.zeros((n, n))
-    B[:-1, :-1], B[-1, -1] = skill_transition(skills, 1e-3, 0.1), 1.0
-    A = {s: np.append(signal_likelihood(skills, s, 1e-6), 1.0 - 1e-6) for s in Signal}
+    B[:-1, :-1], B[-1, -1] = skill_transition(skills, 1e-4, 0.1), 1.0
+    A = {s: np.append(signal_likelihood(skills, s, 1e-8), 1.0 - 1e-8) for s in Signal}
     expected_states = []
     reached, failed = (Signal.GOAL_REACHED, "whole_body.goal_reached"), (Signal.GRASP_FAILED, "whole_body.grasp_failed")
-    for signal, port in [reached] * 5 + [failed]:
+    reports = []
+    for signal, port in [reached] * 5 + [failed, reached, failed]:
         q = step.probs.copy()
         events = scheduler.step([Event(port, 1 if signal is Signal.GRASP_FAILED else 0)])   # EventParams' indices
         expected = (B @ q) * A[signal]
         np.testing.assert_allclose(step.probs, expected / expected.sum(), atol=1e-12)
+        assert step.probs.max() > 0.99                        # no belief split between two routes
         expected_states.append(handles.active())
+        reports.append([(e.modality, e.observation) for e in events])
     # stand -> unfold -> pregrasp -> reach -> grasp; a goal reached during the grasp is ignored; a
-    # failed grasp enters the recovery and tells pick_place, which moves to the next approach
+    # refused grasp opens the hand there and closes it again; refused again, it enters the
+    # recovery and tells pick_place, which moves to the next approach
     assert expected_states == ["pick_0.unfold", "pick_0.pregrasp", "pick_0.reach", "pick_0.grasp", "pick_0.grasp",
-                               "pick_0.back_off"]
-    assert [(e.modality, e.observation) for e in events] == [("pick_place.outcome", "failure")]
+                               "pick_0.reopen", "pick_0.regrasp", "pick_0.back_off"]
+    assert reports == [[]] * 7 + [[("pick_place.outcome", "failure")]]
     # the first retry is the same approach (a refused grasp is retried from the same stand)
     assert retry.approach() == default_approaches()[1] == default_approaches()[0]
     first = step.index("pick_0.stand")
     np.testing.assert_allclose(handles.goal_table[first].base_position, skills[1].steps[0].goal.base_position)
     scheduler.step([Event("whole_body.goal_reached", 0)])            # backed off: start over
     assert handles.active() == "pick_0.stand"
-    for _ in range(4):                                                # stand, unfold, pregrasp, reach
-        scheduler.step([Event("whole_body.goal_reached", 0)])
-    scheduler.step([Event(failed[1], 1)])                             # failed again: the next approach's stand
+    for port in ["goal_reached"] * 4 + ["grasp_failed", "goal_reached", "grasp_failed"]:   # refused twice again
+        scheduler.step([Event(f"whole_body.{port}", int(port == "grasp_failed"))])
     assert handles.active() == "pick_0.back_off" and retry.approach() == default_approaches()[2]
     retried = pick("pick_0", TARGET, 0.0, default_approaches()[2])
     np.testing.assert_allclose(handles.goal_table[first].base_position, retried.steps[0].goal.base_position)
@@ -114,6 +117,9 @@ def test_when_every_approach_failed_the_skill_fails_and_the_task_hears_it():
             scheduler.step([Event("whole_body.goal_reached", 0)])
         assert handles.active() == "pick_0.grasp"
         approaches.append(retry.approach())
+        scheduler.step([Event("whole_body.grasp_failed", 1)])
+        scheduler.step([Event("whole_body.goal_reached", 0)])         # reopened: the regrasp
+        assert handles.active() == "pick_0.regrasp"
         events = scheduler.step([Event("whole_body.grasp_failed", 1)])
         if handles.active() == "pick_0.back_off":
             assert [e.observation for e in events] == ["failure"]
@@ -137,8 +143,8 @@ def test_a_pick_whose_back_up_times_out_is_done_holding_its_object():
     events = scheduler.step([Event("whole_body.timeout", 0)])        # something behind the base
     n = handles.step.size
     B = np.zeros((n, n))
-    B[:-1, :-1], B[-1, -1] = skill_transition(skills, 1e-3, 0.1), 1.0
-    expected = (B @ q) * np.append(signal_likelihood(skills, Signal.TIMEOUT, 1e-6), 1.0 - 1e-6)
+    B[:-1, :-1], B[-1, -1] = skill_transition(skills, 1e-4, 0.1), 1.0
+    expected = (B @ q) * np.append(signal_likelihood(skills, Signal.TIMEOUT, 1e-8), 1.0 - 1e-8)
     np.testing.assert_allclose(handles.step.probs, expected / expected.sum(), atol=1e-12)
     assert handles.active() == "pick_0.done"
     assert [(e.modality, e.observation) for e in events] == [("task.report", "pick_0:ok"),

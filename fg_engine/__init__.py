@@ -15,7 +15,7 @@ lowering -> graph -> rules -> the two halves -> defaults -> scheduler -> dsl. Ru
 plans (`fg_engine.lowering`) by default; `Scheduler(graph, lowerings=Lowerings())` runs the general
 rules only.
 """
-from fg_engine.clocks import Clock, EveryN, EveryStep, OnEvent
+from fg_engine.clocks import Clock, EveryN, EveryStep, OnEvent, WhenChanged
 from fg_engine.errors import ModelError
 from fg_engine.events import Event
 from fg_engine.factor import Factor, GradientFactor, MessageFactor
@@ -33,6 +33,6 @@ from fg_engine.dsl import Model
 __all__ = [
     "Categorical", "Clock", "Control", "Event", "EventSource", "EveryN", "EveryStep",
     "Factor", "Gaussian", "GradientFactor", "Graph", "Level", "Link", "Lowering", "Lowerings", "MessageFactor", "Model",
-    "ModelError", "Observed", "OnEvent", "RuleRegistry", "Scheduler", "UpdateRule", "Variable", "default_lowerings",
-    "default_rules",
+    "ModelError", "Observed", "OnEvent", "RuleRegistry", "Scheduler", "UpdateRule", "Variable", "WhenChanged",
+    "default_lowerings", "default_rules",
 ]

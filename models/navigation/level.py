@@ -13,8 +13,10 @@ factor advances the route (models.navigation.route) and observes the state it im
 likelihood A = (1 - eps) I + eps / (n - 1) off the diagonal; the transition B moves wp_k to the
 next state with probability `advance` (idle and arrived stay), mixed with `jump` times uniform.
 A new goal or a replan resets the prior to uniform (the old progress says nothing about the new
-route), so q = normalise(B q . A[o]) at every other tick. On entering `arrived` the level emits Event(arrived_port, arrived_observation)
-(the port must already be declared on a level above: declare the levels top-down).
+route), so q = normalise(B q . A[o]) at every other run. The level runs when o or the route
+changes (and on the two steps after): on an unchanged o the belief is at its fixed point. On
+entering `arrived` the level emits Event(arrived_port, arrived_observation) (the port must
+already be declared on a level above: declare the levels top-down).
 """
 from __future__ import annotations
 
@@ -24,6 +26,7 @@ from typing import Callable
 import numpy as np
 
 from fg_engine import Event, Graph, Link, Model, Observed
+from fg_engine.clocks import WhenChanged
 from fg_engine.discrete import WhenBelief
 from fg_engine.discrete.factors import StatePrior, TableFactor
 from fg_engine.discrete.tensors import log_stable
@@ -178,12 +181,14 @@ def declare_navigation(model_or_graph: Model | Graph, planner: GridPlanner, *, l
                        advance: float = 0.1, jump: float = 0.01, eps: float = 1e-4, arm_joints: np.ndarray = ARM_REST,
                        arrived_port: str | None = None, arrived_observation: int = 0,
                        fallback: Callable[[], GridPlanner] | None = None) -> NavigationHandles:
-    """Declare the level (clock: every step) on `planner`'s free space (`fallback`: Route's); see
-    the module docstring."""
+    """Declare the level on `planner`'s free space (`fallback`: Route's); see the module docstring.
+    Its clock runs it when the observed state or the route's revision changes (and twice more):
+    fed every step, its belief sits at a fixed point in between."""
     m = as_model(model_or_graph)
     route = Route(planner, rules, max_waypoints, fallback)
     table: list[GoalSet] = []
-    with m.level(level, clock="step", parent=parent):
+    data = lambda: (progress.outcome, route.revision)        # noqa: E731  (progress: declared below)
+    with m.level(level, clock=WhenChanged(data), parent=parent):
         states = waypoint_states(max_waypoints)
         waypoint = m.categorical(f"{level}.waypoint", states, prior=np.eye(len(states))[-1])
         m.transition(waypoint, given=(waypoint,), table=navigation_transition(max_waypoints, advance, jump))

@@ -64,6 +64,7 @@ def test_levels_are_updated_only_inside_the_schedulers_step(episode):
     agent.reset(obs, info)
     scheduler = agent.scheduler
     calls = {"step": 0, "runs": 0, "outside": 0}
+    levels = []
     inside = [False]
     step, run = scheduler.step, scheduler._run
 
@@ -78,6 +79,7 @@ def test_levels_are_updated_only_inside_the_schedulers_step(episode):
     def counted_run(*args, **kwargs):
         calls["runs"] += 1
         calls["outside"] += not inside[0]
+        levels.append(args[0].name)
         return run(*args, **kwargs)
 
     scheduler.step, scheduler._run = counted_step, counted_run
@@ -85,7 +87,9 @@ def test_levels_are_updated_only_inside_the_schedulers_step(episode):
     for _ in range(controls):
         obs, *_ = env.step(agent.step(obs))
     assert calls["step"] == controls and calls["outside"] == 0
-    assert calls["runs"] >= 2 * controls              # navigation and whole_body every tick, the rest on events
+    # whole_body every tick; navigation when its waypoint or route changes; the rest on events
+    assert levels.count("whole_body") == controls
+    assert 1 <= levels.count("navigation") < controls and calls["runs"] == len(levels)
 
 
 def test_without_replanning_a_failed_skill_is_never_reported_to_the_task_level(episode):

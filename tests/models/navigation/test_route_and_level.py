@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from fg_engine import Model, Scheduler
+from fg_engine import EveryStep, ModelError, Model, Scheduler, WhenChanged
 from models.navigation import FreeSpace, GridPlanner
 from models.navigation.level import (declare_navigation, link_navigation_goal, navigation_transition,
                                      progress_likelihood, waypoint_states)
@@ -138,3 +138,52 @@ def test_each_move_drives_with_its_own_arm_posture():
     assert all(np.array_equal(row.joints, np.zeros(7)) for row in nav.goal_table)
     with pytest.raises(Exception, match="arm postures"):
         link_navigation_goal(m, go, np.array([[np.nan] * 3] * 2), nav, arms=np.zeros((2, 3)))
+
+
+def test_the_level_runs_when_its_state_or_route_changes_and_settles_as_every_step_would():
+    """Driven along its route, the level runs on a change of the observed state or the route and
+    on the two steps after; its belief then matches a level run every step to 1e-6 at every step."""
+    def declared(clock):
+        m = Model("nav")
+        go = _upper_level(m)
+        nav = declare_navigation(m, _planner(), parent="skill", max_waypoints=8, rules=RouteRules(pass_radius=0.2))
+        link = link_navigation_goal(m, go, np.array([[np.nan] * 3, [3.5, 0.5, 0.0]]), nav)
+        graph = m.build()
+        if clock is not None:
+            graph.level("navigation").clock = clock
+        return graph, go, nav, link, Scheduler(graph)
+
+    on_change, every = declared(None), declared(EveryStep())
+    runs, keys = [], []
+    for k in range(60):
+        for graph, go, nav, link, scheduler in (on_change, every):
+            if k == 1:
+                go.probs = np.array([0.0, 1.0])
+                link.propagate(graph)
+            route = nav.route
+            x = 0.5 + 0.1 * k if k < 30 else 3.5                  # along the bottom, then waiting there
+            graph.observe(nav.pose_port, [x, 0.5, 0.0])
+            ran = len(scheduler.free_energy_history["navigation"])
+            scheduler.step()
+            if nav is on_change[2]:
+                runs.append(len(scheduler.free_energy_history["navigation"]) > ran)
+                keys.append((nav.progress.outcome, route.revision))
+        np.testing.assert_allclose(on_change[2].waypoint.probs, every[2].waypoint.probs, atol=1e-6)
+    assert on_change[2].progress.outcome == waypoint_states(8).index("arrived") and route.goal is not None
+    changed = [k for k in range(60) if k == 0 or keys[k] != keys[k - 1]]
+    assert [k for k, ran in enumerate(runs) if ran] == sorted({c + d for c in changed for d in range(3)})
+    assert sum(runs) < 10 and len(changed) >= 3                   # start, new goal, plan, ..., arrival
+    assert all(runs[:4])                                          # the start, the new goal, its plan
+
+
+def test_when_changed_runs_on_a_new_key_then_settles_then_waits_for_events():
+    key = [0]
+    clock = WhenChanged(lambda: key[0], settle=2)
+    due = [clock.due(0, False)]
+    due += [clock.due(k, False) for k in range(1, 5)]                 # step 0, its two settle steps, then idle
+    key[0] = 1
+    due += [clock.due(k, False) for k in range(5, 9)]
+    due += [clock.due(9, True)]                                       # an event wakes it anyway
+    assert due == [True, True, True, False, False, True, True, True, False, True]
+    with pytest.raises(ModelError, match="settle"):
+        WhenChanged(lambda: 0, settle=-1)

@@ -7,13 +7,17 @@ only on that step's action of its controls, and a modality's outcome only on its
 predictions: both are cached per action (a stamp per step invalidates the caches whenever the step's
 input state changes). A modality over dependencies (d0, rest) caches M[o, i0] = sum_rest A[o, i0,
 rest] w_rest per action of the rest, so each policy pays n_outcomes x |d0| instead of the table.
+
+Its scratch buffers (`EfeScratch`) are allocated once per packed planner with numpy, not in the
+kernel: each allocation kind in a kernel (np.empty of 1 to 4 dimensions, np.full, np.ones, ...)
+compiles one more numba implementation on a fresh machine, about a second in all.
 """
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
 
-from fg_engine.discrete.fused_kernels import MINVAL, copy_into, joint_weights
+from fg_engine.discrete.fused_kernels import MINVAL, NONE, copy_into, joint_weights
 
 #: modalities whose other dependencies take more joint actions than this are not cached
 MAX_KEYS = 256
@@ -22,7 +26,8 @@ MAX_KEYS = 256
 @njit(cache=True, fastmath=True)
 def neg_efe(q0, policy_cols, t_target_start, t_target_size, t_par_start, t_par_len, t_npar, t_dstart,
             t_dsize, t_b_start, b_flat, t_ncols, a_start, a_tstride, a_nobs, a_len, a_ndeps, a_dstart, a_dsize,
-            a_dtrans, h_start, h_tstride, h_flat, a_flat, c_flat, c_start, use_utility, use_info, out):
+            a_dtrans, h_start, h_tstride, h_flat, a_flat, c_flat, c_start, use_utility, use_info, out, keys, q, w, qo,
+            stamp, pred, pred_stamp, mcache, hcache, m_stamp, q_after, g_after):
     """neg_efe per policy (pymdp's form): roll every transition forward under the policy's
     actions (mean-field over its parents), predict each modality's outcomes, and sum
     qo . C[t] (utility) and H[qo] - E_q[H[A]] (state information gain) over steps and modalities.
@@ -33,39 +38,18 @@ def neg_efe(q0, policy_cols, t_target_start, t_target_size, t_par_start, t_par_l
     dependencies (blocks a_dstart, a_dsize; a_dtrans their transitions); the stride is 0 unless the
     table was contracted over policy-independent factors for each step; h_flat its column
     entropies, laid out alike; c_flat[c_start[m] + t * a_nobs[m] + o]: its preferences at step t.
+    keys .. g_after: the scratch buffers of an `EfeScratch` (EfeScratch.buffers()).
     """
     num_policies, horizon, num_trans = policy_cols.shape
     num_mod = a_start.shape[0]
-    n = q0.shape[0]
-    q = np.empty(n)
-    max_len, max_obs, max_cols, max_target = 1, 1, 1, 1
-    for r in range(num_trans):
-        max_len = max(max_len, t_par_len[r])
-        max_cols = max(max_cols, t_ncols[r])
-        max_target = max(max_target, t_target_size[r])
-    keys = np.ones(num_mod, dtype=np.int64)
-    max_keys, max_m, max_inner = 1, 1, 1
-    for m in range(num_mod):
-        max_len = max(max_len, a_len[m])
-        max_obs = max(max_obs, a_nobs[m])
-        for b in range(1, a_ndeps[m]):
-            keys[m] *= t_ncols[a_dtrans[m, b]]
-        if keys[m] > MAX_KEYS:
-            keys[m] = 0                      # not cached: recomputed for every policy
-        max_keys = max(max_keys, keys[m])
-        inner = a_dsize[m, 0] if a_ndeps[m] > 0 else 1
-        max_inner = max(max_inner, inner)
-        max_m = max(max_m, a_nobs[m] * inner)
-    w = np.empty(max_len)
-    qo = np.empty(max_obs)
-    stamp = np.zeros(horizon, dtype=np.int64)
-    pred = np.empty((horizon, num_trans, max_cols, max_target))
-    pred_stamp = np.full((horizon, num_trans, max_cols), -1, dtype=np.int64)
-    mcache = np.empty((horizon, num_mod, max_keys, max_m))
-    hcache = np.empty((horizon, num_mod, max_keys, max_inner))
-    m_stamp = np.full((horizon, num_mod, max_keys), -1, dtype=np.int64)
-    q_after = np.empty((horizon, n))
-    g_after = np.zeros(horizon)
+    for t in range(horizon):                 # the stamps start afresh: nothing cached yet
+        stamp[t], g_after[t] = 0, 0.0
+        for r in range(pred_stamp.shape[1]):
+            for c in range(pred_stamp.shape[2]):
+                pred_stamp[t, r, c] = -1
+        for m in range(m_stamp.shape[1]):
+            for k in range(m_stamp.shape[2]):
+                m_stamp[t, m, k] = -1
     for p in range(num_policies):
         t0 = 0
         if p > 0:
@@ -93,7 +77,7 @@ def neg_efe(q0, policy_cols, t_target_start, t_target_size, t_par_start, t_par_l
             for r in range(num_trans):
                 c = policy_cols[p, t, r]
                 if pred_stamp[t, r, c] != stamp[t]:
-                    jpn = joint_weights(q, t_dstart[r], t_dsize[r], 0, t_npar[r], w)
+                    jpn = joint_weights(q, t_dstart[r], t_dsize[r], NONE, t_npar[r], w)
                     base = t_b_start[r] + c * t_target_size[r] * jpn
                     for s in range(t_target_size[r]):
                         acc = 0.0
@@ -118,7 +102,7 @@ def neg_efe(q0, policy_cols, t_target_start, t_target_size, t_par_start, t_par_l
                         key = key * t_ncols[rb] + policy_cols[p, t, rb]
                 inner, s0 = (a_dsize[m, 0], a_dstart[m, 0]) if a_ndeps[m] > 0 else (1, -1)
                 if keys[m] == 0 or m_stamp[t, m, key] != stamp[t]:
-                    rest = joint_weights(q, a_dstart[m], a_dsize[m], 1, max(a_ndeps[m] - 1, 0), w)
+                    rest = joint_weights(q, a_dstart[m], a_dsize[m], np.int64(1), max(a_ndeps[m] - 1, 0), w)
                     for i in range(inner):
                         for o in range(no):
                             acc = 0.0
@@ -152,3 +136,42 @@ def neg_efe(q0, policy_cols, t_target_start, t_target_size, t_par_start, t_par_l
                 copy_into(q, q_after[t])
             g_after[t] = total
         out[p] = total
+
+
+class EfeScratch:
+    """The buffers `neg_efe` works in, sized for one packed planner (numbers of states n,
+    transitions R, modalities M, horizon T):
+
+    keys (M,): joint actions of each modality's dependencies after the first (0: not cached, more
+    than MAX_KEYS); q (n,); w (largest parent or dependency table,); qo (most outcomes,);
+    stamp (T,); pred (T, R, most joint controls, largest target) and pred_stamp (T, R, most joint
+    controls); mcache (T, M, most keys, outcomes x first dependency), hcache (T, M, most keys,
+    largest first dependency) and m_stamp (T, M, most keys); q_after (T, n); g_after (T,).
+    """
+
+    def __init__(self, n: int, horizon: int, t_par_len, t_ncols, t_target_size, a_len, a_nobs, a_ndeps, a_dsize,
+                 a_dtrans) -> None:
+        num_trans, num_mod = len(t_par_len), len(a_len)
+        keys = np.ones(num_mod, dtype=np.int64)
+        for m in range(num_mod):
+            for b in range(1, a_ndeps[m]):
+                keys[m] *= t_ncols[a_dtrans[m, b]]
+            if keys[m] > MAX_KEYS:
+                keys[m] = 0                  # not cached: recomputed for every policy
+        inner = [a_dsize[m, 0] if a_ndeps[m] > 0 else 1 for m in range(num_mod)]
+        top = lambda values: int(max([1, *values]))  # noqa: E731
+        max_cols, max_target, max_keys = top(t_ncols), top(t_target_size), top(keys)
+        self.keys = keys
+        self.q, self.w, self.qo = np.empty(n), np.empty(top([*t_par_len, *a_len])), np.empty(top(a_nobs))
+        self.stamp = np.zeros(horizon, dtype=np.int64)
+        self.pred = np.empty((horizon, num_trans, max_cols, max_target))
+        self.pred_stamp = np.full((horizon, num_trans, max_cols), -1, dtype=np.int64)
+        self.mcache = np.empty((horizon, num_mod, max_keys, top([o * i for o, i in zip(a_nobs, inner)])))
+        self.hcache = np.empty((horizon, num_mod, max_keys, top(inner)))
+        self.m_stamp = np.full((horizon, num_mod, max_keys), -1, dtype=np.int64)
+        self.q_after, self.g_after = np.empty((horizon, n)), np.zeros(horizon)
+
+    def buffers(self) -> tuple:
+        """neg_efe's scratch arguments, in its order."""
+        return (self.keys, self.q, self.w, self.qo, self.stamp, self.pred, self.pred_stamp, self.mcache, self.hcache,
+                self.m_stamp, self.q_after, self.g_after)

@@ -53,7 +53,7 @@ class FusedParallel(FusedSchedule):
         p, lay = packed, packed.layout
         q = np.empty(lay.length)
         kernels.parallel_fixed_point(p.log_prior, p.ll, p.mod_start, p.active_len, p.mod_ndeps, p.dstart, p.dsize,
-                                     lay.f_start, lay.f_size, lay.factor_of, self.num_iter, q, p.wpre, p.wpost)
+                                     lay.f_start, lay.f_size, lay.factor_of, self.num_iter, q, p.wpre, p.wpost, p.msg)
         return q
 
     def run_mixed(self, kernels, packed: PackedMessages, general: list[list[MessageFactor]]) -> None:
@@ -87,7 +87,8 @@ class FusedSequential(FusedSchedule):
         p, lay = packed, packed.layout
         q = lay.beliefs()
         kernels.coordinate_ascent(p.log_prior, p.ll, p.mod_start, p.active_len, p.mod_ndeps, p.dstart, p.dsize,
-                                  lay.f_start, lay.f_size, lay.factor_of, self.max_sweeps, self.tol, q, p.wpre, p.wpost)
+                                  lay.f_start, lay.f_size, lay.factor_of, self.max_sweeps, self.tol, q, p.wpre, p.wpost,
+                                  p.msg, p.old)
         return q
 
     def run_mixed(self, kernels, packed: PackedMessages, general: list[list[MessageFactor]]) -> None:

@@ -4,7 +4,9 @@ Beliefs of all state factors live in one vector `q` (factor f at [start[f], star
 A table m over d factors is flat in C order over their joint configurations; `dstart[m, b]`,
 `dsize[m, b]` locate dependency b's block in `q`. Transitions are packed the same way over their
 parents. The kernels are generic (compiled once per dtype signature, cached on disk) and written
-as plain loops: array expressions would cost seconds of compile time on a fresh machine.
+as plain loops: array expressions would cost seconds of compile time on a fresh machine; their
+scratch vectors are allocated by the caller (each allocation kind in a kernel compiles one more
+numba implementation).
 """
 from __future__ import annotations
 
@@ -12,6 +14,9 @@ import numpy as np
 from numba import njit
 
 MINVAL = float(np.finfo(float).eps)
+#: the index 0 as a plain int64: a literal 0 passed to a jitted helper types as Literal[int](0),
+#: and each literal value compiles the helper once more (seconds on a fresh machine)
+NONE = np.int64(0)
 
 
 @njit(cache=True)
@@ -47,7 +52,7 @@ def add_messages(q, ll, mod_start, mod_len, mod_ndeps, dstart, dsize, out, targe
             start_a, n_a = dstart[m, a], dsize[m, a]
             if target >= 0 and factor_of[start_a] != target:
                 continue
-            n_pre = joint_weights(q, dstart[m], dsize[m], 0, a, wpre)
+            n_pre = joint_weights(q, dstart[m], dsize[m], NONE, a, wpre)
             n_post = joint_weights(q, dstart[m], dsize[m], a + 1, nd - a - 1, wpost)
             for pre in range(n_pre):
                 w = wpre[pre]
@@ -82,27 +87,25 @@ def copy_into(src, dst):
 
 @njit(cache=True)
 def parallel_fixed_point(log_prior, ll, mod_start, mod_len, mod_ndeps, dstart, dsize, f_start, f_size, factor_of,
-                         num_iter, q, wpre, wpost):
-    """pymdp's schedule: q uniform, then num_iter simultaneous updates q = softmax(ln D + messages)."""
+                         num_iter, q, wpre, wpost, msg):
+    """pymdp's schedule: q uniform, then num_iter simultaneous updates q = softmax(ln D + messages)
+    (msg: scratch of q's length)."""
     for f in range(f_start.shape[0]):
         for i in range(f_start[f], f_start[f] + f_size[f]):
             q[i] = 1.0 / f_size[f]
-    msg = np.empty(q.shape[0])
     for _ in range(num_iter):
         copy_into(log_prior, msg)
-        add_messages(q, ll, mod_start, mod_len, mod_ndeps, dstart, dsize, msg, -1, factor_of, wpre, wpost)
+        add_messages(q, ll, mod_start, mod_len, mod_ndeps, dstart, dsize, msg, np.int64(-1), factor_of, wpre, wpost)
         for f in range(f_start.shape[0]):
             softmax_block(msg, q, f_start[f], f_size[f])
 
 
 @njit(cache=True)
 def coordinate_ascent(log_prior, ll, mod_start, mod_len, mod_ndeps, dstart, dsize, f_start, f_size, factor_of,
-                      max_sweeps, tol, q, wpre, wpost):
-    """Sequential mean-field updates from the current q until the largest change is below tol.
-    Returns the number of sweeps run."""
+                      max_sweeps, tol, q, wpre, wpost, msg, old):
+    """Sequential mean-field updates from the current q until the largest change is below tol
+    (msg, old: scratch of q's length). Returns the number of sweeps run."""
     n = q.shape[0]
-    msg = np.empty(n)
-    old = np.empty(n)
     for sweep in range(max_sweeps):
         copy_into(q, old)
         for f in range(f_start.shape[0]):
@@ -121,26 +124,19 @@ def coordinate_ascent(log_prior, ll, mod_start, mod_len, mod_ndeps, dstart, dsiz
 def reduce_free(q0, free_r, t_target_start, t_target_size, t_par_len, t_npar, t_dstart, t_dsize, t_b_start,
                 b_flat, r_mod, r_nobs, r_table_start, r_table_flat, r_h_start, r_h_flat, r_map_start, r_len,
                 config_of, r_fdstart, r_fdsize, r_nfree, a_start, a_tstride, a_len, h_start, h_tstride,
-                horizon, a_flat, h_flat):
+                horizon, a_flat, h_flat, q, qn, w):
     """Per step t, roll the policy-independent transitions free_r forward (their only action is 0)
     and contract each reduced modality i (r_mod[i]) over its policy-independent states:
     A[o, k] = sum_f A_full[o, config_of[k * F + f]] w[f] over the F joint configurations f of its
     free states (w their joint weights, from their blocks r_fdstart, r_fdsize of the rolled q),
-    likewise its column entropies, into a_flat / h_flat at step t."""
-    n = q0.shape[0]
-    q, qn = np.empty(n), np.empty(n)
+    likewise its column entropies, into a_flat / h_flat at step t. q, qn: scratch of q0's length;
+    w: scratch of the largest parent table of free_r and of r_len."""
     copy_into(q0, q)
-    width = 1
-    for k in range(free_r.shape[0]):
-        width = max(width, t_par_len[free_r[k]])
-    for i in range(r_mod.shape[0]):
-        width = max(width, r_len[i])
-    w = np.empty(width)
     for t in range(horizon):
         copy_into(q, qn)
         for k in range(free_r.shape[0]):
             r = free_r[k]
-            jpn = joint_weights(q, t_dstart[r], t_dsize[r], 0, t_npar[r], w)
+            jpn = joint_weights(q, t_dstart[r], t_dsize[r], NONE, t_npar[r], w)
             for s in range(t_target_size[r]):
                 acc = 0.0
                 row = t_b_start[r] + s * jpn
@@ -150,7 +146,7 @@ def reduce_free(q0, free_r, t_target_start, t_target_size, t_par_len, t_npar, t_
         copy_into(qn, q)
         for i in range(r_mod.shape[0]):
             m, cols, ms, kept = r_mod[i], r_len[i], r_map_start[i], a_len[r_mod[i]]
-            nf = joint_weights(q, r_fdstart[i], r_fdsize[i], 0, r_nfree[i], w)
+            nf = joint_weights(q, r_fdstart[i], r_fdsize[i], NONE, r_nfree[i], w)
             dest, hdest = a_start[m] + t * a_tstride[m], h_start[m] + t * h_tstride[m]
             for k in range(kept):
                 at = ms + k * nf

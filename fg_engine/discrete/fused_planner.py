@@ -91,6 +91,8 @@ class PackedPlanner:
         self.t_b_start = _offsets([len(b) for b in b_parts])
         self._pack_likelihoods(transitions, start, T)
         self.out = np.zeros(P)
+        self.scratch = fused_efe.EfeScratch(layout.beliefs().size, T, self.t_par_len, self.t_ncols, self.t_target_size,
+                                            self.a_len, self.a_nobs, self.a_ndeps, self.a_dsize, self.a_dtrans).buffers()
 
     def _pack_likelihoods(self, transitions: list[Transition], start, T: int) -> None:
         free = policy_independent(transitions)
@@ -147,6 +149,9 @@ class PackedPlanner:
         self.config_of = np.concatenate([c for *_, c in red]) if red else np.zeros(0, INT)
         self.r_fdstart, self.r_fdsize = dependency_table([[(start(s), s.size) for s in states] for _, _, states, *_ in red])
         self.r_nfree = np.asarray([len(states) for _, _, states, *_ in red], dtype=INT)
+        width = max([1, *self.t_par_len[self.free_r], *self.r_len])
+        n = self.layout.length
+        self.reduce_scratch = (np.empty(n), np.empty(n), np.empty(int(width)))   # q, qn, w of reduce_free
 
     def _reduce(self) -> None:
         """Roll the policy-independent states forward and contract their likelihoods, per step."""
@@ -157,7 +162,7 @@ class PackedPlanner:
                             p.t_dstart, p.t_dsize, p.t_b_start, p.b_flat, p.r_mod, p.r_nobs, p.r_table_start,
                             p.r_table_flat, p.r_h_start, p.r_h_flat, p.r_map_start, p.r_len, p.config_of,
                             p.r_fdstart, p.r_fdsize, p.r_nfree, p.a_start, p.a_tstride, p.a_len, p.h_start,
-                            p.h_tstride, p.horizon, p.a_flat, p.h_flat)
+                            p.h_tstride, p.horizon, p.a_flat, p.h_flat, *p.reduce_scratch)
 
     def neg_efe(self) -> np.ndarray:
         """neg_efe per policy under the current beliefs, with the switches the general evaluator uses."""
@@ -167,7 +172,7 @@ class PackedPlanner:
                          p.t_par_len, p.t_npar, p.t_dstart, p.t_dsize, p.t_b_start, p.b_flat, p.t_ncols, p.a_start,
                          p.a_tstride, p.a_nobs, p.a_len, p.a_ndeps, p.a_dstart, p.a_dsize, p.a_dtrans, p.h_start,
                          p.h_tstride, p.h_flat, p.a_flat, p.c_flat, p.c_start, evaluator.use_utility,
-                         evaluator.use_states_info_gain, p.out)
+                         evaluator.use_states_info_gain, p.out, *p.scratch)
         return p.out.copy()
 
 

@@ -77,6 +77,8 @@ class PackedMessages:
         self.ll = np.zeros(int(self.mod_len.sum()))
         #: scratch for the joint weights of the deps before and after a message's target
         self.wpre, self.wpost = np.empty(int(max(self.mod_len, default=1))), np.empty(int(max(self.mod_len, default=1)))
+        #: scratch of the fused schedules' messages and previous beliefs (one entry per belief entry)
+        self.msg, self.old = np.empty(layout.length), np.empty(layout.length)
         self.active = np.zeros(len(self.tables), dtype=bool)
         self.active_len = np.zeros(len(self.tables), dtype=INT)
         self.log_prior = np.zeros(layout.length)

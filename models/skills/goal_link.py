@@ -3,18 +3,19 @@ levels (the controller's goal target takes one GoalSet and a second link would o
 
     link_controller_goals(graph, skills, navigation, whole_body_handles)
 
-Each tick the navigation level runs (it runs every step, after the skill level), the link writes:
-while q(navigation idle) >= 0.5, the skill level's goal, average_goal_sets(skills.goal_table,
-q(step)); otherwise the navigation level's, average_goal_sets(navigation.goal_table,
-q(waypoint)) (the active waypoint with the arm folded). Both tables are read live: replans and
-the approach link rewrite them in place. A skill chosen in a tick is written at the next tick's
-navigation run; writing an unchanged goal changes nothing.
+Each time the skill level or the navigation level runs (`AfterSkills` runs it after the skill
+level: the navigation level runs only when its waypoint or route changes), the link writes: while
+q(navigation idle) >= 0.5, the skill level's goal, average_goal_sets(skills.goal_table, q(step));
+otherwise the navigation level's, average_goal_sets(navigation.goal_table, q(waypoint)) (the
+active waypoint with the arm folded). Both tables are read live: replans and the approach link
+rewrite them in place. Writing an unchanged goal changes nothing, so the two runs of one tick
+write the goal once; all of them run before the controller's level.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from fg_engine import Graph
+from fg_engine import Graph, Link
 from models.goals import GoalSet, average_goal_sets
 from models.haif.links import GoalSetLink
 from models.navigation.level import NavigationHandles
@@ -62,9 +63,26 @@ class ControllerGoalLink(GoalSetLink):
         return self.navigation.waypoint.name
 
 
+class AfterSkills(Link):
+    """The controller goal link run after the skill level too (one link, one record of the last
+    goal and stage: run from either level, it writes and re-arms once per change)."""
+
+    def __init__(self, link: ControllerGoalLink) -> None:
+        super().__init__(f"{link.name} (after {link.skills.level})", link.skills.level, link.target)
+        self.link = link
+
+    def propagate(self, graph: Graph) -> None:
+        self.link.propagate(graph)
+
+    def reads(self) -> str:
+        return self.link.skills.step.name
+
+
 def link_controller_goals(graph: Graph, skills: SkillHandles, navigation: NavigationHandles, controller,
                           name: str | None = None) -> ControllerGoalLink:
     """controller: the whole-body (or arm) declaration's handles (`goal`, `level`, `prefix`)."""
     link = ControllerGoalLink(name or f"{navigation.level}+{skills.level}->{controller.prefix}.goal",
                               skills, navigation, controller)
-    return graph.add_link(link)
+    graph.add_link(link)
+    graph.add_link(AfterSkills(link))
+    return link

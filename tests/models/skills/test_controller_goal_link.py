@@ -23,6 +23,9 @@ class RecordingTarget:
         self.written.append(goal)
         return True
 
+    def rearm(self):
+        pass
+
 
 def _linked(target):
     """A move and a pick on the skill level, navigation below it, the link into `target`."""
@@ -89,12 +92,42 @@ def test_a_step_entered_again_within_one_tick_rearms_the_controller():
         graph.observe(nav.pose_port, [0.5, 0.5, 0.0])
         scheduler.step()
     assert skills.active() == "pick_0.stand" and target.rearms == 0
-    # the skill level's two runs of one tick: into failed, then (chosen again) back into its first step
-    stand = skills.step.probs.copy()
-    skills.step.probs[:] = np.eye(skills.step.size)[skills.step.index("pick_0.failed")]
-    skills.entries.poll(graph)
-    skills.step.probs[:] = stand
-    skills.entries.poll(graph)
+    # the skill level's two runs of one tick: into failed, then (chosen again) back into its first
+    # step; after each run its links propagate (the goal link among them), then its events poll
+    stand, written = skills.step.probs.copy(), len(target.written)
+    for probs in (np.eye(skills.step.size)[skills.step.index("pick_0.failed")], stand):
+        skills.step.probs[:] = probs
+        for link in graph.links:
+            if link.source == "skill":
+                link.propagate(graph)
+        skills.entries.poll(graph)
     graph.observe(nav.pose_port, [0.5, 0.5, 0.0])
     scheduler.step()
-    assert skills.active() == "pick_0.stand" and target.rearms == 1
+    # the link ran after each: the failed skill's rest goal, then the stand again, each a new goal
+    # written (which re-arms the controller's events)
+    assert skills.active() == "pick_0.stand" and len(target.written) == written + 2
+    assert same_goal(target.written[-1], target.written[written - 1]) and target.rearms == 0
+    # a step entered again whose goal equals the last one written is re-armed explicitly
+    skills.entries.count += 1
+    for link in graph.links:
+        if link.source == "skill":
+            link.propagate(graph)
+    assert len(target.written) == written + 2 and target.rearms == 1
+
+
+def test_a_step_advanced_by_an_event_is_the_goal_that_tick_while_navigation_sleeps():
+    graph, skills, nav, target = _linked(ArmedTarget())
+    scheduler = Scheduler(graph)
+    graph.factors[f"D[{skills.step.name}]"].reset(np.eye(skills.step.size)[skills.first_state("pick_0")])
+    for events in ([Event(skills.command_port, "pick_0")], [], [], [], []):
+        graph.observe(nav.pose_port, [0.5, 0.5, 0.0])
+        scheduler.step(events)
+    runs = len(scheduler.free_energy_history["navigation"])
+    graph.observe(nav.pose_port, [0.5, 0.5, 0.0])
+    scheduler.step([Event("whole_body.goal_reached", 0)])           # the stand reached: unfold
+    assert skills.active() == "pick_0.unfold"
+    assert len(scheduler.free_energy_history["navigation"]) == runs    # navigation did not run
+    assert same_goal(target.written[-1], average_goal_sets(skills.goal_table, skills.step.probs))
+    unfold = skills.goal_table[skills.step.index("pick_0.unfold")]
+    np.testing.assert_allclose(target.written[-1].joints, unfold.joints, atol=1e-3)
+    assert target.written[-1].base_position is None                 # the stand's base goal is gone

@@ -56,12 +56,11 @@ class SensorPort:
     convert: Callable[[Any], Any] | None = None
 
     def read(self, observation: Mapping[str, Any]):
-        keys = (self.key,) if isinstance(self.key, str) else self.key
-        missing = [k for k in keys if k not in observation]
-        if missing:
-            raise BindingError(f"observation {missing[0]!r} (bound to port {self.port!r}) is missing; "
-                               f"the observation has {sorted(observation)}")
-        value = observation[self.key] if isinstance(self.key, str) else tuple(observation[k] for k in keys)
+        try:
+            value = observation[self.key] if isinstance(self.key, str) else tuple(observation[k] for k in self.key)
+        except KeyError as missing:
+            raise BindingError(f"observation {missing.args[0]!r} (bound to port {self.port!r}) is missing; "
+                               f"the observation has {sorted(observation)}") from None
         return value if self.convert is None else self.convert(value)
 
 

@@ -20,7 +20,9 @@ from fg_engine.continuous.fast_call import FastCall
 from fg_engine.continuous.fused_flow import GaussNewtonLowering, TermGroup, place_linearization
 from models.haif.base import HeadingGoal
 from models.haif.dynamics_kernels import ATTRACTOR, HEADING, LIMIT, REST, SEGMENT, dynamics_terms, factor_activity
-from models.haif.obstacle_force import SegmentRepulsor, nearest_samples, segment_samples
+from models.haif.obstacle_force import ObstaclePort, SegmentRepulsor, nearest_samples, refresh_sphere_segments, \
+    segment_samples
+from models.obstacles import SphereObstacles
 
 CODES = {Attractor: ATTRACTOR, LimitRepulsor: LIMIT, Rest: REST, HeadingGoal: HEADING, SegmentRepulsor: SEGMENT}
 #: per code: the scalar attributes read every tick, at parameter offsets 0, 1, ...
@@ -88,6 +90,7 @@ class DynamicsGroup(TermGroup):
         self.scalar_owners = [o for owners, _ in self.scalars.values() for o in owners]
         self.scalar_names = [name for name, (owners, _) in self.scalars.items() for _ in owners]
         self.scalar_index = np.array([i for _, index in self.scalars.values() for i in index], np.int64)
+        self.scalars_read: list | None = None
         self._segment_batches()
         self.terms, self.activity = FastCall(dynamics_terms), FastCall(factor_activity)
         return blocks
@@ -123,7 +126,8 @@ class DynamicsGroup(TermGroup):
             other = np.array([e[3] + np.arange(3) for e in entries], np.int64)
             par_at = np.array([self.frc[e[0], 1] for e in entries], np.int64)
             self.batches.append((entries[0][1].obstacles, entries[0][1].fractions, index, own, other, par_at,
-                                 [e[1] for e in entries]))
+                                 [e[1] for e in entries], np.ascontiguousarray(own[:, 0]),
+                                 np.ascontiguousarray(other[:, 0]), np.zeros(len(entries), np.bool_)))
             self.force_on[index] = False
         self.segment_index = np.array([e[0] for e in self.segments], np.int64)
         self.any_near = False
@@ -132,7 +136,10 @@ class DynamicsGroup(TermGroup):
         if not all(map(is_, map(_PRECISION, self.factors), self.precisions)) or self.bound.stale():
             self._follow(list(map(_PRECISION, self.factors)))
         par = self.par
-        par[self.scalar_index] = list(map(getattr, self.scalar_owners, self.scalar_names))
+        scalars = list(map(getattr, self.scalar_owners, self.scalar_names))
+        if scalars != self.scalars_read:              # most ticks change none: skip numpy's list conversion
+            par[self.scalar_index] = scalars
+            self.scalars_read = scalars
         for j, force, factor in self.refreshed:
             force.refresh(factor.variable.mean[0])
             self.force_on[j] = force.active
@@ -155,12 +162,22 @@ class DynamicsGroup(TermGroup):
     def switches(self):
         return self.active
 
-    def _refresh_segments(self, query, fractions, index, own_idx, other_idx, par_at, forces) -> None:
+    def _refresh_segments(self, query, fractions, index, own_idx, other_idx, par_at, forces, own0, other0,
+                          changed) -> None:
         """SegmentRepulsor.refresh for every force of one query, with one call of the query."""
+        latest = query.query if isinstance(query, ObstaclePort) else None
+        if type(latest) is SphereObstacles:               # the port's own compiled answer, in one kernel call
+            s, inside, point, near = refresh_sphere_segments(self.layout.X, own0, other0, fractions, latest.centres,
+                                                             latest.radii, self.par, par_at, self.force_on, index,
+                                                             changed)
+            self.any_near = bool(self.force_on[self.segment_index].any()) if len(self.batches) > 1 \
+                else bool(near.any())
+            self._segment_state(forces, np.flatnonzero(changed), s, inside, point, near)
+            return
         if getattr(query, "empty", False):
             if not self.any_near:
                 return                                    # nothing near before, nothing now
-            near = np.zeros(len(forces), np.bool_)
+            near, s, inside, point = np.zeros(len(forces), np.bool_), None, None, None   # none near now
         else:
             points = segment_samples(self.layout.X, own_idx[:, 0], other_idx[:, 0], fractions)
             distance, closest = query.nearest(points)
@@ -173,10 +190,20 @@ class DynamicsGroup(TermGroup):
         before = self.force_on[index]
         self.force_on[index] = near
         self.any_near = bool(self.force_on[self.segment_index].any()) if len(self.batches) > 1 else bool(near.any())
-        for k in np.flatnonzero(near | before):           # the forces' own state, as their refresh leaves it
+        self._segment_state(forces, np.flatnonzero(near | before), s, inside, point, near)
+
+    @staticmethod
+    def _segment_state(forces, changed, s, inside, point, near) -> None:
+        """The forces' own state (s, point, inside) as their refresh leaves it, for those that were
+        or are near (`changed`: their indices)."""
+        if not len(changed):
+            return
+        near = near.tolist()                          # Python scalars: cheaper than numpy's, one by one
+        s, inside = (s.tolist(), inside.tolist()) if s is not None else (None, None)
+        for k in changed.tolist():
             force = forces[k]
             if near[k]:
-                force.s, force.point, force.inside = float(s[k]), point[k].copy(), bool(inside[k])
+                force.s, force.point, force.inside = s[k], point[k].copy(), inside[k]
             else:
                 force.point = None
 

@@ -129,6 +129,32 @@ def nearest_samples(distance, closest, fractions, gamma, s, inside, point, near)
             point[k, c] = closest[k * S + best, c]
 
 
+@numba.njit(cache=True)
+def refresh_sphere_segments(X, own, other, fractions, centres, radii, par, par_at, force_on, index, changed):
+    """segment_samples, sphere_nearest and nearest_samples in one call, for n repulsors of one
+    sphere query (the same operations, so the same numbers; one call instead of several numpy and
+    numba calls per tick, most of a tick's cost with obstacles near): par at par_at[k] (gain,
+    gamma, s, inside, point (3)) gets each one's s, inside and point, force_on[index[k]] whether
+    it is near; changed (n,) <- whether it was near before or is now (its own state to update).
+    Returns (s (n,), inside (n,), point (n, 3), near (n,))."""
+    n = own.shape[0]
+    points = segment_samples(X, own, other, fractions)
+    distance, closest = sphere_nearest(points, centres, radii)
+    gamma = np.empty(n)
+    for k in range(n):
+        gamma[k] = par[par_at[k] + 1]
+    s, inside, point, near = np.empty(n), np.empty(n, np.bool_), np.empty((n, 3)), np.empty(n, np.bool_)
+    nearest_samples(distance, closest, fractions, gamma, s, inside, point, near)
+    for k in range(n):
+        o = par_at[k]
+        par[o + 2], par[o + 3] = s[k], 1.0 if inside[k] else 0.0
+        for c in range(3):
+            par[o + 4 + c] = point[k, c]
+        changed[k] = near[k] or force_on[index[k]]
+        force_on[index[k]] = near[k]
+    return s, inside, point, near
+
+
 class ObstaclePort(Observed, ContinuousFactor):
     """Observation factor on `port` whose datum is an ObstacleQuery; attached to `variable` (a
     link belief) only so that it sits on the controller's level. No energy, no gradient."""

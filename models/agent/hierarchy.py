@@ -47,9 +47,9 @@ PLAN_MARGIN = 0.15            # m of clearance beyond the footprint on planned r
 COMFORT, ROUTE_PENALTY = 0.8, 3.0
 #: the controller's goal-reached tolerances in the agent: a stand need not be closer than 0.2 m (the
 #: whole body reaches the rest of the way), the hand within 4 cm and 0.15 rad (the magic grasp takes 15 cm);
-#: a grasp has 1 s to close on its object (the hand comes in from the pre-grasp point at <= 0.3 m/s)
-AGENT_EVENTS = EventParams(ee_tolerance=0.04, orientation_tolerance=0.15, base_tolerance=0.2, heading_tolerance=0.15,
-                           grasp_ticks=30)
+#: a grasp closes at the object (it is reached open first) and the magic grasp holds within 2 ticks
+#: when it takes it, so a refusal is known after EventParams' 10 ticks (30 waited 20 more each time)
+AGENT_EVENTS = EventParams(ee_tolerance=0.04, orientation_tolerance=0.15, base_tolerance=0.2, heading_tolerance=0.15)
 #: the arm in the agent: the hand's pull saturates at 0.3 m/s, and the joint-velocity action tracks
 #: the belief with a P gain of about 8 /s (pi_p dt / (pi_p dt^2 + 3e-3) at 30 Hz; the default 1e-2,
 #: about 3 /s, left the sensed arm lagging its belief: pre-grasps took 60-150 ticks, now 13-25)

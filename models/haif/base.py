@@ -143,9 +143,7 @@ class HeadingGoal(Force):
         self.face_radius = 0.15
         self.fresh = True
         self.final_heading: float | None = None
-        #: a stand is reached within 0.2 m (the whole body reaches the rest of the way): turning to
-        #: face a goal a few cm aside and back spun the base beside furniture, jamming the folded arm
-        self.drive_radius = 0.25
+        self.drive_radius = 0.1
         self.reverse_radius = 1.0
         self._arrived = False
         self._backing = False

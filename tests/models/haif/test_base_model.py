@@ -169,14 +169,14 @@ def test_with_an_anchor_the_turn_share_blends_the_setpoint_towards_the_sensed_po
 
 def test_backing_into_a_goal_goes_on_while_it_stays_behind():
     goal = HeadingGoal()
-    goal.gain, goal.target[:] = 1.0, [0.0, -0.6]
+    goal.gain, goal.target[:] = 1.0, [0.0, -0.3]
     goal.mask[:] = [1.0, 1.0, 0.5]
     goal.final_heading = np.pi / 2                                   # facing +y, the goal straight behind
     goal.refresh(np.array([0.0, 0.0, np.pi / 2]))
     assert goal.setpoint[2] == pytest.approx(np.pi / 2)              # backs, keeping the heading
-    goal.refresh(np.array([0.24, -0.2, np.pi / 2]))                  # the goal now 31 degrees off straight behind
+    goal.refresh(np.array([0.12, -0.1, np.pi / 2]))                  # the goal now 31 degrees off straight behind
     assert goal.setpoint[2] == pytest.approx(np.pi / 2)              # still backing (hysteresis)
     fresh = HeadingGoal()
-    fresh.gain, fresh.target[:], fresh.final_heading = 1.0, [0.0, -0.6], np.pi / 2
-    fresh.refresh(np.array([0.24, -0.2, np.pi / 2]))                 # starting there: drives facing it
-    assert fresh.setpoint[2] == pytest.approx(np.arctan2(-0.4, -0.24))
+    fresh.gain, fresh.target[:], fresh.final_heading = 1.0, [0.0, -0.3], np.pi / 2
+    fresh.refresh(np.array([0.12, -0.1, np.pi / 2]))                 # starting there: drives facing it
+    assert fresh.setpoint[2] == pytest.approx(np.arctan2(-0.2, -0.12))

@@ -6,13 +6,15 @@ object centre, open) -> grasp (the gripper closed there; ends when grasped; a re
 the detour reopen (the hand opened there) -> regrasp (closed again), which fails when refused
 again) -> lift (ee `lift` above the object centre) -> fold (the carry posture, ARM_CARRY) -> back
 up (the base BACK_UP m away from its stand; its timeout ends it too). Its recovery folds the arm
-with the gripper open, whatever failed (a stand the base could not reach, a reach, a grasp), and
-starts over with the pick & place level's next approach; it fails the skill when that level gives
-up (no approach left) or on a timeout.
+with the gripper open while the base backs to where back up goes, whatever failed (a stand the base could not reach, a reach, a grasp), and
+starts over with the pick & place level's next approach, also when it times out (an arm jammed
+against the furniture is freed by the drive to the next stand; failing the skill there made the
+task level choose it again from the first approach, and the same stand jammed it again); it fails
+the skill when that level gives up (no approach left).
 Place mirrors it at the goal: stand (arm in the carry posture) -> unfold -> preplace (above /
 before the goal) -> lower (ee at the goal centre plus `drop` m) -> release (gripper open) ->
 retreat (ee back at the preplace point) -> fold (rest) -> back up. Its recovery takes the carry
-posture holding the object. Lift and retreat constrain the position only (with the hand
+posture holding the object, backing away likewise. Lift and retreat constrain the position only (with the hand
 orientation too, a side grasp's lift is out of the Fetch's reach by about 0.05 m at table height).
 The hand's waypoints that a next step refines are reached at WAYPOINT times the tolerance.
 Move: one step, the arm folded (or carrying), ended by the navigation level's arrival (the
@@ -36,8 +38,9 @@ CARRYING = GoalSet(joints=ARM_CARRY)
 #: the tolerance scale of the hand's waypoints that the next step refines (pre-grasp, lift,
 #: pre-place, retreat): twice the controller's (the grasp closes from 0.15 m)
 WAYPOINT = 2.0
-#: a recovery fails (and so the skill) on a timeout or when the pick & place level gives up
-GIVE_UP = (Signal.TIMEOUT, Signal.GIVE_UP)
+#: a recovery fails (and so the skill) when the pick & place level gives up; its timeout ends it
+#: (into the next approach's stand) like its goal reached
+GIVE_UP = dict(fails_on=(Signal.GIVE_UP,), also_ends_on=(Signal.TIMEOUT,))
 
 
 def front_towards_floor(space: FreeSpace, xy: np.ndarray) -> float:
@@ -72,13 +75,23 @@ def _stand(approach: Approach, point: np.ndarray, front: float, arm: np.ndarray 
 BACK_UP = 0.3
 
 
+def _backed_up(approach: Approach, point: np.ndarray, front: float, arm: np.ndarray, gripper: float = 0.0) -> GoalSet:
+    """The base BACK_UP m farther from the target than its stand, facing as there, the arm in `arm`."""
+    pose = approach.stand(point, front)
+    xy = pose[:2] + BACK_UP * approach.stand_direction(front)
+    return GoalSet(base_position=xy, base_heading=pose[2], joints=arm, gripper=gripper)
+
+
 def _back_up(approach: Approach, point: np.ndarray, front: float, arm: np.ndarray = ARM_REST) -> Step:
     """Back away from the stand; worth trying, not worth failing for: its timeout ends it too (a
     pick whose object is held is done although something behind the base stopped it)."""
-    pose = approach.stand(point, front)
-    xy = pose[:2] + BACK_UP * approach.stand_direction(front)
-    return Step("back_up", GoalSet(base_position=xy, base_heading=pose[2], joints=arm),
-                fails_on=(), also_ends_on=(Signal.TIMEOUT,))
+    return Step("back_up", _backed_up(approach, point, front, arm), fails_on=(), also_ends_on=(Signal.TIMEOUT,))
+
+
+def _back_off(approach: Approach, point: np.ndarray, front: float, arm: np.ndarray, gripper: float) -> Step:
+    """The recovery: the arm into `arm` while the base backs away from the furniture (an arm jammed
+    against it is freed so; folding in place left it pinned, and every stand after timed out)."""
+    return Step("back_off", _backed_up(approach, point, front, arm, gripper), **GIVE_UP)
 
 
 def pick(name: str, target: np.ndarray, front: float, approach: Approach, lift: float = 0.10) -> Skill:
@@ -108,7 +121,7 @@ def pick(name: str, target: np.ndarray, front: float, approach: Approach, lift: 
     detours = (Step("reopen", replace(closed, gripper=-1.0), then="regrasp"),
                Step("regrasp", closed, ends_on=Signal.GRASPED, fails_on=(Signal.GRASP_FAILED, Signal.TIMEOUT),
                     then="lift"))
-    recovery = Step("back_off", GoalSet(joints=ARM_REST, gripper=-1.0), fails_on=GIVE_UP)
+    recovery = _back_off(approach, target, front, ARM_REST, gripper=-1.0)
     return Skill(name, steps, rest=CARRYING, recovery=recovery, detours=detours)
 
 
@@ -130,7 +143,7 @@ def place(name: str, goal: np.ndarray, front: float, approach: Approach, drop: f
         Step("fold", CARRYING, fails_on=(), also_ends_on=(Signal.TIMEOUT,)),
         _back_up(approach, goal, front, ARM_CARRY),
     )
-    recovery = Step("back_off", CARRYING, fails_on=GIVE_UP)
+    recovery = _back_off(approach, goal, front, ARM_CARRY, gripper=0.0)
     return Skill(name, steps, rest=FOLDED, recovery=recovery)
 
 

@@ -156,3 +156,22 @@ def test_a_pick_whose_back_up_times_out_is_done_holding_its_object():
     assert handles.active() == "pick_0.fold"
     scheduler.step([Event("whole_body.timeout", 0)])
     assert handles.active() == "pick_0.back_off"
+
+
+def test_a_recovery_that_times_out_goes_on_to_the_next_approach():
+    """An arm jammed against furniture never settles into the recovery's posture: its timeout
+    ends it like goal reached, into the next approach's stand (failing the skill there restarted
+    it from the first approach, at the same stand)."""
+    graph, u, retry, handles, skills = _agent()
+    scheduler = Scheduler(graph)
+    scheduler.step()
+    _command(graph, scheduler, u, handles, "pick_0")
+    stands = []
+    for _ in range(3):
+        scheduler.step([Event("whole_body.timeout", 0)])             # the stand is not reached
+        assert handles.active() == "pick_0.back_off"
+        scheduler.step([Event("whole_body.timeout", 0)])             # nor the folded posture
+        assert handles.active() == "pick_0.stand"
+        stands.append(handles.goal_table[handles.step.index("pick_0.stand")].base_position)
+    expected = [pick("pick_0", TARGET, 0.0, a).steps[0].goal.base_position for a in default_approaches()[1:4]]
+    np.testing.assert_allclose(stands, expected)

@@ -22,7 +22,8 @@ def test_a_pick_routes_a_refused_grasp_through_the_detour_and_a_second_refusal_t
     assert routes["grasp"] == {("lift", "end"): {GRASPED}, ("reopen", "branch"): {GF, TO}}
     assert routes["reopen"] == {("regrasp", "end"): {GR}, ("back_off", "fail"): {TO}}
     assert routes["regrasp"] == {("lift", "end"): {GRASPED}, ("back_off", "fail"): {GF, TO}}
-    assert routes["back_off"] == {("stand", "end"): {GR}, ("failed", "fail"): {TO, Signal.GIVE_UP}}
+    # a recovery that times out (an arm jammed against furniture) still goes on to the next stand
+    assert routes["back_off"] == {("stand", "end"): {GR, TO}, ("failed", "fail"): {Signal.GIVE_UP}}
     assert routes["back_up"] == {("done", "end"): {GR, TO}}
 
 

@@ -8,7 +8,8 @@
     # down: skills.goal_table (one GoalSet per state) is the table the whole-body goal link averages
 
 State `<level>.step` over every skill's states (`Skill.state_names`: its steps, its detours, its
-recovery, done, failed), then `idle` (the start, before the first command: absorbing, holding `idle_goal`).
+recovery, done, failed), then `idle` (the start, before the first command: absorbing, holding
+`idle_goal`).
 Event-clocked: it runs on the task level's command (port `<level>.command`, outcomes the
 skill names) and on each signal (one port per Signal, `SignalPorts`).
 

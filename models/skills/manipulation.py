@@ -6,16 +6,18 @@ object centre, open) -> grasp (the gripper closed there; ends when grasped; a re
 the detour reopen (the hand opened there) -> regrasp (closed again), which fails when refused
 again) -> lift (ee `lift` above the object centre) -> fold (the carry posture, ARM_CARRY) -> back
 up (the base BACK_UP m away from its stand; its timeout ends it too). Its recovery folds the arm
-with the gripper open while the base backs to where back up goes, whatever failed (a stand the base could not reach, a reach, a grasp), and
-starts over with the pick & place level's next approach, also when it times out (an arm jammed
-against the furniture is freed by the drive to the next stand; failing the skill there made the
-task level choose it again from the first approach, and the same stand jammed it again); it fails
-the skill when that level gives up (no approach left).
+with the gripper open while the base backs to where back up goes, whatever failed (a stand the
+base could not reach, a reach, a grasp), and starts over with the pick & place level's next
+approach, also when it times out (an arm jammed against the furniture is freed by the drive to
+the next stand; failing the skill there made the task level choose it again from the first
+approach, and the same stand jammed it again); it fails the skill when that level gives up (no
+approach left).
 Place mirrors it at the goal: stand (arm in the carry posture) -> unfold -> preplace (above /
 before the goal) -> lower (ee at the goal centre plus `drop` m) -> release (gripper open) ->
 retreat (ee back at the preplace point) -> fold (rest) -> back up. Its recovery takes the carry
-posture holding the object, backing away likewise. Lift and retreat constrain the position only (with the hand
-orientation too, a side grasp's lift is out of the Fetch's reach by about 0.05 m at table height).
+posture holding the object, backing away likewise. Lift and retreat constrain the position only
+(with the hand orientation too, a side grasp's lift is out of the Fetch's reach by about 0.05 m
+at table height).
 The hand's waypoints that a next step refines are reached at WAYPOINT times the tolerance.
 Move: one step, the arm folded (or carrying), ended by the navigation level's arrival (the
 navigation level drives the base). Wait: fold the arm, ended once folded or by the timeout.
@@ -75,7 +77,8 @@ def _stand(approach: Approach, point: np.ndarray, front: float, arm: np.ndarray 
 BACK_UP = 0.3
 
 
-def _backed_up(approach: Approach, point: np.ndarray, front: float, arm: np.ndarray, gripper: float = 0.0) -> GoalSet:
+def _backed_up(approach: Approach, point: np.ndarray, front: float, arm: np.ndarray,
+               gripper: float = 0.0) -> GoalSet:
     """The base BACK_UP m farther from the target than its stand, facing as there, the arm in `arm`."""
     pose = approach.stand(point, front)
     xy = pose[:2] + BACK_UP * approach.stand_direction(front)

@@ -138,8 +138,10 @@ def place(name: str, goal: np.ndarray, front: float, approach: Approach, drop: f
         _stand(approach, goal, front, ARM_CARRY),
         Step("unfold", GoalSet(joints=ARM_READY)),
         Step("preplace", GoalSet(ee_position=pre, ee_orientation=hand, joints=ARM_READY, tolerance=WAYPOINT)),
-        Step("lower", GoalSet(ee_position=low, ee_orientation=hand)),
-        Step("release", GoalSet(ee_position=low, ee_orientation=hand, gripper=-1.0)),
+        # reached at WAYPOINT times the tolerance (the object lands within 0.15 m of its goal from
+        # there): holding it on a fridge shelf the hand settled 5-6 cm off, and every lower timed out
+        Step("lower", GoalSet(ee_position=low, ee_orientation=hand, tolerance=WAYPOINT)),
+        Step("release", GoalSet(ee_position=low, ee_orientation=hand, gripper=-1.0, tolerance=WAYPOINT)),
         Step("retreat", GoalSet(ee_position=pre, tolerance=WAYPOINT)),
         # into the carry posture it came with (the rest posture's hand, 0.91 m high, lay on counters
         # and the fold timed out with the object placed); worth trying, not worth failing for

@@ -66,6 +66,8 @@ def test_side_grasp_and_place_at_an_angle():
     assert list(rows)[:8] == ["stand", "unfold", "preplace", "lower", "release", "retreat", "fold", "back_up"]
     np.testing.assert_allclose(rows["stand"].base_position, [1.35, -1.0])
     np.testing.assert_allclose(rows["stand"].joints, ARM_CARRY)                 # arrives carrying
+    # lowered and released within twice the hand's tolerance: the object lands well inside 0.15 m
+    assert rows["lower"].tolerance == rows["release"].tolerance == 2.0 and rows["release"].gripper == -1.0
     # back into the carry posture (the rest posture's hand lies on counters); not worth failing for
     np.testing.assert_allclose(rows["fold"].joints, ARM_CARRY)
     fold = place("place_1", goal, np.pi, Approach(0.0)).steps[6]

@@ -40,9 +40,6 @@ CARRYING = GoalSet(joints=ARM_CARRY)
 #: the tolerance scale of the hand's waypoints that the next step refines (pre-grasp, lift,
 #: pre-place, retreat): twice the controller's (the grasp closes from 0.15 m)
 WAYPOINT = 2.0
-#: a recovery fails (and so the skill) when the pick & place level gives up; its timeout ends it
-#: (into the next approach's stand) like its goal reached
-GIVE_UP = dict(fails_on=(Signal.GIVE_UP,), also_ends_on=(Signal.TIMEOUT,))
 
 
 def front_towards_floor(space: FreeSpace, xy: np.ndarray) -> float:
@@ -93,8 +90,11 @@ def _back_up(approach: Approach, point: np.ndarray, front: float, arm: np.ndarra
 
 def _back_off(approach: Approach, point: np.ndarray, front: float, arm: np.ndarray, gripper: float) -> Step:
     """The recovery: the arm into `arm` while the base backs away from the furniture (an arm jammed
-    against it is freed so; folding in place left it pinned, and every stand after timed out)."""
-    return Step("back_off", _backed_up(approach, point, front, arm, gripper), **GIVE_UP)
+    against it is freed so; folding in place left it pinned, and every stand after timed out). It
+    fails (and so the skill) when the pick & place level gives up; its timeout ends it, into the
+    next approach's stand, like its goal reached."""
+    return Step("back_off", _backed_up(approach, point, front, arm, gripper),
+                fails_on=(Signal.GIVE_UP,), also_ends_on=(Signal.TIMEOUT,))
 
 
 def pick(name: str, target: np.ndarray, front: float, approach: Approach, lift: float = 0.10) -> Skill:

@@ -58,9 +58,10 @@ class Step:
             raise SkillError(f"step {self.name!r}: goal must be a GoalSet, got {type(self.goal).__name__}")
         groups = [{self.ends_on, *self.also_ends_on}, set(self.fails_on), {s for s, _ in self.branches}]
         if sum(len(g) for g in groups) != len(set().union(*groups)) or len(self.branches) != len(groups[2]):
+            branches = [(s.value, t) for s, t in self.branches]
             raise SkillError(f"step {self.name!r}: a signal may end, fail or branch a step, only one of "
                              f"these and once: ends {sorted(s.value for s in groups[0])}, fails "
-                             f"{sorted(s.value for s in groups[1])}, branches {[(s.value, t) for s, t in self.branches]}")
+                             f"{sorted(s.value for s in groups[1])}, branches {branches}")
 
     def ends(self, signal: Signal) -> bool:
         """Whether `signal` completes the step."""
@@ -71,7 +72,7 @@ class Step:
         return (*self.fails_on, *(s for s, _ in self.branches))
 
     def listens(self) -> tuple[Signal, ...]:
-        return (self.ends_on, *self.also_ends_on, *self.fails_on, *(s for s, _ in self.branches))
+        return (self.ends_on, *self.also_ends_on, *self.leaves_on())
 
 
 class Route(NamedTuple):

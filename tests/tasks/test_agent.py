@@ -63,7 +63,7 @@ def test_levels_are_updated_only_inside_the_schedulers_step(episode):
     agent = make_agent()
     agent.reset(obs, info)
     scheduler = agent.scheduler
-    calls = {"step": 0, "runs": 0, "outside": 0}
+    calls = {"step": 0, "outside": 0}
     levels = []
     inside = [False]
     step, run = scheduler.step, scheduler._run
@@ -77,7 +77,6 @@ def test_levels_are_updated_only_inside_the_schedulers_step(episode):
             inside[0] = False
 
     def counted_run(*args, **kwargs):
-        calls["runs"] += 1
         calls["outside"] += not inside[0]
         levels.append(args[0].name)
         return run(*args, **kwargs)
@@ -89,7 +88,7 @@ def test_levels_are_updated_only_inside_the_schedulers_step(episode):
     assert calls["step"] == controls and calls["outside"] == 0
     # whole_body every tick; navigation when its waypoint or route changes; the rest on events
     assert levels.count("whole_body") == controls
-    assert 1 <= levels.count("navigation") < controls and calls["runs"] == len(levels)
+    assert 1 <= levels.count("navigation") < controls
 
 
 def test_without_replanning_a_failed_skill_is_never_reported_to_the_task_level(episode):

@@ -169,7 +169,8 @@ def test_the_level_runs_when_its_state_or_route_changes_and_settles_as_every_ste
                 runs.append(len(scheduler.free_energy_history["navigation"]) > ran)
                 keys.append((nav.progress.outcome, route.revision))
         np.testing.assert_allclose(on_change[2].waypoint.probs, every[2].waypoint.probs, atol=1e-6)
-    assert on_change[2].progress.outcome == waypoint_states(8).index("arrived") and route.goal is not None
+    nav = on_change[2]
+    assert nav.progress.outcome == waypoint_states(8).index("arrived") and nav.route.goal is not None
     changed = [k for k in range(60) if k == 0 or keys[k] != keys[k - 1]]
     assert [k for k, ran in enumerate(runs) if ran] == sorted({c + d for c in changed for d in range(3)})
     assert sum(runs) < 10 and len(changed) >= 3                   # start, new goal, plan, ..., arrival

@@ -170,8 +170,7 @@ class DynamicsGroup(TermGroup):
             s, inside, point, near = refresh_sphere_segments(self.layout.X, own0, other0, fractions, latest.centres,
                                                              latest.radii, self.par, par_at, self.force_on, index,
                                                              changed)
-            self.any_near = bool(self.force_on[self.segment_index].any()) if len(self.batches) > 1 \
-                else bool(near.any())
+            self._note_near(near)
             self._segment_state(forces, np.flatnonzero(changed), s, inside, point, near)
             return
         if getattr(query, "empty", False):
@@ -189,8 +188,12 @@ class DynamicsGroup(TermGroup):
             self.par[(par_at + 4)[:, None] + np.arange(3)] = point
         before = self.force_on[index]
         self.force_on[index] = near
-        self.any_near = bool(self.force_on[self.segment_index].any()) if len(self.batches) > 1 else bool(near.any())
+        self._note_near(near)
         self._segment_state(forces, np.flatnonzero(near | before), s, inside, point, near)
+
+    def _note_near(self, near: np.ndarray) -> None:
+        """any_near after one query's refresh (`near`: its forces'; other queries' from force_on)."""
+        self.any_near = bool(self.force_on[self.segment_index].any()) if len(self.batches) > 1 else bool(near.any())
 
     @staticmethod
     def _segment_state(forces, changed, s, inside, point, near) -> None:

@@ -4,7 +4,7 @@ Per factor, the forces' f and df/dz (z = [x, sources]) are summed as DynamicsFac
 them, eps = x' - f, J = [I | -df/dz], accumulated into (H, g) with its identity block written
 out. Force codes and their parameters (par, from the force's offset): ATTRACTOR: gain, max_speed, set-point (d), weights (d),
 coupling N (d, total) (the mask in `mask`, at the set-point's entries); LIMIT: gain, gamma, lower (d), upper (d); REST: none;
-HEADING: gain, set-point (3), weights (3); SEGMENT: gain, gamma, s, inside, point (3) (its one
+HEADING: gain, set-point (3), weights (3); SEGMENT: gain, gamma, s, inside, point (3), normal (3) (its one
 source is the other end of the segment). The same equations as fg_engine.continuous.forces,
 models.haif.base.HeadingGoal and models.haif.obstacle_force.SegmentRepulsor.
 """
@@ -14,6 +14,7 @@ import numba
 import numpy as np
 
 from fg_engine.angles import wrap_compiled
+from models.haif.obstacle_force import FLOOR
 
 ATTRACTOR, LIMIT, REST, HEADING, SEGMENT = 0, 1, 2, 3, 4
 
@@ -102,20 +103,20 @@ def _heading(X, o, par, x_off, f, Jz):
 def _segment(X, o, par, x_off, other_off, other_col, f, Jz):
     gain, gamma, s, inside = par[o], par[o + 1], par[o + 2], par[o + 3]
     sign = -1.0 if inside != 0.0 else 1.0
-    e = np.empty(3)
+    d = 0.0
     for i in range(3):
         p = (1.0 - s) * X[x_off + i] + s * X[other_off + i]
-        e[i] = sign * (par[o + 4 + i] - p)
-    d = max(np.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]), 1e-6)
+        d += par[o + 7 + i] * sign * (par[o + 4 + i] - p)
+    d = max(d, FLOOR * gamma)
     if d >= gamma:
         return
-    h = (1.0 / gamma - 1.0 / d) / d ** 3
-    dh = -3.0 / (gamma * d ** 4) + 4.0 / d ** 5
+    g = (1.0 / gamma - 1.0 / d) / d ** 2
+    dg = -2.0 / (gamma * d ** 3) + 3.0 / d ** 4
     lever = 1.0 - s
     for i in range(3):
-        f[i] += lever * gain * h * e[i]
+        f[i] += lever * gain * g * par[o + 7 + i]
         for k in range(3):
-            d_force = lever * gain * ((h if i == k else 0.0) + dh * e[i] * e[k] / d)
+            d_force = lever * gain * dg * par[o + 7 + i] * par[o + 7 + k]
             Jz[i, k] += -sign * d_force * (1.0 - s)
             Jz[i, other_col + k] += -sign * d_force * s
 

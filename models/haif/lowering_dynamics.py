@@ -21,7 +21,7 @@ from fg_engine.continuous.fused_flow import GaussNewtonLowering, TermGroup, plac
 from models.haif.base import HeadingGoal
 from models.haif.dynamics_kernels import ATTRACTOR, HEADING, LIMIT, REST, SEGMENT, dynamics_terms, factor_activity
 from models.haif.obstacle_force import ObstaclePort, SegmentRepulsor, nearest_samples, refresh_sphere_segments, \
-    segment_samples
+    segment_normals, segment_samples
 from models.obstacles import SphereObstacles
 
 CODES = {Attractor: ATTRACTOR, LimitRepulsor: LIMIT, Rest: REST, HeadingGoal: HEADING, SegmentRepulsor: SEGMENT}
@@ -33,7 +33,7 @@ _PRECISION = attrgetter("precision")
 
 def _size(force, dim: int, total: int) -> int:
     code = CODES[type(force)]
-    return {ATTRACTOR: 2 + 2 * dim + dim * total, LIMIT: 2 + 2 * dim, REST: 0, HEADING: 7, SEGMENT: 7}[code]
+    return {ATTRACTOR: 2 + 2 * dim + dim * total, LIMIT: 2 + 2 * dim, REST: 0, HEADING: 7, SEGMENT: 10}[code]
 
 
 class DynamicsGroup(TermGroup):
@@ -122,12 +122,10 @@ class DynamicsGroup(TermGroup):
         self.batches = []
         for entries in batches.values():
             index = np.array([e[0] for e in entries], np.int64)
-            own = np.array([e[2] + np.arange(3) for e in entries], np.int64)
-            other = np.array([e[3] + np.arange(3) for e in entries], np.int64)
+            own, other = (np.array([e[k] for e in entries], np.int64) for k in (2, 3))   # X offsets of the ends
             par_at = np.array([self.frc[e[0], 1] for e in entries], np.int64)
-            self.batches.append((entries[0][1].obstacles, entries[0][1].fractions, index, own, other, par_at,
-                                 [e[1] for e in entries], np.ascontiguousarray(own[:, 0]),
-                                 np.ascontiguousarray(other[:, 0]), np.zeros(len(entries), np.bool_)))
+            self.batches.append((entries[0][1].obstacles, entries[0][1].fractions, index, par_at,
+                                 [e[1] for e in entries], own, other, np.zeros(len(entries), np.bool_)))
             self.force_on[index] = False
         self.segment_index = np.array([e[0] for e in self.segments], np.int64)
         self.any_near = False
@@ -162,43 +160,45 @@ class DynamicsGroup(TermGroup):
     def switches(self):
         return self.active
 
-    def _refresh_segments(self, query, fractions, index, own_idx, other_idx, par_at, forces, own0, other0,
-                          changed) -> None:
+    def _refresh_segments(self, query, fractions, index, par_at, forces, own0, other0, changed) -> None:
         """SegmentRepulsor.refresh for every force of one query, with one call of the query."""
         latest = query.query if isinstance(query, ObstaclePort) else None
         if type(latest) is SphereObstacles:               # the port's own compiled answer, in one kernel call
-            s, inside, point, near = refresh_sphere_segments(self.layout.X, own0, other0, fractions, latest.centres,
-                                                             latest.radii, self.par, par_at, self.force_on, index,
-                                                             changed)
+            s, inside, point, normal, near = refresh_sphere_segments(self.layout.X, own0, other0, fractions,
+                                                                     latest.centres, latest.radii, self.par, par_at,
+                                                                     self.force_on, index, changed)
             self._note_near(near)
-            self._segment_state(forces, np.flatnonzero(changed), s, inside, point, near)
+            self._segment_state(forces, np.flatnonzero(changed), s, inside, point, normal, near)
             return
         if getattr(query, "empty", False):
             if not self.any_near:
                 return                                    # nothing near before, nothing now
-            near, s, inside, point = np.zeros(len(forces), np.bool_), None, None, None   # none near now
+            near, s, inside, point, normal = np.zeros(len(forces), np.bool_), None, None, None, None  # none near
         else:
-            points = segment_samples(self.layout.X, own_idx[:, 0], other_idx[:, 0], fractions)
+            points = segment_samples(self.layout.X, own0, other0, fractions)
             distance, closest = query.nearest(points)
             n = len(forces)
             near, s, inside, point = np.empty(n, np.bool_), np.empty(n), np.empty(n, np.bool_), np.empty((n, 3))
             nearest_samples(np.asarray(distance, float), np.asarray(closest, float), fractions,
                             self.par[par_at + 1], s, inside, point, near)
+            normal = np.empty((n, 3))
+            segment_normals(self.layout.X, own0, other0, s, inside, point, normal)
             self.par[par_at + 2], self.par[par_at + 3] = s, inside
             self.par[(par_at + 4)[:, None] + np.arange(3)] = point
+            self.par[(par_at + 7)[:, None] + np.arange(3)] = normal
         before = self.force_on[index]
         self.force_on[index] = near
         self._note_near(near)
-        self._segment_state(forces, np.flatnonzero(near | before), s, inside, point, near)
+        self._segment_state(forces, np.flatnonzero(near | before), s, inside, point, normal, near)
 
     def _note_near(self, near: np.ndarray) -> None:
         """any_near after one query's refresh (`near`: its forces'; other queries' from force_on)."""
         self.any_near = bool(self.force_on[self.segment_index].any()) if len(self.batches) > 1 else bool(near.any())
 
     @staticmethod
-    def _segment_state(forces, changed, s, inside, point, near) -> None:
-        """The forces' own state (s, point, inside) as their refresh leaves it, for those that were
-        or are near (`changed`: their indices)."""
+    def _segment_state(forces, changed, s, inside, point, normal, near) -> None:
+        """The forces' own state (s, point, inside, normal) as their refresh leaves it, for those
+        that were or are near (`changed`: their indices)."""
         if not len(changed):
             return
         near = near.tolist()                          # Python scalars: cheaper than numpy's, one by one
@@ -206,7 +206,7 @@ class DynamicsGroup(TermGroup):
         for k in changed.tolist():
             force = forces[k]
             if near[k]:
-                force.s, force.point, force.inside = s[k], point[k].copy(), inside[k]
+                force.s, force.point, force.inside, force.normal = s[k], point[k].copy(), inside[k], normal[k].copy()
             else:
                 force.point = None
 

@@ -1,21 +1,31 @@
 """Obstacle repulsion on a segment of the arm, as a force in a link's dynamics factor.
 
 Segment between the positions of two pose beliefs, `own` and `other`. Once per tick (`refresh`)
-the obstacle query answers for points along the segment; the nearest one fixes the segment
-parameter s (measured from `own`) and the obstacle point c for the tick. Then, with
-p = (1 - s) t_own + s t_other and e = c - p, d = |e| (the paper's repulsor, DESIGN.md section 4):
+the obstacle query answers for points along the segment; the nearest one fixes, for the tick,
+the segment parameter s (measured from `own`), the obstacle point c and the unit normal
+n = e0 / |e0| with e0 = c - p0 at the segment's point p0 then. Within the tick the obstacle is its
+tangent plane at c: with p = (1 - s) t_own + s t_other, e = c - p and the distance to that plane
+d = n . e (the paper's repulsor, DESIGN.md section 4, at the refresh point, where d = |e|):
 
-    F = k (1/gamma - 1/d) e / d^3  when d < gamma, else 0,
+    F = k (1/gamma - 1/d) n / d^2  when d < gamma, else 0,
 
 and `own` feels (1 - s) F on its position components (the lever rule: the end nearer the
 contact takes more of it). A segment point inside the obstacle (distance 0 from the query) is
-pushed towards the nearest surface point instead (e mirrored for the tick). Inputs: own pose (7,), other pose (7,); output (7,).
+pushed towards the nearest surface point instead (e mirrored for the tick).
+
+Why the plane: the point repulsor k (1/gamma - 1/|e|) e / |e|^3 has a tangential stiffness
+k (1/|e| - 1/gamma) / |e|^3 > 0 (sideways it pulls the segment round the point). In the flow's
+linearly implicit step (I - h J) that term makes the system singular once h times it reaches 1,
+and the beliefs jump: on the VBGS map's ellipsoids (h = 20) the arm's link beliefs jumped
+1.7 m in one tick (TidyHouse val 0). The plane's Jacobian is -k g'(d) n n^T, negative along n
+and zero across it, so the step stays well posed at any h, with the same force at the refresh
+point. d is floored at FLOOR gamma. Inputs: own pose (7,), other pose (7,); output (7,).
 
 `ObstaclePort` is the controller's obstacle input: an observation factor (no energy) on a port
 that an obstacle source fills every tick with an `ObstacleQuery`; it answers `nearest` itself
 (with the latest query; no obstacle before the first datum; spheres and boxes through their
-compiled twins `sphere_nearest`, `box_nearest`), so the repulsors declared from the start follow whatever the port was last fed
-(a moving sphere, the map) without a new controller.
+compiled twins `sphere_nearest`, `box_nearest`), so the repulsors declared from the start follow
+whatever the port was last fed (a moving sphere, the map) without a new controller.
 """
 from __future__ import annotations
 
@@ -27,6 +37,11 @@ from fg_engine.errors import ObservationError
 from fg_engine.observation import Observed
 from models.obstacles import NO_OBSTACLES, BoxObstacles, ObstacleQuery, SphereObstacles
 
+
+#: the repulsor's distance floor, as a fraction of gamma: a step can carry a segment point across
+#: the tick's tangent plane (d <= 0), where 1/d^2 at a tiny d (1e-6 before) would swamp the
+#: flow's linear system; below the floor the push is constant
+FLOOR = 0.05
 
 @numba.njit(cache=True)
 def sphere_nearest(points, centres, radii):
@@ -130,13 +145,29 @@ def nearest_samples(distance, closest, fractions, gamma, s, inside, point, near)
 
 
 @numba.njit(cache=True)
+def segment_normals(X, own, other, s, inside, point, normal):
+    """SegmentRepulsor.refresh's normal for n repulsors (the same operations): e0 = sign (c - p0)
+    at p0 = own + s (other - own), sign -1 inside; normal (n, 3) <- e0 / |e0| (0 where |e0| = 0)."""
+    for k in range(s.shape[0]):
+        sign = -1.0 if inside[k] else 1.0
+        norm2 = 0.0
+        for c in range(3):
+            start = X[own[k] + c]
+            normal[k, c] = sign * (point[k, c] - (start + s[k] * (X[other[k] + c] - start)))
+            norm2 += normal[k, c] * normal[k, c]
+        norm = np.sqrt(norm2)
+        for c in range(3):
+            normal[k, c] = normal[k, c] / norm if norm > 0.0 else 0.0
+
+
+@numba.njit(cache=True)
 def refresh_sphere_segments(X, own, other, fractions, centres, radii, par, par_at, force_on, index, changed):
     """segment_samples, sphere_nearest and nearest_samples in one call, for n repulsors of one
     sphere query (the same operations, so the same numbers; one call instead of several numpy and
     numba calls per tick, most of a tick's cost with obstacles near): par at par_at[k] (gain,
-    gamma, s, inside, point (3)) gets each one's s, inside and point, force_on[index[k]] whether
-    it is near; changed (n,) <- whether it was near before or is now (its own state to update).
-    Returns (s (n,), inside (n,), point (n, 3), near (n,))."""
+    gamma, s, inside, point (3), normal (3)) gets each one's s, inside, point and normal,
+    force_on[index[k]] whether it is near; changed (n,) <- whether it was near before or is now
+    (its own state to update). Returns (s (n,), inside (n,), point (n, 3), normal (n, 3), near (n,))."""
     n = own.shape[0]
     points = segment_samples(X, own, other, fractions)
     distance, closest = sphere_nearest(points, centres, radii)
@@ -145,14 +176,17 @@ def refresh_sphere_segments(X, own, other, fractions, centres, radii, par, par_a
         gamma[k] = par[par_at[k] + 1]
     s, inside, point, near = np.empty(n), np.empty(n, np.bool_), np.empty((n, 3)), np.empty(n, np.bool_)
     nearest_samples(distance, closest, fractions, gamma, s, inside, point, near)
+    normal = np.empty((n, 3))
+    segment_normals(X, own, other, s, inside, point, normal)
     for k in range(n):
         o = par_at[k]
         par[o + 2], par[o + 3] = s[k], 1.0 if inside[k] else 0.0
         for c in range(3):
             par[o + 4 + c] = point[k, c]
+            par[o + 7 + c] = normal[k, c]
         changed[k] = near[k] or force_on[index[k]]
         force_on[index[k]] = near[k]
-    return s, inside, point, near
+    return s, inside, point, normal, near
 
 
 class ObstaclePort(Observed, ContinuousFactor):
@@ -202,7 +236,7 @@ class SegmentRepulsor(Force):
     def __init__(self, obstacles: ObstacleQuery, gain: float, gamma: float, samples: int = 9) -> None:
         self.obstacles, self.gain, self.gamma = obstacles, float(gain), float(gamma)
         self.fractions = np.linspace(0.0, 1.0, samples)
-        self.s, self.point, self.inside = 0.0, None, False
+        self.s, self.point, self.inside, self.normal = 0.0, None, False, np.zeros(3)
 
     def refresh(self, own: np.ndarray, other: np.ndarray) -> None:
         points = own[None, :3] + self.fractions[:, None] * (other[:3] - own[:3])[None, :]
@@ -215,6 +249,9 @@ class SegmentRepulsor(Force):
         # Inside an obstacle the query reports distance 0 and the nearest surface point; the
         # push must then go towards that point (outwards), so the tick's e is mirrored.
         self.inside = bool(distance[best] <= 0.0)
+        e0 = (-1.0 if self.inside else 1.0) * (self.point - (own[:3] + self.s * (other[:3] - own[:3])))
+        norm = float(np.sqrt(e0 @ e0))
+        self.normal = e0 / norm if norm > 0.0 else np.zeros(3)
 
     @property
     def active(self) -> bool:
@@ -227,17 +264,17 @@ class SegmentRepulsor(Force):
             return value, jacs
         p = (1.0 - self.s) * own[:3] + self.s * other[:3]
         sign = -1.0 if self.inside else 1.0
-        e = sign * (self.point - p)
-        d = max(float(np.linalg.norm(e)), 1e-6)
+        n = self.normal
+        d = max(float(n @ (sign * (self.point - p))), FLOOR * self.gamma)   # distance to the tick's tangent plane
         if d >= self.gamma:
             return value, jacs
-        h = (1.0 / self.gamma - 1.0 / d) / d ** 3
-        dh = -3.0 / (self.gamma * d ** 4) + 4.0 / d ** 5
+        g = (1.0 / self.gamma - 1.0 / d) / d ** 2
+        dg = -2.0 / (self.gamma * d ** 3) + 3.0 / d ** 4
         lever = 1.0 - self.s
-        value[:3] = lever * self.gain * h * e
-        d_force_de = lever * self.gain * (h * np.eye(3) + dh * np.outer(e, e) / d)
-        jacs[0][:3, :3] = -sign * d_force_de * (1.0 - self.s)      # de/dp = -sign I, dp/dt_own = (1 - s) I
-        jacs[1][:3, :3] = -sign * d_force_de * self.s
+        value[:3] = lever * self.gain * g * n
+        d_force_dd = lever * self.gain * dg * np.outer(n, n)       # dF/dd n^T; dd/dp = -sign n^T
+        jacs[0][:3, :3] = -sign * d_force_dd * (1.0 - self.s)      # dp/dt_own = (1 - s) I
+        jacs[1][:3, :3] = -sign * d_force_dd * self.s
         return value, jacs
 
     def __call__(self, own, other):

@@ -73,3 +73,41 @@ def test_sphere_on_the_ee_path_is_avoided_while_the_base_drives_to_the_target(fr
     assert clearance > RADIUS
     assert error < 0.02 and held < 0.02
     assert violation <= 1e-3
+
+
+
+def _drive(centre: np.ndarray | None, flow: FlowParams, steps: int = 600):
+    """(largest distance of the ee belief from MuJoCo's ee site, ticks with an arm segment within
+    the repulsors' range of the sphere, smallest segment clearance, final ee error)."""
+    model, data, robot = build()
+    site, chain = model.site("ee").id, robot.arm_chain()
+    joints = [model.joint(name).id for name in chain.names]
+    obs = robot.observe()
+    target = np.array([obs["ee_pos"][0] + BEYOND_REACH, obs["ee_pos"][1], TABLE_HEIGHT])
+    source = None if centre is None else StaticObstacles(SphereObstacles(centre[None], np.array([RADIUS])))
+    controller = fetch_whole_body(robot, obstacles=source, arm=ArmParams(ee_max_speed=0.3), flow=flow)
+    controller.write_goal(GoalSet(ee_position=target))
+    drift, in_range, clearance = 0.0, 0, np.inf
+    for _ in range(steps):
+        robot.step(controller.step(robot.observe()))
+        drift = max(drift, float(np.linalg.norm(controller.handles.arm.ee.mean[0, :3] - data.site_xpos[site])))
+        if centre is not None:
+            gap = segment_clearance(np.vstack([data.xanchor[joints], data.site_xpos[site]]), centre) - RADIUS
+            in_range += gap < ArmParams().obstacle_gamma
+            clearance = min(clearance, gap)
+    return drift, in_range, clearance, float(np.linalg.norm(data.site_xpos[site] - target))
+
+
+def test_a_long_implicit_step_near_the_sphere_keeps_the_beliefs_on_the_arm():
+    """The repulsor's tangent-plane Jacobian keeps (I - h J) well posed: with the fused plan's own
+    long step (h = 100) also near the sphere, the ee belief leads MuJoCo's ee site by no more than
+    it does without the sphere (0.2 m, on the first tick towards the far target), plus 0.02 m.
+    The point repulsor's sideways stiffness made the beliefs jump by hundreds of metres here, once
+    h k (1/d - 1/gamma) / d^3 reached 1. The sphere is still avoided and the target reached."""
+    long_step = FlowParams(obstacle_step=100.0)
+    free_path, _, _, _, _ = run(None)
+    free_drift, _, _, _ = _drive(None, long_step)
+    drift, in_range, clearance, error = _drive(free_path[int(0.3 * len(free_path))], long_step)
+    assert in_range > 20                                     # the repulsors acted
+    assert drift < free_drift + 0.02 and clearance > 0.0
+    assert error < 0.02

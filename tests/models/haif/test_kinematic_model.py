@@ -151,5 +151,7 @@ def test_pose_factor_and_segment_repulsor_gradients():
     force.refresh(own, other)
     assert force.point is not None
     check_function(force, [own, other], atol=1e-5)
+    stiffness = np.linalg.eigvalsh(force.jacobians(own, other)[0][:3, :3])
+    assert stiffness.max() <= 1e-12 and np.count_nonzero(np.abs(stiffness) > 1e-9) == 1   # along the normal only
     away = force(own, other)[:3]
     assert away[2] < 0                                                # pushes the segment away (down: the sphere is above)

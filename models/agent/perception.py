@@ -51,7 +51,7 @@ class MapSettings:
     (m) the floor grid projects; max_range: metres beyond which pixels are dropped (below the
     camera's empty reading); arm_reach: metres around the base within which components are the
     arm's obstacles; target_clearance: metres around the current target (obj_start, obj_goal)
-    within which components are not obstacles (the hand must reach them); min_changed: floor cells
+    within which a component's ellipsoid is not an obstacle (the hand must reach them); min_changed: floor cells
     that must change before navigation takes a new grid; arm_obstacles: whether the map fills the
     controller's obstacle port (off: the port stays empty, as with the privileged map, and the map
     serves navigation only); obstacle_range, obstacle_step: the controller's FlowParams while the
@@ -127,9 +127,11 @@ class MapObstacles:
         keep = mixture.counts >= s.min_count
         keep &= means[:, 2] > s.band[0]
         keep &= np.linalg.norm(means[:, :2] - np.asarray(base_xy, float)[None], axis=1) <= s.arm_reach
-        for target in np.asarray(targets, float).reshape(-1, 3):
-            keep &= np.linalg.norm(means - target[None], axis=1) > s.target_clearance
-        self.query = EllipsoidObstacles(means[keep], mixture.covariances[keep], s.factor) if keep.any() else NO_OBSTACLES
+        # a component whose ellipsoid comes near a target is not an obstacle: the table top under
+        # an object has its mean far from it but its surface 3 cm below the grasp point
+        near = EllipsoidObstacles(means[keep], mixture.covariances[keep], s.factor)
+        clear = near.without_near(targets, s.target_clearance)
+        self.query = clear if len(clear.means) else NO_OBSTACLES
 
 
 def _route_search(space: FreeSpace) -> GridPlanner:

@@ -70,6 +70,24 @@ def _nearest(points, centres, rotations, axes, reach):
     return distance, closest
 
 
+@numba.njit(cache=True)
+def _within(points, centres, rotations, axes, reach, clearance):
+    """(m,) whether each ellipsoid's surface is within `clearance` of any point (or holds one)."""
+    m = centres.shape[0]
+    near = np.zeros(m, np.bool_)
+    for k in range(m):
+        for i in range(points.shape[0]):
+            d = points[i] - centres[k]
+            if np.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2) - reach[k] > clearance:
+                continue                                # farther than its longest semi-axis allows
+            local = rotations[k].T @ d
+            x, inside = _closest_on_ellipsoid(local, axes[k])
+            if inside or np.sqrt(np.sum((x - local) ** 2)) <= clearance:
+                near[k] = True
+                break
+    return near
+
+
 class EllipsoidObstacles:
     """Ellipsoids {p : (p - mean)^T covariance^-1 (p - mean) <= factor^2}; means (m, 3),
     covariances (m, 3, 3) SPD, m may be 0."""
@@ -102,3 +120,12 @@ class EllipsoidObstacles:
         if len(self.means) == 0:
             return np.full(len(points), np.inf), np.full((len(points), 3), np.nan)
         return _nearest(points, self.means, self._rotations, self._axes, self._reach)
+
+    def without_near(self, points: np.ndarray, clearance: float) -> "EllipsoidObstacles":
+        """The ellipsoids whose surface is farther than `clearance` (m) from every point (k, 3)
+        (the ones around a target the hand must reach are not obstacles)."""
+        points = np.ascontiguousarray(np.asarray(points, dtype=float).reshape(-1, 3))
+        if not (np.isfinite(clearance) and clearance >= 0):
+            raise ObstacleMapError(f"EllipsoidObstacles.without_near: clearance must be finite and >= 0, got {clearance!r}")
+        keep = ~_within(points, self.means, self._rotations, self._axes, self._reach, float(clearance))
+        return EllipsoidObstacles(self.means[keep], self.covariances[keep], self.factor)

@@ -86,3 +86,22 @@ def test_rejects_bad_input():
         EllipsoidObstacles(np.zeros((1, 3)), np.eye(3)[None], factor=0.0)
     with pytest.raises(ObstacleMapError, match="positive definite"):
         EllipsoidObstacles(np.zeros((1, 3)), np.zeros((1, 3, 3)))
+
+
+def test_without_near_drops_exactly_the_ellipsoids_within_the_clearance_of_a_target():
+    """A flat table-top component whose mean is 0.3 m from the grasp point but whose surface is
+    3 cm below it is dropped; the oracle is each ellipsoid's own exact distance (nearest())."""
+    rng = np.random.default_rng(4)
+    means = np.vstack([[0.3, 0.0, 0.0], rng.uniform(-1, 1, (40, 3))])
+    covariances = np.vstack([np.diag([0.2, 0.1, 0.001]) ** 2 * np.ones((1, 3, 3)), _random_covariances(rng, 40)])
+    obstacles = EllipsoidObstacles(means, covariances)
+    targets = np.array([[0.2, 0.0, 0.032], [0.9, -0.4, 0.5]])
+    clearance = 0.15
+    kept = obstacles.without_near(targets, clearance)
+    single = [EllipsoidObstacles(m[None], c[None]).nearest(targets)[0].min() for m, c in zip(means, covariances)]
+    expected = np.array(single) > clearance
+    assert not expected[0] and 5 < expected.sum() < 40         # the table top goes; some of the rest stay
+    np.testing.assert_array_equal(kept.means, means[expected])
+    np.testing.assert_array_equal(kept.covariances, covariances[expected])
+    with pytest.raises(ObstacleMapError, match="clearance"):
+        obstacles.without_near(targets, -0.1)

@@ -20,29 +20,46 @@ class ObstacleMapError(ValueError):
 
 
 @numba.njit(cache=True)
-def _closest_on_ellipsoid(y, axes):
-    """Closest point on the ellipsoid sum (x_i / a_i)^2 = 1 to y (3,), both in the ellipsoid's axes."""
-    sign = np.where(y < 0.0, -1.0, 1.0)
-    z = np.maximum(np.abs(y), 1e-12)
-    inside = (z[0] / axes[0]) ** 2 + (z[1] / axes[1]) ** 2 + (z[2] / axes[2]) ** 2 <= 1.0
+def _closest_local(y0, y1, y2, a0, a1, a2):
+    """Closest point (x0, x1, x2) on the ellipsoid sum (x_i / a_i)^2 = 1 to y, both in the
+    ellipsoid's axes, and whether y is inside (scalars: no array is allocated per call)."""
+    z0, z1, z2 = max(abs(y0), 1e-12), max(abs(y1), 1e-12), max(abs(y2), 1e-12)
+    inside = (z0 / a0) ** 2 + (z1 / a1) ** 2 + (z2 / a2) ** 2 <= 1.0
     # solve in s = t + a_min^2 (> 0), so that t near -a_min^2 (inside, near a principal plane)
     # loses no precision: s + b_i = t + a_i^2 with b_i = a_i^2 - a_min^2 >= 0
-    smallest = min(axes[0], axes[1], axes[2]) ** 2
-    b = axes ** 2 - smallest
+    smallest = min(a0, a1, a2) ** 2
+    b0, b1, b2 = a0 * a0 - smallest, a1 * a1 - smallest, a2 * a2 - smallest
     lo = 0.0 if inside else smallest
-    hi = smallest if inside else smallest + max(axes[0], axes[1], axes[2]) * np.sqrt(z[0] ** 2 + z[1] ** 2 + z[2] ** 2)
-    for _ in range(200):
+    hi = smallest if inside else smallest + max(a0, a1, a2) * np.sqrt(z0 * z0 + z1 * z1 + z2 * z2)
+    for _ in range(200):                   # bisection to the last bit (about 60 halvings)
         s = 0.5 * (lo + hi)
-        f = (axes[0] * z[0] / (s + b[0])) ** 2 + (axes[1] * z[1] / (s + b[1])) ** 2 + (axes[2] * z[2] / (s + b[2])) ** 2
+        if s <= lo or s >= hi:
+            break
+        f = (a0 * z0 / (s + b0)) ** 2 + (a1 * z1 / (s + b1)) ** 2 + (a2 * z2 / (s + b2)) ** 2
         if f > 1.0:
             lo = s
         else:
             hi = s
     s = 0.5 * (lo + hi)
-    x = np.empty(3)
-    for i in range(3):
-        x[i] = sign[i] * axes[i] ** 2 * z[i] / (s + b[i])
-    return x, inside
+    x0 = a0 * a0 * z0 / (s + b0)
+    x1 = a1 * a1 * z1 / (s + b1)
+    x2 = a2 * a2 * z2 / (s + b2)
+    return (x0 if y0 >= 0.0 else -x0), (x1 if y1 >= 0.0 else -x1), (x2 if y2 >= 0.0 else -x2), inside
+
+
+@numba.njit(cache=True)
+def _surface_gap(point, centre, rotation, axes):
+    """(distance to the ellipsoid's surface (0 inside), that surface point's coordinates)."""
+    d0, d1, d2 = point[0] - centre[0], point[1] - centre[1], point[2] - centre[2]
+    y0 = rotation[0, 0] * d0 + rotation[1, 0] * d1 + rotation[2, 0] * d2          # rotation^T d
+    y1 = rotation[0, 1] * d0 + rotation[1, 1] * d1 + rotation[2, 1] * d2
+    y2 = rotation[0, 2] * d0 + rotation[1, 2] * d1 + rotation[2, 2] * d2
+    x0, x1, x2, inside = _closest_local(y0, y1, y2, axes[0], axes[1], axes[2])
+    c0 = centre[0] + rotation[0, 0] * x0 + rotation[0, 1] * x1 + rotation[0, 2] * x2
+    c1 = centre[1] + rotation[1, 0] * x0 + rotation[1, 1] * x1 + rotation[1, 2] * x2
+    c2 = centre[2] + rotation[2, 0] * x0 + rotation[2, 1] * x1 + rotation[2, 2] * x2
+    gap = 0.0 if inside else np.sqrt((c0 - point[0]) ** 2 + (c1 - point[1]) ** 2 + (c2 - point[2]) ** 2)
+    return gap, c0, c1, c2
 
 
 @numba.njit(cache=True)
@@ -52,19 +69,24 @@ def _nearest(points, centres, rotations, axes, reach):
     closest = np.full((n, 3), np.nan)
     bound = np.empty(m)
     for i in range(n):
+        p0, p1, p2 = points[i, 0], points[i, 1], points[i, 2]
         for k in range(m):
-            d = points[i] - centres[k]
-            bound[k] = np.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2) - reach[k]
-        for k in np.argsort(bound):
-            if bound[k] >= distance[i]:
+            bound[k] = np.sqrt((p0 - centres[k, 0]) ** 2 + (p1 - centres[k, 1]) ** 2 + (p2 - centres[k, 2]) ** 2) \
+                - reach[k]
+        # visit the ellipsoids by increasing lower bound until it exceeds the best gap found
+        # (a selection per visit: only a few are visited, a full sort costs more)
+        while True:
+            k = -1
+            for j in range(m):
+                if bound[j] < distance[i] and (k < 0 or bound[j] < bound[k]):
+                    k = j
+            if k < 0:
                 break
-            local = rotations[k].T @ (points[i] - centres[k])
-            x, inside = _closest_on_ellipsoid(local, axes[k])
-            surface = centres[k] + rotations[k] @ x
-            gap = 0.0 if inside else np.sqrt(np.sum((surface - points[i]) ** 2))
+            bound[k] = np.inf
+            gap, c0, c1, c2 = _surface_gap(points[i], centres[k], rotations[k], axes[k])
             if gap < distance[i]:
                 distance[i] = gap
-                closest[i] = surface
+                closest[i, 0], closest[i, 1], closest[i, 2] = c0, c1, c2
             if distance[i] == 0.0:
                 break
     return distance, closest
@@ -80,9 +102,7 @@ def _within(points, centres, rotations, axes, reach, clearance):
             d = points[i] - centres[k]
             if np.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2) - reach[k] > clearance:
                 continue                                # farther than its longest semi-axis allows
-            local = rotations[k].T @ d
-            x, inside = _closest_on_ellipsoid(local, axes[k])
-            if inside or np.sqrt(np.sum((x - local) ** 2)) <= clearance:
+            if _surface_gap(points[i], centres[k], rotations[k], axes[k])[0] <= clearance:
                 near[k] = True
                 break
     return near

@@ -12,7 +12,9 @@ and returns a `MapLevel`. Each agent step `MapLevel.feed(obs)` runs before the o
 binding:
 1. when the map absorbed a frame since the last step, its answers are refreshed: the obstacle
    query the controller's obstacle port reads (`MapObstacles`) and the floor grid navigation plans
-   on (models.agent.map_navigation; re-planned when the new grid blocks the route);
+   on (models.agent.map_navigation; re-planned when the new grid blocks the route); the
+   obstacles leave out the ellipsoids near the current targets (the object's start and goal,
+   the hand's goal), again whenever a target moves;
 2. fresh camera images (`camera_fresh` = 1) enter the camera ports as `CameraFrame`s, without the
    pixels the observation's self mask marks (the robot's links, the held object) and without
    pixels beyond `max_range`; the map level absorbs them when it is next due (stale images are
@@ -110,27 +112,37 @@ def camera_frames(obs: dict, max_range: float) -> dict[str, CameraFrame]:
 
 class MapObstacles:
     """The obstacle source of the controller's port: the map's ellipsoids near the base, without
-    the floor's (below the band) and those around the current target; rebuilt by `update`."""
+    the floor's (below the band) and those near a target the hand must reach. `update` takes the
+    map's components (on the map's clock), `exclude` the targets (whenever they change)."""
 
     def __init__(self, settings: MapSettings) -> None:
         self.settings = settings
         self.query: ObstacleQuery = NO_OBSTACLES
+        self.candidates: EllipsoidObstacles | None = None       # the last update's, before `exclude`
+        self._targets: np.ndarray | None = None
 
     def current(self) -> ObstacleQuery:
         return self.query
 
-    def update(self, handles: MapHandles, base_xy: np.ndarray, targets: np.ndarray) -> None:
-        """targets (t, 3): points whose surroundings are not obstacles."""
+    def update(self, handles: MapHandles, base_xy: np.ndarray) -> None:
+        """The map's components that count as matter, off the floor, within arm_reach of the base."""
         s = self.settings
         mixture = handles.mixture.plug_in()
         means = mixture.means
         keep = mixture.counts >= s.min_count
         keep &= means[:, 2] > s.band[0]
         keep &= np.linalg.norm(means[:, :2] - np.asarray(base_xy, float)[None], axis=1) <= s.arm_reach
-        # a component whose ellipsoid comes near a target is not an obstacle: the table top under
-        # an object has its mean far from it but its surface 3 cm below the grasp point
-        near = EllipsoidObstacles(means[keep], mixture.covariances[keep], s.factor)
-        clear = near.without_near(targets, s.target_clearance)
+        self.candidates = EllipsoidObstacles(means[keep], mixture.covariances[keep], s.factor)
+        self._targets = None
+
+    def exclude(self, targets: np.ndarray) -> None:
+        """targets (t, 3): points whose ellipsoids within target_clearance are not obstacles (the
+        table top under an object has its mean far from it, its surface 3 cm below the grasp point)."""
+        targets = np.asarray(targets, float).reshape(-1, 3)
+        if self.candidates is None or (self._targets is not None and np.array_equal(targets, self._targets)):
+            return
+        self._targets = targets.copy()
+        clear = self.candidates.without_near(targets, self.settings.target_clearance)
         self.query = clear if len(clear.means) else NO_OBSTACLES
 
 
@@ -144,6 +156,7 @@ class MapLevel:
 
     def __init__(self, settings: MapSettings, handles: MapHandles, levels: AgentLevels) -> None:
         self.settings, self.handles, self.graph = settings, handles, levels.graph
+        self.controller_goal = levels.controller.goal
         self.obstacles = MapObstacles(settings)
         floor = levels.facts.floor
         self._frame = (floor.origin, floor.shape, floor.resolution)
@@ -163,11 +176,20 @@ class MapLevel:
             self._absorbed = self.handles.mixture.frames
             pose = np.asarray(obs["base_pose"], float)
             if self.settings.arm_obstacles:
-                self.obstacles.update(self.handles, pose[:2], np.stack([obs["obj_start"], obs["obj_goal"]]))
+                self.obstacles.update(self.handles, pose[:2])
             self.routing.update(self.floor(), pose)
+        if self.settings.arm_obstacles:
+            self.obstacles.exclude(self.targets(obs))
         for port, frame in camera_frames(obs, self.settings.max_range).items():
             self.graph.observe(port, frame)
             self.fed += 1
+
+    def targets(self, obs: dict) -> np.ndarray:
+        """(t, 3): the current object's start and goal, and the hand's goal while it has one (a
+        drawer front the hand pushes shut is the map's matter too)."""
+        rows = [obs["obj_start"], obs["obj_goal"]]
+        hand = self.controller_goal.goal.ee_position
+        return np.stack(rows if hand is None else rows + [hand])
 
     def telemetry(self) -> dict:
         """The components that count as matter (a recording draws them as ellipsoids)."""

@@ -138,6 +138,19 @@ def test_the_controllers_obstacle_port_holds_the_maps_answer(mapped_episode):
     assert np.all(np.isfinite(distance)) and np.all(distance < 1.0)
 
 
+
+def test_the_hands_goal_is_one_of_the_targets_whose_ellipsoids_are_left_out(mapped_episode):
+    from models.goals import GoalSet
+
+    agent, _, obs = mapped_episode
+    goal = agent.levels.controller.goal
+    before, hand = goal.goal, np.array([1.0, 2.0, 0.9])
+    goal.write(GoalSet(ee_position=hand))
+    targets = agent.map.targets(obs)
+    goal.write(before)
+    np.testing.assert_array_equal(targets, np.stack([obs["obj_start"], obs["obj_goal"], hand]))
+    assert agent.map.targets(obs).shape == ((2, 3) if before.ee_position is None else (3, 3))
+
 def test_a_recording_draws_the_map_as_ellipsoids(mapped_episode, tmp_path):
     import shutil
     import subprocess

@@ -12,6 +12,7 @@ from models.agent.map_navigation import MapRouting
 from models.agent.perception import (MapObstacles, MapSettings, PerceptionError, camera_frames, perception_for)
 from models.navigation import FreeSpace, GridPlanner
 from models.navigation.route import Route
+from models.obstacles import NO_OBSTACLES
 from models.occupancy import OccupancyGrid
 from models.vbgs import EllipsoidObstacles
 
@@ -50,13 +51,17 @@ def test_arm_obstacles_are_the_map_components_near_the_base_off_the_floor_and_of
     mixture = _mixture(means, counts)
     settings = MapSettings(min_count=20.0, arm_reach=1.6, target_clearance=0.15)
     source = MapObstacles(settings)
-    source.update(_Handles(mixture), np.zeros(2), np.array([[1.0, 0.0, 0.8], [9.0, 9.0, 9.0]]))
+    source.update(_Handles(mixture), np.zeros(2))
+    assert source.current() is NO_OBSTACLES                     # nothing before the targets are known
+    source.exclude(np.array([[1.0, 0.0, 0.8], [9.0, 9.0, 9.0]]))
     plug = mixture.plug_in()
     oracle = EllipsoidObstacles(plug.means[[0, 4]], plug.covariances[[0, 4]], settings.factor)
     probes = np.array([[0.5, 0.0, 1.2], [1.0, 0.0, 0.9], [0.6, 0.1, 0.2], [0.0, 0.5, 1.2]])
     for got, want in zip(source.current().nearest(probes), oracle.nearest(probes)):
         np.testing.assert_allclose(got, want)
     np.testing.assert_allclose(source.current().means, plug.means[[0, 4]])
+    source.exclude(np.array([[0.0, 1.0, 1.25]]))               # a new target (the hand's goal): 4 goes, 3 is back
+    np.testing.assert_allclose(source.current().means, plug.means[[0, 3]])
 
 
 def _corridor(blocked: bool) -> OccupancyGrid:

@@ -13,8 +13,8 @@ binding:
 1. when the map absorbed a frame since the last step, its answers are refreshed: the obstacle
    query the controller's obstacle port reads (`MapObstacles`) and the floor grid navigation plans
    on (models.agent.map_navigation; re-planned when the new grid blocks the route); the
-   obstacles leave out the ellipsoids near the current targets (the object's start and goal,
-   the hand's goal), again whenever a target moves;
+   obstacles leave out the ellipsoids near the current object's start and goal (again whenever
+   they move), and none reach the port while the hand is aimed (see `MapObstacles`);
 2. fresh camera images (`camera_fresh` = 1) enter the camera ports as `CameraFrame`s, without the
    pixels the observation's self mask marks (the robot's links, the held object) and without
    pixels beyond `max_range`; the map level absorbs them when it is next due (stale images are
@@ -113,16 +113,24 @@ def camera_frames(obs: dict, max_range: float) -> dict[str, CameraFrame]:
 class MapObstacles:
     """The obstacle source of the controller's port: the map's ellipsoids near the base, without
     the floor's (below the band) and those near a target the hand must reach. `update` takes the
-    map's components (on the map's clock), `exclude` the targets (whenever they change)."""
+    map's components (on the map's clock), `exclude` the targets (whenever they change).
+
+    While the hand is aimed (its goal has an ee position: a reach, a push, a place) the port holds
+    no obstacle: the skill chose that motion towards a surface, and the repulsion of the arm's
+    other segments from the furniture the hand touches outweighed the hand's pull (SetTable val 0:
+    pushing a drawer shut, the forearm over the cabinet held the hand 7 cm above the handle and
+    every release timed out). The map guards the arm when it is not aimed: folding, unfolding and
+    carrying, while the base drives and turns beside furniture."""
 
     def __init__(self, settings: MapSettings) -> None:
         self.settings = settings
         self.query: ObstacleQuery = NO_OBSTACLES
         self.candidates: EllipsoidObstacles | None = None       # the last update's, before `exclude`
+        self.aimed = False
         self._targets: np.ndarray | None = None
 
     def current(self) -> ObstacleQuery:
-        return self.query
+        return NO_OBSTACLES if self.aimed else self.query
 
     def update(self, handles: MapHandles, base_xy: np.ndarray) -> None:
         """The map's components that count as matter, off the floor, within arm_reach of the base."""
@@ -179,17 +187,11 @@ class MapLevel:
                 self.obstacles.update(self.handles, pose[:2])
             self.routing.update(self.floor(), pose)
         if self.settings.arm_obstacles:
-            self.obstacles.exclude(self.targets(obs))
+            self.obstacles.exclude(np.stack([obs["obj_start"], obs["obj_goal"]]))
+            self.obstacles.aimed = self.controller_goal.goal.ee_position is not None
         for port, frame in camera_frames(obs, self.settings.max_range).items():
             self.graph.observe(port, frame)
             self.fed += 1
-
-    def targets(self, obs: dict) -> np.ndarray:
-        """(t, 3): the current object's start and goal, and the hand's goal while it has one (a
-        drawer front the hand pushes shut is the map's matter too)."""
-        rows = [obs["obj_start"], obs["obj_goal"]]
-        hand = self.controller_goal.goal.ee_position
-        return np.stack(rows if hand is None else rows + [hand])
 
     def telemetry(self) -> dict:
         """The components that count as matter (a recording draws them as ellipsoids)."""

@@ -139,17 +139,23 @@ def test_the_controllers_obstacle_port_holds_the_maps_answer(mapped_episode):
 
 
 
-def test_the_hands_goal_is_one_of_the_targets_whose_ellipsoids_are_left_out(mapped_episode):
+def test_the_port_holds_no_map_obstacle_while_the_hand_is_aimed(mapped_episode):
+    """One tick after the hand gets an ee goal the port's datum is the empty query, and one tick
+    after the goal is gone again it is the map's answer."""
     from models.goals import GoalSet
+    from models.obstacles import NO_OBSTACLES
 
-    agent, _, obs = mapped_episode
+    agent, env, obs = mapped_episode
+    (port,) = agent.levels.graph.port_factors(agent.levels.controller.ports.obstacles)
     goal = agent.levels.controller.goal
-    before, hand = goal.goal, np.array([1.0, 2.0, 0.9])
-    goal.write(GoalSet(ee_position=hand))
-    targets = agent.map.targets(obs)
+    before = goal.goal
+    goal.write(GoalSet(ee_position=obs["ee_pos"] + np.array([0.1, 0.0, 0.0])))
+    agent.step(obs)
+    aimed = port.query
+    goal.write(GoalSet())
+    agent.step(obs)
+    assert aimed is NO_OBSTACLES and port.query is agent.map.obstacles.query and len(port.query.means) > 0
     goal.write(before)
-    np.testing.assert_array_equal(targets, np.stack([obs["obj_start"], obs["obj_goal"], hand]))
-    assert agent.map.targets(obs).shape == ((2, 3) if before.ee_position is None else (3, 3))
 
 def test_a_recording_draws_the_map_as_ellipsoids(mapped_episode, tmp_path):
     import shutil

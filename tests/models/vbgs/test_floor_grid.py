@@ -81,3 +81,57 @@ def test_a_component_smaller_than_a_cell_marks_its_cell():
 def test_rejects_an_empty_band():
     with pytest.raises(GridError, match="band"):
         floor_grid(_mixture([[0, 0, 0]], [np.eye(3)], [10]), (0, 0), (2, 2), 0.05, band=(1.0, 0.5))
+
+
+def _enumerated_box_minimum(mean, precision, lo, hi):
+    """The box minimum by its definition: every face, edge, corner and the inside, each piece's
+    unconstrained minimiser solved with numpy and kept when it lies on the piece."""
+    best = np.inf
+    for state in np.ndindex(3, 3, 3):                      # per coordinate: 0 free, 1 at lo, 2 at hi
+        state = np.array(state)
+        free = state == 0
+        p = np.where(state == 1, lo, hi).astype(float)
+        if free.any():
+            fixed = ~free
+            rhs = -precision[np.ix_(free, fixed)] @ (p[fixed] - mean[fixed])
+            p[free] = mean[free] + np.linalg.solve(precision[np.ix_(free, free)], rhs)
+            if (p[free] < lo[free]).any() or (p[free] > hi[free]).any():
+                continue
+        best = min(best, (p - mean) @ precision @ (p - mean))
+    return best
+
+
+def test_box_minimum_and_its_early_stop_match_the_enumeration_on_random_boxes():
+    from models.vbgs.floor import _box_minimum
+
+    rng = np.random.default_rng(4)
+    for covariance in _random_covariances(rng, 200, 0.005, 0.5):
+        mean = rng.uniform(-1, 1, 3)
+        lo = rng.uniform(-1, 1, 3)
+        hi = lo + rng.uniform(0.01, 0.5, 3)
+        precision = np.linalg.inv(covariance)
+        expected = _enumerated_box_minimum(mean, precision, lo, hi)
+        assert box_minimum(mean, precision, lo, hi) == pytest.approx(expected, rel=1e-12, abs=1e-12)
+        for stop in (0.5 * expected, 4.0, 2.0 * expected + 1e-9):
+            assert (_box_minimum(mean, precision, lo, hi, stop) <= stop) == (expected <= stop)
+
+
+def test_the_grid_matches_the_enumeration_cell_by_cell_for_many_components():
+    rng = np.random.default_rng(5)
+    k = 30
+    covariances = _random_covariances(rng, k, 0.01, 0.25)
+    means = np.column_stack([rng.uniform(0.0, 2.0, k), rng.uniform(0.0, 1.5, k), rng.uniform(-0.3, 1.9, k)])
+    origin, shape, resolution, band, factor = (0.1, -0.05), (32, 40), 0.05, (0.05, 1.5), 2.0
+    grid = floor_grid(_mixture(means, covariances, [10] * k), origin, shape, resolution, band, factor)
+    oracle = np.zeros(shape, dtype=bool)
+    for mean, cov in zip(means, covariances):
+        precision = np.linalg.inv(cov)
+        reach = factor * np.sqrt(np.diag(cov))                          # the ellipsoid's bounding box
+        for iy, ix in np.ndindex(*shape):
+            lo = np.array([origin[0] + ix * resolution, origin[1] + iy * resolution, band[0]])
+            if (lo[:2] > mean[:2] + reach[:2]).any() or (lo[:2] + resolution < mean[:2] - reach[:2]).any():
+                continue
+            hi = lo + [resolution, resolution, band[1] - band[0]]
+            oracle[iy, ix] |= _enumerated_box_minimum(mean, precision, lo, hi) <= factor ** 2
+    assert (grid.occupied == oracle).all()
+    assert 100 < grid.occupied.sum() < grid.occupied.size

@@ -15,7 +15,7 @@ from abc import ABC, abstractmethod
 import numpy as np
 
 from fg_engine.errors import ModelError
-from fg_engine.exponential.nearest import k_nearest
+from fg_engine.exponential.nearest import k_nearest, within_reach
 
 
 class CandidateSearch(ABC):
@@ -55,10 +55,11 @@ class NearestComponents(CandidateSearch):
         return NearestComponents(self.added_count).candidates(means, ids, xyz)
 
     def affected(self, means: np.ndarray, xyz: np.ndarray, reach: float) -> np.ndarray:
-        """Only the points within `reach` (m) of an added component."""
-        from scipy.spatial import cKDTree        # lazily: scipy.spatial costs 0.25 s at import
-        distance, _ = cKDTree(means).query(xyz, k=1, distance_upper_bound=reach, workers=1)
-        return np.isfinite(distance)
+        """Only the points closer than `reach` (m) to an added component (squared distances below
+        reach^2, as a KD-tree query bounded by `reach` finds them)."""
+        means = np.asarray(means, dtype=float).reshape(-1, 3)
+        order = np.argsort(means[:, 0], kind="stable")
+        return within_reach(np.ascontiguousarray(means[order]), np.ascontiguousarray(xyz, dtype=float), float(reach))
 
     def candidates(self, means: np.ndarray, ids: np.ndarray, xyz: np.ndarray) -> np.ndarray:
         ids = np.asarray(ids, dtype=np.int64)

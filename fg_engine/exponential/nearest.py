@@ -66,3 +66,25 @@ def k_nearest(centres: np.ndarray, queries: np.ndarray, k: int) -> np.ndarray:
     order = np.argsort(flat, kind="stable")
     cell_start = np.searchsorted(flat[order], np.arange(int(np.prod(dims)) + 1))
     return _k_nearest(centres, queries, int(k), low, h, dims, cell_start, order)
+
+
+@numba.njit(cache=True)
+def within_reach(centres, queries, reach):
+    """Bool (n,): whether some centre (m, 3), sorted by x, lies closer than `reach` to each query
+    (n, 3): |c - q|^2 < reach^2, squares summed x, y, z; only the centres within reach in x (and a
+    round-off margin) are tried."""
+    n, m = queries.shape[0], centres.shape[0]
+    out = np.zeros(n, dtype=np.bool_)
+    limit = reach * reach
+    window = reach * (1.0 + 1e-9) + 1e-12
+    xs = centres[:, 0].copy()
+    for i in range(n):
+        q0, q1, q2 = queries[i, 0], queries[i, 1], queries[i, 2]
+        for a in range(np.searchsorted(xs, q0 - window), m):
+            if xs[a] > q0 + window:
+                break
+            d0, d1, d2 = centres[a, 0] - q0, centres[a, 1] - q1, centres[a, 2] - q2
+            if d0 * d0 + d1 * d1 + d2 * d2 < limit:
+                out[i] = True
+                break
+    return out

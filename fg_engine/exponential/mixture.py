@@ -80,6 +80,8 @@ class GaussianMixtureMap(Variable):
         self.in_use = np.zeros(k, dtype=bool)
         self.frames = 0
         self._posterior: MixturePosterior | None = None
+        #: the last posterior of the accumulated statistics, whose per-component inverses the next one reuses
+        self._previous: MixturePosterior | None = None
 
     # --- belief -------------------------------------------------------------------------------
     def posterior(self, stats: SufficientStatistics | None = None) -> MixturePosterior:
@@ -87,7 +89,8 @@ class GaussianMixtureMap(Variable):
         if stats is not None:
             return posterior(self.prior, self.prior_means, self.prior_colours, stats)
         if self._posterior is None:
-            self._posterior = posterior(self.prior, self.prior_means, self.prior_colours, self.stats)
+            q = posterior(self.prior, self.prior_means, self.prior_colours, self.stats)
+            self._posterior = self._previous = q.reusing(self._previous)
         return self._posterior
 
     def elbo(self, stats: SufficientStatistics | None = None, q: MixturePosterior | None = None) -> float:

@@ -68,8 +68,7 @@ class MixturePosterior:
     @cached_property
     def expected_log_det_precision(self) -> np.ndarray:
         """E[ln|Lambda_k|], (K,)."""
-        i = np.arange(1, DIM + 1)
-        return digamma((self.nu[:, None] + 1 - i) / 2).sum(axis=1) + DIM * np.log(2.0) - self.log_det_scale
+        return _expected_log_det(self.nu, self.log_det_scale)
 
     @cached_property
     def expected_log_weights(self) -> np.ndarray:
@@ -78,11 +77,43 @@ class MixturePosterior:
 
     def assignment_constants(self, prior: MixturePrior) -> np.ndarray:
         """rho_nk minus its quadratic terms: E[ln pi] + E[ln N(x)] + E[ln N(c)] without the
-        -1/2 (x - m)^T E[Lambda] (x - m) and -tau/2 |c - a|^2 parts, (K,)."""
+        -1/2 (x - m)^T E[Lambda] (x - m) and -tau/2 |c - a|^2 parts, (K,). Kept for the last prior asked."""
+        cached = self.__dict__.get("_assignment_constants")
+        if cached is not None and cached[0] is prior:
+            return cached[1]
         tau = prior.colour_precision
-        return (self.expected_log_weights
-                + 0.5 * self.expected_log_det_precision - 0.5 * DIM * LOG_2PI - 0.5 * DIM / self.beta
-                + 0.5 * DIM * (np.log(tau) - LOG_2PI) - 0.5 * DIM * tau / self.colour_mean_precision)
+        constants = (self.expected_log_weights
+                     + 0.5 * self.expected_log_det_precision - 0.5 * DIM * LOG_2PI - 0.5 * DIM / self.beta
+                     + 0.5 * DIM * (np.log(tau) - LOG_2PI) - 0.5 * DIM * tau / self.colour_mean_precision)
+        self.__dict__["_assignment_constants"] = (prior, constants)
+        return constants
+
+    def reusing(self, previous: "MixturePosterior | None") -> "MixturePosterior":
+        """This posterior with its per-component W_k, ln|Psi_k| and E[ln|Lambda_k|] taken from
+        `previous` for every component whose Psi_k and nu_k are bit for bit the same there (a frame
+        changes a few hundred of the K components), computed for the others; returns self."""
+        if previous is None or previous.scale.shape != self.scale.shape:
+            return self
+        changed = np.flatnonzero((self.scale.view(np.int64) != previous.scale.view(np.int64)).any(axis=(1, 2))
+                                 | (self.nu.view(np.int64) != previous.nu.view(np.int64)))
+        parts = {}
+        for name, compute in (("precision_scale", lambda scale, nu: np.linalg.inv(scale)),
+                              ("log_det_scale", lambda scale, nu: np.linalg.slogdet(scale)[1])):
+            value = getattr(previous, name).copy()
+            if len(changed):
+                value[changed] = compute(self.scale[changed], self.nu[changed])
+            parts[name] = value
+        log_det = previous.expected_log_det_precision.copy()
+        if len(changed):
+            log_det[changed] = _expected_log_det(self.nu[changed], parts["log_det_scale"][changed])
+        self.__dict__.update(parts, expected_log_det_precision=log_det)
+        return self
+
+
+def _expected_log_det(nu: np.ndarray, log_det_scale: np.ndarray) -> np.ndarray:
+    """E[ln|Lambda_k|] = sum_i psi((nu_k + 1 - i) / 2) + D ln 2 - ln|Psi_k|, per component."""
+    i = np.arange(1, DIM + 1)
+    return digamma((nu[:, None] + 1 - i) / 2).sum(axis=1) + DIM * np.log(2.0) - log_det_scale
 
 
 def posterior(prior: MixturePrior, prior_means: np.ndarray, prior_colours: np.ndarray,

@@ -128,3 +128,45 @@ def test_plug_in_density_matches_scipy_mixture():
     colour = np.array([[sps.multivariate_normal(fitted.colour_means[k], fitted.colour_variance * np.eye(3)).pdf(c)
                         for k in range(K)] for c in test[:, 3:]])
     np.testing.assert_allclose(fitted.log_density(test), np.log((position * colour) @ fitted.weights), rtol=1e-9)
+
+
+def test_a_posterior_reusing_the_last_one_is_the_fresh_one_bit_for_bit():
+    rng = np.random.default_rng(8)
+    k = 60
+    points = _data(rng, 400)
+    prior_means, prior_colours = rng.normal(size=(k, 3)), rng.uniform(size=(k, 3))
+    resp = rng.dirichlet(np.ones(k), size=len(points))
+    before = _stats(points, resp)
+    after = before.copy()
+    changed = rng.choice(k, 9, replace=False)
+    extra = _stats(points[:50], rng.dirichlet(np.ones(len(changed)), size=50))
+    for a, b in zip(after.arrays(), extra.arrays()):
+        a[changed] += b
+    previous = posterior(PRIOR, prior_means, prior_colours, before)
+    previous.precision_scale                                            # computed as an E-step would
+    reused = posterior(PRIOR, prior_means, prior_colours, after).reusing(previous)
+    fresh = posterior(PRIOR, prior_means, prior_colours, after)
+    for name in ("precision_scale", "log_det_scale", "expected_log_det_precision", "expected_precision"):
+        assert np.array_equal(getattr(reused, name), getattr(fresh, name)), name
+        moved = np.flatnonzero((getattr(reused, name) != getattr(previous, name)).reshape(k, -1).any(axis=1))
+        assert set(moved) == set(changed), name
+    assert np.array_equal(reused.assignment_constants(PRIOR), fresh.assignment_constants(PRIOR))
+    assert reused.assignment_constants(PRIOR) is reused.assignment_constants(PRIOR)      # kept
+    other = MixturePrior(colour_noise=0.2)
+    assert not np.array_equal(reused.assignment_constants(other), fresh.assignment_constants(PRIOR))
+
+
+def test_the_maps_posterior_after_a_frame_is_the_fresh_one_bit_for_bit():
+    from fg_engine.exponential import StreamingCAVI
+    from fg_engine.exponential.posterior import posterior as fresh_posterior
+
+    rng = np.random.default_rng(9)
+    mixture = GaussianMixtureMap("m", components=200, prior=PRIOR, seed=1)
+    rule = StreamingCAVI()
+    for _ in range(4):
+        rule.update(mixture, _data(rng, 300))
+        q = mixture.posterior()
+        fresh = fresh_posterior(PRIOR, mixture.prior_means, mixture.prior_colours, mixture.stats)
+        for name in ("precision_scale", "log_det_scale", "expected_log_det_precision"):
+            assert np.array_equal(getattr(q, name), getattr(fresh, name)), name
+    assert mixture.in_use.sum() >= 5

@@ -14,7 +14,7 @@ binding:
    query the controller's obstacle port reads (`MapObstacles`) and the floor grid navigation plans
    on (models.agent.map_navigation; re-planned when the new grid blocks the route); the
    obstacles leave out the ellipsoids near the current object's start and goal (again whenever
-   they move), and none reach the port while the hand is aimed (see `MapObstacles`);
+   they move), and none reach the port while the hand or the base is aimed (see `MapObstacles`);
 2. fresh camera images (`camera_fresh` = 1) enter the camera ports as `CameraFrame`s, without the
    pixels the observation's self mask marks (the robot's links, the held object) and without
    pixels beyond `max_range`; the map level absorbs them when it is next due (stale images are
@@ -53,8 +53,8 @@ class MapSettings:
     (m) the floor grid projects; max_range: metres beyond which pixels are dropped (below the
     camera's empty reading); arm_reach: metres around the base within which components are the
     arm's obstacles; target_clearance: metres around the current target (obj_start, obj_goal)
-    within which a component's ellipsoid is not an obstacle (the hand must reach them); min_changed: floor cells
-    that must change before navigation takes a new grid; arm_obstacles: whether the map fills the
+    within which a component's ellipsoid is not an obstacle (the hand must reach them);
+    min_changed: floor cells that must change before navigation takes a new grid; arm_obstacles: whether the map fills the
     controller's obstacle port (off: the port stays empty, as with the privileged map, and the map
     serves navigation only); obstacle_range, obstacle_step: the controller's FlowParams while the
     port is filled (its defaults, 1 m and h = 1, keep the general rules on near any furniture and
@@ -115,12 +115,13 @@ class MapObstacles:
     the floor's (below the band) and those near a target the hand must reach. `update` takes the
     map's components (on the map's clock), `exclude` the targets (whenever they change).
 
-    While the hand is aimed (its goal has an ee position: a reach, a push, a place) the port holds
-    no obstacle: the skill chose that motion towards a surface, and the repulsion of the arm's
-    other segments from the furniture the hand touches outweighed the hand's pull (SetTable val 0:
-    pushing a drawer shut, the forearm over the cabinet held the hand 7 cm above the handle and
-    every release timed out). The map guards the arm when it is not aimed: folding, unfolding and
-    carrying, while the base drives and turns beside furniture."""
+    While the controller is aimed (its goal has an ee position: a reach, a push, a place; or a base
+    position: driving to a waypoint or a stand) the port holds no obstacle: the skill or the route
+    chose that motion, and the arm's repulsion from the furniture beside it outweighed the pull.
+    Pushing a drawer shut, the forearm over the cabinet held the hand 7 cm above the handle and
+    every release timed out (SetTable val 0); turning on a stand beside a counter, the carried
+    arm's repulsion stopped the turn and the drive never arrived (PrepareGroceries val 6). The
+    map guards the arm when it moves on its own: folding and unfolding (joint goals only)."""
 
     def __init__(self, settings: MapSettings) -> None:
         self.settings = settings
@@ -188,7 +189,8 @@ class MapLevel:
             self.routing.update(self.floor(), pose)
         if self.settings.arm_obstacles:
             self.obstacles.exclude(np.stack([obs["obj_start"], obs["obj_goal"]]))
-            self.obstacles.aimed = self.controller_goal.goal.ee_position is not None
+            goal = self.controller_goal.goal
+            self.obstacles.aimed = goal.ee_position is not None or goal.base_position is not None
         for port, frame in camera_frames(obs, self.settings.max_range).items():
             self.graph.observe(port, frame)
             self.fed += 1

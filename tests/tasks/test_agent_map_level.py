@@ -128,34 +128,35 @@ def test_the_controllers_obstacle_port_holds_the_maps_answer(mapped_episode):
     agent, _, obs = mapped_episode
     graph = agent.levels.graph
     (port,) = graph.port_factors(agent.levels.controller.ports.obstacles)
-    query = agent.map.obstacles.current()
-    assert port.query is query and len(query.means) > 0
+    query = agent.map.obstacles.query                  # the map's answer (held back while aimed)
+    assert port.query is agent.map.obstacles.current() and len(query.means) > 0
     plug = agent.map.handles.mixture.plug_in()
     near = np.linalg.norm(plug.means[:, :2] - obs["base_pose"][:2], axis=1) <= agent.map.settings.arm_reach + 0.5
     assert len(query.means) <= int((near & (plug.counts >= agent.map.settings.min_count)).sum())
     probes = query.means[:3] + np.array([0.0, 0.0, 1.0])
-    distance, _ = port.nearest(probes)
+    distance, _ = query.nearest(probes)
     assert np.all(np.isfinite(distance)) and np.all(distance < 1.0)
 
 
 
-def test_the_port_holds_no_map_obstacle_while_the_hand_is_aimed(mapped_episode):
-    """One tick after the hand gets an ee goal the port's datum is the empty query, and one tick
-    after the goal is gone again it is the map's answer."""
+def test_the_port_holds_no_map_obstacle_while_the_hand_or_the_base_is_aimed(mapped_episode):
+    """One tick after the controller gets an ee or a base goal the port's datum is the empty
+    query; one tick after a goal of joints only it is the map's answer."""
     from models.goals import GoalSet
     from models.obstacles import NO_OBSTACLES
 
     agent, env, obs = mapped_episode
     (port,) = agent.levels.graph.port_factors(agent.levels.controller.ports.obstacles)
     goal = agent.levels.controller.goal
-    before = goal.goal
-    goal.write(GoalSet(ee_position=obs["ee_pos"] + np.array([0.1, 0.0, 0.0])))
-    agent.step(obs)
-    aimed = port.query
-    goal.write(GoalSet())
-    agent.step(obs)
-    assert aimed is NO_OBSTACLES and port.query is agent.map.obstacles.query and len(port.query.means) > 0
+    before, data = goal.goal, []
+    for aimed in (GoalSet(ee_position=obs["ee_pos"] + np.array([0.1, 0.0, 0.0])),
+                  GoalSet(base_position=obs["base_pose"][:2] + 0.1), GoalSet(joints=obs["joint"])):
+        goal.write(aimed)
+        agent.step(obs)
+        data.append(port.query)
     goal.write(before)
+    assert data[0] is NO_OBSTACLES and data[1] is NO_OBSTACLES
+    assert data[2] is agent.map.obstacles.query and len(data[2].means) > 0
 
 def test_a_recording_draws_the_map_as_ellipsoids(mapped_episode, tmp_path):
     import shutil

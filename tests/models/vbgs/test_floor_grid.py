@@ -30,13 +30,16 @@ def _scipy_box_minimum(mean, precision, lo, hi):
     return result.fun
 
 
-def test_box_minimum_matches_scipy():
-    rng = np.random.default_rng(0)
-    for covariance in _random_covariances(rng, 40, 0.005, 0.5):
+def _random_boxes(rng, count):
+    """(mean, precision, lo, hi) of `count` random Gaussians and boxes."""
+    for covariance in _random_covariances(rng, count, 0.005, 0.5):
         mean = rng.uniform(-1, 1, 3)
         lo = rng.uniform(-1, 1, 3)
-        hi = lo + rng.uniform(0.01, 0.5, 3)
-        precision = np.linalg.inv(covariance)
+        yield mean, np.linalg.inv(covariance), lo, lo + rng.uniform(0.01, 0.5, 3)
+
+
+def test_box_minimum_matches_scipy():
+    for mean, precision, lo, hi in _random_boxes(np.random.default_rng(0), 40):
         assert box_minimum(mean, precision, lo, hi) == pytest.approx(_scipy_box_minimum(mean, precision, lo, hi),
                                                                      rel=1e-6, abs=1e-9)
 
@@ -104,12 +107,7 @@ def _enumerated_box_minimum(mean, precision, lo, hi):
 def test_box_minimum_and_its_early_stop_match_the_enumeration_on_random_boxes():
     from models.vbgs.floor import _box_minimum
 
-    rng = np.random.default_rng(4)
-    for covariance in _random_covariances(rng, 200, 0.005, 0.5):
-        mean = rng.uniform(-1, 1, 3)
-        lo = rng.uniform(-1, 1, 3)
-        hi = lo + rng.uniform(0.01, 0.5, 3)
-        precision = np.linalg.inv(covariance)
+    for mean, precision, lo, hi in _random_boxes(np.random.default_rng(4), 200):
         expected = _enumerated_box_minimum(mean, precision, lo, hi)
         assert box_minimum(mean, precision, lo, hi) == pytest.approx(expected, rel=1e-12, abs=1e-12)
         for stop in (0.5 * expected, 4.0, 2.0 * expected + 1e-9):

@@ -43,6 +43,7 @@ from models.obstacles import NO_OBSTACLES, BoxObstacles, ObstacleQuery, SphereOb
 #: flow's linear system; below the floor the push is constant
 FLOOR = 0.05
 
+
 @numba.njit(cache=True)
 def sphere_nearest(points, centres, radii):
     """The numba twin of models.obstacles.SphereObstacles.nearest (the same operations in the same

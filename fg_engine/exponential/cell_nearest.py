@@ -20,6 +20,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from fg_engine.exponential.nearest import centre_grid
+
 
 @numba.njit(cache=True, inline="always")
 def _squared(a0, a1, a2, b0, b1, b2):
@@ -202,14 +204,8 @@ def cell_k_nearest(centres: np.ndarray, queries: np.ndarray, k: int, cell: float
     tied = np.zeros(len(queries), dtype=bool)
     if len(queries) == 0:
         return out, tied
-    low, high = centres.min(axis=0), centres.max(axis=0)
-    extent = np.maximum(high - low, 1e-6)
-    h = max(float(np.prod(extent) / len(centres)) ** (1 / 3) / fineness, float(extent.max()) / 256, 1e-6)
-    dims = np.maximum(np.ceil(extent / h).astype(np.int64), 1)
-    cells = np.minimum(((centres - low) / h).astype(np.int64), dims - 1)
-    flat = (cells[:, 0] * dims[1] + cells[:, 1]) * dims[2] + cells[:, 2]
-    order = np.argsort(flat, kind="stable")
-    cell_start = np.searchsorted(flat[order], np.arange(int(np.prod(dims)) + 1))
+    low, h, dims, cell_start, order = centre_grid(centres, fineness)
+    extent = np.maximum(centres.max(axis=0) - low, 1e-6)
     tol = 1e-9 * (1.0 + max(float(np.abs(centres).max()), float(np.abs(queries).max()), float(extent.max())))
     _cell_k_nearest(centres, queries, int(k), float(cell), (low, h, dims, cell_start, order, tol), out, tied)
     return out, tied

@@ -53,19 +53,26 @@ def _k_nearest(centres, queries, k, origin, h, dims, cell_start, order):
     return out
 
 
-def k_nearest(centres: np.ndarray, queries: np.ndarray, k: int) -> np.ndarray:
-    """Indices (n, k) into centres (m, 3) of each query's k nearest (nearest first); m >= k >= 1."""
-    centres = np.ascontiguousarray(centres, dtype=float)
-    queries = np.ascontiguousarray(queries, dtype=float)
+def centre_grid(centres: np.ndarray, fineness: float = 1.0):
+    """The centres (m, 3) bucketed into cubic cells of side h (about `fineness` cells per mean
+    spacing over their bounding box): (origin (3,), h, dims (3,), cell_start (cells + 1,), order (m,)),
+    the centres of cell c being order[cell_start[c]:cell_start[c + 1]], cell c = (x ny + y) nz + z."""
     low, high = centres.min(axis=0), centres.max(axis=0)
     extent = np.maximum(high - low, 1e-6)
-    h = max(float(np.prod(extent) / len(centres)) ** (1 / 3), float(extent.max()) / 256, 1e-6)
+    h = max(float(np.prod(extent) / len(centres)) ** (1 / 3) / fineness, float(extent.max()) / 256, 1e-6)
     dims = np.maximum(np.ceil(extent / h).astype(np.int64), 1)
     cells = np.minimum(((centres - low) / h).astype(np.int64), dims - 1)
     flat = (cells[:, 0] * dims[1] + cells[:, 1]) * dims[2] + cells[:, 2]
     order = np.argsort(flat, kind="stable")
     cell_start = np.searchsorted(flat[order], np.arange(int(np.prod(dims)) + 1))
-    return _k_nearest(centres, queries, int(k), low, h, dims, cell_start, order)
+    return low, h, dims, cell_start, order
+
+
+def k_nearest(centres: np.ndarray, queries: np.ndarray, k: int) -> np.ndarray:
+    """Indices (n, k) into centres (m, 3) of each query's k nearest (nearest first); m >= k >= 1."""
+    centres = np.ascontiguousarray(centres, dtype=float)
+    queries = np.ascontiguousarray(queries, dtype=float)
+    return _k_nearest(centres, queries, int(k), *centre_grid(centres))
 
 
 @numba.njit(cache=True)

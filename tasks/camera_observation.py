@@ -28,6 +28,8 @@ import numba
 import numpy as np
 from gymnasium import spaces
 
+from models.vbgs.camera import PinholeIntrinsics
+
 CAMERAS = ("head", "arm")
 SELF_MARGIN = 0.03           # m around the robot's and the held object's geom boxes
 
@@ -159,10 +161,7 @@ class CameraObserver:
         """Per pixel (row-major) the camera-frame point at unit depth, (s * s, 3); kept per intrinsics."""
         key = tuple(float(value) for value in intrinsics)
         if key not in self._ray_cache:
-            fx, fy, cx, cy = intrinsics
-            u = (np.arange(self.size) + 0.5 - cx) / fx
-            v = -(np.arange(self.size) + 0.5 - cy) / fy
-            rays = np.stack([*np.meshgrid(u, v), -np.ones((self.size, self.size))], axis=-1)
+            rays = PinholeIntrinsics(self.size, self.size, *key).rays()
             self._ray_cache[key] = np.ascontiguousarray(rays.reshape(-1, 3))
         return self._ray_cache[key]
 

@@ -96,17 +96,13 @@ class MixturePosterior:
             return self
         changed = np.flatnonzero((self.scale.view(np.int64) != previous.scale.view(np.int64)).any(axis=(1, 2))
                                  | (self.nu.view(np.int64) != previous.nu.view(np.int64)))
-        parts = {}
-        for name, compute in (("precision_scale", lambda scale, nu: np.linalg.inv(scale)),
-                              ("log_det_scale", lambda scale, nu: np.linalg.slogdet(scale)[1])):
-            value = getattr(previous, name).copy()
-            if len(changed):
-                value[changed] = compute(self.scale[changed], self.nu[changed])
-            parts[name] = value
+        inverse, log_det_scale = previous.precision_scale.copy(), previous.log_det_scale.copy()
         log_det = previous.expected_log_det_precision.copy()
         if len(changed):
-            log_det[changed] = _expected_log_det(self.nu[changed], parts["log_det_scale"][changed])
-        self.__dict__.update(parts, expected_log_det_precision=log_det)
+            inverse[changed] = np.linalg.inv(self.scale[changed])
+            log_det_scale[changed] = np.linalg.slogdet(self.scale[changed])[1]
+            log_det[changed] = _expected_log_det(self.nu[changed], log_det_scale[changed])
+        self.__dict__.update(precision_scale=inverse, log_det_scale=log_det_scale, expected_log_det_precision=log_det)
         return self
 
 

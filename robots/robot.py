@@ -70,6 +70,11 @@ class FetchRobot:
         base_actuators = _ids(model, mujoco.mjtObj.mjOBJ_ACTUATOR, BASE_ACTUATORS, "actuator")
         arm_actuators = _ids(model, mujoco.mjtObj.mjOBJ_ACTUATOR, ARM_ACTUATORS, "actuator")
         self._arm_act = model.actuator_actadr[arm_actuators]
+        # an arm servo's torque saturates once its target leads the joint by (effort + kv v) / kp
+        # (rad; at the joint's top speed v the damping kv v takes its share)
+        kp, kv = model.actuator_gainprm[arm_actuators, 0], -model.actuator_biasprm[arm_actuators, 2]
+        top_speed = model.actuator_ctrlrange[arm_actuators, 1]
+        self._arm_windup = (model.actuator_forcerange[arm_actuators, 1] + kv * top_speed) / kp
         # ctrl[self._ctrl_ids] = action[:9]: forward, yaw rate, 7 arm velocities (lateral stays 0).
         self._ctrl_ids = np.concatenate([base_actuators[[0, 2]], arm_actuators])
         self._lateral_ctrl = int(base_actuators[1])
@@ -148,6 +153,12 @@ class FetchRobot:
         # is blocked, it does not store a turn to release later).
         yaw = data.qpos[self._yaw_qpos]
         data.act[self._yaw_hold_act] = yaw + min(max(data.act[self._yaw_hold_act] - yaw, -YAW_WINDUP), YAW_WINDUP)
+        # The same for the arm: a joint held back at its torque limit (the base's turn swinging the
+        # arm, a push against furniture) must not store the commanded travel and release it as an
+        # overshoot; it did, and the shoulder pan settled into a 1.2 rad swing at its top speed
+        # while the base drove (SetTable val 1, the drive to the fridge).
+        angles = data.qpos[self._arm_qpos]
+        data.act[self._arm_act] = angles + np.clip(data.act[self._arm_act] - angles, -self._arm_windup, self._arm_windup)
         self._grasp.command(action[GRIPPER_INDEX])
         mujoco.mj_step(self.model, data, nstep=SUBSTEPS)
         self._roll_wheels()

@@ -54,6 +54,10 @@ class MapSettings:
     camera's empty reading); arm_reach: metres around the base within which components are the
     arm's obstacles; target_clearance: metres around the current target (obj_start, obj_goal)
     within which a component's ellipsoid is not an obstacle (the hand must reach them);
+    touch_clearance: metres around the arm where a joint motion starts within which a component's
+    ellipsoid is not an obstacle for that motion (the arm avoids what it swings towards, not what
+    it starts beside: SetTable val 1-3 finished 4, 6, 4 of 8 stages at 0.02 m, 6, 7, 5 at 0.12 m,
+    all 8 at 0.3 m);
     min_changed: floor cells that must change before navigation takes a new grid; arm_obstacles: whether the map fills the
     controller's obstacle port (off: the port stays empty, as with the privileged map, and the map
     serves navigation only); obstacle_range, obstacle_step: the controller's FlowParams while the
@@ -70,6 +74,7 @@ class MapSettings:
     max_range: float = 8.0
     arm_reach: float = 1.6
     target_clearance: float = 0.15
+    touch_clearance: float = 0.3
     min_changed: int = 20
     arm_obstacles: bool = True
     obstacle_range: float = 0.3
@@ -82,9 +87,11 @@ class MapSettings:
         for name in ("sigma", "factor", "max_range", "arm_reach"):
             if not getattr(self, name) > 0:
                 raise PerceptionError(f"MapSettings.{name} must be > 0, got {getattr(self, name)!r}")
-        if not self.band[1] > self.band[0] or self.min_count < 0 or self.target_clearance < 0:
-            raise PerceptionError(f"MapSettings: band low < high, min_count and target_clearance >= 0, got "
-                                  f"{self.band}, {self.min_count}, {self.target_clearance}")
+        if (not self.band[1] > self.band[0] or self.min_count < 0 or self.target_clearance < 0
+                or self.touch_clearance < 0):
+            raise PerceptionError(f"MapSettings: band low < high, min_count, target_clearance and touch_clearance "
+                                  f">= 0, got {self.band}, {self.min_count}, {self.target_clearance}, "
+                                  f"{self.touch_clearance}")
 
     def as_dict(self) -> dict:
         return {"map": "vbgs" if self.arm_obstacles else "vbgs-nav",
@@ -144,15 +151,31 @@ class MapObstacles:
         self.candidates = EllipsoidObstacles(means[keep], mixture.covariances[keep], s.factor)
         self._targets = None
 
-    def exclude(self, targets: np.ndarray) -> None:
+    def exclude(self, targets: np.ndarray, touching: np.ndarray) -> None:
         """targets (t, 3): points whose ellipsoids within target_clearance are not obstacles (the
-        table top under an object has its mean far from it, its surface 3 cm below the grasp point)."""
+        table top under an object has its mean far from it, its surface 3 cm below the grasp point);
+        touching (m, 3): points along the arm where the current motion started, whose ellipsoids
+        within touch_clearance are not obstacles either. Inside an ellipsoid the repulsor has no
+        outward direction: after releasing the fridge door the hand sat inside the door's
+        ellipsoids, the push threw the arm's belief 0.4 rad from its joints and the drive that
+        followed never settled (SetTable val 1)."""
         targets = np.asarray(targets, float).reshape(-1, 3)
-        if self.candidates is None or (self._targets is not None and np.array_equal(targets, self._targets)):
+        touching = np.asarray(touching, float).reshape(-1, 3)
+        if self.candidates is None or (self._targets is not None and np.array_equal(targets, self._targets[0])
+                                       and np.array_equal(touching, self._targets[1])):
             return
-        self._targets = targets.copy()
-        clear = self.candidates.without_near(targets, self.settings.target_clearance)
+        self._targets = (targets.copy(), touching.copy())
+        s = self.settings
+        clear = self.candidates.without_near(targets, s.target_clearance).without_near(touching, s.touch_clearance)
         self.query = clear if len(clear.means) else NO_OBSTACLES
+
+
+def arm_points(segment_points: list, per_segment: int = 4) -> np.ndarray:
+    """(per_segment * (n - 1) + 1, 3) points along the segments between consecutive pose beliefs' means."""
+    ends = np.array([np.asarray(p.mean).reshape(-1)[:3] for p in segment_points])
+    t = np.arange(per_segment)[None, :, None] / per_segment
+    inner = ends[:-1, None] + t * (ends[1:, None] - ends[:-1, None])
+    return np.vstack([inner.reshape(-1, 3), ends[-1:]])
 
 
 def _route_search(space: FreeSpace) -> GridPlanner:
@@ -166,6 +189,8 @@ class MapLevel:
     def __init__(self, settings: MapSettings, handles: MapHandles, levels: AgentLevels) -> None:
         self.settings, self.handles, self.graph = settings, handles, levels.graph
         self.controller_goal = levels.controller.goal
+        self._arm = levels.controller.arm.segment_points
+        self._revision, self._touching = -1, np.zeros((0, 3))
         self.obstacles = MapObstacles(settings)
         floor = levels.facts.floor
         self._frame = (floor.origin, floor.shape, floor.resolution)
@@ -188,7 +213,9 @@ class MapLevel:
                 self.obstacles.update(self.handles, pose[:2])
             self.routing.update(self.floor(), pose)
         if self.settings.arm_obstacles:
-            self.obstacles.exclude(np.stack([obs["obj_start"], obs["obj_goal"]]))
+            if self.controller_goal.revision != self._revision:    # a new motion: where the arm starts it
+                self._revision, self._touching = self.controller_goal.revision, arm_points(self._arm)
+            self.obstacles.exclude(np.stack([obs["obj_start"], obs["obj_goal"]]), self._touching)
             goal = self.controller_goal.goal
             self.obstacles.aimed = goal.ee_position is not None or goal.base_position is not None
         for port, frame in camera_frames(obs, self.settings.max_range).items():

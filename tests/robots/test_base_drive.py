@@ -136,3 +136,26 @@ def test_turning_the_arm_into_a_wall_stops_the_turn_without_wind_up():
     after = robot.observe()["base_pose"]
     # It turns back by the command, less at most the heading lag that the wind-up bound allows.
     assert 0.5 - 2 * YAW_WINDUP < after[2] - blocked[2] < 0.5 + 0.01
+
+
+def test_an_arm_held_at_a_wall_does_not_store_the_commanded_travel():
+    """The stretched arm panned right into a wall for 1 s, then commanded back: it leaves the wall at
+    once and turns back by the command, less at most the servo's bounded lead (no stored travel
+    keeps it pressed there)."""
+    model, data, robot = build(lambda spec: add_box(spec, "wall", (0.6, -0.45, 0.5), (0.6, 0.05, 0.5)),
+                               arm=np.zeros(7))
+    top = model.actuator_ctrlrange[model.actuator("shoulder_pan_joint_vel").id, 1]
+    pan = model.jnt_qposadr[model.joint("shoulder_pan_joint").id]
+    push = np.zeros(7)
+    push[0] = -top
+    for _ in range(30):
+        robot.step(make_action(arm=push))
+    blocked = data.qpos[pan]
+    assert blocked > -1.0 * top + 0.3                         # the wall stopped the pan well short of the command
+    for _ in range(15):                                       # 0.5 s back at top speed
+        robot.step(make_action(arm=-push))
+    moved = data.qpos[pan] - blocked
+    servo = model.actuator("shoulder_pan_joint_vel").id
+    # the servo's largest lead: torque limit plus damping at top speed, over its stiffness (rad)
+    lead = (model.actuator_forcerange[servo, 1] - model.actuator_biasprm[servo, 2] * top) / model.actuator_gainprm[servo, 0]
+    assert 0.5 * top - 2 * lead - 0.05 < moved < 0.5 * top       # unbounded, it stayed at the wall (0.0 rad)

@@ -3,18 +3,23 @@
 camera entries as frames (stale images never fed), and the settings' validation."""
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 
 from fg_engine.exponential import GaussianMixtureMap, MixturePrior
 from fg_engine.exponential.statistics import SufficientStatistics
 from models.agent.map_navigation import MapRouting
-from models.agent.perception import (MapObstacles, MapSettings, PerceptionError, camera_frames, perception_for)
+from models.agent.perception import (MapObstacles, MapSettings, PerceptionError, arm_points, camera_frames,
+                                     perception_for)
 from models.navigation import FreeSpace, GridPlanner
 from models.navigation.route import Route
 from models.obstacles import NO_OBSTACLES
 from models.occupancy import OccupancyGrid
 from models.vbgs import EllipsoidObstacles
+
+NOWHERE = np.zeros((0, 3))                 # no arm points: nothing touched
 
 
 class _Handles:
@@ -53,15 +58,42 @@ def test_arm_obstacles_are_the_map_components_near_the_base_off_the_floor_and_of
     source = MapObstacles(settings)
     source.update(_Handles(mixture), np.zeros(2))
     assert source.current() is NO_OBSTACLES                     # nothing before the targets are known
-    source.exclude(np.array([[1.0, 0.0, 0.8], [9.0, 9.0, 9.0]]))
+    source.exclude(np.array([[1.0, 0.0, 0.8], [9.0, 9.0, 9.0]]), NOWHERE)
     plug = mixture.plug_in()
     oracle = EllipsoidObstacles(plug.means[[0, 4]], plug.covariances[[0, 4]], settings.factor)
     probes = np.array([[0.5, 0.0, 1.2], [1.0, 0.0, 0.9], [0.6, 0.1, 0.2], [0.0, 0.5, 1.2]])
     for got, want in zip(source.current().nearest(probes), oracle.nearest(probes)):
         np.testing.assert_allclose(got, want)
     np.testing.assert_allclose(source.current().means, plug.means[[0, 4]])
-    source.exclude(np.array([[0.0, 1.0, 1.25]]))               # a new target (the hand's goal): 4 goes, 3 is back
+    source.exclude(np.array([[0.0, 1.0, 1.25]]), NOWHERE)      # a new target (the hand's goal): 4 goes, 3 is back
     np.testing.assert_allclose(source.current().means, plug.means[[0, 3]])
+
+
+def test_what_the_arm_touches_where_a_motion_starts_is_not_an_obstacle_for_that_motion():
+    means = np.array([[0.5, 0.0, 0.8], [0.0, 1.0, 1.2], [-0.8, 0.0, 1.0]])
+    mixture = _mixture(means, np.full(3, 50.0))
+    settings = MapSettings(min_count=20.0, arm_reach=1.6, touch_clearance=0.3)
+    source = MapObstacles(settings)
+    source.update(_Handles(mixture), np.zeros(2))
+    plug = mixture.plug_in()
+    arm = np.array([[0.5, 0.0, 1.0], [0.0, 0.0, 1.0]])
+    # the oracle: each ellipsoid's own surface distance to the arm's points (its nearest query)
+    gap = [EllipsoidObstacles(plug.means[[k]], plug.covariances[[k]], settings.factor).nearest(arm)[0].min()
+           for k in range(3)]
+    keep = [k for k in range(3) if gap[k] > settings.touch_clearance]
+    assert 0 < len(keep) < 3                                     # the case separates the components
+    source.exclude(np.array([[9.0, 9.0, 9.0]]), arm)
+    np.testing.assert_allclose(source.current().means, plug.means[keep])
+    source.exclude(np.array([[9.0, 9.0, 9.0]]), NOWHERE)         # the next motion starts elsewhere
+    np.testing.assert_allclose(source.current().means, plug.means)
+
+
+def test_arm_points_run_along_the_segments_between_the_pose_beliefs():
+    beliefs = [SimpleNamespace(mean=np.array([[0.0, 0.0, 0.0, 1, 0, 0, 0], [0] * 7])),
+               SimpleNamespace(mean=np.array([[1.0, 0.0, 0.0, 1, 0, 0, 0], [0] * 7])),
+               SimpleNamespace(mean=np.array([[1.0, 2.0, 0.0, 1, 0, 0, 0], [0] * 7]))]
+    np.testing.assert_allclose(arm_points(beliefs, per_segment=2),
+                               [[0, 0, 0], [0.5, 0, 0], [1, 0, 0], [1, 1, 0], [1, 2, 0]])
 
 
 def _corridor(blocked: bool) -> OccupancyGrid:

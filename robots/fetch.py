@@ -61,6 +61,7 @@ YAW_WINDUP = _YAW_TORQUE / _YAW_KP                        # rad: beyond this the
 YAW_HOLD_ACTUATOR = "base_yaw_hold"
 # N m/rad of the integrated-velocity servos, damping ratio 1.5 (at the compile configuration): from
 # rest, a velocity command is tracked within ~3 % after 5 control steps (0.17 s), overshooting < 11 %.
+# FetchRobot bounds each servo's lead over its joint (anti-wind-up, like the yaw hold's).
 _ARM_KP = (3200.0, 3200.0, 1200.0, 1200.0, 600.0, 600.0, 160.0)
 _ARM_DAMPRATIO = 1.5
 _ARM_ARMATURE = 0.05

@@ -14,7 +14,8 @@ binding:
    query the controller's obstacle port reads (`MapObstacles`) and the floor grid navigation plans
    on (models.agent.map_navigation; re-planned when the new grid blocks the route); the
    obstacles leave out the ellipsoids near the current object's start and goal (again whenever
-   they move), and none reach the port while the hand or the base is aimed (see `MapObstacles`);
+   they move) and, for each joint motion, those beside the arm where it starts; none reach the
+   port while the hand or the base is aimed (see `MapObstacles`);
 2. fresh camera images (`camera_fresh` = 1) enter the camera ports as `CameraFrame`s, without the
    pixels the observation's self mask marks (the robot's links, the held object) and without
    pixels beyond `max_range`; the map level absorbs them when it is next due (stale images are
@@ -128,7 +129,9 @@ class MapObstacles:
     Pushing a drawer shut, the forearm over the cabinet held the hand 7 cm above the handle and
     every release timed out (SetTable val 0); turning on a stand beside a counter, the carried
     arm's repulsion stopped the turn and the drive never arrived (PrepareGroceries val 6). The
-    map guards the arm when it moves on its own: folding and unfolding (joint goals only)."""
+    map guards the arm when it moves on its own: folding and unfolding (joint goals only), and
+    then only from what the arm swings towards: ellipsoids within touch_clearance of the arm where
+    the motion starts are left out (see `exclude`)."""
 
     def __init__(self, settings: MapSettings) -> None:
         self.settings = settings

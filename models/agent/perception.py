@@ -158,10 +158,11 @@ class MapObstacles:
         """targets (t, 3): points whose ellipsoids within target_clearance are not obstacles (the
         table top under an object has its mean far from it, its surface 3 cm below the grasp point);
         touching (m, 3): points along the arm where the current motion started, whose ellipsoids
-        within touch_clearance are not obstacles either. Inside an ellipsoid the repulsor has no
-        outward direction: after releasing the fridge door the hand sat inside the door's
-        ellipsoids, the push threw the arm's belief 0.4 rad from its joints and the drive that
-        followed never settled (SetTable val 1)."""
+        within touch_clearance are not obstacles either. A motion that starts beside an ellipsoid
+        is pushed at once, and the push leaves the arm's link beliefs off their kinematics for
+        hundreds of ticks: after releasing the fridge door the hand sat inside the door's
+        ellipsoids; folding 3 cm from a cabinet left the hand's belief 0.11 m from the hand and
+        the drive that followed stopped 0.65 m short of its stand (SetTable val 1)."""
         targets = np.asarray(targets, float).reshape(-1, 3)
         touching = np.asarray(touching, float).reshape(-1, 3)
         if self.candidates is None or (self._targets is not None and np.array_equal(targets, self._targets[0])

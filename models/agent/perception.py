@@ -14,7 +14,7 @@ binding:
    query the controller's obstacle port reads (`MapObstacles`) and the floor grid navigation plans
    on (models.agent.map_navigation; re-planned when the new grid blocks the route); the
    obstacles leave out the ellipsoids near the current object's start and goal (again whenever
-   they move) and, for each joint motion, those beside the arm where it starts and ends; none reach the
+   they move) and, for each joint motion, those beside the arm where it starts; none reach the
    port while the hand or the base is aimed (see `MapObstacles`);
 2. fresh camera images (`camera_fresh` = 1) enter the camera ports as `CameraFrame`s, without the
    pixels the observation's self mask marks (the robot's links, the held object) and without
@@ -55,11 +55,10 @@ class MapSettings:
     camera's empty reading); arm_reach: metres around the base within which components are the
     arm's obstacles; target_clearance: metres around the current target (obj_start, obj_goal)
     within which a component's ellipsoid is not an obstacle (the hand must reach them);
-    touch_clearance: metres around the arm where a joint motion starts, and where its joint goal
-    puts the arm, within which a component's ellipsoid is not an obstacle for that motion (the arm
-    avoids what lies between, not what it starts beside nor the posture the skill chose: SetTable
-    val 1-3 finished 4, 6, 4 of 8 stages at 0.02 m around the start, 6, 7, 5 at 0.12 m, all 8 at
-    0.3 m);
+    touch_clearance: metres around the arm where a joint motion starts within which a component's
+    ellipsoid is not an obstacle for that motion (the arm avoids what it swings towards, not what
+    it starts beside: SetTable val 1-3 finished 4, 6, 4 of 8 stages at 0.02 m, 6, 7, 5 at 0.12 m,
+    all 8 at 0.3 m);
     min_changed: floor cells that must change before navigation takes a new grid; arm_obstacles: whether the map fills the
     controller's obstacle port (off: the port stays empty, as with the privileged map, and the map
     serves navigation only); obstacle_range, obstacle_step: the controller's FlowParams while the
@@ -131,8 +130,8 @@ class MapObstacles:
     every release timed out (SetTable val 0); turning on a stand beside a counter, the carried
     arm's repulsion stopped the turn and the drive never arrived (PrepareGroceries val 6). The
     map guards the arm when it moves on its own: folding and unfolding (joint goals only), and
-    then only from what lies between: ellipsoids within touch_clearance of the arm where the
-    motion starts and where its goal puts it are left out (see `exclude`)."""
+    then only from what the arm swings towards: ellipsoids within touch_clearance of the arm where
+    the motion starts are left out (see `exclude`)."""
 
     def __init__(self, settings: MapSettings) -> None:
         self.settings = settings
@@ -158,14 +157,12 @@ class MapObstacles:
     def exclude(self, targets: np.ndarray, touching: np.ndarray) -> None:
         """targets (t, 3): points whose ellipsoids within target_clearance are not obstacles (the
         table top under an object has its mean far from it, its surface 3 cm below the grasp point);
-        touching (m, 3): points along the arm where the current motion started and where its goal
-        puts it, whose ellipsoids within touch_clearance are not obstacles either. A motion that
-        starts beside an ellipsoid is pushed at once, and the push leaves the arm's link beliefs
-        off their kinematics for hundreds of ticks: after releasing the fridge door the hand sat inside the door's
+        touching (m, 3): points along the arm where the current motion started, whose ellipsoids
+        within touch_clearance are not obstacles either. A motion that starts beside an ellipsoid
+        is pushed at once, and the push leaves the arm's link beliefs off their kinematics for
+        hundreds of ticks: after releasing the fridge door the hand sat inside the door's
         ellipsoids; folding 3 cm from a cabinet left the hand's belief 0.11 m from the hand and
-        the drive that followed stopped 0.65 m short of its stand (SetTable val 1). Ellipsoids at
-        the goal posture deflect it: unfolding in front of the open fridge, the arm was pushed off
-        its posture and the hand then met the door (SetTable val 9)."""
+        the drive that followed stopped 0.65 m short of its stand (SetTable val 1)."""
         targets = np.asarray(targets, float).reshape(-1, 3)
         touching = np.asarray(touching, float).reshape(-1, 3)
         if self.candidates is None or (self._targets is not None and np.array_equal(targets, self._targets[0])

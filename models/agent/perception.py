@@ -174,10 +174,9 @@ class MapObstacles:
         self.query = clear if len(clear.means) else NO_OBSTACLES
 
 
-def arm_points(ends: np.ndarray, per_segment: int = 4) -> np.ndarray:
-    """ends (n, 3): consecutive points of the arm (links, then the ee) -> (per_segment * (n - 1) + 1, 3)
-    points along the segments between them."""
-    ends = np.asarray(ends, float).reshape(-1, 3)
+def arm_points(segment_points: list, per_segment: int = 4) -> np.ndarray:
+    """(per_segment * (n - 1) + 1, 3) points along the segments between consecutive pose beliefs' means."""
+    ends = np.array([np.asarray(p.mean).reshape(-1)[:3] for p in segment_points])
     t = np.arange(per_segment)[None, :, None] / per_segment
     inner = ends[:-1, None] + t * (ends[1:, None] - ends[:-1, None])
     return np.vstack([inner.reshape(-1, 3), ends[-1:]])
@@ -194,7 +193,7 @@ class MapLevel:
     def __init__(self, settings: MapSettings, handles: MapHandles, levels: AgentLevels) -> None:
         self.settings, self.handles, self.graph = settings, handles, levels.graph
         self.controller_goal = levels.controller.goal
-        self._arm = levels.controller.arm
+        self._arm = levels.controller.arm.segment_points
         self._revision, self._touching = -1, np.zeros((0, 3))
         self.obstacles = MapObstacles(settings)
         floor = levels.facts.floor
@@ -218,26 +217,14 @@ class MapLevel:
                 self.obstacles.update(self.handles, pose[:2])
             self.routing.update(self.floor(), pose)
         if self.settings.arm_obstacles:
-            if self.controller_goal.revision != self._revision:    # a new motion: where the arm starts and ends it
-                self._revision, self._touching = self.controller_goal.revision, self._motion_ends()
+            if self.controller_goal.revision != self._revision:    # a new motion: where the arm starts it
+                self._revision, self._touching = self.controller_goal.revision, arm_points(self._arm)
             self.obstacles.exclude(np.stack([obs["obj_start"], obs["obj_goal"]]), self._touching)
             goal = self.controller_goal.goal
             self.obstacles.aimed = goal.ee_position is not None or goal.base_position is not None
         for port, frame in camera_frames(obs, self.settings.max_range).items():
             self.graph.observe(port, frame)
             self.fed += 1
-
-    def _motion_ends(self) -> np.ndarray:
-        """Points along the arm as it is (its pose beliefs) and, for a joint goal, as the goal puts
-        it (the model's kinematics at the goal angles, free joints where they are)."""
-        arm = self._arm
-        now = np.array([np.asarray(p.mean)[0, :3] for p in arm.segment_points])
-        joints = self.controller_goal.goal.joints
-        if joints is None:
-            return arm_points(now)
-        angles = np.where(np.isnan(joints), arm.angles(), joints)
-        then = np.array([pose[:3] for pose in arm.predicted_poses(angles, np.asarray(arm.root.mean)[0])])
-        return np.vstack([arm_points(now), arm_points(then)])
 
     def telemetry(self) -> dict:
         """The components that count as matter (a recording draws them as ellipsoids)."""

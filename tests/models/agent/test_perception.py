@@ -3,6 +3,8 @@
 camera entries as frames (stale images never fed), and the settings' validation."""
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 
@@ -86,9 +88,11 @@ def test_what_the_arm_touches_where_a_motion_starts_is_not_an_obstacle_for_that_
     np.testing.assert_allclose(source.current().means, plug.means)
 
 
-def test_arm_points_run_along_the_segments_between_consecutive_points():
-    ends = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 2.0, 0.0]])
-    np.testing.assert_allclose(arm_points(ends, per_segment=2),
+def test_arm_points_run_along_the_segments_between_the_pose_beliefs():
+    beliefs = [SimpleNamespace(mean=np.array([[0.0, 0.0, 0.0, 1, 0, 0, 0], [0] * 7])),
+               SimpleNamespace(mean=np.array([[1.0, 0.0, 0.0, 1, 0, 0, 0], [0] * 7])),
+               SimpleNamespace(mean=np.array([[1.0, 2.0, 0.0, 1, 0, 0, 0], [0] * 7]))]
+    np.testing.assert_allclose(arm_points(beliefs, per_segment=2),
                                [[0, 0, 0], [0.5, 0, 0], [1, 0, 0], [1, 1, 0], [1, 2, 0]])
 
 

@@ -138,7 +138,7 @@ class MapObstacles:
         self.query: ObstacleQuery = NO_OBSTACLES
         self.candidates: EllipsoidObstacles | None = None       # the last update's, before `exclude`
         self.aimed = False
-        self._targets: np.ndarray | None = None
+        self._targets: tuple[np.ndarray, np.ndarray] | None = None     # the last exclude()'s (targets, touching)
 
     def current(self) -> ObstacleQuery:
         return NO_OBSTACLES if self.aimed else self.query

@@ -258,6 +258,10 @@ class SegmentRepulsor(Force):
     def active(self) -> bool:
         return self.point is not None
 
+    def release(self) -> None:
+        """No obstacle near: the state a refresh leaves when nothing is within gamma."""
+        self.point = None
+
     def evaluate(self, own: np.ndarray, other: np.ndarray):
         value = np.zeros(7)
         jacs = [np.zeros((7, 7)), np.zeros((7, 7))]

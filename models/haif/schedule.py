@@ -26,7 +26,7 @@ from fg_engine.level import Level, UpdateRule
 from fg_engine.variables import Gaussian, Variable
 from fg_engine.continuous import Action, ActionFlow, GaussNewtonFlow
 from models.haif.lowerings import haif_lowerings
-from models.haif.obstacle_force import ObstaclePort
+from models.haif.obstacle_force import ObstaclePort, SegmentRepulsor
 from models.kinematics import KinematicChain
 
 
@@ -110,5 +110,18 @@ class ObstacleSwitch(UpdateRule):
         return bool(np.min(distance) < self.reach)
 
     def sweep(self, graph: Graph, level: Level, variables: list[Variable]) -> None:
-        self.last_near = self.obstacle_in_range()
-        (self.near if self.last_near else self.far).sweep(graph, level, variables)
+        near = self.obstacle_in_range()
+        if self.last_near and not near:
+            self._release(graph, level)
+        self.last_near = near
+        (self.near if near else self.far).sweep(graph, level, variables)
+
+    def _release(self, graph: Graph, level: Level) -> None:
+        """Leaving the short step: the far plan has no repulsor on (nothing is within reach), so
+        the port's segment repulsors are let go too; otherwise they keep the near plan's last
+        push and every energy read from the factors counts it (SetTable, link dynamics 1.5e5
+        while driving)."""
+        for factor in graph.level_factors(level.name):
+            for force, *_ in getattr(factor, "forces", ()):
+                if isinstance(force, SegmentRepulsor) and force.obstacles is self.port:
+                    force.release()

@@ -13,6 +13,7 @@ from fg_engine.continuous import Constant, GaussianFactor, GaussNewtonFlow
 from fg_engine.continuous.fused_flow import FusedGaussNewton
 from models.goals import GoalGains, GoalSet
 from models.haif.arm import ArmParams
+from models.haif.obstacle_force import SegmentRepulsor
 from models.haif.schedule import FlowParams
 from models.haif.standalone import standalone_arm, standalone_whole_body
 from models.haif.whole_body import BaseGeometry
@@ -143,6 +144,13 @@ def test_obstacle_port_switches_to_the_short_step_only_in_range_and_follows_a_mo
     assert np.abs(pushed - plain).max() > 1e-6
     # the push points away from the sphere: the ee belief ends lower than the free twin's
     assert with_sphere.handles.arm.ee.mean[0, 2] < free.handles.arm.ee.mean[0, 2]
+    # moved away again, the long step runs and no repulsor is left active behind it (the
+    # factors' own energies then read what the fused plan solves: no stale push)
+    spheres.move(np.array([[10.0, 10.0, 10.0]]))
+    with_sphere.step(obs)
+    assert not rule.last_near
+    dynamics = [f for f in with_sphere.graph.factors.values() if f.name.startswith("arm.") and "dynamics" in f.name]
+    assert not any(force.active for f in dynamics for force, _, _ in f.forces if isinstance(force, SegmentRepulsor))
 
 
 def test_replaced_function_and_full_precision_fall_back_to_the_factors_own_linearization():

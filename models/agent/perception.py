@@ -32,6 +32,7 @@ import numpy as np
 from fg_engine.exponential import MixturePrior, StreamingCAVI
 from models.agent.hierarchy import COMFORT, PLAN_MARGIN, ROUTE_PENALTY, AgentLevels
 from models.agent.map_navigation import MapRouting
+from models.haif.obstacle_force import along_segments
 from models.haif.schedule import FlowParams
 from models.navigation import FreeSpace, GridPlanner, clearance_cost
 from models.obstacles import NO_OBSTACLES, ObstacleQuery
@@ -40,6 +41,7 @@ from models.vbgs import (CameraFrame, EllipsoidObstacles, MapHandles, PinholeInt
                          declare_map)
 
 CAMERAS = ("head", "arm")          # observation prefixes; ports are "<camera>_camera"
+TOUCH_FRACTIONS = np.linspace(0.0, 1.0, 5)   # where along each arm segment the touch clearance is measured
 
 
 class PerceptionError(ValueError):
@@ -174,14 +176,6 @@ class MapObstacles:
         self.query = clear if len(clear.means) else NO_OBSTACLES
 
 
-def arm_points(segment_points: list, per_segment: int = 4) -> np.ndarray:
-    """(per_segment * (n - 1) + 1, 3) points along the segments between consecutive pose beliefs' means."""
-    ends = np.array([np.asarray(p.mean).reshape(-1)[:3] for p in segment_points])
-    t = np.arange(per_segment)[None, :, None] / per_segment
-    inner = ends[:-1, None] + t * (ends[1:, None] - ends[:-1, None])
-    return np.vstack([inner.reshape(-1, 3), ends[-1:]])
-
-
 def _route_search(space: FreeSpace) -> GridPlanner:
     """A* on the map's free space with the agent's clearance cost (as models.agent.hierarchy plans)."""
     return GridPlanner(space, clearance_cost(space, COMFORT, ROUTE_PENALTY))
@@ -218,7 +212,8 @@ class MapLevel:
             self.routing.update(self.floor(), pose)
         if self.settings.arm_obstacles:
             if self.controller_goal.revision != self._revision:    # a new motion: where the arm starts it
-                self._revision, self._touching = self.controller_goal.revision, arm_points(self._arm)
+                self._revision = self.controller_goal.revision
+                self._touching = along_segments(self._arm, TOUCH_FRACTIONS)
             self.obstacles.exclude(np.stack([obs["obj_start"], obs["obj_goal"]]), self._touching)
             goal = self.controller_goal.goal
             self.obstacles.aimed = goal.ee_position is not None or goal.base_position is not None

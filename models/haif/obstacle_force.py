@@ -109,6 +109,14 @@ def box_nearest(points, centres, halves, rotations):
     return distance, closest
 
 
+def along_segments(beliefs: list, fractions: np.ndarray) -> np.ndarray:
+    """((k - 1) * S, 3) points at `fractions` (S,) of the way along each segment between the
+    consecutive pose beliefs' positions (k beliefs; a segment's samples together, root side first)."""
+    ends = np.array([np.asarray(b.mean)[0, :3] for b in beliefs])
+    fractions = np.asarray(fractions, float).reshape(1, -1, 1)
+    return (ends[:-1, None, :] + fractions * (ends[1:] - ends[:-1])[:, None, :]).reshape(-1, 3)
+
+
 @numba.njit(cache=True)
 def segment_samples(X, own, other, fractions):
     """The points SegmentRepulsor.refresh asks for, for n repulsors at once (the same operations):

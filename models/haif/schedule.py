@@ -26,7 +26,7 @@ from fg_engine.level import Level, UpdateRule
 from fg_engine.variables import Gaussian, Variable
 from fg_engine.continuous import Action, ActionFlow, GaussNewtonFlow
 from models.haif.lowerings import haif_lowerings
-from models.haif.obstacle_force import ObstaclePort, SegmentRepulsor
+from models.haif.obstacle_force import ObstaclePort, SegmentRepulsor, along_segments
 from models.kinematics import KinematicChain
 
 
@@ -91,7 +91,7 @@ class ObstacleSwitch(UpdateRule):
                  samples: int = 9, fused: bool = True) -> None:
         self.port, self.points, self.reach, self.far, self.near = port, list(points), float(reach), far, near
         self.samples, self.fused = samples, fused
-        self.fractions = np.linspace(0.0, 1.0, samples)[:, None]
+        self.fractions = np.linspace(0.0, 1.0, samples)
         self.last_near = False            # which path the last tick took (for reports and tests)
 
     def lowered(self, graph, level, variables, lowerings) -> UpdateRule:
@@ -104,9 +104,7 @@ class ObstacleSwitch(UpdateRule):
     def obstacle_in_range(self) -> bool:
         if self.port.empty:
             return False
-        ends = np.array([p.mean[0, :3] for p in self.points])                       # (k, 3)
-        samples = ends[:-1, None, :] + self.fractions[None] * (ends[1:] - ends[:-1])[:, None, :]
-        distance, _ = self.port.nearest(samples.reshape(-1, 3))
+        distance, _ = self.port.nearest(along_segments(self.points, self.fractions))
         return bool(np.min(distance) < self.reach)
 
     def sweep(self, graph: Graph, level: Level, variables: list[Variable]) -> None:

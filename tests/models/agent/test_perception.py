@@ -3,16 +3,13 @@
 camera entries as frames (stale images never fed), and the settings' validation."""
 from __future__ import annotations
 
-from types import SimpleNamespace
-
 import numpy as np
 import pytest
 
 from fg_engine.exponential import GaussianMixtureMap, MixturePrior
 from fg_engine.exponential.statistics import SufficientStatistics
 from models.agent.map_navigation import MapRouting
-from models.agent.perception import (MapObstacles, MapSettings, PerceptionError, arm_points, camera_frames,
-                                     perception_for)
+from models.agent.perception import MapObstacles, MapSettings, PerceptionError, camera_frames, perception_for
 from models.navigation import FreeSpace, GridPlanner
 from models.navigation.route import Route
 from models.obstacles import NO_OBSTACLES
@@ -86,14 +83,6 @@ def test_what_the_arm_touches_where_a_motion_starts_is_not_an_obstacle_for_that_
     np.testing.assert_allclose(source.current().means, plug.means[keep])
     source.exclude(np.array([[9.0, 9.0, 9.0]]), NOWHERE)         # the next motion starts elsewhere
     np.testing.assert_allclose(source.current().means, plug.means)
-
-
-def test_arm_points_run_along_the_segments_between_the_pose_beliefs():
-    beliefs = [SimpleNamespace(mean=np.array([[0.0, 0.0, 0.0, 1, 0, 0, 0], [0] * 7])),
-               SimpleNamespace(mean=np.array([[1.0, 0.0, 0.0, 1, 0, 0, 0], [0] * 7])),
-               SimpleNamespace(mean=np.array([[1.0, 2.0, 0.0, 1, 0, 0, 0], [0] * 7]))]
-    np.testing.assert_allclose(arm_points(beliefs, per_segment=2),
-                               [[0, 0, 0], [0.5, 0, 0], [1, 0, 0], [1, 1, 0], [1, 2, 0]])
 
 
 def _corridor(blocked: bool) -> OccupancyGrid:

@@ -5,6 +5,8 @@ start to the target. Segments: consecutive joint origins (MuJoCo's xanchor) and 
 end-effector point; kinematic arm as in examples/reach.py."""
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import robots  # noqa: F401  (chooses the GL backend before mujoco is imported)
 import mujoco
 import numpy as np
@@ -13,6 +15,7 @@ import pytest
 from arms import compiled
 from models.goals import GoalSet
 from models.haif.arm import ArmParams
+from models.haif.obstacle_force import along_segments
 from models.haif.standalone import standalone_arm
 from models.obstacles import SphereObstacles, StaticObstacles
 from robots.chain import extract_chain
@@ -69,3 +72,9 @@ def test_sphere_on_the_path_is_avoided_and_the_target_reached(target_q):
     assert clearance > RADIUS
     assert error < 0.01
     assert violation <= 1e-3
+
+
+def test_along_segments_samples_each_segment_between_consecutive_pose_beliefs():
+    beliefs = [SimpleNamespace(mean=np.array([[x, y, 0.0, 1, 0, 0, 0], [0] * 7])) for x, y in ((0, 0), (1, 0), (1, 2))]
+    np.testing.assert_allclose(along_segments(beliefs, np.array([0.0, 0.5, 1.0])),
+                               [[0, 0, 0], [0.5, 0, 0], [1, 0, 0], [1, 0, 0], [1, 1, 0], [1, 2, 0]])

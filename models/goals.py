@@ -128,14 +128,55 @@ def _weights(weights, count: int) -> np.ndarray:
 MAJORITY = 0.5
 
 
-def _mean_of_present(values: list, q: np.ndarray) -> np.ndarray | None:
+class _TableRows:
+    """A goal-set table's terms stacked row by row, once per table (a level's belief over a table
+    moves for many ticks while the table stays). rows: the GoalSets, kept so that their ids, the
+    cache key, are not reused while the entry lives. A term's stack holds zeros where a row lacks it."""
+
+    def __init__(self, rows: tuple) -> None:
+        self.rows = rows
+        self.present = np.array([[g.ee_position is not None, g.ee_orientation is not None, g.base_position is not None,
+                                  g.has_heading_goal, g.joints is not None] for g in rows], dtype=float)
+        self.gains = np.stack([g.gains.as_array() for g in rows])
+        self.ee_position = self._stack([g.ee_position for g in rows], 3)
+        self.base_position = self._stack([g.base_position for g in rows], 2)
+        self.joints = self._stack([g.joints for g in rows], ARM_JOINTS)
+        self.has_heading = np.array([g.base_heading is not None for g in rows])
+        self.heading = np.array([0.0 if g.base_heading is None else g.base_heading for g in rows])
+        self.face_goal = np.array([g.face_goal for g in rows])
+        self.gripper = np.array([g.gripper for g in rows])
+        self.tolerance = np.array([g.tolerance for g in rows])
+
+    @staticmethod
+    def _stack(values: list, size: int) -> tuple[np.ndarray, np.ndarray]:
+        """(mask (k,) of the rows that have the term, their values (k, size), zeros elsewhere)."""
+        mask = np.array([v is not None for v in values])
+        return mask, np.stack([np.zeros(size) if v is None else v for v in values])
+
+
+_TABLES: dict[tuple[int, ...], _TableRows] = {}
+_TABLES_KEPT = 8
+
+
+def _table_rows(table: list[GoalSet]) -> _TableRows:
+    key = tuple(map(id, table))
+    rows = _TABLES.get(key)
+    if rows is None:
+        if len(_TABLES) >= _TABLES_KEPT:
+            del _TABLES[next(iter(_TABLES))]           # the oldest entry
+        rows = _TABLES[key] = _TableRows(tuple(table))
+    return rows
+
+
+def _mean_of_present(term: tuple[np.ndarray, np.ndarray], q: np.ndarray) -> np.ndarray | None:
     """Weighted mean over the table rows that define the term (weights renormalised); None unless
-    those rows carry at least MAJORITY of the belief (a goal that improbable states hold is none)."""
-    rows = [(w, v) for w, v in zip(q, values) if v is not None and w > 0]
-    if not rows or sum(w for w, _ in rows) < MAJORITY:
+    those rows carry at least MAJORITY of the belief (a goal that improbable states hold is none).
+    term: (mask, values) of `_TableRows._stack`; q (k,) > 0."""
+    mask, values = term
+    if not mask.any() or sum(q[mask].tolist()) < MAJORITY:
         return None
-    w = np.array([r[0] for r in rows])
-    return (w[:, None] * np.stack([r[1] for r in rows])).sum(0) / w.sum()
+    w = q[mask]
+    return (w[:, None] * values[mask]).sum(0) / w.sum()
 
 
 def circular_mean(angles: np.ndarray, weights: np.ndarray) -> float:
@@ -153,28 +194,20 @@ def _quaternion_mean(quats: list, q: np.ndarray) -> np.ndarray | None:
     return quaternion.normalize(total)
 
 
-def _joint_mean(table: list[GoalSet], q: np.ndarray) -> np.ndarray | None:
+def _joint_mean(term: tuple[np.ndarray, np.ndarray], q: np.ndarray) -> np.ndarray | None:
     """Per joint: weighted mean over the rows that fix it; NaN (free) where the rows that fix it
     carry less than half the weight (the joints share one gain, so a joint only improbable rows
-    fix must not be held at full gain)."""
-    rows = [(w, g.joints) for w, g in zip(q, table) if g.joints is not None and w > 0]
-    if not rows:
+    fix must not be held at full gain). term: (mask, joints) of `_TableRows._stack`; q (k,) > 0."""
+    mask, joints = term
+    if not mask.any():
         return None
-    w = np.array([r[0] for r in rows])[:, None]
-    values = np.stack([r[1] for r in rows])
+    w = q[mask][:, None]
+    values = joints[mask]
     fixed = ~np.isnan(values)
     total = (w * fixed).sum(0)
     mean = (w * np.where(fixed, values, 0.0)).sum(0)
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.where(total >= MAJORITY, mean / np.where(total > 0, total, 1.0), np.nan)
-
-
-def _term_gains(table: list[GoalSet], q: np.ndarray) -> np.ndarray:
-    """Per term, sum_k q_k gain_k over the rows that define it (a row without the term adds no
-    force): the averaged attractor sum_k q_k k_k (mu*_k - mu) = (sum q_k k_k)(mean mu* - mu)."""
-    present = np.array([[g.ee_position is not None, g.ee_orientation is not None, g.base_position is not None,
-                         g.has_heading_goal, g.joints is not None] for g in table], dtype=float)
-    return (q[:, None] * present * np.stack([g.gains.as_array() for g in table])).sum(0)
 
 
 def average_goal_sets(table: list[GoalSet], weights) -> GoalSet:
@@ -183,10 +216,11 @@ def average_goal_sets(table: list[GoalSet], weights) -> GoalSet:
     Vector terms: mu* = sum_k q_k mu*_k over the rows that define the term (weights renormalised
     over those rows; None unless they carry at least MAJORITY of the belief: the goal of states
     the level barely believes in is no goal, and it would keep goal-reached from ever firing), so
-    when every row defines a term the result is exactly q @ table. Gains: per term sum_k q_k gain_k over the rows that
-    define it, so a term that only improbable rows define pulls with a negligible gain. Headings: circular mean of the explicit headings;
-    face_goal holds when rows with face_goal carry more than half the weight (then no explicit
-    heading). Orientation:
+    when every row defines a term the result is exactly q @ table. Gains: per term sum_k q_k gain_k
+    over the rows that define it (the averaged attractor sum_k q_k k_k (mu*_k - mu) is
+    (sum q_k k_k)(mean mu* - mu)), so a term that only improbable rows define pulls with a
+    negligible gain. Headings: circular mean of the explicit headings; face_goal holds when rows
+    with face_goal carry more than half the weight (then no explicit heading). Orientation:
     sign-aligned normalised mean. Joints: per joint over the rows that fix it (NaN = free).
     Gripper and tolerance: q @ values. When one row holds all the weight, that row itself is returned.
     """
@@ -201,23 +235,20 @@ def average_goal_sets(table: list[GoalSet], weights) -> GoalSet:
         return table[int(nonzero[0])]
     if len(nonzero) < len(q):               # rows of zero weight add exactly nothing
         table, q = [table[k] for k in nonzero], q[nonzero]
-    headed = [(w, g.base_heading) for w, g in zip(q, table) if g.base_heading is not None and w > 0]
-    if sum(w for w, _ in headed) < MAJORITY:
-        headed = []
-    face_weight = sum(w for w, g in zip(q, table) if g.face_goal)
-    face_goal = face_weight > MAJORITY
+    rows = _table_rows(table)
+    headed = q[rows.has_heading]
+    face_goal = sum(q[rows.face_goal].tolist()) > MAJORITY
     heading = None
-    if headed and not face_goal:
-        heading = circular_mean(np.array([h for _, h in headed]), np.array([w for w, _ in headed]))
-    gains = _term_gains(table, q)
+    if len(headed) and sum(headed.tolist()) >= MAJORITY and not face_goal:
+        heading = circular_mean(rows.heading[rows.has_heading], headed)
     return GoalSet(
-        ee_position=_mean_of_present([g.ee_position for g in table], q),
+        ee_position=_mean_of_present(rows.ee_position, q),
         ee_orientation=_quaternion_mean([g.ee_orientation for g in table], q),
-        base_position=_mean_of_present([g.base_position for g in table], q),
+        base_position=_mean_of_present(rows.base_position, q),
         base_heading=heading,
         face_goal=face_goal,
-        joints=_joint_mean(table, q),
-        gripper=float(np.clip(q @ np.array([g.gripper for g in table]), -1.0, 1.0)),   # rounding may pass 1
-        gains=GoalGains(*gains),
-        tolerance=float(q @ np.array([g.tolerance for g in table])),
+        joints=_joint_mean(rows.joints, q),
+        gripper=float(np.clip(q @ rows.gripper, -1.0, 1.0)),   # rounding may pass 1
+        gains=GoalGains(*(q[:, None] * rows.present * rows.gains).sum(0)),
+        tolerance=float(q @ rows.tolerance),
     )

@@ -58,6 +58,7 @@ class Proprioception(Observed, ContinuousFactor):
                                   np.broadcast_to(np.asarray(velocity_precision, float), (self.n,))])
         self._precision = Precision(self.pi, 2 * self.n, name)
         self.periodic = np.zeros(self.n, bool) if periodic is None else np.asarray(periodic, bool)
+        self._any_periodic = bool(self.periodic.any())
         self._splits = np.cumsum([b.dim for b in beliefs])[:-1]
         self.sensed: np.ndarray | None = None
         self.applied = np.zeros(action.dim)
@@ -81,7 +82,8 @@ class Proprioception(Observed, ContinuousFactor):
                 raise ObservationError(f"port {self.port!r}: expected {self.n} positions")
             previous = positions if self._previous is None else self._previous
             step = positions - previous
-            step[self.periodic] = wrap(step[self.periodic])
+            if self._any_periodic:
+                step[self.periodic] = wrap(step[self.periodic])
             self._previous = positions.copy()
             return np.concatenate([positions, step / self.dt])
         try:

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from fg_engine.angles import wrap_float
 from fg_engine.continuous import Force, GaussianFactor, GenerativeFunction, wrap
 from models import quaternion as quat
 from models.binding import unicycle
@@ -150,7 +151,7 @@ class HeadingGoal(Force):
 
     @property
     def active(self) -> bool:
-        return self.gain != 0.0 and bool(np.any(self.mask != 0.0))
+        return self.gain != 0.0 and bool(self.mask.any())
 
     def refresh(self, pose: np.ndarray) -> None:
         driving = self._refresh_heading(pose)
@@ -162,10 +163,10 @@ class HeadingGoal(Force):
             if distance > self.lookahead:
                 self.setpoint[:2] = pose[:2] + offset * (self.lookahead / distance)
             if self.anchor is None:
-                self.weights[:2] *= turn_first(wrap(self.setpoint[2] - pose[2]), self.turn_limit)
+                self.weights[:2] *= turn_first(wrap_float(float(self.setpoint[2] - pose[2])), self.turn_limit)
             else:
                 sensed = self.anchor.mean[0]
-                share = turn_first(wrap(self.setpoint[2] - sensed[2]), self.turn_limit)
+                share = turn_first(wrap_float(float(self.setpoint[2] - sensed[2])), self.turn_limit)
                 self.setpoint[:2] = share * self.setpoint[:2] + (1.0 - share) * sensed[:2]
 
     def _refresh_heading(self, pose: np.ndarray) -> bool:
@@ -175,7 +176,7 @@ class HeadingGoal(Force):
             distance = float(np.hypot(dx, dy))
             self._arrived = distance <= (2.0 if self._arrived else 1.0) * self.drive_radius
             bearing = float(np.arctan2(dy, dx))
-            behind = -np.cos(wrap(bearing - self.final_heading))
+            behind = -np.cos(wrap_float(bearing - self.final_heading))
             self._backing = distance <= self.reverse_radius and behind > (0.0 if self._backing else REVERSE_COS)
             if self._arrived or self._backing:       # there, or a short way straight back: keep the heading
                 self.setpoint[2] = self.final_heading

@@ -16,13 +16,15 @@ it and wakes it; the others are declared sinks: `Scheduler.step` returns them to
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Callable, NamedTuple
 
 import numpy as np
 
 from fg_engine import Graph
-from fg_engine.continuous import Clamp, Clamped, GoalReached, GoalTimeout, Grasped, GraspFailed, wrap
+from fg_engine.angles import wrap_float
+from fg_engine.continuous import Clamp, Clamped, GoalReached, GoalTimeout, Grasped, GraspFailed
 from fg_engine.errors import ModelError
 from models import quaternion
 from models.goals import GoalSet
@@ -73,8 +75,9 @@ class EventModalities:
 
 
 class SensedState(NamedTuple):
-    """The state the readings of a tick imply: ee_position (3,), ee_quaternion (4,) w-x-y-z,
-    joints (n,), base_pose (3,) or None (fixed base)."""
+    """The state the readings of a tick imply: ee_position (3,), ee_quaternion (4,) w-x-y-z (None
+    when not asked for: a goal without an ee term needs no forward kinematics), joints (n,),
+    base_pose (3,) or None (fixed base)."""
 
     ee_position: np.ndarray
     ee_quaternion: np.ndarray
@@ -82,43 +85,65 @@ class SensedState(NamedTuple):
     base_pose: np.ndarray | None
 
 
+class GoalCheck:
+    """`goal_error` of one goal set, its fixed joints found once (the events judge every tick);
+    needs_ee: whether the goal has an ee term (else the sensed state need not carry the ee pose)."""
+
+    def __init__(self, goal: GoalSet, params: EventParams) -> None:
+        self.goal, self.params = goal, params
+        self.needs_ee = goal.ee_position is not None or goal.ee_orientation is not None
+        fixed = None if goal.joints is None else np.flatnonzero(~np.isnan(goal.joints))
+        self.fixed = fixed if fixed is not None and len(fixed) else None
+        self.joint_goal = None if self.fixed is None else goal.joints[self.fixed].tolist()
+
+    def __call__(self, sensed: SensedState) -> float:
+        goal, params = self.goal, self.params
+        ratios = []
+        if goal.ee_position is not None:
+            ratios.append(np.linalg.norm(sensed.ee_position - goal.ee_position) / params.ee_tolerance)
+        if goal.ee_orientation is not None:
+            ratios.append(quaternion.angle_between(sensed.ee_quaternion, goal.ee_orientation)
+                          / params.orientation_tolerance)
+        if self.fixed is not None:           # on Python floats: the same numbers as numpy's, cheaper for 7
+            worst = max(abs(wrap_float(a - b)) for a, b in zip(sensed.joints[self.fixed].tolist(), self.joint_goal))
+            ratios.append(worst / params.joint_tolerance)
+        if sensed.base_pose is not None:
+            if goal.base_position is not None:
+                dx, dy = (sensed.base_pose[:2] - goal.base_position).tolist()
+                ratios.append(math.sqrt(dx * dx + dy * dy) / params.base_tolerance)
+            if goal.base_heading is not None:
+                ratios.append(abs(wrap_float(float(sensed.base_pose[2]) - goal.base_heading)) / params.heading_tolerance)
+        return float(max(ratios)) / goal.tolerance if ratios else np.inf
+
+
 def goal_error(goal: GoalSet, sensed: SensedState, params: EventParams) -> float:
     """max over the goal's active terms of error / (tolerance * goal.tolerance) (< 1: reached); inf
     without a goal.
 
     A face-the-goal heading is a means of driving, not a goal: only an explicit heading counts."""
-    ratios = []
-    if goal.ee_position is not None:
-        ratios.append(np.linalg.norm(sensed.ee_position - goal.ee_position) / params.ee_tolerance)
-    if goal.ee_orientation is not None:
-        ratios.append(quaternion.angle_between(sensed.ee_quaternion, goal.ee_orientation) / params.orientation_tolerance)
-    if goal.joints is not None and not np.isnan(goal.joints).all():
-        fixed = ~np.isnan(goal.joints)
-        ratios.append(np.max(np.abs(wrap(sensed.joints[fixed] - goal.joints[fixed]))) / params.joint_tolerance)
-    if sensed.base_pose is not None:
-        if goal.base_position is not None:
-            ratios.append(np.linalg.norm(sensed.base_pose[:2] - goal.base_position) / params.base_tolerance)
-        if goal.base_heading is not None:
-            ratios.append(abs(float(wrap(sensed.base_pose[2] - goal.base_heading))) / params.heading_tolerance)
-    return float(max(ratios)) / goal.tolerance if ratios else np.inf
+    return GoalCheck(goal, params)(sensed)
 
 
 class GoalProgress:
     """The goal error of the current tick, computed once per datum (forward kinematics is the
-    dearest part of an event check). sensed: () -> (datum key, SensedState | None)."""
+    dearest part of an event check, and skipped for goals without an ee term). sensed: () ->
+    (datum key, state function: (ee: bool) -> SensedState | None)."""
 
     def __init__(self, target: GoalTarget, sensed: Callable[[], tuple[object, SensedState | None]],
                  params: EventParams) -> None:
         self.target, self.sensed, self.params = target, sensed, params
         self._key, self._error = None, np.inf
+        self._check = GoalCheck(target.goal, params)
 
     def __call__(self, graph: Graph) -> float:
         key, state_fn = self.sensed()
         key = (key, self.target.revision)
         if key != self._key:
-            state = state_fn()
+            if self._check.goal is not self.target.goal:
+                self._check = GoalCheck(self.target.goal, self.params)
+            state = state_fn(ee=self._check.needs_ee)
             self._key = key
-            self._error = np.inf if state is None else goal_error(self.target.goal, state, self.params)
+            self._error = np.inf if state is None else self._check(state)
         return self._error
 
 

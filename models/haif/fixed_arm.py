@@ -69,13 +69,17 @@ class ArmHandles:
         """The model's forward kinematics of the ee point at `angles` from the current root pose."""
         return self.arm.predicted_poses(np.asarray(angles, float), self.arm.root.mean[0].copy())[-1][:3]
 
-    def sensed_state(self) -> SensedState | None:
+    def sensed_state(self, ee: bool = True) -> SensedState | None:
+        """The state this tick's readings imply (None before the first joint reading); ee: whether
+        to compute the ee pose (forward kinematics) too."""
         sensed = self.arm.proprioception.sensed
         if sensed is None:
             return None
         n = self.arm.chain.n_joints
-        ee = self.ee_pose(sensed[:n], self.arm.root.mean[0])
-        return SensedState(ee[:3], ee[3:], sensed[:n].copy(), None)
+        if not ee:
+            return SensedState(None, None, sensed[:n].copy(), None)
+        pose = self.ee_pose(sensed[:n], self.arm.root.mean[0])
+        return SensedState(pose[:3], pose[3:], sensed[:n].copy(), None)
 
 
 def declare_arm(graph: Graph, level: str, prefix: str, chain: KinematicChain, *, arm: ArmParams = ArmParams(),
@@ -98,7 +102,7 @@ def declare_arm(graph: Graph, level: str, prefix: str, chain: KinematicChain, *,
     ports = ArmPorts(model.joints_port, model.root_port, holding_port, model.obstacles_port)
     handles = ArmHandles(level, prefix, ports, target, ActionVariables(arm=model.action.name, gripper=gripper.name),
                          EventModalities.for_prefix(prefix), model, gripper, EEPose(chain))
-    datum = lambda: (model.proprioception.data_count, tuple(model.root.mean[0]))           # noqa: E731
+    datum = lambda: (model.proprioception.data_count, model.root.mean[0].tobytes())        # noqa: E731
     progress = GoalProgress(target, lambda: (datum(), handles.sensed_state), events)
     declare_events(graph, level, prefix, target, progress, holding, events)
     return handles

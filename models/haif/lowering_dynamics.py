@@ -164,6 +164,8 @@ class DynamicsGroup(TermGroup):
         """SegmentRepulsor.refresh for every force of one query, with one call of the query."""
         latest = query.query if isinstance(query, ObstaclePort) else None
         if type(latest) is SphereObstacles:               # the port's own compiled answer, in one kernel call
+            if not len(latest.radii) and not self.any_near:
+                return                                    # no sphere now, none near before: nothing changes
             s, inside, point, normal, near = refresh_sphere_segments(self.layout.X, own0, other0, fractions,
                                                                      latest.centres, latest.radii, self.par, par_at,
                                                                      self.force_on, index, changed)

@@ -135,15 +135,18 @@ class WholeBodyHandles:
         """The model's own forward kinematics of the ee point (base pose (3,) + arm angles (n,))."""
         return self.arm.predicted_poses(np.asarray(arm_angles, float), self.to_root(np.asarray(base_pose, float)))[-1][:3]
 
-    def sensed_state(self) -> SensedState | None:
-        """The state this tick's readings imply (None before the first joint reading)."""
+    def sensed_state(self, ee: bool = True) -> SensedState | None:
+        """The state this tick's readings imply (None before the first joint reading); ee: whether
+        to compute the ee pose (forward kinematics) too."""
         sensed = self.arm.proprioception.sensed
         if sensed is None:
             return None
         n = self.arm.chain.n_joints
         pose = self.sensed_base_pose.mean[0].copy()
-        ee = self.ee_pose(sensed[:n], planar_root(pose, self.to_root.offset_pos, self.to_root.offset_quat))
-        return SensedState(ee[:3], ee[3:], sensed[:n].copy(), pose)
+        if not ee:
+            return SensedState(None, None, sensed[:n].copy(), pose)
+        pose_ee = self.ee_pose(sensed[:n], planar_root(pose, self.to_root.offset_pos, self.to_root.offset_quat))
+        return SensedState(pose_ee[:3], pose_ee[3:], sensed[:n].copy(), pose)
 
 
 def declare_whole_body(graph: Graph, level: str, prefix: str, chain: KinematicChain, geometry: BaseGeometry, *,
@@ -197,7 +200,7 @@ def declare_whole_body(graph: Graph, level: str, prefix: str, chain: KinematicCh
     handles = WholeBodyHandles(level, prefix, ports, target, actions, EventModalities.for_prefix(prefix), geometry,
                                arm_model, wheels, pose, wheel_action, gripper, sensed_pose, sensed_wheels,
                                proprioception, to_root, EEPose(chain))
-    datum = lambda: (arm_model.proprioception.data_count, tuple(sensed_pose.mean[0]))      # noqa: E731
+    datum = lambda: (arm_model.proprioception.data_count, sensed_pose.mean[0].tobytes())   # noqa: E731
     progress = GoalProgress(target, lambda: (datum(), handles.sensed_state), events)
     declare_events(g, level, prefix, target, progress, holding, events)
     return handles

@@ -20,6 +20,7 @@ already be declared on a level above: declare the levels top-down).
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Callable
 
@@ -84,7 +85,7 @@ class WaypointProgress(TableFactor, Observed):
 
     def observe(self, value) -> None:
         pose = np.asarray(value, float).reshape(-1)
-        if pose.shape != (3,) or not np.isfinite(pose).all():
+        if pose.shape != (3,) or not all(map(math.isfinite, pose.tolist())):
             raise ObservationError(f"port {self.port!r} takes a finite base pose (x, y, yaw), got {value!r}")
         route = self.route
         active = route.observe(pose)
@@ -103,7 +104,7 @@ class WaypointProgress(TableFactor, Observed):
             return K + 2
         if self.route.done(pose):
             return K + 1
-        if np.linalg.norm(pose[:2] - self.route.goal[:2]) <= self.route.rules.tolerance.position:
+        if self.route.near_goal(pose):
             return K
         return min(active, K - 1)
 

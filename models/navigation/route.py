@@ -10,12 +10,13 @@ A goal the planner cannot join to the base (a passage narrower than its margin) 
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
 
-from fg_engine.angles import wrap
+from fg_engine.angles import wrap_float
 from models.navigation.astar import GridPlanner, NoPathError
 from models.navigation.waypoints import plan_waypoints
 
@@ -37,6 +38,12 @@ class RouteRules:
     stall_ticks: int = 90
     min_progress: float = 0.05
     tolerance: MoveTolerance = MoveTolerance()
+
+
+def planar_distance(point, x: float, y: float) -> float:
+    """|point[:2] - (x, y)| in metres, on Python floats (the route is observed every tick)."""
+    dx, dy = float(point[0]) - x, float(point[1]) - y
+    return math.sqrt(dx * dx + dy * dy)
 
 
 class Route:
@@ -117,9 +124,15 @@ class Route:
         if self.goal is None:
             return False
         tol = self.rules.tolerance
-        near = np.linalg.norm(pose[:2] - self.goal[:2]) <= tol.position
-        aligned = np.isnan(self.goal[2]) or abs(wrap(pose[2] - self.goal[2])) <= tol.heading
-        return bool(near and aligned)
+        if planar_distance(self.goal, float(pose[0]), float(pose[1])) > tol.position:
+            return False
+        heading = float(self.goal[2])
+        return math.isnan(heading) or abs(wrap_float(float(pose[2]) - heading)) <= tol.heading
+
+    def near_goal(self, pose: np.ndarray) -> bool:
+        """Within the Move tolerance's distance of the goal position (False without a goal)."""
+        return self.goal is not None and (planar_distance(self.goal, float(pose[0]), float(pose[1]))
+                                          <= self.rules.tolerance.position)
 
     def observe(self, pose: np.ndarray) -> int:
         """Advance on the base pose (3,); plans a new goal or replans a stalled route first.
@@ -129,20 +142,20 @@ class Route:
             return 0
         if not self.has_plan:
             self.plan(pose)
+        x, y, rules = float(pose[0]), float(pose[1]), self.rules
         last = len(self.waypoints) - 1
-        while self.active < last and np.linalg.norm(self.waypoints[self.active] - pose[:2]) <= self.rules.pass_radius:
+        while self.active < last and planar_distance(self.waypoints[self.active], x, y) <= rules.pass_radius:
             self.active += 1
-        distance = float(np.linalg.norm(self.waypoints[self.active] - pose[:2]))
-        if self.truncated and self.active == last and distance <= self.rules.pass_radius:
+        distance = planar_distance(self.waypoints[self.active], x, y)
+        if self.truncated and self.active == last and distance <= rules.pass_radius:
             self.plan(pose)                      # the far part of a long plan, from here
             return self.active
-        if distance < self._best - self.rules.min_progress:
+        if distance < self._best - rules.min_progress:
             self._best, self._since_best = distance, 0
         else:
             self._since_best += 1
         # turning on the spot at the goal is not a stall
-        at_goal = np.linalg.norm(pose[:2] - self.goal[:2]) <= self.rules.tolerance.position
-        if self._since_best >= self.rules.stall_ticks and not at_goal:
+        if self._since_best >= rules.stall_ticks and not self.near_goal(pose):
             self.replans += 1
             self.plan(pose)
         return self.active

@@ -1,10 +1,11 @@
-"""fg_engine.angles.wrap against an independent oracle (math.remainder) and its (-pi, pi] edges."""
+"""fg_engine.angles.wrap against an independent oracle (math.remainder) and its (-pi, pi] edges;
+its compiled and Python-float forms equal it bit for bit."""
 import math
 
 import numpy as np
 from hypothesis import given, settings, strategies as st
 
-from fg_engine.angles import wrap, wrap_compiled
+from fg_engine.angles import wrap, wrap_compiled, wrap_float
 
 
 def _oracle(angle: float) -> float:
@@ -28,6 +29,7 @@ def test_wrap_keeps_pi_and_moves_minus_pi_to_pi():
     assert float(wrap(math.pi)) == math.pi
     assert float(wrap(-math.pi)) == math.pi
     assert float(wrap(0.0)) == 0.0
+    assert wrap_float(math.pi) == wrap_float(-math.pi) == math.pi and type(wrap_float(-math.pi)) is float
     np.testing.assert_allclose(wrap(np.array([3 * math.pi, -3 * math.pi, 2 * math.pi + 0.5, -0.5])),
                                [math.pi, math.pi, 0.5, -0.5], atol=1e-12)
 
@@ -35,6 +37,6 @@ def test_wrap_keeps_pi_and_moves_minus_pi_to_pi():
 @settings(deadline=None, max_examples=100)
 @given(st.floats(-1e3, 1e3, allow_nan=False))
 def test_the_compiled_form_equals_the_numpy_form_bit_for_bit(angle):
-    assert wrap_compiled(angle) == float(wrap(angle))
+    assert wrap_compiled(angle) == float(wrap(angle)) == wrap_float(angle)
     arr = np.array([angle, -angle, angle + math.pi])
     np.testing.assert_array_equal(wrap_compiled(arr), wrap(arr))

@@ -113,3 +113,18 @@ def test_tolerance_scale_is_validated_averaged_and_scales_goal_error():
     params = EventParams(ee_tolerance=0.02)
     assert goal_error(tight, sensed, params) == pytest.approx(np.hypot(0.03, 0.1) / 0.02)
     assert goal_error(loose, sensed, params) == pytest.approx(0.03 / 0.04)       # reached at twice the tolerance
+
+
+def test_a_table_rewritten_in_place_is_averaged_anew():
+    """The stacked rows of a table are kept between averages (a level's belief moves over the same
+    table for many ticks), keyed by its rows: a row replaced in place (as the navigation level
+    rewrites its table on every plan) gives the new average, the same rows give the same one."""
+    q = np.array([0.25, 0.75])
+    table = [GoalSet(ee_position=[0.0, 0.0, 0.0]), GoalSet(ee_position=[1.0, 0.0, 0.0])]
+    first = average_goal_sets(table, q)
+    np.testing.assert_array_equal(average_goal_sets(list(table), q).ee_position, first.ee_position)
+    table[1] = GoalSet(ee_position=[0.0, 2.0, 0.0], joints=[0.5] * 7)
+    again = average_goal_sets(table, q)
+    np.testing.assert_allclose(again.ee_position, [0.0, 1.5, 0.0], atol=1e-15)
+    np.testing.assert_allclose(again.joints, np.full(7, 0.5))          # the rows fixing them carry 0.75
+    np.testing.assert_allclose(first.ee_position, [0.75, 0.0, 0.0], atol=1e-15)

@@ -218,10 +218,10 @@ def skill_catalog(facts: TaskFacts, structure: TaskStructure, space: FreeSpace, 
         f_pick, f_place = front(t.start, t.start_inside), front(t.goal, t.goal_inside)
         a_pick, a_place = adapt(t.start, t.start_inside), adapt(t.goal, t.goal_inside, place_back, place_check)
         held_pick, held_place = through(t.start_inside), through(t.goal_inside)
-        builders[f"pick_{i}"] = lambda a, f=f_pick, i=i, ad=a_pick, h=held_pick: h(
-            pick(f"pick_{i}", starts[i], f, ad(a)))
-        builders[f"place_{i}"] = lambda a, t=t, f=f_place, i=i, ad=a_place, h=held_place: h(
-            place(f"place_{i}", t.goal, f, ad(a)))
+        builders[f"pick_{i}"] = _last_built(lambda a, f=f_pick, i=i, ad=a_pick, h=held_pick: h(
+            pick(f"pick_{i}", starts[i], f, ad(a))), lambda a, i=i: (a, starts[i].tobytes()))
+        builders[f"place_{i}"] = _last_built(lambda a, t=t, f=f_place, i=i, ad=a_place, h=held_place: h(
+            place(f"place_{i}", t.goal, f, ad(a))), lambda a: a)
         goals[f"move_to_pick_{i}"] = a_pick(first).stand(t.start, f_pick)
         holder = arts.get(t.start_inside)
         if holder is not None and holder.q < holder.open_at:
@@ -258,6 +258,20 @@ def skill_catalog(facts: TaskFacts, structure: TaskStructure, space: FreeSpace, 
     retried = [n for n in structure.skills if n in builders]
     facts_goals = np.array([t.goal for t in facts.targets], float).reshape(-1, 3)
     return SkillCatalog(skills, builders, retried, table, arms, starts, facts_goals, closings)
+
+
+def _last_built(build: Callable[[Approach], Skill], inputs: Callable[[Approach], object]) -> Callable[[Approach], Skill]:
+    """`build`, returning its last skill while `inputs(approach)` (everything the build reads: the
+    approach, a pick's sighted start) is unchanged: the approach link rebuilds every retried skill
+    whenever the retry level runs, mostly with the same approach (a skill took ~2 ms to build)."""
+    last: list = [None, None]
+
+    def built(approach: Approach) -> Skill:
+        key = inputs(approach)
+        if last[1] is None or key != last[0]:
+            last[:] = [key, build(approach)]
+        return last[1]
+    return built
 
 
 def _close_door_at(name: str, art: ArticulationFacts, points: int, facing: float, q: float) -> Skill:

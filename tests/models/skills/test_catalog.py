@@ -96,3 +96,23 @@ def test_fridge_picks_stand_before_the_opening_and_go_in_and_out_through_it():
     # a slanted approach only shifts the stand sideways, by 0.15 m at most (the cabinet's walls)
     np.testing.assert_allclose(catalog.builders["pick_0"](slanted).steps[0].goal.base_position, [1.4, 1.8],
                                atol=1e-9)
+
+
+def test_a_retried_skill_is_built_again_only_when_what_it_reads_changes():
+    """The approach link rebuilds the retried skills whenever the retry level runs: the same
+    approach (and, for a pick, the same sighted start) gives the last skill back; another
+    approach, or a start the sighting moved, builds it anew from them."""
+    bowl = TargetFacts("bowl", [1.0, 2.6, 0.8], [3.0, 2.6, 0.8], "table", "table")
+    facts = TaskFacts("T", OccupancyGrid((0.0, 0.0), 0.05, np.zeros((80, 120), bool)), (bowl,), (), ())
+    approaches = default_approaches()
+    catalog = skill_catalog(facts, from_facts(facts), FreeSpace(facts.floor), approaches)
+    build = catalog.builders["pick_0"]
+    first = build(approaches[0])
+    place = catalog.builders["place_0"]
+    assert build(approaches[0]) is first and place(approaches[0]) is place(approaches[0])
+    assert build(approaches[1]) is first                     # the first retry repeats the first approach
+    other = build(approaches[2])
+    assert other is not first and build(approaches[0]) is not first          # rebuilt from the approach
+    catalog.starts[0] = [1.1, 2.6, 0.8]
+    moved = build(approaches[0])
+    np.testing.assert_allclose(moved.steps[3].goal.ee_position, [1.1, 2.6, 0.8], atol=1e-12)

@@ -37,6 +37,7 @@ from models.haif.schedule import FlowParams
 from models.navigation import FreeSpace, GridPlanner, clearance_cost
 from models.obstacles import NO_OBSTACLES, ObstacleQuery
 from models.occupancy import OccupancyGrid
+from models.skills.articulation import works_articulation
 from models.vbgs import (CameraFrame, EllipsoidObstacles, MapHandles, PinholeIntrinsics, TreeNearestComponents,
                          declare_map)
 
@@ -133,17 +134,25 @@ class MapObstacles:
     arm's repulsion stopped the turn and the drive never arrived (PrepareGroceries val 6). The
     map guards the arm when it moves on its own: folding and unfolding (joint goals only), and
     then only from what the arm swings towards: ellipsoids within touch_clearance of the arm where
-    the motion starts are left out (see `exclude`)."""
+    the motion starts are left out (see `exclude`).
+
+    While a skill works an articulated part (opening or closing a drawer or a door: `handling`)
+    the port holds no obstacle either: the part moves, so the map's record of it is stale (the
+    closed door stays in the map once it is open), and the repulsion from the part the hand holds
+    or has just let go drags it. Folding back from the fridge door it had opened, the arm's
+    repulsion from the door's ellipsoids drove the base back and pulled the door from 1.52 to
+    0.53 rad, and the apple's pick behind it failed three times (SetTable val 9)."""
 
     def __init__(self, settings: MapSettings) -> None:
         self.settings = settings
         self.query: ObstacleQuery = NO_OBSTACLES
         self.candidates: EllipsoidObstacles | None = None       # the last update's, before `exclude`
         self.aimed = False
+        self.handling = False
         self._targets: tuple[np.ndarray, np.ndarray] | None = None     # the last exclude()'s (targets, touching)
 
     def current(self) -> ObstacleQuery:
-        return NO_OBSTACLES if self.aimed else self.query
+        return NO_OBSTACLES if self.aimed or self.handling else self.query
 
     def update(self, handles: MapHandles, base_xy: np.ndarray) -> None:
         """The map's components that count as matter, off the floor, within arm_reach of the base."""
@@ -187,6 +196,7 @@ class MapLevel:
     def __init__(self, settings: MapSettings, handles: MapHandles, levels: AgentLevels) -> None:
         self.settings, self.handles, self.graph = settings, handles, levels.graph
         self.controller_goal = levels.controller.goal
+        self.skills = levels.skills
         self._arm = levels.controller.arm.segment_points
         self._revision, self._touching = -1, np.zeros((0, 3))
         self.obstacles = MapObstacles(settings)
@@ -217,6 +227,7 @@ class MapLevel:
             self.obstacles.exclude(np.stack([obs["obj_start"], obs["obj_goal"]]), self._touching)
             goal = self.controller_goal.goal
             self.obstacles.aimed = goal.ee_position is not None or goal.base_position is not None
+            self.obstacles.handling = works_articulation(self.skills.active())
         for port, frame in camera_frames(obs, self.settings.max_range).items():
             self.graph.observe(port, frame)
             self.fed += 1

@@ -139,9 +139,10 @@ def test_the_controllers_obstacle_port_holds_the_maps_answer(mapped_episode):
 
 
 
-def test_the_port_holds_no_map_obstacle_while_the_hand_or_the_base_is_aimed(mapped_episode):
+def test_the_port_holds_no_map_obstacle_while_the_hand_or_the_base_is_aimed_or_a_part_is_worked(mapped_episode):
     """One tick after the controller gets an ee or a base goal the port's datum is the empty
-    query; one tick after a goal of joints only it is the map's answer."""
+    query; one tick after a goal of joints only it is the map's answer, unless the skill level is
+    in a step of opening or closing a drawer or a door (the part moves; see MapObstacles)."""
     from models.goals import GoalSet
     from models.obstacles import NO_OBSTACLES
 
@@ -154,9 +155,18 @@ def test_the_port_holds_no_map_obstacle_while_the_hand_or_the_base_is_aimed(mapp
         goal.write(aimed)
         agent.step(obs)
         data.append(port.query)
+    # the same joint goal while the skill level is in a step of opening the drawer: no obstacle
+    step = agent.levels.skills.step
+    belief = step.probs.copy()
+    opening = next(s for s in step.states if s.startswith("open_drawer"))
+    step.set_probs(np.eye(step.size)[step.index(opening)])
+    agent.step(obs)
+    data.append(port.query)
+    step.set_probs(belief)
     goal.write(before)
     assert data[0] is NO_OBSTACLES and data[1] is NO_OBSTACLES
     assert data[2] is agent.map.obstacles.query and len(data[2].means) > 0
+    assert data[3] is NO_OBSTACLES
 
 def test_a_recording_draws_the_map_as_ellipsoids(mapped_episode, tmp_path):
     import shutil

@@ -9,7 +9,11 @@ kappa, new goals, and spheres appearing next to the arm, kept 8 or 11 cm from it
 Closer, the repulsors' 1/d^5 curvature makes the comparison meaningless: at 3 cm the implicit
 step's system has condition numbers 1e14 to 1e20 (measured on the general path), and at 5 cm the
 flow amplifies rounding: the two paths, whose factor terms agree to 1e-16 relative, drift apart
-from 1e-15 to 1e-12 in 40 ticks and to 1e-3 in 160 (measured, whole body); not compared there."""
+from 1e-15 to 1e-12 in 40 ticks and to 1e-3 in 160 (measured, whole body); not compared there.
+A base coupling kappa above 1 amplifies rounding too, in the transient after a new goal: on the
+general path alone, a 1e-13 nudge of the ee belief grew to 1.5e-9 (kappa 2) and 1.7e-8 (kappa 4)
+within 50 ticks, and stayed 1e-13 at kappa 0.5 and 1 (a falsifying example with kappa 4 had the
+two paths 8.5e-9 apart); the sampled kappas stay at or below 1."""
 from __future__ import annotations
 
 import numpy as np
@@ -43,7 +47,7 @@ change = st.one_of(
     st.tuples(st.just("limits"), st.integers(0, 6), st.sampled_from([0.0, 0.002, 0.05]), st.sampled_from([0.05, 0.3])),
     st.tuples(st.just("spheres"), st.integers(0, 2 ** 16), st.sampled_from([0.08, 0.11, None])),
     st.tuples(st.just("goal"), st.integers(0, 2 ** 16)),
-    st.tuples(st.just("kappa"), st.sampled_from([0.2, 1.0, 4.0])),
+    st.tuples(st.just("kappa"), st.sampled_from([0.2, 0.5, 1.0])),
 )
 schedule = st.lists(st.tuples(st.integers(0, TICKS - 1), change), min_size=4, max_size=14)
 

@@ -95,6 +95,16 @@ class GoalCheck:
         fixed = None if goal.joints is None else np.flatnonzero(~np.isnan(goal.joints))
         self.fixed = fixed if fixed is not None and len(fixed) else None
         self.joint_goal = None if self.fixed is None else goal.joints[self.fixed].tolist()
+        self.unit_goal = None if goal.ee_orientation is None else quaternion.normalize(goal.ee_orientation).tolist()
+
+    def _angle_to_goal(self, q: np.ndarray) -> float:
+        """quaternion.angle_between(q, goal orientation) on Python floats, the same operations in
+        the same order (the goal normalised once)."""
+        w, x, y, z = q.tolist()
+        norm = math.sqrt(w * w + x * x + y * y + z * z)
+        gw, gx, gy, gz = self.unit_goal
+        dot = abs(w / norm * gw + x / norm * gx + y / norm * gy + z / norm * gz)
+        return 2.0 * math.acos(min(max(dot, 0.0), 1.0))
 
     def __call__(self, sensed: SensedState) -> float:
         goal, params = self.goal, self.params
@@ -102,8 +112,7 @@ class GoalCheck:
         if goal.ee_position is not None:
             ratios.append(np.linalg.norm(sensed.ee_position - goal.ee_position) / params.ee_tolerance)
         if goal.ee_orientation is not None:
-            ratios.append(quaternion.angle_between(sensed.ee_quaternion, goal.ee_orientation)
-                          / params.orientation_tolerance)
+            ratios.append(self._angle_to_goal(sensed.ee_quaternion) / params.orientation_tolerance)
         if self.fixed is not None:           # on Python floats: the same numbers as numpy's, cheaper for 7
             worst = max(abs(wrap_float(a - b)) for a, b in zip(sensed.joints[self.fixed].tolist(), self.joint_goal))
             ratios.append(worst / params.joint_tolerance)

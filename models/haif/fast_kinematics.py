@@ -7,6 +7,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from fg_engine.continuous.fast_call import FastCall
 from models.haif.compiled_ops import _qmul_t
 from models.kinematics import KinematicChain
 
@@ -54,7 +55,8 @@ class EEPose:
     def __init__(self, chain: KinematicChain) -> None:
         self.arrays = tuple(np.ascontiguousarray(a, dtype=float) for a in
                             (chain.offset_pos, chain.offset_quat, chain.axis, chain.ee_pos, chain.ee_quat))
+        self._kernel = FastCall(chain_ee_pose)         # its arguments are always these float arrays
 
     def __call__(self, angles: np.ndarray, root: np.ndarray) -> np.ndarray:
-        return chain_ee_pose(*self.arrays, np.ascontiguousarray(angles, dtype=float),
-                             np.ascontiguousarray(root, dtype=float))
+        return self._kernel(*self.arrays, np.ascontiguousarray(angles, dtype=float),
+                            np.ascontiguousarray(root, dtype=float))

@@ -107,3 +107,29 @@ def test_a_grasp_goal_is_reached_once_the_hand_holds():
         q = q + velocity / 30.0
     assert all(within[hold_from - 50:])                     # at the target long before the hand holds
     assert fired == [hold_from + TICKS - 1]
+
+
+def test_the_goal_check_computes_goal_error_as_its_numpy_definition_bit_for_bit():
+    """GoalCheck (run every tick on Python floats) against the numpy definitions of each term,
+    with models.quaternion.angle_between as the orientation's oracle, on random states and goals."""
+    from fg_engine.angles import wrap
+    from models import quaternion
+    from models.haif.events import GoalCheck, SensedState
+
+    rng = np.random.default_rng(7)
+    params = EventParams()
+    for _ in range(200):
+        joints = rng.normal(0.0, 3.0, 7)
+        joints[rng.random(7) < 0.3] = np.nan
+        goal = GoalSet(ee_orientation=rng.normal(size=4), joints=joints, base_position=rng.normal(size=2),
+                       base_heading=rng.uniform(-3, 3))
+        sensed = SensedState(rng.normal(size=3), rng.normal(size=4), rng.normal(0.0, 3.0, 7), rng.normal(size=3))
+        fixed = ~np.isnan(goal.joints)
+        expected = max([quaternion.angle_between(sensed.ee_quaternion, goal.ee_orientation) / params.orientation_tolerance]
+                       + ([np.max(np.abs(wrap(sensed.joints[fixed] - goal.joints[fixed]))) / params.joint_tolerance]
+                          if fixed.any() else [])
+                       + [np.linalg.norm(sensed.base_pose[:2] - goal.base_position) / params.base_tolerance,
+                          abs(float(wrap(sensed.base_pose[2] - goal.base_heading))) / params.heading_tolerance])
+        check = GoalCheck(goal, params)
+        assert not check.needs_ee or goal.ee_orientation is not None
+        assert check(sensed) == float(expected)

@@ -19,6 +19,7 @@ from models.binding import ActionReader, ObservationBinding, ObstacleFeed, Senso
 from models.haif.whole_body import BaseGeometry
 from models.kinematics import KinematicChain
 from models.obstacles import NO_OBSTACLES, ObstacleSource, StaticObstacles
+from models.task.structure import skill_kind
 
 
 class AgentError(RuntimeError):
@@ -36,17 +37,13 @@ def _hand_outcome(is_holding) -> str:
     return "holding" if holding_index(is_holding) else "empty"
 
 
-def _kind(skill: str) -> str:
-    return skill.split("_")[0]
-
-
 def skill_outcome(event) -> tuple[str, bool] | None:
     """(skill, success) of a skill's report to the task level (source "skill:<name>"), else None."""
     source = str(event.source or "")
     if not source.startswith("skill:"):
         return None
     skill = source[len("skill:"):]
-    return skill, bool(_SUCCESS[_kind(skill)](str(event.observation)))
+    return skill, bool(_SUCCESS[skill_kind(skill)](str(event.observation)))
 
 
 class ActiveInferenceAgent:
@@ -125,7 +122,7 @@ class ActiveInferenceAgent:
         for skill, success, _ in self._outcomes:
             if skill in records:
                 records[skill]["success"] = success
-        return [r for name, r in records.items() if _kind(name) != "wait"]
+        return [r for name, r in records.items() if skill_kind(name) != "wait"]
 
     def config(self) -> dict:
         """The agent's configuration (provenance of benchmark rows)."""

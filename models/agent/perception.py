@@ -37,7 +37,7 @@ from models.haif.schedule import FlowParams
 from models.navigation import FreeSpace, GridPlanner, clearance_cost
 from models.obstacles import NO_OBSTACLES, ObstacleQuery
 from models.occupancy import OccupancyGrid
-from models.skills.articulation import works_articulation
+from models.task.structure import ARTICULATION_SKILLS, skill_kind
 from models.vbgs import (CameraFrame, EllipsoidObstacles, MapHandles, PinholeIntrinsics, TreeNearestComponents,
                          declare_map)
 
@@ -227,7 +227,7 @@ class MapLevel:
             self.obstacles.exclude(np.stack([obs["obj_start"], obs["obj_goal"]]), self._touching)
             goal = self.controller_goal.goal
             self.obstacles.aimed = goal.ee_position is not None or goal.base_position is not None
-            self.obstacles.handling = works_articulation(self.skills.active())
+            self.obstacles.handling = skill_kind(self.skills.active()) in ARTICULATION_SKILLS
         for port, frame in camera_frames(obs, self.settings.max_range).items():
             self.graph.observe(port, frame)
             self.fed += 1

@@ -28,8 +28,6 @@ from models.goals import GoalSet
 from models.skills.posture import ARM_READY, ARM_REST, hand_pointing
 from models.skills.steps import Signal, Skill, SkillError, Step
 
-#: the catalog names the skills that work an articulated part "<kind>_<articulation>" with these kinds
-ARTICULATION_KINDS = ("open", "close")
 FOLDED = GoalSet(joints=ARM_REST)
 #: held once an articulation skill is done or failed: a failure mid-pull must not leave the handle welded
 LET_GO = GoalSet(joints=ARM_REST, gripper=-1.0)
@@ -41,11 +39,6 @@ ARC_TOLERANCE = 2.0
 #: wrist flex joint 0.39 m behind it, and from closer stands the elbow would need more than its
 #: 2.25 rad limit (at 0.65 m: 2.47 rad); at 0.95 m it bends 1.6 rad
 DRAWER_STAND = 0.95
-
-
-def works_articulation(state: str) -> bool:
-    """Whether a skill-level state (e.g. 'open_fridge_door.back_off') is a step of an open or close skill."""
-    return state.partition("_")[0] in ARTICULATION_KINDS
 
 
 def door_stand(art: ArticulationFacts, out: float = 0.8, toward_hinge: float = 0.5) -> np.ndarray:

@@ -11,8 +11,16 @@ OBJECT_STATES = ("at_start", "held", "at_goal")
 DOOR_STATES = ("closed", "open")
 #: the skill that changes nothing (chosen once the task is done; see Preferences.effort)
 WAIT = "wait"
+#: the kinds of the skills that work an articulation, each named "<kind>_<articulation>"
+ARTICULATION_SKILLS = ("open", "close")
 #: outcomes of a target's access modality (a target that starts inside an articulation)
 ACCESS_OUTCOMES = ("waiting_closed", "waiting_open", "out")
+
+
+def skill_kind(name: str) -> str:
+    """The kind a skill's name (or a skill-level state's, e.g. 'open_fridge_door.back_off') starts
+    with: move, pick, place, open, close or wait."""
+    return name.partition("_")[0]
 
 
 class TaskStructureError(ValueError):
@@ -62,7 +70,7 @@ class TaskStructure:
     def skills(self) -> tuple[str, ...]:
         per_target = tuple(f"{s}_{i}" for i in range(len(self.targets))
                            for s in ("move_to_pick", "pick", "move_to_place", "place"))
-        doors = tuple(f"{s}_{a.name}" for a in self.articulations for s in ("open", "close"))
+        doors = tuple(f"{s}_{a.name}" for a in self.articulations for s in ARTICULATION_SKILLS)
         return per_target + doors + (WAIT,)
 
     def places_of(self, j: int) -> tuple[str, ...]:

@@ -2,10 +2,17 @@
 
     python examples/benchmarks/agent_speed.py [--steps 600] [--split val] [--index 0] [--seed 0]
 
-One JSON line per task: {"task", "agent_steps_per_s", "physics_steps_per_s", "agent_share", "steps"}:
-control steps per second of agent + physics (the episode loop as `aif episode` runs it), of physics
-alone replaying the same actions on a fresh reset of the same episode and seed, and the agent's
-fraction of the loop's time (agent.step time over agent.step + env.step time, same run).
+One JSON line per task: {"task", "agent_steps_per_s", "physics_steps_per_s", "agent_share", "steps",
+"process_first_step_s"}: control steps per second of agent + physics (the episode loop as `aif
+episode` runs it), of physics alone replaying the same actions on a fresh reset of the same episode
+and seed, and the agent's fraction of the loop's time (agent.step time over agent.step + env.step
+time, same run).
+
+The process's first agent step loads every compiled kernel from numba's on-disk cache (about half
+a second, once per process: a benchmark worker pays it once for all its episodes). Timed inside the
+first task's loop it made that task's share depend on the order of the tasks, so a throwaway agent
+takes one step on the episode first (`process_first_step_s`, reported, not in the share); the
+measured agent's own first step (building its fused plans) is in the loop.
 """
 from __future__ import annotations
 
@@ -25,6 +32,12 @@ TASKS = ("TidyHouse", "PrepareGroceries", "SetTable")
 
 def measure(task: str, agent_factory, steps: int, split: str, index: int, seed: int) -> dict:
     env = gym.make(f"aif/{task}-v0", split=split, index=index)
+    obs, info = env.reset(seed=seed)
+    warm = agent_factory()
+    warm.reset(obs, info)
+    start = time.perf_counter()
+    warm.step(obs)
+    first_step_s = time.perf_counter() - start
     obs, info = env.reset(seed=seed)
     agent = agent_factory()
     agent.reset(obs, info)
@@ -47,7 +60,8 @@ def measure(task: str, agent_factory, steps: int, split: str, index: int, seed: 
     env.close()
     return {"task": task, "agent_steps_per_s": round(len(actions) / (agent_s + physics_s), 1),
             "physics_steps_per_s": round(len(actions) / replay_s, 1),
-            "agent_share": round(agent_s / (agent_s + physics_s), 3), "steps": len(actions)}
+            "agent_share": round(agent_s / (agent_s + physics_s), 3), "steps": len(actions),
+            "process_first_step_s": round(first_step_s, 3)}
 
 
 def main(argv: list[str] | None = None) -> None:

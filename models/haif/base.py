@@ -15,6 +15,8 @@ whose position setpoint is the goal seen through a `lookahead`: at most that far
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from fg_engine.angles import wrap_float
@@ -154,44 +156,51 @@ class HeadingGoal(Force):
         return self.gain != 0.0 and bool(self.mask.any())
 
     def refresh(self, pose: np.ndarray) -> None:
-        driving = self._refresh_heading(pose)
-        self.weights[:] = self.mask
-        self.setpoint[:2] = self.target
+        # on Python floats (every tick of a driving base): numpy's operations in the same order
+        # (math's atan2 and cos are the same libm calls; np.hypot is kept, math.hypot rounds otherwise)
+        x, y, theta = pose.tolist()
+        tx, ty = self.target.tolist()
+        heading, driving = self._refresh_heading(tx - x, ty - y, theta)
+        mx, my, mtheta = self.mask.tolist()
+        sx, sy = tx, ty
         if driving:
-            offset = self.target - pose[:2]
-            distance = float(np.hypot(offset[0], offset[1]))
+            ox, oy = tx - x, ty - y
+            distance = float(np.hypot(ox, oy))
             if distance > self.lookahead:
-                self.setpoint[:2] = pose[:2] + offset * (self.lookahead / distance)
+                scale = self.lookahead / distance
+                sx, sy = x + ox * scale, y + oy * scale
             if self.anchor is None:
-                self.weights[:2] *= turn_first(wrap_float(float(self.setpoint[2] - pose[2])), self.turn_limit)
+                share = turn_first(wrap_float(heading - theta), self.turn_limit)
+                mx, my = mx * share, my * share
             else:
-                sensed = self.anchor.mean[0]
-                share = turn_first(wrap_float(float(self.setpoint[2] - sensed[2])), self.turn_limit)
-                self.setpoint[:2] = share * self.setpoint[:2] + (1.0 - share) * sensed[:2]
+                ax, ay, atheta = self.anchor.mean[0].tolist()
+                share = turn_first(wrap_float(heading - atheta), self.turn_limit)
+                sx, sy = share * sx + (1.0 - share) * ax, share * sy + (1.0 - share) * ay
+        self.setpoint[:] = (sx, sy, heading)
+        self.weights[:] = (mx, my, mtheta)
 
-    def _refresh_heading(self, pose: np.ndarray) -> bool:
-        """Set this tick's heading setpoint; True while the heading is the direction of travel."""
-        dx, dy = self.target[0] - pose[0], self.target[1] - pose[1]
+    def _refresh_heading(self, dx: float, dy: float, theta: float) -> tuple[float, bool]:
+        """This tick's heading setpoint from the offset (dx, dy) to the target and the belief's
+        heading; and whether the heading is the direction of travel."""
+        heading = float(self.setpoint[2])
         if self.final_heading is not None:
             distance = float(np.hypot(dx, dy))
             self._arrived = distance <= (2.0 if self._arrived else 1.0) * self.drive_radius
-            bearing = float(np.arctan2(dy, dx))
-            behind = -np.cos(wrap_float(bearing - self.final_heading))
+            bearing = math.atan2(dy, dx)
+            behind = -math.cos(wrap_float(bearing - self.final_heading))
             self._backing = distance <= self.reverse_radius and behind > (0.0 if self._backing else REVERSE_COS)
             if self._arrived or self._backing:       # there, or a short way straight back: keep the heading
-                self.setpoint[2] = self.final_heading
-                return False
-            self.setpoint[2] = bearing
-            return True
+                return float(self.final_heading), False
+            return bearing, True
         if self.face_goal:
             driving = dx * dx + dy * dy > self.face_radius ** 2
             if driving:
-                self.setpoint[2] = np.arctan2(dy, dx)
+                heading = math.atan2(dy, dx)
             elif self.fresh:
-                self.setpoint[2] = pose[2]
+                heading = theta
             self.fresh = False
-            return driving
-        return False
+            return heading, driving
+        return heading, False
 
     def __call__(self, pose: np.ndarray) -> np.ndarray:
         error = self.setpoint - pose

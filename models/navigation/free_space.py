@@ -8,6 +8,7 @@ validation in `tasks`.
 """
 from __future__ import annotations
 
+import numba
 import numpy as np
 from scipy import ndimage
 
@@ -82,16 +83,31 @@ class FreeSpace:
     def line_of_sight(self, a: np.ndarray, b: np.ndarray, clearance: float = 0.0) -> bool:
         """Whether the straight segment from world point a (2,) to b (2,) stays on traversable
         cells whose clearance is at least `clearance` m (sampled every quarter cell, both ends
-        included)."""
+        included; `segment_clear`)."""
         a, b = np.asarray(a, float), np.asarray(b, float)
-        samples = max(2, int(np.ceil(4 * np.linalg.norm(b - a) / self.grid.resolution)) + 1)
-        points = a + np.linspace(0.0, 1.0, samples)[:, None] * (b - a)
-        # one lookup for both: a traversable cell is one whose clearance exceeds the limit (off the
-        # grid the clearance reads 0, so it is not)
-        found = self.clearance_at(points)
-        return bool(((found > self.limit) & (found >= clearance)).all())
+        return bool(segment_clear(self.clearance, self.grid.origin[0], self.grid.origin[1], self.grid.resolution,
+                                  self.limit, a[0], a[1], b[0], b[1], float(clearance)))
 
     def connected(self, a: tuple[int, int], b: tuple[int, int]) -> bool:
         """Whether cells a and b (iy, ix) are traversable and in the same 8-connected component."""
         la, lb = self.labels[a], self.labels[b]
         return bool(la > 0 and la == lb)
+
+
+@numba.njit(cache=True)
+def segment_clear(clearance, x0, y0, resolution, limit, ax, ay, bx, by, least):
+    """Whether every sample of the segment (ax, ay) -> (bx, by), one every quarter cell with both
+    ends (numpy's linspace of the fractions), lies on a cell of `clearance` (ny, nx) above `limit`
+    and at least `least` (a point off the grid reads clearance 0: never)."""
+    dx, dy = bx - ax, by - ay
+    samples = max(2, int(np.ceil(4 * np.sqrt(dx * dx + dy * dy) / resolution)) + 1)
+    step = 1.0 / (samples - 1)
+    ny, nx = clearance.shape
+    for k in range(samples):
+        t = 1.0 if k == samples - 1 else k * step
+        ix = int(np.floor((ax + t * dx - x0) / resolution))
+        iy = int(np.floor((ay + t * dy - y0) / resolution))
+        found = clearance[iy, ix] if 0 <= iy < ny and 0 <= ix < nx else 0.0
+        if not (found > limit and found >= least):
+            return False
+    return True

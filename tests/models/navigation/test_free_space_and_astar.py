@@ -52,6 +52,29 @@ def test_lookups_nearest_free_and_line_of_sight():
     assert not space.line_of_sight(np.array([0.25, 0.25]), np.array([1.55, 0.25]))
 
 
+def _sampled_line_of_sight(space: FreeSpace, a, b, clearance: float) -> bool:
+    """The numpy definition: quarter-cell samples (linspace, both ends), one clearance lookup."""
+    samples = max(2, int(np.ceil(4 * np.linalg.norm(b - a) / space.grid.resolution)) + 1)
+    found = space.clearance_at(a + np.linspace(0.0, 1.0, samples)[:, None] * (b - a))
+    return bool(((found > space.limit) & (found >= clearance)).all())
+
+
+def test_compiled_line_of_sight_equals_its_numpy_definition_on_random_segments():
+    space = FreeSpace(_grid(seed=5, density=0.01), footprint=0.0, margin_cells=0.0)
+    rng = np.random.default_rng(0)
+    lo, hi = np.array([-1.2, 0.3]), np.array([1.2, 2.2])       # a little beyond the grid on every side
+    outcomes = []
+    for _ in range(2000):
+        a, b = rng.uniform(lo, hi), rng.uniform(lo, hi)
+        if rng.random() < 0.5:                                  # short segments too
+            b = a + rng.normal(scale=0.1, size=2)
+        least = float(rng.choice([0.0, 0.1, 0.2]))
+        expected = _sampled_line_of_sight(space, a, b, least)
+        assert space.line_of_sight(a, b, least) == expected, (a, b, least)
+        outcomes.append(expected)
+    assert 0.1 < np.mean(outcomes) < 0.9                        # both answers are exercised
+
+
 def _dijkstra_lengths(free: np.ndarray, start: tuple[int, int], res: float, cost=None) -> np.ndarray:
     ny, nx = free.shape
     cost = np.ones(free.shape) if cost is None else cost

@@ -145,6 +145,7 @@ class _TableRows:
         self.heading = np.array([0.0 if g.base_heading is None else g.base_heading for g in rows])
         self.face_goal = np.array([g.face_goal for g in rows])
         self.gripper = np.array([g.gripper for g in rows])
+        self.oriented = [k for k, g in enumerate(rows) if g.ee_orientation is not None]
         self.tolerance = np.array([g.tolerance for g in rows])
 
     @staticmethod
@@ -184,9 +185,10 @@ def circular_mean(angles: np.ndarray, weights: np.ndarray) -> float:
     return float(np.arctan2(weights @ np.sin(angles), weights @ np.cos(angles)))
 
 
-def _quaternion_mean(quats: list, q: np.ndarray) -> np.ndarray | None:
-    """Sign-aligned weighted mean, renormalised: q and -q are the same rotation."""
-    rows = [(w, v) for w, v in zip(q, quats) if v is not None and w > 0]
+def _quaternion_mean(table: list, oriented: list[int], q: np.ndarray) -> np.ndarray | None:
+    """Sign-aligned weighted mean, renormalised: q and -q are the same rotation. oriented: the
+    indices of the rows with an orientation."""
+    rows = [(q[k], table[k].ee_orientation) for k in oriented if q[k] > 0]
     if not rows or sum(w for w, _ in rows) < MAJORITY:
         return None
     reference = rows[0][1]
@@ -243,7 +245,7 @@ def average_goal_sets(table: list[GoalSet], weights) -> GoalSet:
         heading = circular_mean(rows.heading[rows.has_heading], headed)
     return GoalSet(
         ee_position=_mean_of_present(rows.ee_position, q),
-        ee_orientation=_quaternion_mean([g.ee_orientation for g in table], q),
+        ee_orientation=_quaternion_mean(table, rows.oriented, q),
         base_position=_mean_of_present(rows.base_position, q),
         base_heading=heading,
         face_goal=face_goal,

@@ -30,7 +30,8 @@ def _close_term(a, b, tolerance: float) -> bool:
     a, b = np.asarray(a, float), np.asarray(b, float)
     if not np.array_equal(np.isnan(a), np.isnan(b)):
         return False
-    return bool(np.all(np.abs(np.nan_to_num(a - b)) <= tolerance))
+    difference = a - b                # NaN where both are NaN (or both the same infinity): those agree
+    return bool(((np.abs(difference) <= tolerance) | np.isnan(difference)).all())
 
 
 def same_target(a: GoalSet, b: GoalSet, tolerance: float = 1e-3) -> bool:

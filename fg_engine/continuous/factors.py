@@ -12,6 +12,7 @@ import numpy as np
 
 from fg_engine.errors import ModelError, ObservationError, ShapeError
 from fg_engine.factor import GradientFactor
+from fg_engine.finite import all_finite
 from fg_engine.observation import Observed
 from fg_engine.variables import Gaussian
 from fg_engine.continuous.functions import GenerativeFunction
@@ -100,7 +101,7 @@ class GaussianFactor(ContinuousFactor):
 
     def _checked(self, value) -> np.ndarray:
         value = np.asarray(value, dtype=float).reshape(-1)
-        if value.shape != (self.function.output_dim,) or not np.isfinite(value).all():
+        if value.shape != (self.function.output_dim,) or not all_finite(value):
             raise ObservationError(f"factor {self.name!r}: datum must be {self.function.output_dim} finite numbers")
         return value
 
@@ -169,7 +170,7 @@ class Clamp(Observed, ContinuousFactor):
 
     def observe(self, value) -> None:
         value = np.asarray(value, dtype=float).reshape(-1)
-        if value.shape != (self.variable.dim,) or not np.isfinite(value).all():
+        if value.shape != (self.variable.dim,) or not all_finite(value):
             raise ObservationError(f"port {self.port!r}: expected {self.variable.dim} finite numbers")
         self.variable.mean[0] = value
         self._set = True

@@ -15,6 +15,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from fg_engine.errors import ModelError, ObservationError
+from fg_engine.finite import all_finite
 from fg_engine.observation import Observed
 from fg_engine.variables import Gaussian
 from fg_engine.continuous.factors import ContinuousFactor, Linearization
@@ -94,7 +95,7 @@ class Proprioception(Observed, ContinuousFactor):
 
     def observe(self, value) -> None:
         sensed = self._read(value)
-        if sensed.shape != (2 * self.n,) or not np.isfinite(sensed).all():
+        if sensed.shape != (2 * self.n,) or not all_finite(sensed):
             raise ObservationError(f"port {self.port!r}: expected {self.n} finite positions and velocities")
         self.sensed = sensed
         self.data_count += 1

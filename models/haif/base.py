@@ -153,7 +153,7 @@ class HeadingGoal(Force):
 
     @property
     def active(self) -> bool:
-        return self.gain != 0.0 and bool(self.mask.any())
+        return self.gain != 0.0 and any(self.mask.tolist())      # read every tick: Python's any is cheaper
 
     def refresh(self, pose: np.ndarray) -> None:
         # on Python floats (every tick of a driving base): numpy's operations in the same order

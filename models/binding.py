@@ -186,7 +186,7 @@ class ActionReader:
         """The (10,) action in physical units, unclipped (the robot clips to its bounds)."""
         action = np.zeros(ACTION_DIM)
         if self._base is not None:
-            first, second = self._base.value
+            first, second = self._base.value.tolist()
             if self.variables.base_form == "wheels":
                 first, second = unicycle(first, second, self._radius, self._separation)
             action[0], action[1] = first, second

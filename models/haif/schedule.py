@@ -54,12 +54,15 @@ class FlowParams:
 def joint_velocity_box(chain: KinematicChain, speed: np.ndarray, margin: float, dt: float):
     """angles (n,) -> (low, high) joint velocity commands (n,) within +-speed that keep every joint
     `margin` inside its limits after one control period dt (never forcing a joint already outside)."""
-    lower, upper = chain.lower + margin, chain.upper - margin
+    # on Python floats (every tick): numpy's elementwise operations, the same numbers for 7 joints
+    bounds = list(zip((chain.lower + margin).tolist(), (chain.upper - margin).tolist(), np.asarray(speed, float).tolist()))
 
     def box(angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        low = np.maximum(-speed, np.minimum((lower - angles) / dt, 0.0))
-        high = np.minimum(speed, np.maximum((upper - angles) / dt, 0.0))
-        return low, high
+        low, high = [], []
+        for (lower, upper, top), angle in zip(bounds, angles.tolist()):
+            low.append(max(-top, min((lower - angle) / dt, 0.0)))
+            high.append(min(top, max((upper - angle) / dt, 0.0)))
+        return np.array(low), np.array(high)
     return box
 
 

@@ -66,3 +66,21 @@ def test_a_joint_goal_with_free_joints_holds_the_fixed_ones():
     fixed = ~np.isnan(goal)
     assert np.max(np.abs(q[fixed] - goal[fixed])) < 0.05
     assert reached is not None
+
+
+def test_the_joint_velocity_box_equals_its_numpy_definition_inside_at_and_beyond_the_limits():
+    from types import SimpleNamespace
+
+    from models.haif.schedule import joint_velocity_box
+    lower = np.array([-1.6, -1.2, -np.inf, -2.2, -np.inf, -2.1, -np.inf])
+    upper = np.array([1.6, 1.5, np.inf, 2.2, np.inf, 2.1, np.inf])
+    speed, margin, dt = np.array([1.26, 1.0, 1.5, 1.3, 1.5, 2.3, 2.3]), 0.02, 1.0 / 30.0
+    box = joint_velocity_box(SimpleNamespace(lower=lower, upper=upper), speed, margin, dt)
+    rng = np.random.default_rng(0)
+    for _ in range(300):
+        angles = rng.uniform(-2.5, 2.5, 7)
+        angles[rng.integers(7)] = rng.choice([lower[0] + margin, upper[1] - margin, 3.0])   # at and past a limit
+        low, high = box(angles)
+        np.testing.assert_array_equal(low, np.maximum(-speed, np.minimum((lower + margin - angles) / dt, 0.0)))
+        np.testing.assert_array_equal(high, np.minimum(speed, np.maximum((upper - margin - angles) / dt, 0.0)))
+        assert (low <= 0.0).all() and (high >= 0.0).all()

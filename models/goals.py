@@ -9,6 +9,7 @@ a link from a categorical control of the level above writes the Bayesian model a
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from itertools import repeat
 
 import numpy as np
 
@@ -141,6 +142,8 @@ class _TableRows:
         self.ee_position = self._stack([g.ee_position for g in rows], 3)
         self.base_position = self._stack([g.base_position for g in rows], 2)
         self.joints = self._stack([g.joints for g in rows], ARM_JOINTS)
+        fixed = ~np.isnan(self.joints[1])
+        self.joints_fixed = (fixed, np.where(fixed, self.joints[1], 0.0))    # which rows fix each joint, NaN as 0
         self.has_heading = np.array([g.base_heading is not None for g in rows])
         self.heading = np.array([0.0 if g.base_heading is None else g.base_heading for g in rows])
         self.face_goal = np.array([g.face_goal for g in rows])
@@ -150,9 +153,10 @@ class _TableRows:
 
     @staticmethod
     def _stack(values: list, size: int) -> tuple[np.ndarray, np.ndarray]:
-        """(mask (k,) of the rows that have the term, their values (k, size), zeros elsewhere)."""
+        """(mask (k,) of the rows that have the term, the values (m, size) of those m rows)."""
         mask = np.array([v is not None for v in values])
-        return mask, np.stack([np.zeros(size) if v is None else v for v in values])
+        present = [v for v in values if v is not None]
+        return mask, np.stack(present) if present else np.zeros((0, size))
 
 
 _TABLES: dict[tuple[int, ...], _TableRows] = {}
@@ -172,12 +176,12 @@ def _table_rows(table: list[GoalSet]) -> _TableRows:
 def _mean_of_present(term: tuple[np.ndarray, np.ndarray], q: np.ndarray) -> np.ndarray | None:
     """Weighted mean over the table rows that define the term (weights renormalised); None unless
     those rows carry at least MAJORITY of the belief (a goal that improbable states hold is none).
-    term: (mask, values) of `_TableRows._stack`; q (k,) > 0."""
+    term: (mask, values of the rows in mask) of `_TableRows._stack`; q (k,) > 0."""
     mask, values = term
-    if not mask.any() or sum(q[mask].tolist()) < MAJORITY:
+    if not len(values) or sum(q[mask].tolist()) < MAJORITY:
         return None
     w = q[mask]
-    return (w[:, None] * values[mask]).sum(0) / w.sum()
+    return (w[:, None] * values).sum(0) / w.sum()
 
 
 def circular_mean(angles: np.ndarray, weights: np.ndarray) -> float:
@@ -196,20 +200,18 @@ def _quaternion_mean(table: list, oriented: list[int], q: np.ndarray) -> np.ndar
     return quaternion.normalize(total)
 
 
-def _joint_mean(term: tuple[np.ndarray, np.ndarray], q: np.ndarray) -> np.ndarray | None:
+def _joint_mean(rows: _TableRows, q: np.ndarray) -> np.ndarray | None:
     """Per joint: weighted mean over the rows that fix it; NaN (free) where the rows that fix it
     carry less than half the weight (the joints share one gain, so a joint only improbable rows
-    fix must not be held at full gain). term: (mask, joints) of `_TableRows._stack`; q (k,) > 0."""
-    mask, joints = term
-    if not mask.any():
+    fix must not be held at full gain). q (k,) > 0."""
+    mask, joints = rows.joints
+    if not len(joints):
         return None
+    fixed, zeroed = rows.joints_fixed
     w = q[mask][:, None]
-    values = joints[mask]
-    fixed = ~np.isnan(values)
     total = (w * fixed).sum(0)
-    mean = (w * np.where(fixed, values, 0.0)).sum(0)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(total >= MAJORITY, mean / np.where(total > 0, total, 1.0), np.nan)
+    mean = (w * zeroed).sum(0)
+    return np.where(total >= MAJORITY, mean / np.where(total > 0, total, 1.0), np.nan)   # never 0 / 0
 
 
 def average_goal_sets(table: list[GoalSet], weights) -> GoalSet:
@@ -228,9 +230,9 @@ def average_goal_sets(table: list[GoalSet], weights) -> GoalSet:
     """
     if not table:
         raise GoalSetError("goal-set table is empty")
-    for k, goal in enumerate(table):
-        if not isinstance(goal, GoalSet):
-            raise GoalSetError(f"goal-set table row {k} is a {type(goal).__name__}, not a GoalSet")
+    if not all(map(isinstance, table, repeat(GoalSet))):          # one C-level pass; the culprit named below
+        k, goal = next((k, g) for k, g in enumerate(table) if not isinstance(g, GoalSet))
+        raise GoalSetError(f"goal-set table row {k} is a {type(goal).__name__}, not a GoalSet")
     q = _weights(weights, len(table))
     nonzero = np.flatnonzero(q)
     if len(nonzero) == 1:                   # one state holds all the belief: its goal, as it is
@@ -249,7 +251,7 @@ def average_goal_sets(table: list[GoalSet], weights) -> GoalSet:
         base_position=_mean_of_present(rows.base_position, q),
         base_heading=heading,
         face_goal=face_goal,
-        joints=_joint_mean(rows.joints, q),
+        joints=_joint_mean(rows, q),
         gripper=float(np.clip(q @ rows.gripper, -1.0, 1.0)),   # rounding may pass 1
         gains=GoalGains(*(q[:, None] * rows.present * rows.gains).sum(0)),
         tolerance=float(q @ rows.tolerance),

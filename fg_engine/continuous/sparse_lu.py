@@ -11,11 +11,32 @@ only the entries the kernels can write.
 """
 from __future__ import annotations
 
+import hashlib
+
 import numba
 import numpy as np
 
 
+#: symbolic factorisations by pattern, shared by every plan of the process (the same controller
+#: declared again, e.g. one agent per episode, has the same patterns); the oldest entry goes first
+_FACTORED: dict[tuple, dict] = {}
+_FACTORED_KEPT = 64
+
+
 def symbolic_lu(pattern: np.ndarray, gap: int = 2) -> dict:
+    """`factor_symbolically(pattern, gap)`, computed once per pattern and process: the arrays
+    returned are shared between callers (read them, never write them)."""
+    pattern = np.asarray(pattern, bool)
+    key = (pattern.shape, gap, hashlib.sha1(np.packbits(pattern).tobytes()).digest())
+    entry = _FACTORED.get(key)
+    if entry is None:
+        if len(_FACTORED) >= _FACTORED_KEPT:
+            del _FACTORED[next(iter(_FACTORED))]
+        entry = _FACTORED[key] = factor_symbolically(pattern, gap)
+    return entry
+
+
+def factor_symbolically(pattern: np.ndarray, gap: int = 2) -> dict:
     """pattern: (N, N) bool, the entries the assembly may write (the diagonal included).
 
     Returns int64 arrays: lower_ptr (N + 1,), lower_idx (rows i > k with A[i, k] != 0 after

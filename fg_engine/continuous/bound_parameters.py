@@ -3,10 +3,17 @@
 A fused plan copies each array parameter (a precision's values, an attractor's set-point,
 weights, coupling, a limit's bounds, a function's offsets) into its packed table and re-binds the
 owner's attribute as a view of that row: an in-place edit (`goal.setpoint[:3] = p`,
-`factor.precision.value *= 10`) is then what the kernel reads. `stale()` is the version check of a
-tick: the indices whose attribute was replaced by another object since it was bound (compared by
-identity, in one C-level pass); `rebind(i)` copies the new value in and re-binds it. Scalars (gains,
-speeds) are read every tick by the groups themselves.
+`factor.precision.value *= 10`) is then what the kernel reads. `stale()` finds the indices whose
+attribute was replaced by another object since it was bound (compared by identity, in one C-level
+pass); `rebind(i)` copies the new value in and re-binds it. Scalars (gains, speeds) are read into
+the packed tables by the groups themselves.
+
+What a plan must notice is an attribute *replaced*, and the classes that own parameters count
+that: each lists its parameter attributes in `parameters`, and assigning one (`force.gain = 2.0`,
+`factor.precision = ...`, `force.setpoint = array`) adds one to the process-wide `replacements()`.
+A group that saw the same count at its last refresh skips its identity checks and scalar reads:
+most ticks replace nothing, and those checks were a fifth of a controller tick. `require` makes a
+plan refuse, when it is built, a parameter its owner's class does not count.
 """
 from __future__ import annotations
 
@@ -14,7 +21,38 @@ from operator import is_
 
 import numpy as np
 
-from fg_engine.errors import ShapeError
+from fg_engine.errors import ModelError, ShapeError
+
+_replacements = 0
+
+
+def replacements() -> int:
+    """How many parameter attributes were assigned in this process so far (`Parameterised`)."""
+    return _replacements
+
+
+class Parameterised:
+    """Mixin of the classes that own parameters a fused plan reads: assigning an attribute named
+    in `parameters` counts one replacement (other attributes, e.g. per-tick state, do not)."""
+
+    #: the attribute names whose assignment counts
+    parameters: frozenset[str] = frozenset()
+
+    def __setattr__(self, name: str, value) -> None:
+        global _replacements
+        object.__setattr__(self, name, value)
+        if name in self.parameters:
+            _replacements += 1
+
+
+def require(owner, *names: str) -> None:
+    """Raise unless every name is a counted parameter of owner's class (a plan that read an
+    uncounted attribute could miss its replacement)."""
+    counted = getattr(type(owner), "parameters", frozenset())
+    missing = [name for name in names if name not in counted]
+    if missing:
+        raise ModelError(f"fused plan: {type(owner).__name__} does not count {missing} among its `parameters`, "
+                         f"so a replacement would go unnoticed; add them to {type(owner).__name__}.parameters")
 
 
 class BoundParameters:
@@ -27,6 +65,7 @@ class BoundParameters:
 
     def bind(self, owner, name: str, view: np.ndarray) -> int:
         """Copy owner.<name> into `view` (same size) and re-bind the attribute to it; its index."""
+        require(owner, name)
         self.owners.append(owner)
         self.names.append(name)
         self.views.append(view)

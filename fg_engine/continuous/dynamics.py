@@ -11,6 +11,7 @@ from typing import Sequence
 
 import numpy as np
 
+from fg_engine.continuous.bound_parameters import Parameterised
 from fg_engine.errors import ModelError, ShapeError
 from fg_engine.variables import Gaussian
 from fg_engine.continuous.factors import ContinuousFactor, Linearization
@@ -31,11 +32,12 @@ class Force(GenerativeFunction):
         return True
 
 
-class DynamicsFactor(ContinuousFactor):
+class DynamicsFactor(Parameterised, ContinuousFactor):
     """x' ~ N(sum_k force_k(x, sources_k), 1/pi) over `variable` (order >= 2) and the union of
     the forces' source variables. forces: list of (Force, sources tuple)."""
 
     kind = "dynamics"
+    parameters = frozenset({"precision"})
 
     def __init__(self, name: str, variable: Gaussian, forces: Sequence[tuple[Force, Sequence[Gaussian]]],
                  precision, *, level: str = "") -> None:

@@ -10,6 +10,7 @@ from typing import NamedTuple, Sequence
 
 import numpy as np
 
+from fg_engine.continuous.bound_parameters import Parameterised
 from fg_engine.errors import ModelError, ObservationError, ShapeError
 from fg_engine.factor import GradientFactor
 from fg_engine.finite import all_finite
@@ -63,7 +64,7 @@ class ContinuousFactor(GradientFactor):
         """Called once per tick before the gradient steps (factors with per-tick data override it)."""
 
 
-class GaussianFactor(ContinuousFactor):
+class GaussianFactor(Parameterised, ContinuousFactor):
     """y ~ N(g(x_1, ..., x_k), 1/pi).
 
     output: the variable y (row `output_row` of its mean), or None when y is a datum (`datum`).
@@ -71,6 +72,8 @@ class GaussianFactor(ContinuousFactor):
     scale of that input's Jacobian block (the whole-body coupling's kappa): the input then feels a
     kappa-weighted gradient; the energy and the output's gradient are unaffected.
     """
+
+    parameters = frozenset({"precision", "function", "weights"})
 
     def __init__(self, name: str, output: Gaussian | None, inputs: Sequence[Gaussian], function: GenerativeFunction,
                  precision, *, level: str = "", output_row: int = 0, input_rows: Sequence[int] | None = None,

@@ -27,6 +27,8 @@ class Attractor(Force):
     pull (f = gain * weights * (mu* - x), before saturation).
     """
 
+    parameters = frozenset({"gain", "max_speed", "setpoint", "mask", "weights", "coupling"})
+
     def __init__(self, dim: int, gain: float, setpoint: np.ndarray | None = None,
                  coupling: np.ndarray | None = None, source_dims: Sequence[int] = (),
                  mask: np.ndarray | None = None, max_speed: float = np.inf) -> None:
@@ -84,6 +86,8 @@ class Attractor(Force):
 
 class LimitRepulsor(Force):
     """Pushes each component of x away from its bounds `lower`, `upper` (dim,) within `gamma`."""
+
+    parameters = frozenset({"gain", "gamma", "lower", "upper"})
 
     def __init__(self, lower: np.ndarray, upper: np.ndarray, gain: float, gamma: float) -> None:
         self.lower, self.upper = np.asarray(lower, float), np.asarray(upper, float)

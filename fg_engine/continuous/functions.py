@@ -12,11 +12,13 @@ from typing import Sequence
 
 import numpy as np
 
+from fg_engine.continuous.bound_parameters import Parameterised
 from fg_engine.errors import ShapeError
 
 
-class GenerativeFunction(ABC):
-    """g: (d_1,) x ... x (d_k,) -> (m,), with `jacobians` returning [(m, d_i) for each input]."""
+class GenerativeFunction(Parameterised, ABC):
+    """g: (d_1,) x ... x (d_k,) -> (m,), with `jacobians` returning [(m, d_i) for each input].
+    Subclasses name the attributes a fused plan may read in `parameters` (Parameterised)."""
 
     #: input sizes (d_1, ..., d_k) and output size m, fixed at construction
     input_dims: tuple[int, ...] = ()

@@ -7,11 +7,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from fg_engine.continuous.bound_parameters import Parameterised
 from fg_engine.errors import InvalidEntryError, ShapeError
 
 
-class Precision:
+class Precision(Parameterised):
     """Pi of shape (), (m,) (diagonal) or (m, m) (symmetric, positive semi-definite)."""
+
+    parameters = frozenset({"value", "diagonal"})
 
     def __init__(self, value, dim: int, owner: str = "") -> None:
         value = np.asarray(value, dtype=float)

@@ -32,6 +32,7 @@ class DiffDrive(GenerativeFunction):
     """(wheels [phi_R, phi_L] (2,), previous pose (3,), previous wheels (2,)) -> next base pose (3,)."""
 
     input_dims, output_dim = (2, 3, 2), 3
+    parameters = frozenset({"radius", "separation"})
 
     def __init__(self, radius: float, separation: float) -> None:
         self.radius, self.separation = float(radius), float(separation)
@@ -57,6 +58,7 @@ class BaseToRoot(GenerativeFunction):
     """base pose [x, y, theta] (3,) -> arm root pose [t (3), q (4)] (7,)."""
 
     input_dims, output_dim = (3,), 7
+    parameters = frozenset({"offset_pos", "offset_quat"})
 
     def __init__(self, offset_pos: np.ndarray, offset_quat: np.ndarray) -> None:
         self.offset_pos = np.asarray(offset_pos, float)
@@ -92,7 +94,7 @@ REVERSE_COS = np.cos(np.deg2rad(30.0))
 def turn_first(heading_error: float, limit: float) -> float:
     """The share (0..1) of the position pull a base facing `heading_error` (rad) away from where
     it drives keeps: cos(error)^2 scaled to reach 0 at `limit` rad (beyond it, it turns on the spot)."""
-    c, c_limit = float(np.cos(heading_error)), float(np.cos(limit))
+    c, c_limit = math.cos(heading_error), math.cos(limit)          # libm's cos, as np.cos (every tick)
     return max(0.0, (c - c_limit) / (1.0 - c_limit)) ** 2
 
 
@@ -129,6 +131,7 @@ class HeadingGoal(Force):
     """
 
     input_dims, output_dim = (3,), 3
+    parameters = frozenset({"gain", "setpoint", "weights"})
 
     def __init__(self) -> None:
         self.gain = 0.0

@@ -37,6 +37,7 @@ class FixedOffset(GenerativeFunction):
     """pose = prev composed with a fixed (offset_pos (3,), offset_quat (4,)); input: prev (7,)."""
 
     input_dims, output_dim = (7,), 7
+    parameters = frozenset({"offset_pos", "offset_quat"})
 
     def __init__(self, offset_pos: np.ndarray, offset_quat: np.ndarray) -> None:
         self.offset_pos, self.offset_quat = np.asarray(offset_pos, float), np.asarray(offset_quat, float)
@@ -53,6 +54,7 @@ class OffsetJoint(GenerativeFunction):
     Inputs: theta (1,), prev (7,)."""
 
     input_dims, output_dim = (1, 7), 7
+    parameters = frozenset({"offset_pos", "offset_quat", "axis"})
 
     def __init__(self, offset_pos: np.ndarray, offset_quat: np.ndarray, axis: np.ndarray) -> None:
         self.offset_pos = np.asarray(offset_pos, float)

@@ -15,7 +15,7 @@ from operator import attrgetter, is_  # noqa: F401
 import numpy as np
 
 from fg_engine.continuous import Attractor, DynamicsFactor, LimitRepulsor, Rest
-from fg_engine.continuous.bound_parameters import BoundParameters
+from fg_engine.continuous.bound_parameters import BoundParameters, replacements, require
 from fg_engine.continuous.fast_call import FastCall
 from fg_engine.continuous.fused_flow import GaussNewtonLowering, TermGroup, place_linearization
 from models.haif.base import HeadingGoal
@@ -62,6 +62,7 @@ class DynamicsGroup(TermGroup):
             slot_list = [slots(u, row) + i if slots(u, row) >= 0 else -1 for u, row in columns for i in range(u.dim)]
             fac.append([L.offset(v), dim, j, len(f.forces), len(cols), len(slot_list), pi_offset, 0])
             cols += slot_list
+            require(f, "precision")
             self.precisions.append(f.precision)
             self.precision_index.append(self.bound.bind(f.precision, "value", self.pi[pi_offset:pi_offset + dim]))
             pi_offset += dim
@@ -86,6 +87,7 @@ class DynamicsGroup(TermGroup):
         self.frc, self.sources = np.array(frc, np.int64).reshape(-1, 4), np.array(sources, np.int64).reshape(-1, 3)
         self.force_on, self.enabled = np.ones(len(frc), np.bool_), np.ones(len(self.factors), np.bool_)
         self.all_enabled = True
+        self.seen = -1                                # replacements() at the last check (-1: none yet)
         # every scalar parameter in one C-level pass of getattr over (owners, names)
         self.scalar_owners = [o for owners, _ in self.scalars.values() for o in owners]
         self.scalar_names = [name for name, (owners, _) in self.scalars.items() for _ in owners]
@@ -96,6 +98,7 @@ class DynamicsGroup(TermGroup):
         return blocks
 
     def _bind(self, force, code, o, dim, total) -> None:
+        require(force, *SCALARS[code])
         for k, name in enumerate(SCALARS[code]):
             owners, index = self.scalars.setdefault(name, ([], []))
             owners.append(force)
@@ -131,13 +134,15 @@ class DynamicsGroup(TermGroup):
         self.any_near = False
 
     def refresh(self):
-        if not all(map(is_, map(_PRECISION, self.factors), self.precisions)) or self.bound.stale():
-            self._follow(list(map(_PRECISION, self.factors)))
         par = self.par
-        scalars = list(map(getattr, self.scalar_owners, self.scalar_names))
-        if scalars != self.scalars_read:              # most ticks change none: skip numpy's list conversion
-            par[self.scalar_index] = scalars
-            self.scalars_read = scalars
+        if replacements() != self.seen:               # some parameter was replaced since the last tick
+            if not all(map(is_, map(_PRECISION, self.factors), self.precisions)) or self.bound.stale():
+                self._follow(list(map(_PRECISION, self.factors)))
+            scalars = list(map(getattr, self.scalar_owners, self.scalar_names))
+            if scalars != self.scalars_read:          # skip numpy's list conversion when none changed
+                par[self.scalar_index] = scalars
+                self.scalars_read = scalars
+            self.seen = replacements()                # after the re-binds, which count too
         for j, force, factor in self.refreshed:
             force.refresh(factor.variable.mean[0])
             self.force_on[j] = force.active

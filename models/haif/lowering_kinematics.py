@@ -15,7 +15,7 @@ from operator import attrgetter, is_
 
 import numpy as np
 
-from fg_engine.continuous.bound_parameters import BoundParameters
+from fg_engine.continuous.bound_parameters import BoundParameters, replacements, require
 from fg_engine.continuous.fast_call import FastCall
 from fg_engine.continuous.fused_flow import GaussNewtonLowering, TermGroup, place_linearization
 from models.haif.base import BaseToRoot, DiffDrive
@@ -46,18 +46,23 @@ class _PackedGroup(TermGroup):
         self.functions: list = []                     # per factor: the function it was packed with
         self.slots = None
         self.all_enabled = True
+        self.seen = -1                                # replacements() at the last check (-1: none yet)
         self.pose_terms, self.drive_terms = FastCall(pose_terms), FastCall(drive_terms)
 
     def bind_precision(self, factor, view: np.ndarray) -> None:
+        require(factor, "precision", "function")
         self.functions.append(factor.function)
         self.precisions.append(factor.precision)
         self.precision_index.append(self.bound.bind(factor.precision, "value", view))
 
     def refresh_bound(self, enabled: np.ndarray) -> None:
         """Follow replaced precisions and parameters; disable (fall back for) what does not fit."""
+        if replacements() == self.seen:
+            return                                    # nothing replaced anywhere since the last tick
+        self.seen = replacements()
         if all(map(is_, map(_PRECISION, self.factors), self.precisions)) and not self.bound.stale() \
                 and all(map(is_, map(_FUNCTION, self.factors), self.functions)):
-            return                                    # the tick's version check: nothing replaced
+            return                                    # replacements elsewhere: none of this group's
         unfit = self.bound.follow(self.precisions, list(map(_PRECISION, self.factors)), self.precision_index)
         # a precision that is a full matrix now, or a parameter of another size: that factor
         # linearises itself (until it fits again)
@@ -68,6 +73,7 @@ class _PackedGroup(TermGroup):
                 and not ({id(factor), id(factor.function), id(getattr(factor.function, "outer", None))} & unfit)
         self.all_enabled = bool(enabled.all())
         self.fallbacks = ~enabled
+        self.seen = replacements()                    # after the re-binds, which count too
 
     def switched(self):
         """Per factor, its dense block: written while the factor linearises itself (a full precision

@@ -241,6 +241,7 @@ class ObstaclePort(Observed, ContinuousFactor):
 
 class SegmentRepulsor(Force):
     input_dims, output_dim = (7, 7), 7
+    parameters = frozenset({"gain", "gamma"})
 
     def __init__(self, obstacles: ObstacleQuery, gain: float, gamma: float, samples: int = 9) -> None:
         self.obstacles, self.gain, self.gamma = obstacles, float(gain), float(gamma)

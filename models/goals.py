@@ -8,7 +8,8 @@ a link from a categorical control of the level above writes the Bayesian model a
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import math
+from dataclasses import dataclass
 from itertools import repeat
 
 import numpy as np
@@ -29,8 +30,8 @@ def _vector_or_none(term: str, value, size: int, allow_nan: bool = False) -> np.
     array = np.array(value, dtype=float).reshape(-1)
     if array.shape != (size,):
         raise GoalSetError(f"goal term {term!r} needs shape ({size},), got {np.shape(value)}")
-    bad = np.isinf(array) if allow_nan else ~np.isfinite(array)
-    if bad.any():
+    entries = array.tolist()                    # a few floats: Python's checks beat numpy's calls
+    if any(map(math.isinf, entries)) if allow_nan else not all(map(math.isfinite, entries)):
         raise GoalSetError(f"goal term {term!r} has non-finite entries: {array}")
     array.setflags(write=False)
     return array
@@ -49,12 +50,15 @@ class GoalGains:
     def __post_init__(self):
         for name in ("ee", "ee_orientation", "base", "heading", "joints"):
             value = getattr(self, name)
-            if not (np.isfinite(value) and value >= 0.0):
+            if not (math.isfinite(value) and value >= 0.0):
                 raise GoalSetError(f"goal gain {name!r} must be finite and >= 0, got {value}")
 
     def as_array(self) -> np.ndarray:
         """Gains in field order, shape (5,)."""
         return np.array([self.ee, self.ee_orientation, self.base, self.heading, self.joints])
+
+
+DEFAULT_GAINS = GoalGains()
 
 
 @dataclass(frozen=True)
@@ -77,7 +81,7 @@ class GoalSet:
     face_goal: bool = False
     joints: np.ndarray | None = None
     gripper: float = 0.0
-    gains: GoalGains = field(default_factory=GoalGains)
+    gains: GoalGains = DEFAULT_GAINS             # frozen: one shared instance
     tolerance: float = 1.0
 
     def __post_init__(self):
@@ -94,7 +98,7 @@ class GoalSet:
         set_(self, "base_position", _vector_or_none("base_position", self.base_position, 2))
         if self.base_heading is not None:
             heading = float(self.base_heading)
-            if not np.isfinite(heading):
+            if not math.isfinite(heading):
                 raise GoalSetError(f"goal term 'base_heading' must be finite, got {heading}")
             set_(self, "base_heading", float(wrap(heading)))
         if self.face_goal and self.base_heading is not None:
@@ -106,7 +110,7 @@ class GoalSet:
         set_(self, "gripper", gripper)
         if not isinstance(self.gains, GoalGains):
             raise GoalSetError(f"goal term 'gains' must be a GoalGains, got {type(self.gains).__name__}")
-        if not (np.isfinite(self.tolerance) and self.tolerance > 0):
+        if not (math.isfinite(self.tolerance) and self.tolerance > 0):
             raise GoalSetError(f"goal tolerance scale must be finite and > 0, got {self.tolerance}")
         set_(self, "tolerance", float(self.tolerance))
 

@@ -163,12 +163,13 @@ class HeadingGoal(Force):
         # (math's atan2 and cos are the same libm calls; np.hypot is kept, math.hypot rounds otherwise)
         x, y, theta = pose.tolist()
         tx, ty = self.target.tolist()
-        heading, driving = self._refresh_heading(tx - x, ty - y, theta)
+        ox, oy = tx - x, ty - y
+        heading, driving, distance = self._refresh_heading(ox, oy, theta)
         mx, my, mtheta = self.mask.tolist()
         sx, sy = tx, ty
         if driving:
-            ox, oy = tx - x, ty - y
-            distance = float(np.hypot(ox, oy))
+            if distance is None:
+                distance = float(np.hypot(ox, oy))
             if distance > self.lookahead:
                 scale = self.lookahead / distance
                 sx, sy = x + ox * scale, y + oy * scale
@@ -182,9 +183,10 @@ class HeadingGoal(Force):
         self.setpoint[:] = (sx, sy, heading)
         self.weights[:] = (mx, my, mtheta)
 
-    def _refresh_heading(self, dx: float, dy: float, theta: float) -> tuple[float, bool]:
+    def _refresh_heading(self, dx: float, dy: float, theta: float) -> tuple[float, bool, float | None]:
         """This tick's heading setpoint from the offset (dx, dy) to the target and the belief's
-        heading; and whether the heading is the direction of travel."""
+        heading; whether the heading is the direction of travel; the distance to the target when
+        it was needed here (else None)."""
         heading = float(self.setpoint[2])
         if self.final_heading is not None:
             distance = float(np.hypot(dx, dy))
@@ -193,8 +195,8 @@ class HeadingGoal(Force):
             behind = -math.cos(wrap_float(bearing - self.final_heading))
             self._backing = distance <= self.reverse_radius and behind > (0.0 if self._backing else REVERSE_COS)
             if self._arrived or self._backing:       # there, or a short way straight back: keep the heading
-                return float(self.final_heading), False
-            return bearing, True
+                return float(self.final_heading), False, distance
+            return bearing, True, distance
         if self.face_goal:
             driving = dx * dx + dy * dy > self.face_radius ** 2
             if driving:
@@ -202,8 +204,8 @@ class HeadingGoal(Force):
             elif self.fresh:
                 heading = theta
             self.fresh = False
-            return heading, driving
-        return heading, False
+            return heading, driving, None
+        return heading, False, None
 
     def __call__(self, pose: np.ndarray) -> np.ndarray:
         error = self.setpoint - pose

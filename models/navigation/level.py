@@ -117,8 +117,8 @@ class WaypointProgress(TableFactor, Observed):
         else:
             goal_xy, heading = route.goal[:2], route.goal[2]
             turn = GoalSet(base_position=goal_xy, base_heading=None if np.isnan(heading) else heading, **rest)
-            drive = [GoalSet(base_position=route.waypoints[min(k, len(route.waypoints) - 1)], face_goal=True, **rest)
-                     for k in range(K)]
+            drive = [GoalSet(base_position=waypoint, face_goal=True, **rest) for waypoint in route.waypoints[:K]]
+            drive += drive[-1:] * (K - len(drive))      # the rows past the route: its last one, the same object
             rows = drive + [turn, turn, GoalSet(**rest)]
         self.goal_table[:] = rows
 

@@ -12,7 +12,8 @@ as it is, and robots.graph_binding closes the loop on a MuJoCo robot with the sa
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from operator import itemgetter
 from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
@@ -54,10 +55,18 @@ class SensorPort:
     key: str | tuple[str, ...]
     port: str
     convert: Callable[[Any], Any] | None = None
+    #: observation -> the entry (or the tuple of entries), made once (read every tick)
+    _get: Callable[[Mapping[str, Any]], Any] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        keys = (self.key,) if isinstance(self.key, str) else tuple(self.key)
+        getter = itemgetter(*keys)
+        object.__setattr__(self, "_get", getter if isinstance(self.key, str) or len(keys) > 1
+                           else lambda observation: (getter(observation),))
 
     def read(self, observation: Mapping[str, Any]):
         try:
-            value = observation[self.key] if isinstance(self.key, str) else tuple(observation[k] for k in self.key)
+            value = self._get(observation)
         except KeyError as missing:
             raise BindingError(f"observation {missing.args[0]!r} (bound to port {self.port!r}) is missing; "
                                f"the observation has {sorted(observation)}") from None

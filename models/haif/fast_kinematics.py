@@ -56,7 +56,14 @@ class EEPose:
         self.arrays = tuple(np.ascontiguousarray(a, dtype=float) for a in
                             (chain.offset_pos, chain.offset_quat, chain.axis, chain.ee_pos, chain.ee_quat))
         self._kernel = FastCall(chain_ee_pose)         # its arguments are always these float arrays
+        self._root = FastCall(planar_root)
 
     def __call__(self, angles: np.ndarray, root: np.ndarray) -> np.ndarray:
         return self._kernel(*self.arrays, np.ascontiguousarray(angles, dtype=float),
                             np.ascontiguousarray(root, dtype=float))
+
+    def on_base(self, angles: np.ndarray, pose: np.ndarray, offset_pos: np.ndarray, offset_quat: np.ndarray) -> np.ndarray:
+        """The ee pose (7,) of an arm whose root sits at (offset_pos, offset_quat) on a base at pose (3,)."""
+        root = self._root(np.ascontiguousarray(pose, dtype=float), np.ascontiguousarray(offset_pos, dtype=float),
+                          np.ascontiguousarray(offset_quat, dtype=float))
+        return self._kernel(*self.arrays, np.ascontiguousarray(angles, dtype=float), root)

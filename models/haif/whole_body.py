@@ -32,7 +32,7 @@ from models.haif.arm import DEFAULT_MAX_VELOCITY, ArmModel, ArmParams, build_arm
 from models.haif.base import BasePoseFactor, BaseToRoot, DiffDrive, HeadingGoal
 from models.haif.beliefs import PoseFactor
 from models.haif.events import EventModalities, EventParams, GoalProgress, SensedState, declare_events, holding_flag
-from models.haif.fast_kinematics import EEPose, planar_root
+from models.haif.fast_kinematics import EEPose
 from models.haif.goal_target import GoalTarget
 from models.haif.schedule import FlowParams, joint_velocity_box
 from models.kinematics import KinematicChain
@@ -145,7 +145,7 @@ class WholeBodyHandles:
         pose = self.sensed_base_pose.mean[0].copy()
         if not ee:
             return SensedState(None, None, sensed[:n].copy(), pose)
-        pose_ee = self.ee_pose(sensed[:n], planar_root(pose, self.to_root.offset_pos, self.to_root.offset_quat))
+        pose_ee = self.ee_pose.on_base(sensed[:n], pose, self.to_root.offset_pos, self.to_root.offset_quat)
         return SensedState(pose_ee[:3], pose_ee[3:], sensed[:n].copy(), pose)
 
 

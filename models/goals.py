@@ -153,6 +153,7 @@ class _TableRows:
         self.face_goal = np.array([g.face_goal for g in rows])
         self.gripper = np.array([g.gripper for g in rows])
         self.oriented = [k for k, g in enumerate(rows) if g.ee_orientation is not None]
+        self.orientations = np.array([rows[k].ee_orientation for k in self.oriented]).reshape(-1, 4)
         self.tolerance = np.array([g.tolerance for g in rows])
 
     @staticmethod
@@ -193,15 +194,16 @@ def circular_mean(angles: np.ndarray, weights: np.ndarray) -> float:
     return float(np.arctan2(weights @ np.sin(angles), weights @ np.cos(angles)))
 
 
-def _quaternion_mean(table: list, oriented: list[int], q: np.ndarray) -> np.ndarray | None:
-    """Sign-aligned weighted mean, renormalised: q and -q are the same rotation. oriented: the
-    indices of the rows with an orientation."""
-    rows = [(q[k], table[k].ee_orientation) for k in oriented if q[k] > 0]
-    if not rows or sum(w for w, _ in rows) < MAJORITY:
+def _quaternion_mean(rows: _TableRows, q: np.ndarray) -> np.ndarray | None:
+    """Sign-aligned weighted mean, renormalised: q and -q are the same rotation (each row flipped
+    to the side of the first one with weight, then summed row after row)."""
+    weights = q[rows.oriented]
+    carrying = weights > 0
+    if not carrying.any() or sum(weights[carrying].tolist()) < MAJORITY:
         return None
-    reference = rows[0][1]
-    total = sum(w * (v if v @ reference >= 0 else -v) for w, v in rows)
-    return quaternion.normalize(total)
+    quats, weights = rows.orientations[carrying], weights[carrying]
+    signs = np.where(quats @ quats[0] >= 0, 1.0, -1.0)
+    return quaternion.normalize((weights[:, None] * (signs[:, None] * quats)).sum(0))
 
 
 def _joint_mean(rows: _TableRows, q: np.ndarray) -> np.ndarray | None:
@@ -251,12 +253,12 @@ def average_goal_sets(table: list[GoalSet], weights) -> GoalSet:
         heading = circular_mean(rows.heading[rows.has_heading], headed)
     return GoalSet(
         ee_position=_mean_of_present(rows.ee_position, q),
-        ee_orientation=_quaternion_mean(table, rows.oriented, q),
+        ee_orientation=_quaternion_mean(rows, q),
         base_position=_mean_of_present(rows.base_position, q),
         base_heading=heading,
         face_goal=face_goal,
         joints=_joint_mean(rows, q),
-        gripper=float(np.clip(q @ rows.gripper, -1.0, 1.0)),   # rounding may pass 1
+        gripper=min(max(float(q @ rows.gripper), -1.0), 1.0),   # np.clip's answer: rounding may pass 1
         gains=GoalGains(*(q[:, None] * rows.present * rows.gains).sum(0)),
         tolerance=float(q @ rows.tolerance),
     )

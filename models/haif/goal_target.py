@@ -12,26 +12,44 @@ from __future__ import annotations
 
 import numpy as np
 
-from fg_engine.angles import wrap
+from fg_engine.angles import wrap_float
 from fg_engine.continuous import Attractor, Clamped
 from models.goals import GoalSet
 from models.haif.base import HeadingGoal
 
 
+def _entries(value) -> list[float]:
+    """A term's numbers as Python floats (terms hold a few: Python's comparisons beat numpy's calls)."""
+    return value.tolist() if isinstance(value, np.ndarray) else np.ravel(value).tolist()
+
+
 def _same_term(a, b) -> bool:
+    """Equal entry by entry, NaN equal to NaN (np.array_equal(a, b, equal_nan=True))."""
     if a is None or b is None:
         return a is b
-    return bool(np.array_equal(np.asarray(a), np.asarray(b), equal_nan=True))
+    x, y = _entries(a), _entries(b)
+    return len(x) == len(y) and all(u == v or (u != u and v != v) for u, v in zip(x, y))
 
 
 def _close_term(a, b, tolerance: float) -> bool:
+    """NaN at the same entries, and every other difference within `tolerance` (a difference of
+    NaN, both the same infinity, agrees)."""
     if a is None or b is None:
         return a is b
-    a, b = np.asarray(a, float), np.asarray(b, float)
-    if not np.array_equal(np.isnan(a), np.isnan(b)):
+    x, y = _entries(a), _entries(b)
+    if len(x) != len(y):
         return False
-    difference = a - b                # NaN where both are NaN (or both the same infinity): those agree
-    return bool(((np.abs(difference) <= tolerance) | np.isnan(difference)).all())
+    for u, v in zip(x, y):
+        if (u != u) != (v != v):
+            return False
+        difference = u - v
+        if not (abs(difference) <= tolerance or difference != difference):
+            return False
+    return True
+
+
+def _gains(gains) -> tuple:
+    return gains.ee, gains.ee_orientation, gains.base, gains.heading, gains.joints
 
 
 def same_target(a: GoalSet, b: GoalSet, tolerance: float = 1e-3) -> bool:
@@ -43,11 +61,11 @@ def same_target(a: GoalSet, b: GoalSet, tolerance: float = 1e-3) -> bool:
         return False
     if (a.base_heading is None) != (b.base_heading is None) or a.face_goal != b.face_goal:
         return False
-    if a.base_heading is not None and abs(wrap(a.base_heading - b.base_heading)) > tolerance:
+    if a.base_heading is not None and abs(wrap_float(a.base_heading - b.base_heading)) > tolerance:
         return False
-    deadband = lambda g: 0.0 if abs(g) < GRIPPER_DEADBAND else np.sign(g)          # noqa: E731
+    deadband = lambda g: 0.0 if abs(g) < GRIPPER_DEADBAND else (1.0 if g > 0 else -1.0)   # noqa: E731
     return (deadband(a.gripper) == deadband(b.gripper)
-            and bool(np.all(np.abs(a.gains.as_array() - b.gains.as_array()) <= tolerance + 0.05 * np.abs(a.gains.as_array()))))
+            and all(abs(u - v) <= tolerance + 0.05 * abs(u) for u, v in zip(_gains(a.gains), _gains(b.gains))))
 
 
 def same_goal(a: GoalSet, b: GoalSet) -> bool:

@@ -84,3 +84,66 @@ def test_the_joint_velocity_box_equals_its_numpy_definition_inside_at_and_beyond
         np.testing.assert_array_equal(low, np.maximum(-speed, np.minimum((lower + margin - angles) / dt, 0.0)))
         np.testing.assert_array_equal(high, np.minimum(speed, np.maximum((upper - margin - angles) / dt, 0.0)))
         assert (low <= 0.0).all() and (high >= 0.0).all()
+
+
+def _numpy_same_goal(a, b):
+    """The numpy definition: np.array_equal(equal_nan=True) term by term."""
+    def same(x, y):
+        return x is y if x is None or y is None else bool(np.array_equal(np.asarray(x), np.asarray(y), equal_nan=True))
+    return (all(same(getattr(a, t), getattr(b, t)) for t in ("ee_position", "ee_orientation", "base_position",
+                                                               "base_heading", "joints"))
+            and a.face_goal == b.face_goal and a.gripper == b.gripper and a.gains == b.gains
+            and a.tolerance == b.tolerance)
+
+
+def _numpy_same_target(a, b, tolerance=1e-3):
+    """The numpy definition of same_target (nan_to_num of the differences, np.sign, np.all)."""
+    from fg_engine.angles import wrap
+
+    def close(x, y):
+        if x is None or y is None:
+            return x is y
+        x, y = np.asarray(x, float), np.asarray(y, float)
+        return bool(np.array_equal(np.isnan(x), np.isnan(y)) and np.all(np.abs(np.nan_to_num(x - y)) <= tolerance))
+    if not all(close(getattr(a, t), getattr(b, t)) for t in ("ee_position", "ee_orientation", "base_position", "joints")):
+        return False
+    if (a.base_heading is None) != (b.base_heading is None) or a.face_goal != b.face_goal:
+        return False
+    if a.base_heading is not None and abs(wrap(a.base_heading - b.base_heading)) > tolerance:
+        return False
+    band = lambda g: 0.0 if abs(g) < 0.5 else np.sign(g)          # noqa: E731
+    ga, gb = a.gains.as_array(), b.gains.as_array()
+    return band(a.gripper) == band(b.gripper) and bool(np.all(np.abs(ga - gb) <= tolerance + 0.05 * np.abs(ga)))
+
+
+def test_same_goal_and_same_target_equal_their_numpy_definitions_on_random_goal_pairs():
+    from models.haif.goal_target import same_goal, same_target
+    rng = np.random.default_rng(3)
+
+    def goal():
+        joints = rng.normal(size=7)
+        joints[rng.random(7) < 0.3] = np.nan
+        heading = float(rng.uniform(-3, 3)) if rng.random() < 0.4 else None
+        return GoalSet(ee_position=rng.normal(size=3) if rng.random() < 0.6 else None,
+                       ee_orientation=rng.normal(size=4) if rng.random() < 0.4 else None,
+                       base_position=rng.normal(size=2) if rng.random() < 0.5 else None, base_heading=heading,
+                       face_goal=heading is None and rng.random() < 0.5, joints=joints if rng.random() < 0.7 else None,
+                       gripper=float(rng.choice([-1.0, 0.0, 0.3, 0.7, 1.0])),
+                       gains=GoalGains(*rng.choice([0.5, 1.0, 2.0], size=5)))
+
+    def nudged(g):
+        """g with every term moved by about the tolerance (some within, some beyond it)."""
+        shift = lambda v: None if v is None else v + rng.choice([0.0, 5e-4, 2e-3], size=np.shape(v))  # noqa: E731
+        heading = None if g.base_heading is None else g.base_heading + float(rng.choice([0.0, 5e-4, 2e-3]))
+        return GoalSet(ee_position=shift(g.ee_position), ee_orientation=g.ee_orientation,
+                       base_position=shift(g.base_position), base_heading=heading, face_goal=g.face_goal,
+                       joints=shift(g.joints), gripper=g.gripper, gains=g.gains)
+
+    verdicts = []
+    for _ in range(400):
+        a = goal()
+        b = goal() if rng.random() < 0.3 else (a if rng.random() < 0.2 else nudged(a))
+        assert same_goal(a, b) == _numpy_same_goal(a, b)
+        assert same_target(a, b) == _numpy_same_target(a, b)
+        verdicts.append((same_goal(a, b), same_target(a, b)))
+    assert {(True, True), (False, True), (False, False)} <= set(verdicts)

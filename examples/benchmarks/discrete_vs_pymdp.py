@@ -19,12 +19,13 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import subprocess
 import sys
-import tempfile
 import time
 
 import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from fresh_process import first_runs  # noqa: E402  (a sibling script)
 
 SIZES = [
     dict(num_states=[4, 3], num_obs=[5, 4], num_controls=[4, 2], policy_len=2),
@@ -125,16 +126,9 @@ print(json.dumps(dict(wall=time.perf_counter() - wall, cpu=time.process_time() -
 
 def first_cycles(index: int = 1) -> list[dict]:
     """The first cycle of a fresh process on an emptied numba cache, then on the warm one."""
-    rows = []
-    with tempfile.TemporaryDirectory() as cache:
-        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
-        code = FIRST_CYCLE.format(here=os.path.dirname(os.path.abspath(__file__)), index=index)
-        for state in ("emptied", "warm"):
-            done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
-            times = json.loads(done.stdout.strip().splitlines()[-1])
-            rows.append(dict(first_cycle=SIZES[index], numba_cache=state, ours_first_call_s=round(times["wall"], 3),
-                             ours_first_call_cpu_s=round(times["cpu"], 3)))
-    return rows
+    code = FIRST_CYCLE.format(here=os.path.dirname(os.path.abspath(__file__)), index=index)
+    return [dict(first_cycle=SIZES[index], numba_cache=run["numba_cache"], ours_first_call_s=run["wall_s"],
+                 ours_first_call_cpu_s=run["cpu_s"]) for run in first_runs(code)]
 
 
 def main() -> None:

@@ -17,15 +17,18 @@
    some obstacle repulsor acted).
 Prints one JSON line: {"haif_update_ms", "mink_step_ms", "whole_body_tick_ms",
 "whole_body_far_boxes_tick_ms", "whole_body_obstacle_tick_ms", "whole_body_obstacles_tick_ms",
-...} (medians).
+...} (medians). With --first-tick, instead: two lines for the first arm tick of a fresh process
+(imports, the Fetch's chain, the declaration and one tick), numba's cache in a new folder emptied
+and then warm, wall and CPU seconds.
 
-    python examples/benchmarks/haif_step.py [--ticks 300] [--seed 0]
+    python examples/benchmarks/haif_step.py [--ticks 300] [--seed 0] [--first-tick]
 """
 from __future__ import annotations
 
 import argparse
 import json
 from importlib import metadata
+import os
 import sys
 import time
 
@@ -44,7 +47,29 @@ from robots.fetch import ARM_JOINTS, ARM_REST, fetch_spec
 from robots.haif import fetch_whole_body
 from robots.robot import FetchRobot
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from fresh_process import first_runs  # noqa: E402  (a sibling script)
+
 DT = 1.0 / 30.0
+
+FIRST_TICK = """
+import json, time
+wall, cpu = time.perf_counter(), time.process_time()
+import robots, mujoco, numpy as np
+from models.goals import GoalSet
+from models.haif.arm import ArmParams
+from models.haif.standalone import standalone_arm
+from robots.chain import extract_chain
+from robots.fetch import fetch_spec
+model = fetch_spec().compile()
+data = mujoco.MjData(model)
+mujoco.mj_forward(model, data)
+arm = standalone_arm(extract_chain(model, "ee", root="torso_lift_link", data=data), arm=ArmParams(velocity_precision=1e-4))
+arm.reset({"joint": np.zeros(7)})
+arm.write_goal(GoalSet(ee_position=np.array([0.6, 0.2, 1.0])))
+arm.step({"joint": np.zeros(7), "joint_vel": np.zeros(7)})
+print(json.dumps(dict(wall=time.perf_counter() - wall, cpu=time.process_time() - cpu)))
+"""
 
 
 def median_ms(samples) -> float:
@@ -158,7 +183,13 @@ def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--ticks", type=int, default=300)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--first-tick", action="store_true", help="time the first arm tick of fresh processes")
     args = parser.parse_args(argv)
+    if args.first_tick:
+        rows = [dict(first_arm_tick=True, **run) for run in first_runs(FIRST_TICK)]
+        for row in rows:
+            print(json.dumps(row))
+        return rows
     model = fetch_spec().compile()
     data = mujoco.MjData(model)
     joints = [model.joint(name).id for name in ARM_JOINTS]

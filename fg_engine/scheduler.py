@@ -51,11 +51,9 @@ class Scheduler:
         for event in events:
             self.deliver(event)
         emitted: list[Event] = []
-        ran: set[str] = set()
         for level in self.graph.levels_top_down():
             if level.clock.due(self.step_count, bool(self._pending.get(level.name))):
                 emitted += self._run(level)
-                ran.add(level.name)
         # Levels woken by this tick's events run now, so their new priors are ready next tick.
         for _ in range(len(self.graph.levels)):
             woken = [lv for lv in self.graph.levels_top_down()
@@ -115,9 +113,9 @@ class Scheduler:
             rule.sweep(self.graph, level, variables)
         if self.record_free_energy:
             self.free_energy_history[level.name].append((self.step_count, self.graph.free_energy(level.name)))
-        for link in self.graph.links:
-            if link.source == level.name:
-                link.propagate(self.graph)
+        for link in self.graph.cached(("links_from", level.name),
+                                      lambda: [link for link in self.graph.links if link.source == level.name]):
+            link.propagate(self.graph)
         emitted = [event for source in level.event_sources for event in source.poll(self.graph)]
         for event in emitted:
             if event.modality in self.graph.ports():

@@ -89,7 +89,7 @@ class Proprioception(Observed, ContinuousFactor):
             return np.concatenate([positions, step / self.dt])
         try:
             positions, velocities = value
-            return np.concatenate([np.asarray(positions, float).reshape(-1), np.asarray(velocities, float).reshape(-1)])
+            return np.concatenate((positions, velocities), axis=None, dtype=float)   # flattened, as floats
         except (TypeError, ValueError):
             raise ObservationError(f"port {self.port!r}: expected (positions, velocities)") from None
 

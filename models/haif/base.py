@@ -17,10 +17,12 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 
 from fg_engine.angles import wrap_float
 from fg_engine.continuous import Force, GaussianFactor, GenerativeFunction, wrap
+from fg_engine.continuous.fast_call import FastCall
 from models import quaternion as quat
 from models.binding import unicycle
 from models.quaternion import axis_angle_derivative, right_matrix
@@ -89,6 +91,15 @@ class BasePoseFactor(GaussianFactor):
 
 
 REVERSE_COS = np.cos(np.deg2rad(30.0))
+
+
+@numba.njit(cache=True)
+def _hypot_compiled(a, b):
+    return np.hypot(a, b)
+
+
+#: np.hypot of two Python floats without numpy's per-call cost (numba calls the same libm hypot)
+_hypot = FastCall(_hypot_compiled)
 
 
 def turn_first(heading_error: float, limit: float) -> float:
@@ -160,7 +171,8 @@ class HeadingGoal(Force):
 
     def refresh(self, pose: np.ndarray) -> None:
         # on Python floats (every tick of a driving base): numpy's operations in the same order
-        # (math's atan2 and cos are the same libm calls; np.hypot is kept, math.hypot rounds otherwise)
+        # (math's atan2 and cos are the same libm calls; np.hypot's, compiled, replaces math.hypot,
+        # which rounds otherwise)
         x, y, theta = pose.tolist()
         tx, ty = self.target.tolist()
         ox, oy = tx - x, ty - y
@@ -169,7 +181,7 @@ class HeadingGoal(Force):
         sx, sy = tx, ty
         if driving:
             if distance is None:
-                distance = float(np.hypot(ox, oy))
+                distance = _hypot(ox, oy)
             if distance > self.lookahead:
                 scale = self.lookahead / distance
                 sx, sy = x + ox * scale, y + oy * scale
@@ -180,8 +192,9 @@ class HeadingGoal(Force):
                 ax, ay, atheta = self.anchor.mean[0].tolist()
                 share = turn_first(wrap_float(heading - atheta), self.turn_limit)
                 sx, sy = share * sx + (1.0 - share) * ax, share * sy + (1.0 - share) * ay
-        self.setpoint[:] = (sx, sy, heading)
-        self.weights[:] = (mx, my, mtheta)
+        setpoint, weights = self.setpoint, self.weights
+        setpoint[0], setpoint[1], setpoint[2] = sx, sy, heading
+        weights[0], weights[1], weights[2] = mx, my, mtheta
 
     def _refresh_heading(self, dx: float, dy: float, theta: float) -> tuple[float, bool, float | None]:
         """This tick's heading setpoint from the offset (dx, dy) to the target and the belief's
@@ -189,7 +202,7 @@ class HeadingGoal(Force):
         it was needed here (else None)."""
         heading = float(self.setpoint[2])
         if self.final_heading is not None:
-            distance = float(np.hypot(dx, dy))
+            distance = _hypot(dx, dy)
             self._arrived = distance <= (2.0 if self._arrived else 1.0) * self.drive_radius
             bearing = math.atan2(dy, dx)
             behind = -math.cos(wrap_float(bearing - self.final_heading))
@@ -203,7 +216,8 @@ class HeadingGoal(Force):
                 heading = math.atan2(dy, dx)
             elif self.fresh:
                 heading = theta
-            self.fresh = False
+            if self.fresh:
+                self.fresh = False
             return heading, driving, None
         return heading, False, None
 

@@ -180,3 +180,12 @@ def test_backing_into_a_goal_goes_on_while_it_stays_behind():
     fresh.gain, fresh.target[:], fresh.final_heading = 1.0, [0.0, -0.3], np.pi / 2
     fresh.refresh(np.array([0.12, -0.1, np.pi / 2]))                 # starting there: drives facing it
     assert fresh.setpoint[2] == pytest.approx(np.arctan2(-0.2, -0.12))
+
+
+def test_the_compiled_hypot_of_the_heading_goal_is_numpys_bit_for_bit():
+    from models.haif.base import _hypot
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=20000) * 10.0 ** rng.integers(-4, 3, 20000)
+    y = rng.normal(size=20000) * 10.0 ** rng.integers(-4, 3, 20000)
+    got = np.array([_hypot(a, b) for a, b in zip(x.tolist(), y.tolist())])
+    np.testing.assert_array_equal(got, np.hypot(x, y))

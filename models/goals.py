@@ -15,6 +15,7 @@ from itertools import repeat
 import numpy as np
 
 from fg_engine.angles import wrap
+from fg_engine.finite import all_finite
 from models import quaternion
 
 ARM_JOINTS = 7
@@ -30,8 +31,7 @@ def _vector_or_none(term: str, value, size: int, allow_nan: bool = False) -> np.
     array = np.array(value, dtype=float).reshape(-1)
     if array.shape != (size,):
         raise GoalSetError(f"goal term {term!r} needs shape ({size},), got {np.shape(value)}")
-    entries = array.tolist()                    # a few floats: Python's checks beat numpy's calls
-    if any(map(math.isinf, entries)) if allow_nan else not all(map(math.isfinite, entries)):
+    if any(map(math.isinf, array.tolist())) if allow_nan else not all_finite(array):   # a few floats: Python's checks
         raise GoalSetError(f"goal term {term!r} has non-finite entries: {array}")
     array.setflags(write=False)
     return array
@@ -53,9 +53,13 @@ class GoalGains:
             if not (math.isfinite(value) and value >= 0.0):
                 raise GoalSetError(f"goal gain {name!r} must be finite and >= 0, got {value}")
 
+    def as_tuple(self) -> tuple[float, float, float, float, float]:
+        """Gains in field order."""
+        return self.ee, self.ee_orientation, self.base, self.heading, self.joints
+
     def as_array(self) -> np.ndarray:
         """Gains in field order, shape (5,)."""
-        return np.array([self.ee, self.ee_orientation, self.base, self.heading, self.joints])
+        return np.array(self.as_tuple())
 
 
 DEFAULT_GAINS = GoalGains()

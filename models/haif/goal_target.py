@@ -48,10 +48,6 @@ def _close_term(a, b, tolerance: float) -> bool:
     return True
 
 
-def _gains(gains) -> tuple:
-    return gains.ee, gains.ee_orientation, gains.base, gains.heading, gains.joints
-
-
 def same_target(a: GoalSet, b: GoalSet, tolerance: float = 1e-3) -> bool:
     """Whether b asks for what a asks, up to `tolerance` (m, rad, gain units): a level above whose
     belief sharpens a little each tick writes a slightly different average every tick, and that
@@ -65,7 +61,7 @@ def same_target(a: GoalSet, b: GoalSet, tolerance: float = 1e-3) -> bool:
         return False
     deadband = lambda g: 0.0 if abs(g) < GRIPPER_DEADBAND else (1.0 if g > 0 else -1.0)   # noqa: E731
     return (deadband(a.gripper) == deadband(b.gripper)
-            and all(abs(u - v) <= tolerance + 0.05 * abs(u) for u, v in zip(_gains(a.gains), _gains(b.gains))))
+            and all(abs(u - v) <= tolerance + 0.05 * abs(u) for u, v in zip(a.gains.as_tuple(), b.gains.as_tuple())))
 
 
 def same_goal(a: GoalSet, b: GoalSet) -> bool:

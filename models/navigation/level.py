@@ -20,7 +20,6 @@ already be declared on a level above: declare the levels top-down).
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Callable
 
@@ -32,6 +31,7 @@ from fg_engine.discrete import WhenBelief
 from fg_engine.discrete.factors import StatePrior, TableFactor
 from fg_engine.discrete.tensors import log_stable
 from fg_engine.errors import ObservationError, ShapeError
+from fg_engine.finite import all_finite
 from fg_engine.variables import Categorical, Control
 from models.goals import GoalSet
 from models.navigation.astar import GridPlanner
@@ -85,7 +85,7 @@ class WaypointProgress(TableFactor, Observed):
 
     def observe(self, value) -> None:
         pose = np.asarray(value, float).reshape(-1)
-        if pose.shape != (3,) or not all(map(math.isfinite, pose.tolist())):
+        if pose.shape != (3,) or not all_finite(pose):
             raise ObservationError(f"port {self.port!r} takes a finite base pose (x, y, yaw), got {value!r}")
         route = self.route
         active = route.observe(pose)

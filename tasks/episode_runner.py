@@ -21,6 +21,7 @@ import numpy as np
 
 import tasks
 from tasks.faults import Faults
+from tasks.steady_heap import frozen_heap
 
 ROW_KEYS = ("task", "split", "index", "seed", "agent", "success", "stages", "steps", "wall_s", "failure",
             "traceback", "grasp_failure", "base_noise", "sensor_noise", "skills")
@@ -66,16 +67,17 @@ with `env_options()` gets the environment made with those options (e.g. cameras 
             agent.attach(base)
         agent.reset(obs, info)
         bad_acc = base.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
-        while row["steps"] < limit:
-            action = agent.step(obs)
-            obs, _, terminated, truncated, info = env.step(action)
-            row["steps"] += 1
-            row["stages"], row["success"] = dict(info["stages"]), bool(info["success"])
-            _check_simulator(base, row["steps"], bad_acc)
-            if observer is not None:
-                observer(env, obs, action, agent)
-            if terminated or truncated:
-                break
+        with frozen_heap():            # the set-up's objects out of the collector's passes
+            while row["steps"] < limit:
+                action = agent.step(obs)
+                obs, _, terminated, truncated, info = env.step(action)
+                row["steps"] += 1
+                row["stages"], row["success"] = dict(info["stages"]), bool(info["success"])
+                _check_simulator(base, row["steps"], bad_acc)
+                if observer is not None:
+                    observer(env, obs, action, agent)
+                if terminated or truncated:
+                    break
     except Exception as error:                  # the episode fails, the caller's run goes on
         row["success"] = False
         row["failure"] = f"{type(error).__name__}: {error}"

@@ -12,7 +12,8 @@ The process's first agent step loads every compiled kernel from numba's on-disk 
 a second, once per process: a benchmark worker pays it once for all its episodes). Timed inside the
 first task's loop it made that task's share depend on the order of the tasks, so a throwaway agent
 takes one step on the episode first (`process_first_step_s`, reported, not in the share); the
-measured agent's own first step (building its fused plans) is in the loop.
+measured agent's own first step (building its fused plans) is in the loop. Both loops run inside
+`tasks.steady_heap.frozen_heap()`, as `aif episode` and the benchmark runner run theirs.
 """
 from __future__ import annotations
 
@@ -26,6 +27,7 @@ import gymnasium as gym
 import numpy as np
 
 import tasks  # noqa: F401
+from tasks.steady_heap import frozen_heap
 
 TASKS = ("TidyHouse", "PrepareGroceries", "SetTable")
 
@@ -42,21 +44,23 @@ def measure(task: str, agent_factory, steps: int, split: str, index: int, seed: 
     agent = agent_factory()
     agent.reset(obs, info)
     actions, agent_s, physics_s = [], 0.0, 0.0
-    for _ in range(steps):
-        start = time.perf_counter()
-        action = agent.step(obs)
-        middle = time.perf_counter()
-        obs, _, terminated, truncated, _ = env.step(action)
-        agent_s += middle - start
-        physics_s += time.perf_counter() - middle
-        actions.append(np.array(action))
-        if terminated or truncated:
-            break
+    with frozen_heap():
+        for _ in range(steps):
+            start = time.perf_counter()
+            action = agent.step(obs)
+            middle = time.perf_counter()
+            obs, _, terminated, truncated, _ = env.step(action)
+            agent_s += middle - start
+            physics_s += time.perf_counter() - middle
+            actions.append(np.array(action))
+            if terminated or truncated:
+                break
     env.reset(seed=seed)
-    start = time.perf_counter()
-    for action in actions:
-        env.step(action)
-    replay_s = time.perf_counter() - start
+    with frozen_heap():
+        start = time.perf_counter()
+        for action in actions:
+            env.step(action)
+        replay_s = time.perf_counter() - start
     env.close()
     return {"task": task, "agent_steps_per_s": round(len(actions) / (agent_s + physics_s), 1),
             "physics_steps_per_s": round(len(actions) / replay_s, 1),

@@ -31,6 +31,8 @@ class Proprioception(Observed, ContinuousFactor):
     whose position error is wrapped to (-pi, pi]. sensitivity: (2n, action.dim), default
     [dt I; I] (velocity control, needs action.dim == n). sync_action: on each datum, set the
     action to the sensed velocities before linearising about it (velocity control only).
+    action_box(positions (n,), low (a,), high (a,)): on each datum, writes the action's bounds
+    for the tick in place (e.g. joint velocities that keep the joints inside their limits).
     """
 
     kind = "observation"
@@ -39,7 +41,7 @@ class Proprioception(Observed, ContinuousFactor):
                  position_precision, velocity_precision, dt: float | None = None,
                  sensitivity: np.ndarray | None = None, periodic: np.ndarray | None = None,
                  sync_action: bool = False, differenced: bool = False,
-                 action_box: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]] | None = None,
+                 action_box: Callable[[np.ndarray, np.ndarray, np.ndarray], None] | None = None,
                  level: str = "") -> None:
         beliefs = tuple(beliefs)
         super().__init__(name, beliefs + (action,), level)
@@ -100,7 +102,7 @@ class Proprioception(Observed, ContinuousFactor):
         self.sensed = sensed
         self.data_count += 1
         if self.action_box is not None:
-            self.action.low, self.action.high = self.action_box(sensed[:self.n])
+            self.action_box(sensed[:self.n], self.action.low, self.action.high)
         if self.sync_action:
             # The command's state restarts from the velocity the joints actually reached, so a
             # servo that lags its command does not make the action integrate the shortfall.

@@ -112,7 +112,8 @@ def build_arm(graph: Graph, chain: KinematicChain, level: str, params: ArmParams
 
     dt: the control period (the action's sensitivity, velocity control). observe_root: add the
     root-pose sensor (fixed base); the whole-body model instead predicts the root from the base.
-    action_box: sensed angles (n,) -> the action's (low, high) for the tick (Proprioception).
+    action_box: (sensed angles (n,), low (n,), high (n,)) -> None, writes the action's bounds for the
+    tick (Proprioception; e.g. `models.haif.velocity_box.JointVelocityBox`).
     """
     n = chain.n_joints
     add_v, add_f = graph.add_variable, graph.add_factor

@@ -22,7 +22,8 @@ from models.haif.arm import DEFAULT_MAX_VELOCITY, ArmModel, ArmParams, build_arm
 from models.haif.events import EventModalities, EventParams, GoalProgress, SensedState, declare_events, holding_flag
 from models.haif.fast_kinematics import EEPose
 from models.haif.goal_target import GoalTarget
-from models.haif.schedule import FlowParams, joint_velocity_box
+from models.haif.schedule import FlowParams
+from models.haif.velocity_box import JointVelocityBox
 from models.kinematics import KinematicChain
 
 
@@ -91,7 +92,7 @@ def declare_arm(graph: Graph, level: str, prefix: str, chain: KinematicChain, *,
                          f"repulsors' range ArmParams.obstacle_gamma {arm.obstacle_gamma}")
     lv = graph.add_level(level, parent=parent)
     speed = np.where(np.isfinite(chain.max_velocity), chain.max_velocity, DEFAULT_MAX_VELOCITY)
-    box = joint_velocity_box(chain, speed, flow.limit_margin, dt)
+    box = JointVelocityBox(chain, speed, flow.limit_margin, dt)
     model = build_arm(graph, chain, level, arm, prefix=prefix, dt=dt, observe_root=True, action_box=box)
     model.root.mean[0] = np.concatenate([chain.root_pos, chain.root_quat])
     order = [model.root] + [v for pair in zip(model.thetas, model.links) for v in pair] + [model.ee]

@@ -27,7 +27,6 @@ from fg_engine.variables import Gaussian, Variable
 from fg_engine.continuous import Action, ActionFlow, GaussNewtonFlow
 from models.haif.lowerings import haif_lowerings
 from models.haif.obstacle_force import ObstaclePort, SegmentRepulsor, along_segments
-from models.kinematics import KinematicChain
 
 
 @dataclass(frozen=True)
@@ -49,21 +48,6 @@ class FlowParams:
         near = GaussNewtonFlow(step=self.obstacle_step, iterations=self.iterations, order=order)
         level.rules[Gaussian] = ObstacleSwitch(port, segment_points, self.obstacle_range, far, near, fused=self.fused)
         level.rules[Action] = LevelActionFlow(fused=self.fused)
-
-
-def joint_velocity_box(chain: KinematicChain, speed: np.ndarray, margin: float, dt: float):
-    """angles (n,) -> (low, high) joint velocity commands (n,) within +-speed that keep every joint
-    `margin` inside its limits after one control period dt (never forcing a joint already outside)."""
-    # on Python floats (every tick): numpy's elementwise operations, the same numbers for 7 joints
-    bounds = list(zip((chain.lower + margin).tolist(), (chain.upper - margin).tolist(), np.asarray(speed, float).tolist()))
-
-    def box(angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        low, high = [], []
-        for (lower, upper, top), angle in zip(bounds, angles.tolist()):
-            low.append(max(-top, min((lower - angle) / dt, 0.0)))
-            high.append(min(top, max((upper - angle) / dt, 0.0)))
-        return np.array(low), np.array(high)
-    return box
 
 
 def _with_haif(lowerings, fused: bool):

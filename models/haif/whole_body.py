@@ -34,7 +34,8 @@ from models.haif.beliefs import PoseFactor
 from models.haif.events import EventModalities, EventParams, GoalProgress, SensedState, declare_events, holding_flag
 from models.haif.fast_kinematics import EEPose
 from models.haif.goal_target import GoalTarget
-from models.haif.schedule import FlowParams, joint_velocity_box
+from models.haif.schedule import FlowParams
+from models.haif.velocity_box import JointVelocityBox
 from models.kinematics import KinematicChain
 
 
@@ -160,7 +161,7 @@ def declare_whole_body(graph: Graph, level: str, prefix: str, chain: KinematicCh
                          f"repulsors' range ArmParams.obstacle_gamma {arm.obstacle_gamma}")
     lv = g.add_level(level, parent=parent)
     speed = np.where(np.isfinite(chain.max_velocity), chain.max_velocity, DEFAULT_MAX_VELOCITY)
-    box = joint_velocity_box(chain, speed, flow.limit_margin, dt)
+    box = JointVelocityBox(chain, speed, flow.limit_margin, dt)
     arm_model = build_arm(g, chain, level, arm, prefix=f"{prefix}.arm", dt=dt, observe_root=False, action_box=box)
     add_v, add_f = g.add_variable, g.add_factor
     wheels = add_v(Gaussian(f"{prefix}.wheels", dim=2, order=2, level=level))

@@ -105,7 +105,8 @@ def test_differenced_proprioception_and_the_action_box():
     from fg_engine.continuous import Action, Proprioception
     x = Gaussian("x", dim=2, order=2)
     a = Action("a", dim=2)
-    box = lambda p: (-np.abs(p), np.abs(p) + 1.0)              # noqa: E731
+    def box(p, low, high):
+        low[:], high[:] = -np.abs(p), np.abs(p) + 1.0
     sensor = Proprioception("p", "wheels", (x,), a, position_precision=1.0, velocity_precision=1.0, dt=0.5,
                             differenced=True, action_box=box)
     sensor.observe(np.array([1.0, 2.0]))

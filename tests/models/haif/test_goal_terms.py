@@ -71,19 +71,24 @@ def test_a_joint_goal_with_free_joints_holds_the_fixed_ones():
 def test_the_joint_velocity_box_equals_its_numpy_definition_inside_at_and_beyond_the_limits():
     from types import SimpleNamespace
 
-    from models.haif.schedule import joint_velocity_box
+    from models.haif.velocity_box import JointVelocityBox
     lower = np.array([-1.6, -1.2, -np.inf, -2.2, -np.inf, -2.1, -np.inf])
     upper = np.array([1.6, 1.5, np.inf, 2.2, np.inf, 2.1, np.inf])
     speed, margin, dt = np.array([1.26, 1.0, 1.5, 1.3, 1.5, 2.3, 2.3]), 0.02, 1.0 / 30.0
-    box = joint_velocity_box(SimpleNamespace(lower=lower, upper=upper), speed, margin, dt)
+    box = JointVelocityBox(SimpleNamespace(lower=lower, upper=upper), speed, margin, dt)
     rng = np.random.default_rng(0)
     for _ in range(300):
         angles = rng.uniform(-2.5, 2.5, 7)
         angles[rng.integers(7)] = rng.choice([lower[0] + margin, upper[1] - margin, 3.0])   # at and past a limit
-        low, high = box(angles)
+        low, high = box.bounds(angles)
         np.testing.assert_array_equal(low, np.maximum(-speed, np.minimum((lower + margin - angles) / dt, 0.0)))
         np.testing.assert_array_equal(high, np.minimum(speed, np.maximum((upper - margin - angles) / dt, 0.0)))
         assert (low <= 0.0).all() and (high >= 0.0).all()
+        # and Python's builtin min / max, signed zeros included (a joint exactly at its margin)
+        builtin_low = [max(-s, min((lo + margin - a) / dt, 0.0)) for lo, s, a in zip(lower, speed, angles)]
+        builtin_high = [min(s, max((up - margin - a) / dt, 0.0)) for up, s, a in zip(upper, speed, angles)]
+        np.testing.assert_array_equal(np.signbit(low), np.signbit(builtin_low))
+        np.testing.assert_array_equal(np.signbit(high), np.signbit(builtin_high))
 
 
 def _numpy_same_goal(a, b):

@@ -128,9 +128,10 @@ def _weights(weights, count: int) -> np.ndarray:
     q = np.asarray(weights, dtype=float)
     if q.shape != (count,):
         raise GoalSetError(f"goal-set weights need shape ({count},), got {q.shape}")
-    if (q < 0).any() or not np.isfinite(q).all() or q.sum() <= 0:
+    total = q.sum()              # inf or NaN when an entry is; > 0 unless all are zero (or some negative)
+    if not (math.isfinite(total) and total > 0) or q.min() < 0:
         raise GoalSetError(f"goal-set weights must be finite, >= 0 and not all zero, got {q}")
-    return q / q.sum()
+    return q / total
 
 
 #: a term of the averaged goal exists when the rows that define it carry at least this much belief

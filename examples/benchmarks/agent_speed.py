@@ -8,11 +8,12 @@ episode` runs it), of physics alone replaying the same actions on a fresh reset 
 and seed, and the agent's fraction of the loop's time (agent.step time over agent.step + env.step
 time, same run).
 
-The process's first agent step loads every compiled kernel from numba's on-disk cache (about half
-a second, once per process: a benchmark worker pays it once for all its episodes). Timed inside the
-first task's loop it made that task's share depend on the order of the tasks, so a throwaway agent
-takes one step on the episode first (`process_first_step_s`, reported, not in the share); the
-measured agent's own first step (building its fused plans) is in the loop. Both loops run inside
+The process's first agent loads every compiled kernel from numba's on-disk cache when it is made,
+reset and takes its first step (about half a second, once per process: a benchmark worker pays it
+once for all its episodes). Timed inside the first task's loop it made that task's share depend on
+the order of the tasks, so a throwaway agent is made, reset and takes one step on the episode first
+(`process_first_step_s`, reported, not in the share); the measured agent's own first step (building
+its fused plans) is in the loop. Both loops run inside
 `tasks.steady_heap.frozen_heap()`, as `aif episode` and the benchmark runner run theirs.
 """
 from __future__ import annotations
@@ -35,9 +36,9 @@ TASKS = ("TidyHouse", "PrepareGroceries", "SetTable")
 def measure(task: str, agent_factory, steps: int, split: str, index: int, seed: int) -> dict:
     env = gym.make(f"aif/{task}-v0", split=split, index=index)
     obs, info = env.reset(seed=seed)
+    start = time.perf_counter()
     warm = agent_factory()
     warm.reset(obs, info)
-    start = time.perf_counter()
     warm.step(obs)
     first_step_s = time.perf_counter() - start
     obs, info = env.reset(seed=seed)

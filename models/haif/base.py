@@ -145,6 +145,7 @@ class HeadingGoal(Force):
     parameters = frozenset({"gain", "setpoint", "weights"})
 
     def __init__(self) -> None:
+        _hypot(0.0, 0.0)            # loads the kernel now, not at the first tick that faces a goal
         self.gain = 0.0
         self.target = np.zeros(2)
         self.setpoint = np.zeros(3)

@@ -92,9 +92,10 @@ class GoalCheck:
     def __init__(self, goal: GoalSet, params: EventParams) -> None:
         self.goal, self.params = goal, params
         self.needs_ee = goal.ee_position is not None or goal.ee_orientation is not None
-        fixed = None if goal.joints is None else np.flatnonzero(~np.isnan(goal.joints))
-        self.fixed = fixed if fixed is not None and len(fixed) else None
-        self.joint_goal = None if self.fixed is None else goal.joints[self.fixed].tolist()
+        fixed = [] if goal.joints is None else np.flatnonzero(~np.isnan(goal.joints)).tolist()
+        # the goal's numbers as Python floats, once (the check runs every tick, on floats)
+        self.fixed = list(zip(fixed, goal.joints[fixed].tolist())) if fixed else None    # (joint, goal angle)
+        self.base_goal = None if goal.base_position is None else tuple(goal.base_position.tolist())
         self.unit_goal = None if goal.ee_orientation is None else quaternion.normalize(goal.ee_orientation).tolist()
 
     def _angle_to_goal(self, q: np.ndarray) -> float:
@@ -115,14 +116,16 @@ class GoalCheck:
         if goal.ee_orientation is not None:
             ratios.append(self._angle_to_goal(sensed.ee_quaternion) / params.orientation_tolerance)
         if self.fixed is not None:           # on Python floats: the same numbers as numpy's, cheaper for 7
-            worst = max(abs(wrap_float(a - b)) for a, b in zip(sensed.joints[self.fixed].tolist(), self.joint_goal))
+            joints = sensed.joints.tolist()
+            worst = max([abs(wrap_float(joints[j] - angle)) for j, angle in self.fixed])
             ratios.append(worst / params.joint_tolerance)
         if sensed.base_pose is not None:
-            if goal.base_position is not None:
-                dx, dy = (sensed.base_pose[:2] - goal.base_position).tolist()
+            x, y, yaw = sensed.base_pose.tolist()
+            if self.base_goal is not None:
+                dx, dy = x - self.base_goal[0], y - self.base_goal[1]
                 ratios.append(math.sqrt(dx * dx + dy * dy) / params.base_tolerance)
             if goal.base_heading is not None:
-                ratios.append(abs(wrap_float(float(sensed.base_pose[2]) - goal.base_heading)) / params.heading_tolerance)
+                ratios.append(abs(wrap_float(yaw - goal.base_heading)) / params.heading_tolerance)
         return float(max(ratios)) / goal.tolerance if ratios else np.inf
 
 

@@ -57,6 +57,9 @@ class EEPose:
                             (chain.offset_pos, chain.offset_quat, chain.axis, chain.ee_pos, chain.ee_quat))
         self._kernel = FastCall(chain_ee_pose)         # its arguments are always these float arrays
         self._root = FastCall(planar_root)
+        # load both kernels now, when the controller is declared: first called mid-episode (the
+        # first goal with an ee term) they paused that tick by 10 ms or more
+        self.on_base(np.zeros(len(self.arrays[2])), np.zeros(3), np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))
 
     def __call__(self, angles: np.ndarray, root: np.ndarray) -> np.ndarray:
         return self._kernel(*self.arrays, np.ascontiguousarray(angles, dtype=float),

@@ -40,6 +40,7 @@ class JointVelocityBox:
         self.speed = np.ascontiguousarray(np.broadcast_to(np.asarray(speed, float), self.lower.shape))
         self.dt = float(dt)
         self._write = FastCall(_write_box)
+        self.bounds(np.zeros_like(self.lower))            # loads the kernel now, not at the first reading
 
     def __call__(self, angles: np.ndarray, low: np.ndarray, high: np.ndarray) -> None:
         self._write(angles, self.lower, self.upper, self.speed, self.dt, low, high)

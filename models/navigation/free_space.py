@@ -47,6 +47,7 @@ class FreeSpace:
             _, self._nearest_free = ndimage.distance_transform_edt(~self.traversable, return_indices=True)
         else:
             self._nearest_free = None
+        self.line_of_sight(grid.origin, grid.origin)      # loads its kernel now, not at the first plan
 
     # --- lookups ---------------------------------------------------------------------------------
     def cell(self, xy: np.ndarray) -> np.ndarray:

@@ -128,3 +128,14 @@ def test_a_table_rewritten_in_place_is_averaged_anew():
     np.testing.assert_allclose(again.ee_position, [0.0, 1.5, 0.0], atol=1e-15)
     np.testing.assert_allclose(again.joints, np.full(7, 0.5))          # the rows fixing them carry 0.75
     np.testing.assert_allclose(first.ee_position, [0.75, 0.0, 0.0], atol=1e-15)
+
+
+@pytest.mark.filterwarnings("ignore:invalid value:RuntimeWarning", "ignore:overflow:RuntimeWarning")
+@pytest.mark.parametrize("weights", [[np.nan, 1.0], [np.inf, 1.0], [np.inf, -np.inf], [-0.5, 1.5], [0.0, 0.0],
+                                     [1e308, 1e308]])
+def test_weights_that_are_not_finite_non_negative_and_non_zero_are_refused(weights):
+    table = [GoalSet(base_position=np.zeros(2)), GoalSet(base_position=np.ones(2))]
+    with pytest.raises(GoalSetError, match="finite, >= 0 and not all zero"):
+        average_goal_sets(table, weights)
+    with pytest.raises(GoalSetError, match=r"shape \(2,\)"):
+        average_goal_sets(table, [1.0])

@@ -103,11 +103,20 @@ class ObservationBinding:
         self.sensors: tuple = tuple(readings)
         for reading in self.sensors:
             check_port(graph, reading.port, f"observation {getattr(reading, 'key', 'obstacles')!r}")
+        self._version, self._feeds = None, ()
 
     def feed(self, observation: Mapping[str, Any]) -> None:
         """graph.observe(port, value) for every bound reading of `observation`."""
-        for reading in self.sensors:
-            self.graph.observe(reading.port, reading.read(observation))
+        if self._version != self.graph.version:
+            # each reading with the observe methods of its port's factors, until the next
+            # declaration (every tick: graph.observe's lookups were a tenth of the reading)
+            self._feeds = tuple((reading.read, tuple(f.observe for f in self.graph.port_factors(reading.port)))
+                                for reading in self.sensors)
+            self._version = self.graph.version
+        for read, observers in self._feeds:
+            value = read(observation)
+            for observe in observers:
+                observe(value)
 
 
 @dataclass(frozen=True)

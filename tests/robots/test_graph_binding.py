@@ -237,6 +237,24 @@ def test_the_engines_own_continuous_observation_factors_take_the_readings():
     assert sensor.energy() == pytest.approx(0.5 * 10.0 * float(ARM_REST @ ARM_REST))
 
 
+def test_a_factor_bound_to_a_port_after_the_first_feed_is_fed_too():
+    """The binding keeps each port's observers until the graph's next declaration."""
+    from fg_engine.continuous.factors import Clamp
+    from fg_engine.continuous.variables import Clamped
+
+    graph = Graph("late")
+    graph.add_level("robot")
+    first = graph.add_variable(Clamped("first", dim=3, level="robot"))
+    graph.add_factor(Clamp("first_clamp", "base_pose", first, level="robot"))
+    binding = ObservationBinding(graph, {"base_pose": "base_pose"})
+    binding.feed({"base_pose": np.array([1.0, 2.0, 3.0])})
+    second = graph.add_variable(Clamped("second", dim=3, level="robot"))
+    graph.add_factor(Clamp("second_clamp", "base_pose", second, level="robot"))
+    binding.feed({"base_pose": np.array([4.0, 5.0, 6.0])})
+    np.testing.assert_array_equal(first.value, [4.0, 5.0, 6.0])
+    np.testing.assert_array_equal(second.value, [4.0, 5.0, 6.0])
+
+
 def test_the_whole_body_controller_closes_the_loop_through_its_ports():
     """declare_whole_body's ports, fed by the multi-key sensors (joint angles with velocities on one
     port) of models.binding, and its action variables read into the robot's action: the readings

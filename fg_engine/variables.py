@@ -11,6 +11,15 @@ import numpy as np
 from fg_engine.errors import InvalidEntryError, ModelError, NormalisationError, ShapeError
 
 
+_mean_replacements = 0
+
+
+def mean_replacements() -> int:
+    """How many times a Gaussian's `mean` was assigned (replaced, not edited in place) in this
+    process: a fused plan's layout skips its per-tick identity checks while this has not moved."""
+    return _mean_replacements
+
+
 @dataclass(eq=False)
 class Variable:
     """Base of every variable: a name unique in its graph and the level it belongs to."""
@@ -90,6 +99,12 @@ class Gaussian(Variable):
     dim: int = 1
     order: int = 1
     mean: np.ndarray | None = None
+
+    def __setattr__(self, name: str, value) -> None:
+        global _mean_replacements
+        object.__setattr__(self, name, value)
+        if name == "mean":
+            _mean_replacements += 1
 
     def __post_init__(self) -> None:
         if self.dim < 1 or self.order < 1:

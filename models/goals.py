@@ -147,7 +147,9 @@ class _TableRows:
         self.rows = rows
         self.present = np.array([[g.ee_position is not None, g.ee_orientation is not None, g.base_position is not None,
                                   g.has_heading_goal, g.joints is not None] for g in rows], dtype=float)
-        self.gains = np.stack([g.gains.as_array() for g in rows])
+        # each row's gains where it has the term, else 0 (q * this is q * present * gains exactly:
+        # present is 0 or 1, gains finite and >= 0)
+        self.present_gains = self.present * np.stack([g.gains.as_array() for g in rows])
         self.ee_position = self._stack([g.ee_position for g in rows], 3)
         self.base_position = self._stack([g.base_position for g in rows], 2)
         self.joints = self._stack([g.joints for g in rows], ARM_JOINTS)
@@ -188,9 +190,11 @@ def _mean_of_present(term: tuple[np.ndarray, np.ndarray], q: np.ndarray) -> np.n
     those rows carry at least MAJORITY of the belief (a goal that improbable states hold is none).
     term: (mask, values of the rows in mask) of `_TableRows._stack`; q (k,) > 0."""
     mask, values = term
-    if not len(values) or sum(q[mask].tolist()) < MAJORITY:
+    if not len(values):
         return None
     w = q[mask]
+    if sum(w.tolist()) < MAJORITY:
+        return None
     return (w[:, None] * values).sum(0) / w.sum()
 
 
@@ -264,6 +268,6 @@ def average_goal_sets(table: list[GoalSet], weights) -> GoalSet:
         face_goal=face_goal,
         joints=_joint_mean(rows, q),
         gripper=min(max(float(q @ rows.gripper), -1.0), 1.0),   # np.clip's answer: rounding may pass 1
-        gains=GoalGains(*(q[:, None] * rows.present * rows.gains).sum(0)),
+        gains=GoalGains(*(q[:, None] * rows.present_gains).sum(0)),
         tolerance=float(q @ rows.tolerance),
     )

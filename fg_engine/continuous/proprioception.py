@@ -20,7 +20,7 @@ from fg_engine.observation import Observed
 from fg_engine.variables import Gaussian
 from fg_engine.continuous.factors import ContinuousFactor, Linearization
 from fg_engine.continuous.precision import Precision
-from fg_engine.angles import wrap
+from fg_engine.angles import wrap, wrap_float
 from fg_engine.continuous.variables import Action
 
 
@@ -71,7 +71,7 @@ class Proprioception(Observed, ContinuousFactor):
         if differenced and dt is None:
             raise ModelError(f"proprioception {name!r}: differenced velocities need dt")
         self.differenced, self.dt, self.action_box = bool(differenced), dt, action_box
-        self._previous: np.ndarray | None = None
+        self._previous: list[float] | None = None        # the last datum's positions
         self.data_count = 0                          # data received so far (readers cache per datum)
 
     def forget(self) -> None:
@@ -83,12 +83,13 @@ class Proprioception(Observed, ContinuousFactor):
             positions = np.asarray(value, float).reshape(-1)
             if positions.shape != (self.n,):
                 raise ObservationError(f"port {self.port!r}: expected {self.n} positions")
-            previous = positions if self._previous is None else self._previous
-            step = positions - previous
+            # on Python floats (a few wheels, every tick): numpy's elementwise numbers
+            now = positions.tolist()
+            steps = [a - b for a, b in zip(now, now if self._previous is None else self._previous)]
             if self._any_periodic:
-                step[self.periodic] = wrap(step[self.periodic])
-            self._previous = positions.copy()
-            return np.concatenate([positions, step / self.dt])
+                steps = [wrap_float(d) if p else d for d, p in zip(steps, self.periodic.tolist())]
+            self._previous = now
+            return np.array(now + [d / self.dt for d in steps])
         try:
             positions, velocities = value
             return np.concatenate((positions, velocities), axis=None, dtype=float)   # flattened, as floats

@@ -139,22 +139,21 @@ def goal_error(goal: GoalSet, sensed: SensedState, params: EventParams) -> float
 
 class GoalProgress:
     """The goal error of the current tick, computed once per datum (forward kinematics is the
-    dearest part of an event check, and skipped for goals without an ee term). sensed: () ->
-    (datum key, state function: (ee: bool) -> SensedState | None)."""
+    dearest part of an event check, and skipped for goals without an ee term). datum: () -> a key
+    that changes with every reading; state: (ee: bool) -> SensedState | None."""
 
-    def __init__(self, target: GoalTarget, sensed: Callable[[], tuple[object, SensedState | None]],
-                 params: EventParams) -> None:
-        self.target, self.sensed, self.params = target, sensed, params
+    def __init__(self, target: GoalTarget, datum: Callable[[], object],
+                 state: Callable[..., SensedState | None], params: EventParams) -> None:
+        self.target, self.datum, self.state, self.params = target, datum, state, params
         self._key, self._error = None, np.inf
         self._check = GoalCheck(target.goal, params)
 
     def __call__(self, graph: Graph) -> float:
-        key, state_fn = self.sensed()
-        key = (key, self.target.revision)
+        key = (self.datum(), self.target.revision)
         if key != self._key:
             if self._check.goal is not self.target.goal:
                 self._check = GoalCheck(self.target.goal, self.params)
-            state = state_fn(ee=self._check.needs_ee)
+            state = self.state(self._check.needs_ee)
             self._key = key
             self._error = np.inf if state is None else self._check(state)
         return self._error

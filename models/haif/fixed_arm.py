@@ -104,6 +104,6 @@ def declare_arm(graph: Graph, level: str, prefix: str, chain: KinematicChain, *,
     handles = ArmHandles(level, prefix, ports, target, ActionVariables(arm=model.action.name, gripper=gripper.name),
                          EventModalities.for_prefix(prefix), model, gripper, EEPose(chain))
     datum = lambda: (model.proprioception.data_count, model.root.mean[0].tobytes())        # noqa: E731
-    progress = GoalProgress(target, lambda: (datum(), handles.sensed_state), events)
+    progress = GoalProgress(target, datum, handles.sensed_state, events)
     declare_events(graph, level, prefix, target, progress, holding, events)
     return handles

@@ -202,6 +202,6 @@ def declare_whole_body(graph: Graph, level: str, prefix: str, chain: KinematicCh
                                arm_model, wheels, pose, wheel_action, gripper, sensed_pose, sensed_wheels,
                                proprioception, to_root, EEPose(chain))
     datum = lambda: (arm_model.proprioception.data_count, sensed_pose.mean[0].tobytes())   # noqa: E731
-    progress = GoalProgress(target, lambda: (datum(), handles.sensed_state), events)
+    progress = GoalProgress(target, datum, handles.sensed_state, events)
     declare_events(g, level, prefix, target, progress, holding, events)
     return handles

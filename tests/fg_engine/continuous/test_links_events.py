@@ -99,6 +99,26 @@ def test_grasped_reports_once_per_attempt_when_the_flag_turns():
     assert out == [0, 0, 0, 1, 0, 0, 0, 1]
 
 
+def test_differenced_velocities_equal_their_numpy_definition_bit_for_bit_periodic_ones_wrapped():
+    """(p - p_prev) / dt with the periodic components' differences wrapped by fg_engine.angles.wrap."""
+    from fg_engine.angles import wrap
+    from fg_engine.continuous import Action, Proprioception
+    x = Gaussian("x", dim=3, order=2)
+    periodic = np.array([False, True, False])
+    sensor = Proprioception("p", "wheels", (x,), Action("a", dim=3), position_precision=1.0, velocity_precision=1.0,
+                            dt=1.0 / 30.0, differenced=True, periodic=periodic)
+    rng = np.random.default_rng(3)
+    previous = None
+    for _ in range(500):
+        positions = rng.uniform(-4.0, 4.0, 3)            # jumps across +-pi on the periodic one
+        sensor.observe(positions)
+        step = np.zeros(3) if previous is None else positions - previous
+        step[periodic] = wrap(step[periodic])
+        expected = np.concatenate([positions, step / (1.0 / 30.0)])
+        assert sensor.sensed.tobytes() == expected.tobytes()
+        previous = positions
+
+
 def test_differenced_proprioception_and_the_action_box():
     """Positions only: velocity = (p - p_prev) / dt, zero on the first datum and after forget();
     the action box follows the sensed positions."""

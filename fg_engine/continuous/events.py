@@ -5,6 +5,7 @@ whenever a new goal is written, so a new goal close to the old one is reported a
 """
 from __future__ import annotations
 
+import math
 from typing import Callable
 
 import numpy as np
@@ -106,7 +107,7 @@ class GoalTimeout(EventSource):
             self.fired = True
             return []
         error = self.error(graph)
-        if not np.isfinite(error):
+        if not math.isfinite(error):
             return []
         self.count += 1
         if error < self.threshold:

@@ -65,6 +65,8 @@ class Route:
         self.failed = False          # the last plan found no path
         self._best = np.inf
         self._since_best = 0
+        self._point_list: list[list[float]] = []
+        self._points_of: np.ndarray | None = None      # the waypoints array _point_list was made from
 
     # --- goal and plan ---------------------------------------------------------------------------
     def set_goal(self, goal: np.ndarray | None) -> bool:
@@ -102,6 +104,7 @@ class Route:
             points[-1] = self.goal[:2]
         self.truncated = len(points) > self.max_waypoints
         self.waypoints = points[: self.max_waypoints]
+        self.waypoints.setflags(write=False)        # replaced by the next plan, never edited (_points)
 
     def set_fallback(self, fallback: Callable[[], GridPlanner] | None) -> None:
         """A new factory for the fallback planner (None: none); the next plan builds it anew."""
@@ -115,6 +118,12 @@ class Route:
             yield self._fallback
 
     # --- progress --------------------------------------------------------------------------------
+    def _points(self) -> list[list[float]]:
+        """The waypoints as Python floats, converted once per plan (read every tick)."""
+        if self._points_of is not self.waypoints:
+            self._point_list, self._points_of = self.waypoints.tolist(), self.waypoints
+        return self._point_list
+
     @property
     def has_plan(self) -> bool:
         return len(self.waypoints) > 0
@@ -143,10 +152,11 @@ class Route:
         if not self.has_plan:
             self.plan(pose)
         x, y, rules = float(pose[0]), float(pose[1]), self.rules
-        last = len(self.waypoints) - 1
-        while self.active < last and planar_distance(self.waypoints[self.active], x, y) <= rules.pass_radius:
+        points = self._points()
+        last = len(points) - 1
+        while self.active < last and planar_distance(points[self.active], x, y) <= rules.pass_radius:
             self.active += 1
-        distance = planar_distance(self.waypoints[self.active], x, y)
+        distance = planar_distance(points[self.active], x, y)
         if self.truncated and self.active == last and distance <= rules.pass_radius:
             self.plan(pose)                      # the far part of a long plan, from here
             return self.active

@@ -9,7 +9,9 @@ Both sides at their best, measured in this run on this machine, float64 everywhe
   pymdp_jit_sampled_ms  the same with action_selection="stochastic" (one key per batch row)
   ours_first_call_s     the first cycle of a fresh facade in this process (numba kernels loaded
                         from the on-disk cache, or compiled if the cache is empty)
-Medians over repetitions. Then two lines for the first cycle in a fresh process (the size
+Medians over repetitions, the four timed in turns of half a second, the turns' order rotated
+each round.
+Then two lines for the first cycle in a fresh process (the size
 [10,8,6], numba's on-disk cache in a new temporary folder: emptied, then warm), wall and CPU
 seconds (CPU time tells what the compilation costs on a core of its own on a shared machine).
 Run: python examples/benchmarks/discrete_vs_pymdp.py
@@ -45,16 +47,25 @@ def model_for(size: dict, seed: int = 0):
     return random_pomdp(np.random.default_rng(seed), structure, steps=1)
 
 
-def median_ms(fn, repeats: int, budget_s: float = 4.0) -> float:
-    times = []
-    start = time.perf_counter()
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-        if time.perf_counter() - start > budget_s and len(times) >= 5:
+def medians_ms(fns: dict, repeats: int, budget_s: float = 16.0, turn_s: float = 0.5) -> dict:
+    """Median ms per call of each callable in `fns`, timed in turns of about `turn_s` seconds each,
+    the order of the turns rotated every round: a shared machine's speed drifts by half within
+    seconds, and timed one after the other a side could get a slow stretch the other did not.
+    `repeats` calls each at most, within about `budget_s` seconds in all (at least 5 calls each)."""
+    names, times = list(fns), {name: [] for name in fns}
+    start, turn = time.perf_counter(), 0
+    while min(map(len, times.values())) < repeats:
+        for name in names[turn % len(names):] + names[:turn % len(names)]:
+            fn, samples = fns[name], times[name]
+            turn_start = time.perf_counter()
+            while time.perf_counter() - turn_start < turn_s and len(samples) < repeats:
+                t0 = time.perf_counter()
+                fn()
+                samples.append(time.perf_counter() - t0)
+        turn += 1
+        if time.perf_counter() - start > budget_s and min(map(len, times.values())) >= 5:
             break
-    return 1e3 * float(np.median(times))
+    return {name: 1e3 * float(np.median(samples)) for name, samples in times.items()}
 
 
 def ours(model, seed: int = 0):
@@ -141,11 +152,10 @@ def main() -> None:
         model = model_for(size)
         cycle, sampled, first_s, agent = ours(model)
         theirs, theirs_sampled, q_pi = pymdp_cycles(model)
+        medians = medians_ms(dict(ours_ms=cycle, ours_sampled_ms=sampled, pymdp_jit_ms=theirs,
+                                  pymdp_jit_sampled_ms=theirs_sampled), args.repeats)
         row = dict(size, policies=int(agent.planner.num_policies),
-                   ours_ms=round(median_ms(cycle, args.repeats), 4),
-                   ours_sampled_ms=round(median_ms(sampled, args.repeats), 4),
-                   pymdp_jit_ms=round(median_ms(theirs, args.repeats), 4),
-                   pymdp_jit_sampled_ms=round(median_ms(theirs_sampled, args.repeats), 4),
+                   **{name: round(value, 4) for name, value in medians.items()},
                    ours_first_call_s=round(first_s, 3),
                    max_abs_q_pi_difference=float(np.abs(agent.planner.q_pi - q_pi).max()))
         row["ours_over_pymdp"] = round(row["ours_ms"] / row["pymdp_jit_ms"], 3)

@@ -23,8 +23,9 @@ class SphereObstacles:
     """Obstacles as spheres; centres (m, 3) and radii (m,), m may be 0."""
 
     def __init__(self, centres: np.ndarray, radii: np.ndarray) -> None:
-        centres = np.asarray(centres, dtype=float).reshape(-1, 3)
-        radii = np.asarray(radii, dtype=float).reshape(-1)
+        # contiguous float arrays: the compiled queries take them as they are (one signature)
+        centres = np.ascontiguousarray(centres, dtype=float).reshape(-1, 3)
+        radii = np.ascontiguousarray(radii, dtype=float).reshape(-1)
         if radii.shape[0] != centres.shape[0]:
             raise ValueError(f"SphereObstacles: {centres.shape[0]} centres but {radii.shape[0]} radii")
         if (radii < 0).any() or not np.isfinite(radii).all() or not np.isfinite(centres).all():
@@ -107,7 +108,7 @@ class MovingSpheres:
         self.spheres = SphereObstacles(centres, radii)
 
     def move(self, centres: np.ndarray) -> None:
-        centres = np.asarray(centres, dtype=float).reshape(-1, 3)
+        centres = np.ascontiguousarray(centres, dtype=float).reshape(-1, 3)
         if centres.shape != self.spheres.centres.shape or not np.isfinite(centres).all():
             raise ValueError(f"MovingSpheres: centres must be {self.spheres.centres.shape} finite numbers")
         self.spheres.centres = centres

@@ -95,6 +95,7 @@ class DynamicsGroup(TermGroup):
         self.scalars_read: list | None = None
         self._segment_batches()
         self.terms, self.activity = FastCall(dynamics_terms), FastCall(factor_activity)
+        self.refresh_spheres = FastCall(refresh_sphere_segments)
         return blocks
 
     def _bind(self, force, code, o, dim, total) -> None:
@@ -171,11 +172,11 @@ class DynamicsGroup(TermGroup):
         if type(latest) is SphereObstacles:               # the port's own compiled answer, in one kernel call
             if not len(latest.radii) and not self.any_near:
                 return                                    # no sphere now, none near before: nothing changes
-            s, inside, point, normal, near = refresh_sphere_segments(self.layout.X, own0, other0, fractions,
-                                                                     latest.centres, latest.radii, self.par, par_at,
-                                                                     self.force_on, index, changed)
+            s, inside, point, normal, near = self.refresh_spheres(self.layout.X, own0, other0, fractions,
+                                                                  latest.centres, latest.radii, self.par, par_at,
+                                                                  self.force_on, index, changed)
             self._note_near(near)
-            self._segment_state(forces, np.flatnonzero(changed), s, inside, point, normal, near)
+            self._segment_state(forces, changed.nonzero()[0], s, inside, point, normal, near)
             return
         if getattr(query, "empty", False):
             if not self.any_near:
@@ -196,7 +197,7 @@ class DynamicsGroup(TermGroup):
         before = self.force_on[index]
         self.force_on[index] = near
         self._note_near(near)
-        self._segment_state(forces, np.flatnonzero(near | before), s, inside, point, normal, near)
+        self._segment_state(forces, (near | before).nonzero()[0], s, inside, point, normal, near)
 
     def _note_near(self, near: np.ndarray) -> None:
         """any_near after one query's refresh (`near`: its forces'; other queries' from force_on)."""
@@ -211,11 +212,12 @@ class DynamicsGroup(TermGroup):
         near = near.tolist()                          # Python scalars: cheaper than numpy's, one by one
         s, inside = (s.tolist(), inside.tolist()) if s is not None else (None, None)
         for k in changed.tolist():
-            force = forces[k]
+            # straight into the instance dict: none of these is a counted parameter
+            # (SegmentRepulsor.parameters), and its counting __setattr__ was most of this loop
             if near[k]:
-                force.s, force.point, force.inside, force.normal = s[k], point[k].copy(), inside[k], normal[k].copy()
+                vars(forces[k]).update(s=s[k], point=point[k].copy(), inside=inside[k], normal=normal[k].copy())
             else:
-                force.point = None
+                vars(forces[k])["point"] = None
 
     def assemble(self, H, g):
         self.terms(H, g, self.layout.X, self.fac, self.cols, self.pi, self.frc, self.par, self.mask, self.sources,

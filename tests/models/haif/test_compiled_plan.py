@@ -182,3 +182,10 @@ def test_replaced_function_and_full_precision_fall_back_to_the_factors_own_linea
     pose_group = far_rule(controllers[1]).groups[0]
     names = [f.name for f, on in zip(pose_group.factors, pose_group.enabled) if not on]
     assert names == ["arm.g_e2", "arm.g_e4"]
+
+
+def test_the_segment_state_the_plan_writes_directly_is_no_counted_parameter():
+    """DynamicsGroup._segment_state writes s, point, inside and normal into the repulsors' own
+    dicts, past the counting __setattr__: none of them may be a parameter a plan reads."""
+    from models.haif.obstacle_force import SegmentRepulsor
+    assert not {"s", "point", "inside", "normal"} & SegmentRepulsor.parameters

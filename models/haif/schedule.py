@@ -25,8 +25,9 @@ from fg_engine.graph import Graph
 from fg_engine.level import Level, UpdateRule
 from fg_engine.variables import Gaussian, Variable
 from fg_engine.continuous import Action, ActionFlow, GaussNewtonFlow
+from fg_engine.continuous.layout import LevelLayout
 from models.haif.lowerings import haif_lowerings
-from models.haif.obstacle_force import ObstaclePort, SegmentRepulsor, along_segments
+from models.haif.obstacle_force import ObstaclePort, SegmentRepulsor, along_segments, segment_samples
 
 
 @dataclass(frozen=True)
@@ -80,18 +81,30 @@ class ObstacleSwitch(UpdateRule):
         self.samples, self.fused = samples, fused
         self.fractions = np.linspace(0.0, 1.0, samples)
         self.last_near = False            # which path the last tick took (for reports and tests)
+        self.layout: LevelLayout | None = None     # lowered: the segments' ends read from its X
+        self._ends = (np.zeros(0, np.int64), np.zeros(0, np.int64))
 
     def lowered(self, graph, level, variables, lowerings) -> UpdateRule:
         merged = _with_haif(lowerings, self.fused)
         if merged is None:
             return self
-        return ObstacleSwitch(self.port, self.points, self.reach, self.far.lowered(graph, level, variables, merged),
-                              self.near.lowered(graph, level, variables, merged), self.samples, fused=True)
+        switch = ObstacleSwitch(self.port, self.points, self.reach, self.far.lowered(graph, level, variables, merged),
+                                self.near.lowered(graph, level, variables, merged), self.samples, fused=True)
+        layout = LevelLayout.of_level(graph, level)
+        if all(map(layout.holds, self.points)):
+            offsets = np.array([layout.offset(p) for p in self.points], np.int64)
+            switch.layout, switch._ends = layout, (offsets[:-1].copy(), offsets[1:].copy())
+        return switch
 
     def obstacle_in_range(self) -> bool:
         if self.port.empty:
             return False
-        distance, _ = self.port.nearest(along_segments(self.points, self.fractions))
+        if self.layout is None:
+            points = along_segments(self.points, self.fractions)
+        else:                             # the same samples, compiled, from the level's current X
+            self.layout.check()
+            points = segment_samples(self.layout.X, *self._ends, self.fractions)
+        distance, _ = self.port.nearest(points)
         return bool(np.min(distance) < self.reach)
 
     def sweep(self, graph: Graph, level: Level, variables: list[Variable]) -> None:

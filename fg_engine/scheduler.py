@@ -56,6 +56,8 @@ class Scheduler:
                 emitted += self._run(level)
         # Levels woken by this tick's events run now, so their new priors are ready next tick.
         for _ in range(len(self.graph.levels)):
+            if not any(self._pending.values()):       # most ticks: no event is waiting
+                break
             woken = [lv for lv in self.graph.levels_top_down()
                      if self._pending.get(lv.name) and lv.clock.due(self.step_count, True)]
             if not woken:
@@ -102,7 +104,7 @@ class Scheduler:
     def _planned(self, level: Level) -> list[tuple[type, UpdateRule, list[Variable]]]:
         # Rules can be swapped on a level at any time, so the key includes them.
         key = ("families", level.name, id(self.rules), id(self.lowerings), tuple(self.rules.order()),
-               tuple((t, id(r)) for t, r in level.rules.items()))
+               tuple(level.rules), tuple(map(id, level.rules.values())))
         return self.graph.cached(key, lambda: self._families(level))
 
     def _run(self, level: Level, only: type | None = None) -> list[Event]:

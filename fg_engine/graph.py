@@ -1,23 +1,27 @@
 """The graph: one container for every variable, factor, level and link of the generative model.
 
-Underneath is a networkx bipartite graph (variables on one side, factors on the other), which the
-exporters draw and the scheduler uses for neighbourhoods.
+`to_networkx()` gives the bipartite networkx graph (variables on one side, factors on the other)
+that the exporters draw; `hierarchy()` the levels' networkx digraph. networkx is imported only
+there: the level order is `fg_engine.level_order`'s.
 """
 from __future__ import annotations
 
 from collections import defaultdict
-from typing import Any, Iterable
-
-import networkx as nx
+from graphlib import CycleError
+from typing import TYPE_CHECKING, Any, Iterable
 
 from fg_engine.clocks import Clock, EveryStep
 from fg_engine.errors import (CyclicHierarchyError, DuplicateNameError, ModelError, UnknownModalityError,
                               UnknownNameError)
 from fg_engine.factor import Factor
 from fg_engine.level import EventSource, Level
+from fg_engine.level_order import top_down
 from fg_engine.links import Link
 from fg_engine.observation import Observed
 from fg_engine.variables import Variable
+
+if TYPE_CHECKING:
+    import networkx as nx
 
 
 class Graph:
@@ -82,11 +86,13 @@ class Graph:
             self.level(end)
         if any(existing.name == link.name for existing in self.links):
             raise DuplicateNameError(f"link {link.name!r} is declared twice")
-        hierarchy = self.hierarchy()
-        hierarchy.add_edge(link.source, link.target)
-        if link.source == link.target or not nx.is_directed_acyclic_graph(hierarchy):
+        try:
+            if link.source == link.target:
+                raise CycleError
+            top_down(list(self.levels), self._hierarchy_edges() + [(link.source, link.target)])
+        except CycleError:
             raise CyclicHierarchyError(f"link {link.name!r} from {link.source!r} to {link.target!r} "
-                                       "would make the level hierarchy cyclic")
+                                       "would make the level hierarchy cyclic") from None
         self.links.append(link)
         self.version += 1
         return link
@@ -152,22 +158,24 @@ class Graph:
         return self.cached(("level_factors", level),
                            lambda: [f for f in self.factors.values() if f.level == level])
 
-    def hierarchy(self) -> nx.DiGraph:
+    def _hierarchy_edges(self) -> list[tuple[str, str]]:
+        """(upper, lower) for each level's parent and each link."""
+        return ([(level.parent, level.name) for level in self.levels.values() if level.parent is not None]
+                + [(link.source, link.target) for link in self.links])
+
+    def hierarchy(self) -> "nx.DiGraph":
         """Levels as nodes; an edge from each upper level to each level it parents or links down to."""
+        import networkx as nx            # for exporters and users: the scheduler does not need it
+
         hierarchy = nx.DiGraph()
         hierarchy.add_nodes_from(self.levels)
-        for level in self.levels.values():
-            if level.parent is not None:
-                hierarchy.add_edge(level.parent, level.name)
-        for link in self.links:
-            hierarchy.add_edge(link.source, link.target)
+        hierarchy.add_edges_from(self._hierarchy_edges())
         return hierarchy
 
     def levels_top_down(self) -> list[Level]:
         """Levels in topological order, upper levels first (declaration order breaks ties)."""
         def build() -> list[Level]:
-            order = nx.lexicographical_topological_sort(self.hierarchy(), key=list(self.levels).index)
-            return [self.levels[name] for name in order]
+            return [self.levels[name] for name in top_down(list(self.levels), self._hierarchy_edges())]
         return self.cached(("levels_top_down",), build)
 
     def ports(self) -> list[str]:
@@ -198,9 +206,11 @@ class Graph:
         variables: Iterable[Variable] = self.variables.values() if level is None else self.level_variables(level)
         return float(sum(f.energy() for f in factors) + sum(v.neg_entropy() for v in variables))
 
-    def to_networkx(self) -> nx.Graph:
+    def to_networkx(self) -> "nx.Graph":
         """Bipartite graph: variable nodes (bipartite=0) and factor nodes (bipartite=1), with their
         level, type and kind as attributes."""
+        import networkx as nx
+
         g = nx.Graph(name=self.name)
         for v in self.variables.values():
             g.add_node(v.name, bipartite=0, level=v.level, type=type(v).__name__, kind="variable")

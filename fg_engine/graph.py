@@ -86,9 +86,7 @@ class Graph:
             self.level(end)
         if any(existing.name == link.name for existing in self.links):
             raise DuplicateNameError(f"link {link.name!r} is declared twice")
-        try:
-            if link.source == link.target:
-                raise CycleError
+        try:                                 # a link from a level to itself is a cycle too
             top_down(list(self.levels), self._hierarchy_edges() + [(link.source, link.target)])
         except CycleError:
             raise CyclicHierarchyError(f"link {link.name!r} from {link.source!r} to {link.target!r} "

@@ -9,15 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from fg_engine.errors import InvalidEntryError, ModelError, NormalisationError, ShapeError
-
-
-_mean_replacements = 0
-
-
-def mean_replacements() -> int:
-    """How many times a Gaussian's `mean` was assigned (replaced, not edited in place) in this
-    process: a fused plan's layout skips its per-tick identity checks while this has not moved."""
-    return _mean_replacements
+from fg_engine.replacements import Parameterised
 
 
 @dataclass(eq=False)
@@ -89,7 +81,7 @@ class Control(Categorical):
 
 
 @dataclass(eq=False)
-class Gaussian(Variable):
+class Gaussian(Parameterised, Variable):
     """A continuous variable with a point (Laplace) belief.
 
     mean: (order, dim) in generalised coordinates — row 0 the value, row 1 its velocity, ...
@@ -99,12 +91,8 @@ class Gaussian(Variable):
     dim: int = 1
     order: int = 1
     mean: np.ndarray | None = None
-
-    def __setattr__(self, name: str, value) -> None:
-        global _mean_replacements
-        object.__setattr__(self, name, value)
-        if name == "mean":
-            _mean_replacements += 1
+    #: a replaced mean counts (`fg_engine.replacements`): a fused plan's layout re-binds it
+    parameters = frozenset({"mean"})
 
     def __post_init__(self) -> None:
         if self.dim < 1 or self.order < 1:

@@ -2,7 +2,7 @@
 collector's reach.
 
 An episode's set-up (MuJoCo model, numba dispatchers, the agent's graph, imported modules) leaves
-a few hundred thousand long-lived objects. Without this, the collector's full pass walks all of
+over a hundred thousand long-lived objects (127,000 on TidyHouse). Without this, the collector's full pass walks all of
 them whenever enough new objects have survived; measured on TidyHouse val 0, one such pass every
 few thousand control steps took about 70 ms: two missed control periods at 30 Hz, and 0.02 ms a
 step on average. `gc.freeze()` moves them to the permanent generation, so the loop's collections

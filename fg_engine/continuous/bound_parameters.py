@@ -9,7 +9,7 @@ pass); `rebind(i)` copies the new value in and re-binds it. Scalars (gains, spee
 the packed tables by the groups themselves.
 
 What a plan must notice is an attribute *replaced*, and the classes that own parameters count
-that: each lists its parameter attributes in `parameters`, and assigning one (`force.gain = 2.0`,
+that (`fg_engine.replacements.Parameterised`): assigning one (`force.gain = 2.0`,
 `factor.precision = ...`, `force.setpoint = array`) adds one to the process-wide `replacements()`.
 A group that saw the same count at its last refresh skips its identity checks and scalar reads:
 most ticks replace nothing, and those checks were a fifth of a controller tick. `require` makes a
@@ -22,27 +22,6 @@ from operator import is_
 import numpy as np
 
 from fg_engine.errors import ModelError, ShapeError
-
-_replacements = 0
-
-
-def replacements() -> int:
-    """How many parameter attributes were assigned in this process so far (`Parameterised`)."""
-    return _replacements
-
-
-class Parameterised:
-    """Mixin of the classes that own parameters a fused plan reads: assigning an attribute named
-    in `parameters` counts one replacement (other attributes, e.g. per-tick state, do not)."""
-
-    #: the attribute names whose assignment counts
-    parameters: frozenset[str] = frozenset()
-
-    def __setattr__(self, name: str, value) -> None:
-        global _replacements
-        object.__setattr__(self, name, value)
-        if name in self.parameters:
-            _replacements += 1
 
 
 def require(owner, *names: str) -> None:

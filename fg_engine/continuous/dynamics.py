@@ -11,7 +11,7 @@ from typing import Sequence
 
 import numpy as np
 
-from fg_engine.continuous.bound_parameters import Parameterised
+from fg_engine.replacements import Parameterised
 from fg_engine.errors import ModelError, ShapeError
 from fg_engine.variables import Gaussian
 from fg_engine.continuous.factors import ContinuousFactor, Linearization

@@ -10,7 +10,7 @@ from typing import NamedTuple, Sequence
 
 import numpy as np
 
-from fg_engine.continuous.bound_parameters import Parameterised
+from fg_engine.replacements import Parameterised
 from fg_engine.errors import ModelError, ObservationError, ShapeError
 from fg_engine.factor import GradientFactor
 from fg_engine.finite import all_finite

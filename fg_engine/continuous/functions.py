@@ -12,7 +12,7 @@ from typing import Sequence
 
 import numpy as np
 
-from fg_engine.continuous.bound_parameters import Parameterised
+from fg_engine.replacements import Parameterised
 from fg_engine.errors import ShapeError
 
 

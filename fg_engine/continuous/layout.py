@@ -19,7 +19,8 @@ import numpy as np
 
 from fg_engine.angles import wrap_compiled
 from fg_engine.continuous.sparse_lu import clear_pattern, sparse_lu_solve
-from fg_engine.variables import Gaussian, Variable, mean_replacements
+from fg_engine.replacements import replacements
+from fg_engine.variables import Gaussian, Variable
 
 _MEAN = attrgetter("mean")
 
@@ -56,16 +57,16 @@ class LevelLayout:
             self.X[start:start + v.mean.size] = np.asarray(v.mean, float).ravel()
             v.mean = self.X[start:start + v.mean.size].reshape(v.order, v.dim)
             self.views.append(v.mean)
-        self._seen = mean_replacements()
+        self._seen = replacements()
 
     def check(self) -> None:
         """Re-bind if some mean was replaced since the last call (e.g. by `set_mean`); nothing to
-        compare while no Gaussian's mean was assigned anywhere since then."""
-        if self._seen == mean_replacements():
+        compare while no counted attribute (a Gaussian's mean among them) was assigned since then."""
+        if self._seen == replacements():
             return
         if not all(map(is_, map(_MEAN, self.variables), self.views)):
             self.bind()
-        self._seen = mean_replacements()            # after the re-binds, which count too
+        self._seen = replacements()            # after the re-binds, which count too
 
     def holds(self, variable: Variable) -> bool:
         return id(variable) in self._offsets

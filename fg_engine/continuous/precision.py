@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from fg_engine.continuous.bound_parameters import Parameterised
+from fg_engine.replacements import Parameterised
 from fg_engine.errors import InvalidEntryError, ShapeError
 
 

@@ -3,7 +3,8 @@ import numpy as np
 import pytest
 
 from fg_engine.continuous import Attractor
-from fg_engine.continuous.bound_parameters import BoundParameters, Parameterised, replacements
+from fg_engine.continuous.bound_parameters import BoundParameters
+from fg_engine.replacements import Parameterised, replacements
 from fg_engine.continuous.precision import Precision
 from fg_engine.errors import ModelError
 

@@ -29,11 +29,18 @@ def test_the_block_freezes_what_lived_before_it_and_hands_it_back():
 
 
 def test_an_inner_block_leaves_the_outer_one_frozen_and_an_error_still_unfreezes():
+    # The freeze count is not compared for equality: a frozen object that another thread frees
+    # (JAX's, in the full suite) leaves the permanent generation and lowers it.
     with pytest.raises(RuntimeError):
         with frozen_heap():
-            frozen = gc.get_freeze_count()
+            first = _Node()
+            first.other = _Node()
+            first.other.other = first
+            made_in_outer = weakref.ref(first)
             with frozen_heap():
-                assert gc.get_freeze_count() == frozen
-            assert gc.get_freeze_count() == frozen
+                del first                   # an inner freeze would have made this cycle permanent
+                gc.collect()
+                assert made_in_outer() is None
+            assert gc.get_freeze_count() > 1000     # the inner block did not unfreeze the outer's
             raise RuntimeError("an episode's failure")
     assert gc.get_freeze_count() == 0

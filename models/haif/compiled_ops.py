@@ -53,7 +53,7 @@ def _accumulate_ranges(H, g, J, slots, pdiag, eps, lo, hi):
                 H[sb, sa] += acc
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _qmul_t(pw, px, py, pz, qw, qx, qy, qz):
     """Hamilton product p * q on scalars: the numba twin of models.quaternion.multiply, tested equal to
     it in tests/models/test_quaternion.py."""

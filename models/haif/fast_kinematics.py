@@ -12,7 +12,7 @@ from models.haif.compiled_ops import _qmul_t
 from models.kinematics import KinematicChain
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _rotate(qw, qx, qy, qz, vx, vy, vz):
     """v + 2 w (u x v) + 2 u x (u x v) on scalars: the numba twin of models.quaternion.rotate, tested
     equal to it in tests/models/test_quaternion.py."""

@@ -111,8 +111,10 @@ class GoalCheck:
         goal, params = self.goal, self.params
         ratios = []
         if goal.ee_position is not None:
-            offset = sensed.ee_position - goal.ee_position        # np.linalg.norm's sqrt(x . x), without its checks
-            ratios.append(math.sqrt(offset @ offset) / params.ee_tolerance)
+            # np.linalg.norm's sqrt(x . x) without its checks; ndarray.dot is the same BLAS dot as
+            # `@` (the same bits), at a third of the call cost for a 3-vector
+            offset = sensed.ee_position - goal.ee_position
+            ratios.append(math.sqrt(offset.dot(offset)) / params.ee_tolerance)
         if goal.ee_orientation is not None:
             ratios.append(self._angle_to_goal(sensed.ee_quaternion) / params.orientation_tolerance)
         if self.fixed is not None:           # on Python floats: the same numbers as numpy's, cheaper for 7

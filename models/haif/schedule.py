@@ -27,7 +27,9 @@ from fg_engine.variables import Gaussian, Variable
 from fg_engine.continuous import Action, ActionFlow, GaussNewtonFlow
 from fg_engine.continuous.layout import LevelLayout
 from models.haif.lowerings import haif_lowerings
-from models.haif.obstacle_force import ObstaclePort, SegmentRepulsor, along_segments, segment_samples
+from fg_engine.continuous.fast_call import FastCall
+from models.haif.obstacle_force import ObstaclePort, SegmentRepulsor, along_segments, segment_samples, spheres_within
+from models.obstacles import SphereObstacles
 
 
 @dataclass(frozen=True)
@@ -83,6 +85,7 @@ class ObstacleSwitch(UpdateRule):
         self.last_near = False            # which path the last tick took (for reports and tests)
         self.layout: LevelLayout | None = None     # lowered: the segments' ends read from its X
         self._ends = (np.zeros(0, np.int64), np.zeros(0, np.int64))
+        self._spheres_within = FastCall(spheres_within)
 
     def lowered(self, graph, level, variables, lowerings) -> UpdateRule:
         merged = _with_haif(lowerings, self.fused)
@@ -103,6 +106,10 @@ class ObstacleSwitch(UpdateRule):
             points = along_segments(self.points, self.fractions)
         else:                             # the same samples, compiled, from the level's current X
             self.layout.check()
+            if type(self.port.query) is SphereObstacles:          # the same answer in one kernel call
+                query = self.port.query
+                return self._spheres_within(self.layout.X, *self._ends, self.fractions, query.centres, query.radii,
+                                            self.reach)
             points = segment_samples(self.layout.X, *self._ends, self.fractions)
         distance, _ = self.port.nearest(points)
         return bool(np.min(distance) < self.reach)

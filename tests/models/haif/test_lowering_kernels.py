@@ -3,7 +3,8 @@
 placed as GaussNewtonFlow places it: per factor, at random beliefs, goals with coupling and
 saturation, joint limits in range and obstacle repulsors acting. And the compiled sphere query
 returns SphereObstacles.nearest's numbers bit for bit, the compiled box query BoxObstacles.nearest's
-to 1e-12 (points inside boxes included)."""
+to 1e-12 (points inside boxes included), and the obstacle switch's one-call sphere range check the
+answer of the sampled segments' nearest distances."""
 from __future__ import annotations
 
 import numpy as np
@@ -13,7 +14,7 @@ from arms import compiled
 from fg_engine import Gaussian
 from fg_engine.continuous.fused_flow import place_linearization
 from models.goals import GoalSet
-from models.haif.obstacle_force import box_nearest, sphere_nearest
+from models.haif.obstacle_force import box_nearest, segment_samples, sphere_nearest, spheres_within
 from models.haif.standalone import standalone_whole_body
 from models.haif.whole_body import BaseGeometry
 from models.obstacles import BoxObstacles, MovingSpheres, SphereObstacles
@@ -29,6 +30,22 @@ def test_compiled_sphere_query_equals_sphere_obstacles(seed, count):
     expected, got = spheres.nearest(points), sphere_nearest(points, spheres.centres, spheres.radii)
     np.testing.assert_array_equal(got[0], expected[0])
     np.testing.assert_array_equal(got[1], expected[1])
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2 ** 32 - 1), count=st.integers(0, 25), reach=st.sampled_from([0.0, 0.05, 0.3, 1.0, 3.0]),
+       nan=st.booleans())
+def test_sphere_range_check_equals_the_minimum_of_the_sampled_distances(seed, count, reach, nan):
+    rng = np.random.default_rng(seed)
+    X = rng.normal(size=7 * 8)
+    if nan:
+        X[rng.integers(0, X.size)] = np.nan
+    ends = np.arange(8) * 7
+    own, other, fractions = ends[:-1].copy(), ends[1:].copy(), np.linspace(0.0, 1.0, 9)
+    spheres = SphereObstacles(rng.normal(size=(count, 3)), rng.uniform(0.0, 0.3, count))
+    distance, _ = sphere_nearest(segment_samples(X, own, other, fractions), spheres.centres, spheres.radii)
+    expected = bool(np.min(distance) < reach)
+    assert spheres_within(X, own, other, fractions, spheres.centres, spheres.radii, reach) is expected
 
 
 @settings(max_examples=30, deadline=None)

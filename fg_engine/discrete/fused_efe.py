@@ -8,6 +8,13 @@ predictions: both are cached per action (a stamp per step invalidates the caches
 input state changes). A modality over dependencies (d0, rest) caches M[o, i0] = sum_rest A[o, i0,
 rest] w_rest per action of the rest, so each policy pays n_outcomes x |d0| instead of the table.
 
+At the last step nothing is rolled further, so a transition whose target only feeds modalities
+over that target alone (each unreduced) is folded into them: q(o) = (A B_c) w and E_q[H[A]] =
+(H[A] B_c) w from the step's parent weights w, with the tables A B_c packed once
+(fused_planner.fold_tables), instead of predicting the target (|target| x |w| products) and then
+its outcomes (|o| x |target|). It is taken only where it costs fewer products; it reorders sums
+(the same value up to rounding).
+
 Its scratch buffers (`EfeScratch`) are allocated once per packed planner with numpy, not in the
 kernel: each allocation kind in a kernel (np.empty of 1 to 4 dimensions, np.full, np.ones, ...)
 compiles one more numba implementation on a fresh machine, about a second in all.
@@ -26,8 +33,9 @@ MAX_KEYS = 256
 @njit(cache=True, fastmath=True)
 def neg_efe(q0, policy_cols, t_target_start, t_target_size, t_par_start, t_par_len, t_npar, t_dstart,
             t_dsize, t_b_start, b_flat, t_ncols, a_start, a_tstride, a_nobs, a_len, a_ndeps, a_dstart, a_dsize,
-            a_dtrans, h_start, h_tstride, h_flat, a_flat, c_flat, c_start, use_utility, use_info, out, keys, q, w, qo,
-            stamp, pred, pred_stamp, mcache, hcache, m_stamp, q_after, g_after):
+            a_dtrans, h_start, h_tstride, h_flat, a_flat, c_flat, c_start, use_utility, use_info, fold_r, fold_m,
+            f_start, f_flat, hf_start, hf_flat, out, keys, q, w, qo, stamp, pred, pred_stamp, mcache, hcache, m_stamp,
+            q_after, g_after, wt, wt_stamp):
     """neg_efe per policy (pymdp's form): roll every transition forward under the policy's
     actions (mean-field over its parents), predict each modality's outcomes, and sum
     qo . C[t] (utility) and H[qo] - E_q[H[A]] (state information gain) over steps and modalities.
@@ -38,7 +46,10 @@ def neg_efe(q0, policy_cols, t_target_start, t_target_size, t_par_start, t_par_l
     dependencies (blocks a_dstart, a_dsize; a_dtrans their transitions); the stride is 0 unless the
     table was contracted over policy-independent factors for each step; h_flat its column
     entropies, laid out alike; c_flat[c_start[m] + t * a_nobs[m] + o]: its preferences at step t.
-    keys .. g_after: the scratch buffers of an `EfeScratch` (EfeScratch.buffers()).
+    fold_r (R,), fold_m (M,): the transitions and modalities folded at the last step (module
+    docstring); f_flat[f_start[m] + (c * n_obs + o) * n_par_configs + j]: (A B_c)[o, j] of a folded
+    modality m under its transition's action c, hf_flat[hf_start[m] + c * n_par_configs + j]:
+    (H[A] B_c)[j]. keys .. wt_stamp: the scratch buffers of an `EfeScratch` (EfeScratch.buffers()).
     """
     num_policies, horizon, num_trans = policy_cols.shape
     num_mod = a_start.shape[0]
@@ -50,6 +61,8 @@ def neg_efe(q0, policy_cols, t_target_start, t_target_size, t_par_start, t_par_l
         for m in range(m_stamp.shape[1]):
             for k in range(m_stamp.shape[2]):
                 m_stamp[t, m, k] = -1
+    for r in range(wt_stamp.shape[0]):
+        wt_stamp[r] = -1
     for p in range(num_policies):
         t0 = 0
         if p > 0:
@@ -74,8 +87,16 @@ def neg_efe(q0, policy_cols, t_target_start, t_target_size, t_par_start, t_par_l
         for t in range(t0, horizon):
             if t > t0:
                 stamp[t] += 1                # this step's input state is new
+            last = t == horizon - 1
             for r in range(num_trans):
                 c = policy_cols[p, t, r]
+                if last and fold_r[r]:               # only its parents' weights, once per input state
+                    if wt_stamp[r] != stamp[t]:
+                        jpn = joint_weights(q, t_dstart[r], t_dsize[r], NONE, t_npar[r], w)
+                        for j in range(jpn):
+                            wt[r, j] = w[j]
+                        wt_stamp[r] = stamp[t]
+                    continue
                 if pred_stamp[t, r, c] != stamp[t]:
                     jpn = joint_weights(q, t_dstart[r], t_dsize[r], NONE, t_npar[r], w)
                     base = t_b_start[r] + c * t_target_size[r] * jpn
@@ -87,42 +108,57 @@ def neg_efe(q0, policy_cols, t_target_start, t_target_size, t_par_start, t_par_l
                         pred[t, r, c, s] = acc
                     pred_stamp[t, r, c] = stamp[t]
             for r in range(num_trans):           # every prediction is made before q changes
+                if last and fold_r[r]:
+                    continue
                 c, start = policy_cols[p, t, r], t_target_start[r]
                 for s in range(t_target_size[r]):
                     q[start + s] = pred[t, r, c, s]
             for m in range(num_mod):
                 jn, no = a_len[m], a_nobs[m]
-                a0, h0 = a_start[m] + t * a_tstride[m], h_start[m] + t * h_tstride[m]
-                # outer key: the actions of the transitions of dependencies 1.. (slot 0, always
-                # recomputed, for a modality with too many of them)
-                key = 0
-                if keys[m] > 0:
-                    for b in range(1, a_ndeps[m]):
-                        rb = a_dtrans[m, b]
-                        key = key * t_ncols[rb] + policy_cols[p, t, rb]
-                inner, s0 = (a_dsize[m, 0], a_dstart[m, 0]) if a_ndeps[m] > 0 else (1, -1)
-                if keys[m] == 0 or m_stamp[t, m, key] != stamp[t]:
-                    rest = joint_weights(q, a_dstart[m], a_dsize[m], np.int64(1), max(a_ndeps[m] - 1, 0), w)
-                    for i in range(inner):
-                        for o in range(no):
-                            acc = 0.0
-                            row = a0 + o * jn + i * rest
-                            for k in range(rest):
-                                acc += a_flat[row + k] * w[k]
-                            mcache[t, m, key, o * inner + i] = acc
+                if last and fold_m[m]:
+                    r = a_dtrans[m, 0]
+                    jpn, c = t_par_len[r], policy_cols[p, t, r]
+                    f0, hf0 = f_start[m] + c * no * jpn, hf_start[m] + c * jpn
+                    for o in range(no):
                         acc = 0.0
-                        for k in range(rest):
-                            acc += h_flat[h0 + i * rest + k] * w[k]
-                        hcache[t, m, key, i] = acc
-                    m_stamp[t, m, key] = stamp[t]
-                expected_h = 0.0
-                for i in range(inner):
-                    expected_h += hcache[t, m, key, i] * (q[s0 + i] if s0 >= 0 else 1.0)
-                for o in range(no):
-                    acc = 0.0
+                        for j in range(jpn):
+                            acc += f_flat[f0 + o * jpn + j] * wt[r, j]
+                        qo[o] = acc
+                    expected_h = 0.0
+                    for j in range(jpn):
+                        expected_h += hf_flat[hf0 + j] * wt[r, j]
+                else:
+                    a0, h0 = a_start[m] + t * a_tstride[m], h_start[m] + t * h_tstride[m]
+                    # outer key: the actions of the transitions of dependencies 1.. (slot 0, always
+                    # recomputed, for a modality with too many of them)
+                    key = 0
+                    if keys[m] > 0:
+                        for b in range(1, a_ndeps[m]):
+                            rb = a_dtrans[m, b]
+                            key = key * t_ncols[rb] + policy_cols[p, t, rb]
+                    inner, s0 = (a_dsize[m, 0], a_dstart[m, 0]) if a_ndeps[m] > 0 else (1, -1)
+                    if keys[m] == 0 or m_stamp[t, m, key] != stamp[t]:
+                        rest = joint_weights(q, a_dstart[m], a_dsize[m], np.int64(1), max(a_ndeps[m] - 1, 0), w)
+                        for i in range(inner):
+                            for o in range(no):
+                                acc = 0.0
+                                row = a0 + o * jn + i * rest
+                                for k in range(rest):
+                                    acc += a_flat[row + k] * w[k]
+                                mcache[t, m, key, o * inner + i] = acc
+                            acc = 0.0
+                            for k in range(rest):
+                                acc += h_flat[h0 + i * rest + k] * w[k]
+                            hcache[t, m, key, i] = acc
+                        m_stamp[t, m, key] = stamp[t]
+                    expected_h = 0.0
                     for i in range(inner):
-                        acc += mcache[t, m, key, o * inner + i] * (q[s0 + i] if s0 >= 0 else 1.0)
-                    qo[o] = acc
+                        expected_h += hcache[t, m, key, i] * (q[s0 + i] if s0 >= 0 else 1.0)
+                    for o in range(no):
+                        acc = 0.0
+                        for i in range(inner):
+                            acc += mcache[t, m, key, o * inner + i] * (q[s0 + i] if s0 >= 0 else 1.0)
+                        qo[o] = acc
                 entropy = 0.0
                 utility = 0.0
                 for o in range(no):
@@ -146,7 +182,9 @@ class EfeScratch:
     than MAX_KEYS); q (n,); w (largest parent or dependency table,); qo (most outcomes,);
     stamp (T,); pred (T, R, most joint controls, largest target) and pred_stamp (T, R, most joint
     controls); mcache (T, M, most keys, outcomes x first dependency), hcache (T, M, most keys,
-    largest first dependency) and m_stamp (T, M, most keys); q_after (T, n); g_after (T,).
+    largest first dependency) and m_stamp (T, M, most keys); q_after (T, n); g_after (T,); wt (R,
+    largest parent table) and wt_stamp (R,): the parent weights of the transitions folded at the
+    last step.
     """
 
     def __init__(self, n: int, horizon: int, t_par_len, t_ncols, t_target_size, a_len, a_nobs, a_ndeps, a_dsize,
@@ -170,8 +208,9 @@ class EfeScratch:
         self.hcache = np.empty((horizon, num_mod, max_keys, top(inner)))
         self.m_stamp = np.full((horizon, num_mod, max_keys), -1, dtype=np.int64)
         self.q_after, self.g_after = np.empty((horizon, n)), np.zeros(horizon)
+        self.wt, self.wt_stamp = np.empty((num_trans, top(t_par_len))), np.full(num_trans, -1, dtype=np.int64)
 
     def buffers(self) -> tuple:
         """neg_efe's scratch arguments, in its order."""
         return (self.keys, self.q, self.w, self.qo, self.stamp, self.pred, self.pred_stamp, self.mcache, self.hcache,
-                self.m_stamp, self.q_after, self.g_after)
+                self.m_stamp, self.q_after, self.g_after, self.wt, self.wt_stamp)

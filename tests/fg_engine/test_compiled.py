@@ -226,3 +226,31 @@ def test_a_modality_whose_other_dependencies_take_too_many_actions_to_cache_stil
         np.testing.assert_allclose(ga, gb, rtol=0, atol=TOL)
         action = general.sample_action()
         general.update_empirical_prior(action), fused.update_empirical_prior(action)
+
+
+@pytest.mark.parametrize("num_obs, folded", [((5, 3, 4), [1, 0, 0]), ((5, 2), [1, 1]), ((5, 7), [1, 0])],
+                         ids=["one-of-three", "two-parents", "too-many-outcomes"])
+def test_transitions_folded_into_their_modalities_at_the_last_step_still_agree(num_obs, folded) -> None:
+    """A transition whose target is the one dependency of every modality over it is folded into
+    them at the last step (fused_efe), when that costs fewer products: factor 0 of each case; a
+    target that also feeds a modality over two factors is not (the first case's 1 and 2), nor one
+    whose 7 outcomes over 12 parent configurations cost more folded (the last case's 1)."""
+    from fg_engine.interop.random_models import Structure
+
+    if len(num_obs) == 3:
+        structure = Structure((4, 3, 3), num_obs, (3, 2, 2), ((0,), (1, 2), (2,)), ((0,), (1,), (2,)), 2)
+    else:
+        structure = Structure((4, 3), num_obs, (3, 2), ((0,), (1,)), ((0,), (0, 1)), 3)
+    rng = np.random.default_rng(12)
+    for _ in range(3):
+        pomdp = random_pomdp(rng, structure, steps=3)
+        general, fused = from_arrays(**pomdp.arrays(), lowerings=Lowerings()), from_arrays(**pomdp.arrays())
+        for obs in pomdp.observations:
+            general.infer_states(obs), fused.infer_states(obs)
+            (qa, ga), (qb, gb) = general.infer_policies(), fused.infer_policies()
+            np.testing.assert_allclose(ga, gb, rtol=0, atol=TOL)
+            np.testing.assert_allclose(qa, qb, rtol=0, atol=TOL)
+            action = general.sample_action()
+            general.update_empirical_prior(action), fused.update_empirical_prior(action)
+        packed = fused.scheduler.running_rules(LEVEL)[Control].planners[0]
+        assert packed.fold_r.tolist() == folded

@@ -33,9 +33,8 @@ MAX_KEYS = 256
 @njit(cache=True, fastmath=True)
 def neg_efe(q0, policy_cols, t_target_start, t_target_size, t_par_start, t_par_len, t_npar, t_dstart,
             t_dsize, t_b_start, b_flat, t_ncols, a_start, a_tstride, a_nobs, a_len, a_ndeps, a_dstart, a_dsize,
-            a_dtrans, h_start, h_tstride, h_flat, a_flat, c_flat, c_start, use_utility, use_info, fold_r, fold_m,
-            f_start, f_flat, hf_start, hf_flat, out, keys, q, w, qo, stamp, pred, pred_stamp, mcache, hcache, m_stamp,
-            q_after, g_after, wt, wt_stamp):
+            a_dtrans, h_start, h_tstride, h_flat, a_flat, c_flat, c_start, use_utility, use_info, fold, f_start,
+            f_flat, out, keys, q, w, qo, stamp, pred, pred_stamp, mcache, hcache, m_stamp, q_after, g_after, wt):
     """neg_efe per policy (pymdp's form): roll every transition forward under the policy's
     actions (mean-field over its parents), predict each modality's outcomes, and sum
     qo . C[t] (utility) and H[qo] - E_q[H[A]] (state information gain) over steps and modalities.
@@ -46,10 +45,12 @@ def neg_efe(q0, policy_cols, t_target_start, t_target_size, t_par_start, t_par_l
     dependencies (blocks a_dstart, a_dsize; a_dtrans their transitions); the stride is 0 unless the
     table was contracted over policy-independent factors for each step; h_flat its column
     entropies, laid out alike; c_flat[c_start[m] + t * a_nobs[m] + o]: its preferences at step t.
-    fold_r (R,), fold_m (M,): the transitions and modalities folded at the last step (module
-    docstring); f_flat[f_start[m] + (c * n_obs + o) * n_par_configs + j]: (A B_c)[o, j] of a folded
-    modality m under its transition's action c, hf_flat[hf_start[m] + c * n_par_configs + j]:
-    (H[A] B_c)[j]. keys .. wt_stamp: the scratch buffers of an `EfeScratch` (EfeScratch.buffers()).
+    fold (T, R + M): whether each transition (r), then each modality (R + m), is folded at step t
+    (the last only: module docstring; a table, not a test of t, so that the compiler does not
+    duplicate the step's loops for it); f_flat[f_start[m, 0] + (c * n_obs + o) * n_par_configs + j]: (A B_c)[o,
+    j] of a folded modality m under its transition's action c, f_flat[f_start[m, 1] + c *
+    n_par_configs + j]: (H[A] B_c)[j]. keys .. wt: the scratch buffers of an `EfeScratch`
+    (EfeScratch.buffers()).
     """
     num_policies, horizon, num_trans = policy_cols.shape
     num_mod = a_start.shape[0]
@@ -61,8 +62,6 @@ def neg_efe(q0, policy_cols, t_target_start, t_target_size, t_par_start, t_par_l
         for m in range(m_stamp.shape[1]):
             for k in range(m_stamp.shape[2]):
                 m_stamp[t, m, k] = -1
-    for r in range(wt_stamp.shape[0]):
-        wt_stamp[r] = -1
     for p in range(num_policies):
         t0 = 0
         if p > 0:
@@ -87,15 +86,12 @@ def neg_efe(q0, policy_cols, t_target_start, t_target_size, t_par_start, t_par_l
         for t in range(t0, horizon):
             if t > t0:
                 stamp[t] += 1                # this step's input state is new
-            last = t == horizon - 1
             for r in range(num_trans):
                 c = policy_cols[p, t, r]
-                if last and fold_r[r]:               # only its parents' weights, once per input state
-                    if wt_stamp[r] != stamp[t]:
-                        jpn = joint_weights(q, t_dstart[r], t_dsize[r], NONE, t_npar[r], w)
-                        for j in range(jpn):
-                            wt[r, j] = w[j]
-                        wt_stamp[r] = stamp[t]
+                if fold[t, r]:                       # only its parents' weights, before q changes
+                    jpn = joint_weights(q, t_dstart[r], t_dsize[r], NONE, t_npar[r], w)
+                    for j in range(jpn):
+                        wt[r, j] = w[j]
                     continue
                 if pred_stamp[t, r, c] != stamp[t]:
                     jpn = joint_weights(q, t_dstart[r], t_dsize[r], NONE, t_npar[r], w)
@@ -108,17 +104,17 @@ def neg_efe(q0, policy_cols, t_target_start, t_target_size, t_par_start, t_par_l
                         pred[t, r, c, s] = acc
                     pred_stamp[t, r, c] = stamp[t]
             for r in range(num_trans):           # every prediction is made before q changes
-                if last and fold_r[r]:
+                if fold[t, r]:
                     continue
                 c, start = policy_cols[p, t, r], t_target_start[r]
                 for s in range(t_target_size[r]):
                     q[start + s] = pred[t, r, c, s]
             for m in range(num_mod):
                 jn, no = a_len[m], a_nobs[m]
-                if last and fold_m[m]:
+                if fold[t, num_trans + m]:
                     r = a_dtrans[m, 0]
                     jpn, c = t_par_len[r], policy_cols[p, t, r]
-                    f0, hf0 = f_start[m] + c * no * jpn, hf_start[m] + c * jpn
+                    f0, hf0 = f_start[m, 0] + c * no * jpn, f_start[m, 1] + c * jpn
                     for o in range(no):
                         acc = 0.0
                         for j in range(jpn):
@@ -126,7 +122,7 @@ def neg_efe(q0, policy_cols, t_target_start, t_target_size, t_par_start, t_par_l
                         qo[o] = acc
                     expected_h = 0.0
                     for j in range(jpn):
-                        expected_h += hf_flat[hf0 + j] * wt[r, j]
+                        expected_h += f_flat[hf0 + j] * wt[r, j]
                 else:
                     a0, h0 = a_start[m] + t * a_tstride[m], h_start[m] + t * h_tstride[m]
                     # outer key: the actions of the transitions of dependencies 1.. (slot 0, always
@@ -183,8 +179,7 @@ class EfeScratch:
     stamp (T,); pred (T, R, most joint controls, largest target) and pred_stamp (T, R, most joint
     controls); mcache (T, M, most keys, outcomes x first dependency), hcache (T, M, most keys,
     largest first dependency) and m_stamp (T, M, most keys); q_after (T, n); g_after (T,); wt (R,
-    largest parent table) and wt_stamp (R,): the parent weights of the transitions folded at the
-    last step.
+    largest parent table): the parent weights of the transitions folded at the last step.
     """
 
     def __init__(self, n: int, horizon: int, t_par_len, t_ncols, t_target_size, a_len, a_nobs, a_ndeps, a_dsize,
@@ -208,9 +203,9 @@ class EfeScratch:
         self.hcache = np.empty((horizon, num_mod, max_keys, top(inner)))
         self.m_stamp = np.full((horizon, num_mod, max_keys), -1, dtype=np.int64)
         self.q_after, self.g_after = np.empty((horizon, n)), np.zeros(horizon)
-        self.wt, self.wt_stamp = np.empty((num_trans, top(t_par_len))), np.full(num_trans, -1, dtype=np.int64)
+        self.wt = np.empty((num_trans, top(t_par_len)))
 
     def buffers(self) -> tuple:
         """neg_efe's scratch arguments, in its order."""
         return (self.keys, self.q, self.w, self.qo, self.stamp, self.pred, self.pred_stamp, self.mcache, self.hcache,
-                self.m_stamp, self.q_after, self.g_after, self.wt, self.wt_stamp)
+                self.m_stamp, self.q_after, self.g_after, self.wt)

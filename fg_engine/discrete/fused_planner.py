@@ -144,23 +144,23 @@ class PackedPlanner:
             for r in deps:
                 users[r].append(m)
                 foldable[r] &= len(deps) == 1 and not self.a_tstride[m]
-        self.fold_r, self.fold_m = np.zeros(num_trans, dtype=INT), np.zeros(num_mod, dtype=INT)
-        f_parts, hf_parts = [np.zeros(0)] * num_mod, [np.zeros(0)] * num_mod
+        self.fold = np.zeros((self.horizon, num_trans + num_mod), dtype=INT)   # last row: transitions, modalities
+        parts = [np.zeros(0)] * (2 * num_mod)                             # per modality: A B_c, H[A] B_c
         for r in range(num_trans):
             target, parents, cols = int(self.t_target_size[r]), int(self.t_par_len[r]), int(self.t_ncols[r])
             outcomes = sum(int(self.a_nobs[m]) for m in users[r])
             if not users[r] or not foldable[r] or outcomes * parents >= target * parents + outcomes * target:
                 continue                   # (A B_c) w costs no fewer products than B_c w, then A
-            self.fold_r[r] = 1
+            self.fold[-1, r] = 1
             B = self.b_flat[self.t_b_start[r]:self.t_b_start[r] + cols * target * parents].reshape(cols, target, parents)
             for m in users[r]:
                 no = int(self.a_nobs[m])
                 A = self.a_flat[self.a_start[m]:self.a_start[m] + no * target].reshape(no, target)
                 entropy = self.h_flat[self.h_start[m]:self.h_start[m] + target]
-                self.fold_m[m] = 1
-                f_parts[m], hf_parts[m] = (A @ B).ravel(), (entropy @ B).ravel()
-        self.f_flat, self.f_start = np.concatenate([np.zeros(0), *f_parts]), _offsets([f.size for f in f_parts])
-        self.hf_flat, self.hf_start = np.concatenate([np.zeros(0), *hf_parts]), _offsets([h.size for h in hf_parts])
+                self.fold[-1, num_trans + m] = 1
+                parts[2 * m], parts[2 * m + 1] = (A @ B).ravel(), (entropy @ B).ravel()
+        self.f_flat = np.concatenate([np.zeros(0), *parts])
+        self.f_start = _offsets([part.size for part in parts]).reshape(num_mod, 2)
 
     def _pack_reductions(self, transitions: list[Transition], start, free: set[int]) -> None:
         """Flat arrays of the reductions for `fused_kernels.reduce_free`."""
@@ -202,8 +202,7 @@ class PackedPlanner:
                          p.t_par_len, p.t_npar, p.t_dstart, p.t_dsize, p.t_b_start, p.b_flat, p.t_ncols, p.a_start,
                          p.a_tstride, p.a_nobs, p.a_len, p.a_ndeps, p.a_dstart, p.a_dsize, p.a_dtrans, p.h_start,
                          p.h_tstride, p.h_flat, p.a_flat, p.c_flat, p.c_start, evaluator.use_utility,
-                         evaluator.use_states_info_gain, p.fold_r, p.fold_m, p.f_start, p.f_flat, p.hf_start,
-                         p.hf_flat, p.out, *p.scratch)
+                         evaluator.use_states_info_gain, p.fold, p.f_start, p.f_flat, p.out, *p.scratch)
         return p.out.copy()
 
 

@@ -253,4 +253,4 @@ def test_transitions_folded_into_their_modalities_at_the_last_step_still_agree(n
             action = general.sample_action()
             general.update_empirical_prior(action), fused.update_empirical_prior(action)
         packed = fused.scheduler.running_rules(LEVEL)[Control].planners[0]
-        assert packed.fold_r.tolist() == folded
+        assert packed.fold[-1, :len(folded)].tolist() == folded and not packed.fold[:-1].any()

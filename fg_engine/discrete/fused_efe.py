@@ -11,7 +11,7 @@ rest] w_rest per action of the rest, so each policy pays n_outcomes x |d0| inste
 At the last step nothing is rolled further, so a transition whose target only feeds modalities
 over that target alone (each unreduced) is folded into them: q(o) = (A B_c) w and E_q[H[A]] =
 (H[A] B_c) w from the step's parent weights w, with the tables A B_c packed once
-(fused_planner.fold_tables), instead of predicting the target (|target| x |w| products) and then
+(fused_planner.PackedPlanner._pack_folds), instead of predicting the target (|target| x |w| products) and then
 its outcomes (|o| x |target|). It is taken only where it costs fewer products; it reorders sums
 (the same value up to rounding).
 
@@ -45,12 +45,12 @@ def neg_efe(q0, policy_cols, t_target_start, t_target_size, t_par_start, t_par_l
     dependencies (blocks a_dstart, a_dsize; a_dtrans their transitions); the stride is 0 unless the
     table was contracted over policy-independent factors for each step; h_flat its column
     entropies, laid out alike; c_flat[c_start[m] + t * a_nobs[m] + o]: its preferences at step t.
-    fold (T, R + M): whether each transition (r), then each modality (R + m), is folded at step t
-    (the last only: module docstring; a table, not a test of t, so that the compiler does not
-    duplicate the step's loops for it); f_flat[f_start[m, 0] + (c * n_obs + o) * n_par_configs + j]: (A B_c)[o,
-    j] of a folded modality m under its transition's action c, f_flat[f_start[m, 1] + c *
-    n_par_configs + j]: (H[A] B_c)[j]. keys .. wt: the scratch buffers of an `EfeScratch`
-    (EfeScratch.buffers()).
+    fold (T, R + M): whether each transition (r), then each modality (R + m), is folded at step
+    t (the last only, see the module docstring; a table rather than a test of t, so that the
+    compiler does not duplicate the step's loops for it). f_flat[f_start[m, 0] + (c * n_obs + o) *
+    n_par_configs + j]: (A B_c)[o, j] of a folded modality m under its transition's action c;
+    f_flat[f_start[m, 1] + c * n_par_configs + j]: (H[A] B_c)[j].
+    keys .. wt: the scratch buffers of an `EfeScratch` (EfeScratch.buffers()).
     """
     num_policies, horizon, num_trans = policy_cols.shape
     num_mod = a_start.shape[0]

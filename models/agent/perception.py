@@ -32,7 +32,7 @@ import numpy as np
 from fg_engine.exponential import MixturePrior, StreamingCAVI
 from models.agent.hierarchy import COMFORT, PLAN_MARGIN, ROUTE_PENALTY, AgentLevels
 from models.agent.map_navigation import MapRouting
-from models.haif.obstacle_force import along_segments
+from models.haif.obstacle_queries import along_segments
 from models.haif.schedule import FlowParams
 from models.navigation import FreeSpace, GridPlanner, clearance_cost
 from models.obstacles import NO_OBSTACLES, ObstacleQuery

@@ -21,8 +21,8 @@ from fg_engine.continuous.fast_call import FastCall
 from fg_engine.continuous.fused_flow import GaussNewtonLowering, TermGroup, place_linearization
 from models.haif.base import HeadingGoal
 from models.haif.dynamics_kernels import ATTRACTOR, HEADING, LIMIT, REST, SEGMENT, dynamics_terms, factor_activity
-from models.haif.obstacle_force import ObstaclePort, SegmentRepulsor, nearest_samples, refresh_sphere_segments, \
-    segment_normals, segment_samples
+from models.haif.obstacle_force import ObstaclePort, SegmentRepulsor
+from models.haif.obstacle_queries import nearest_samples, refresh_sphere_segments, segment_normals, segment_samples
 from models.obstacles import SphereObstacles
 
 CODES = {Attractor: ATTRACTOR, LimitRepulsor: LIMIT, Rest: REST, HeadingGoal: HEADING, SegmentRepulsor: SEGMENT}

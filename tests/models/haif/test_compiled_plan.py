@@ -194,7 +194,7 @@ def test_the_segment_state_the_plan_writes_directly_is_no_counted_parameter():
 def test_the_switch_samples_its_segments_from_the_layout_as_along_segments_does_bit_for_bit():
     from fg_engine.continuous.layout import LevelLayout
     from fg_engine.variables import Gaussian
-    from models.haif.obstacle_force import along_segments, segment_samples
+    from models.haif.obstacle_queries import along_segments, segment_samples
     rng = np.random.default_rng(5)
     poses = [Gaussian(f"p{k}", dim=7, order=2, mean=rng.normal(size=(2, 7))) for k in range(6)]
     layout = LevelLayout([Gaussian("other", dim=3)] + poses)

@@ -14,7 +14,7 @@ from arms import compiled
 from fg_engine import Gaussian
 from fg_engine.continuous.fused_flow import place_linearization
 from models.goals import GoalSet
-from models.haif.obstacle_force import box_nearest, segment_samples, sphere_nearest, spheres_within
+from models.haif.obstacle_queries import box_nearest, segment_samples, sphere_nearest, spheres_within
 from models.haif.standalone import standalone_whole_body
 from models.haif.whole_body import BaseGeometry
 from models.obstacles import BoxObstacles, MovingSpheres, SphereObstacles

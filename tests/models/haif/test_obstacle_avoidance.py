@@ -15,7 +15,7 @@ import pytest
 from arms import compiled
 from models.goals import GoalSet
 from models.haif.arm import ArmParams
-from models.haif.obstacle_force import along_segments
+from models.haif.obstacle_queries import along_segments
 from models.haif.standalone import standalone_arm
 from models.obstacles import SphereObstacles, StaticObstacles
 from robots.chain import extract_chain

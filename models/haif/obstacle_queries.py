@@ -1,0 +1,192 @@
+"""The obstacle queries the controller asks every tick, compiled (numba): the nearest sphere or box
+surface to points (the twins of models.obstacles' SphereObstacles.nearest and BoxObstacles.nearest,
+the same operations), the sample points along the arm's segments, each segment repulsor's choice
+among its samples, and the obstacle switch's range check (models.haif.schedule). Used by
+models.haif.obstacle_force (ObstaclePort, SegmentRepulsor) and its lowering
+(models.haif.lowering_dynamics)."""
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True)
+def sphere_nearest(points, centres, radii):
+    """The numba twin of models.obstacles.SphereObstacles.nearest (the same operations in the same
+    order, tested equal to it): distance (n,) to the nearest sphere surface and that point (n, 3)."""
+    n, m = points.shape[0], centres.shape[0]
+    distance, closest = np.full(n, np.inf), np.full((n, 3), np.nan)
+    if m == 0:
+        return distance, closest
+    for i in range(n):
+        best, best_surface, best_centre = 0, np.inf, 1.0
+        for k in range(m):
+            d0, d1, d2 = points[i, 0] - centres[k, 0], points[i, 1] - centres[k, 1], points[i, 2] - centres[k, 2]
+            centre_distance = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+            surface = centre_distance - radii[k]
+            if surface < best_surface or k == 0:
+                best, best_surface, best_centre = k, surface, centre_distance
+        scale = max(best_centre, 1e-12)
+        for c in range(3):
+            closest[i, c] = centres[best, c] + (points[i, c] - centres[best, c]) / scale * radii[best]
+        distance[i] = max(best_surface, 0.0)
+    return distance, closest
+
+
+@numba.njit(cache=True)
+def box_nearest(points, centres, halves, rotations):
+    """The numba twin of models.obstacles.BoxObstacles.nearest (tested equal to it to 1e-12): the
+    distance (n,) to the nearest box surface (0 inside) and that surface point (n, 3)."""
+    n, m = points.shape[0], centres.shape[0]
+    distance, closest = np.full(n, np.inf), np.full((n, 3), np.nan)
+    if m == 0:
+        return distance, closest
+    local, clamped = np.empty(3), np.empty(3)
+    for i in range(n):
+        best, best_gap = 0, np.inf
+        for k in range(m):
+            gap2 = 0.0
+            for c in range(3):
+                value = 0.0
+                for j in range(3):
+                    value += (points[i, j] - centres[k, j]) * rotations[k, j, c]
+                bounded = min(max(value, -halves[k, c]), halves[k, c])
+                gap2 += (value - bounded) * (value - bounded)
+            gap = np.sqrt(gap2)
+            if gap < best_gap or k == 0:
+                best, best_gap = k, gap
+        for c in range(3):
+            value = 0.0
+            for j in range(3):
+                value += (points[i, j] - centres[best, j]) * rotations[best, j, c]
+            local[c] = value
+            clamped[c] = min(max(value, -halves[best, c]), halves[best, c])
+        if best_gap <= 0.0:                 # inside: to the nearest face, the axis of least depth
+            axis, depth = 0, np.inf
+            for c in range(3):
+                if halves[best, c] - abs(local[c]) < depth:
+                    axis, depth = c, halves[best, c] - abs(local[c])
+            clamped[:] = local
+            clamped[axis] = (1.0 if local[axis] >= 0 else -1.0) * halves[best, axis]
+        for r in range(3):
+            closest[i, r] = centres[best, r] + (rotations[best, r, 0] * clamped[0] + rotations[best, r, 1] * clamped[1]
+                                                + rotations[best, r, 2] * clamped[2])
+        distance[i] = best_gap
+    return distance, closest
+
+
+def along_segments(beliefs: list, fractions: np.ndarray) -> np.ndarray:
+    """((k - 1) * S, 3) points at `fractions` (S,) of the way along each segment between the
+    consecutive pose beliefs' positions (k beliefs; a segment's samples together, root side first)."""
+    ends = np.array([np.asarray(b.mean)[0, :3] for b in beliefs])
+    fractions = np.asarray(fractions, float).reshape(1, -1, 1)
+    return (ends[:-1, None, :] + fractions * (ends[1:] - ends[:-1])[:, None, :]).reshape(-1, 3)
+
+
+@numba.njit(cache=True)
+def segment_samples(X, own, other, fractions):
+    """The points SegmentRepulsor.refresh asks for, for n repulsors at once (the same operations):
+    own, other (n,): X offsets of the two ends' positions; returns (n * S, 3), S = fractions.size."""
+    n, S = own.shape[0], fractions.shape[0]
+    points = np.empty((n * S, 3))
+    for k in range(n):
+        for j in range(S):
+            for c in range(3):
+                start = X[own[k] + c]
+                points[k * S + j, c] = start + fractions[j] * (X[other[k] + c] - start)
+    return points
+
+
+@numba.njit(cache=True)
+def spheres_within(X, own, other, fractions, centres, radii, reach):
+    """Whether np.min(sphere_nearest(segment_samples(X, own, other, fractions), centres,
+    radii)[0]) < reach, with the same distances and without the arrays (the obstacle switch asks
+    this every tick): False when there is no sphere, or when a sample's distance is NaN (as
+    np.min then returns NaN)."""
+    S, m = fractions.shape[0], centres.shape[0]
+    if m == 0:
+        return False
+    within = False
+    for k in range(own.shape[0]):
+        for j in range(S):
+            p0 = X[own[k]] + fractions[j] * (X[other[k]] - X[own[k]])
+            p1 = X[own[k] + 1] + fractions[j] * (X[other[k] + 1] - X[own[k] + 1])
+            p2 = X[own[k] + 2] + fractions[j] * (X[other[k] + 2] - X[own[k] + 2])
+            best_surface = np.inf
+            for i in range(m):
+                d0, d1, d2 = p0 - centres[i, 0], p1 - centres[i, 1], p2 - centres[i, 2]
+                surface = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - radii[i]
+                if surface < best_surface or i == 0:
+                    best_surface = surface
+            if np.isnan(best_surface):
+                return False
+            if max(best_surface, 0.0) < reach:
+                within = True
+    return within
+
+
+@numba.njit(cache=True)
+def nearest_samples(distance, closest, fractions, gamma, s, inside, point, near):
+    """SegmentRepulsor.refresh's choice per repulsor k from the answers for its S samples
+    (distance (n * S,), closest (n * S, 3)): the nearest sample (np.argmin: the first minimum, or
+    the first NaN), in range if finite and below gamma[k]; writes s, inside, point (n, 3), near."""
+    S = fractions.shape[0]
+    for k in range(gamma.shape[0]):
+        best = 0
+        for j in range(S):
+            d = distance[k * S + j]
+            if np.isnan(d):
+                best = j
+                break
+            if d < distance[k * S + best]:
+                best = j
+        d = distance[k * S + best]
+        near[k] = np.isfinite(d) and d < gamma[k]
+        s[k], inside[k] = fractions[best], d <= 0.0
+        for c in range(3):
+            point[k, c] = closest[k * S + best, c]
+
+
+@numba.njit(cache=True)
+def segment_normals(X, own, other, s, inside, point, normal):
+    """SegmentRepulsor.refresh's normal for n repulsors (the same operations): e0 = sign (c - p0)
+    at p0 = own + s (other - own), sign -1 inside; normal (n, 3) <- e0 / |e0| (0 where |e0| = 0)."""
+    for k in range(s.shape[0]):
+        sign = -1.0 if inside[k] else 1.0
+        norm2 = 0.0
+        for c in range(3):
+            start = X[own[k] + c]
+            normal[k, c] = sign * (point[k, c] - (start + s[k] * (X[other[k] + c] - start)))
+            norm2 += normal[k, c] * normal[k, c]
+        norm = np.sqrt(norm2)
+        for c in range(3):
+            normal[k, c] = normal[k, c] / norm if norm > 0.0 else 0.0
+
+
+@numba.njit(cache=True)
+def refresh_sphere_segments(X, own, other, fractions, centres, radii, par, par_at, force_on, index, changed):
+    """segment_samples, sphere_nearest and nearest_samples in one call, for n repulsors of one
+    sphere query (the same operations, so the same numbers; one call instead of several numpy and
+    numba calls per tick, most of a tick's cost with obstacles near): par at par_at[k] (gain,
+    gamma, s, inside, point (3), normal (3)) gets each one's s, inside, point and normal,
+    force_on[index[k]] whether it is near; changed (n,) <- whether it was near before or is now
+    (its own state to update). Returns (s (n,), inside (n,), point (n, 3), normal (n, 3), near (n,))."""
+    n = own.shape[0]
+    points = segment_samples(X, own, other, fractions)
+    distance, closest = sphere_nearest(points, centres, radii)
+    gamma = np.empty(n)
+    for k in range(n):
+        gamma[k] = par[par_at[k] + 1]
+    s, inside, point, near = np.empty(n), np.empty(n, np.bool_), np.empty((n, 3)), np.empty(n, np.bool_)
+    nearest_samples(distance, closest, fractions, gamma, s, inside, point, near)
+    normal = np.empty((n, 3))
+    segment_normals(X, own, other, s, inside, point, normal)
+    for k in range(n):
+        o = par_at[k]
+        par[o + 2], par[o + 3] = s[k], 1.0 if inside[k] else 0.0
+        for c in range(3):
+            par[o + 4 + c] = point[k, c]
+            par[o + 7 + c] = normal[k, c]
+        changed[k] = near[k] or force_on[index[k]]
+        force_on[index[k]] = near[k]
+    return s, inside, point, normal, near

@@ -161,14 +161,10 @@ def test_unrolled_transition_steps_lower_too() -> None:
         np.testing.assert_allclose(graphs[0].variable(name).probs, graphs[1].variable(name).probs, rtol=0, atol=1e-12)
 
 
-def test_policy_independent_factors_are_contracted_first_and_still_agree() -> None:
-    """Factor 1 takes no choice and depends only on itself (contracted once per step); factor 2
-    takes no choice but depends on the controlled factor 0 (stays in the policy loop)."""
-    from fg_engine.interop.random_models import Structure
-
-    structure = Structure((3, 2, 2), (3, 2, 2), (3, 1, 1), ((0, 1), (1, 2), (1,)), ((0,), (1,), (0, 2)), 2)
-    rng = np.random.default_rng(4)
-    for _ in range(4):
+def plans_alike(structure, rng: np.random.Generator, trials: int):
+    """For each of `trials` random POMDPs of `structure`: the general and the fused facade give the
+    same neg_efe and q_pi at every step; yields the fused facade's packed planner."""
+    for _ in range(trials):
         pomdp = random_pomdp(rng, structure, steps=3)
         general, fused = from_arrays(**pomdp.arrays(), lowerings=Lowerings()), from_arrays(**pomdp.arrays())
         for obs in pomdp.observations:
@@ -178,7 +174,16 @@ def test_policy_independent_factors_are_contracted_first_and_still_agree() -> No
             np.testing.assert_allclose(qa, qb, rtol=0, atol=TOL)
             action = general.sample_action()
             general.update_empirical_prior(action), fused.update_empirical_prior(action)
-        packed = fused.scheduler.running_rules(LEVEL)[Control].planners[0]
+        yield fused.scheduler.running_rules(LEVEL)[Control].planners[0]
+
+
+def test_policy_independent_factors_are_contracted_first_and_still_agree() -> None:
+    """Factor 1 takes no choice and depends only on itself (contracted once per step); factor 2
+    takes no choice but depends on the controlled factor 0 (stays in the policy loop)."""
+    from fg_engine.interop.random_models import Structure
+
+    structure = Structure((3, 2, 2), (3, 2, 2), (3, 1, 1), ((0, 1), (1, 2), (1,)), ((0,), (1,), (0, 2)), 2)
+    for packed in plans_alike(structure, np.random.default_rng(4), trials=4):
         assert [[s.name for s in states] for _, _, states, *_ in packed.reductions] == [["s1"], ["s1"], ["s1"]]
 
 
@@ -241,16 +246,5 @@ def test_transitions_folded_into_their_modalities_at_the_last_step_still_agree(n
         structure = Structure((4, 3, 3), num_obs, (3, 2, 2), ((0,), (1, 2), (2,)), ((0,), (1,), (2,)), 2)
     else:
         structure = Structure((4, 3), num_obs, (3, 2), ((0,), (1,)), ((0,), (0, 1)), 3)
-    rng = np.random.default_rng(12)
-    for _ in range(3):
-        pomdp = random_pomdp(rng, structure, steps=3)
-        general, fused = from_arrays(**pomdp.arrays(), lowerings=Lowerings()), from_arrays(**pomdp.arrays())
-        for obs in pomdp.observations:
-            general.infer_states(obs), fused.infer_states(obs)
-            (qa, ga), (qb, gb) = general.infer_policies(), fused.infer_policies()
-            np.testing.assert_allclose(ga, gb, rtol=0, atol=TOL)
-            np.testing.assert_allclose(qa, qb, rtol=0, atol=TOL)
-            action = general.sample_action()
-            general.update_empirical_prior(action), fused.update_empirical_prior(action)
-        packed = fused.scheduler.running_rules(LEVEL)[Control].planners[0]
+    for packed in plans_alike(structure, np.random.default_rng(12), trials=3):
         assert packed.fold[-1, :len(folded)].tolist() == folded and not packed.fold[:-1].any()

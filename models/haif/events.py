@@ -29,6 +29,7 @@ from fg_engine.errors import ModelError
 from models import quaternion
 from models.goals import GoalSet
 from models.haif.goal_target import GRIPPER_DEADBAND, GoalTarget
+from models.planar import planar_distance
 
 
 @dataclass(frozen=True)
@@ -124,8 +125,7 @@ class GoalCheck:
         if sensed.base_pose is not None:
             x, y, yaw = sensed.base_pose.tolist()
             if self.base_goal is not None:
-                dx, dy = x - self.base_goal[0], y - self.base_goal[1]
-                ratios.append(math.sqrt(dx * dx + dy * dy) / params.base_tolerance)
+                ratios.append(planar_distance(self.base_goal, x, y) / params.base_tolerance)
             if goal.base_heading is not None:
                 ratios.append(abs(wrap_float(yaw - goal.base_heading)) / params.heading_tolerance)
         return float(max(ratios)) / goal.tolerance if ratios else np.inf

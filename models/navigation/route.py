@@ -18,6 +18,7 @@ import numpy as np
 
 from fg_engine.angles import wrap_float
 from models.navigation.astar import GridPlanner, NoPathError
+from models.planar import planar_distance
 from models.navigation.waypoints import plan_waypoints
 
 
@@ -38,12 +39,6 @@ class RouteRules:
     stall_ticks: int = 90
     min_progress: float = 0.05
     tolerance: MoveTolerance = MoveTolerance()
-
-
-def planar_distance(point, x: float, y: float) -> float:
-    """|point[:2] - (x, y)| in metres, on Python floats (the route is observed every tick)."""
-    dx, dy = float(point[0]) - x, float(point[1]) - y
-    return math.sqrt(dx * dx + dy * dy)
 
 
 class Route:

@@ -25,9 +25,9 @@ from fg_engine.graph import Graph
 from fg_engine.level import Level, UpdateRule
 from fg_engine.variables import Gaussian, Variable
 from fg_engine.continuous import Action, ActionFlow, GaussNewtonFlow
+from fg_engine.continuous.fast_call import FastCall
 from fg_engine.continuous.layout import LevelLayout
 from models.haif.lowerings import haif_lowerings
-from fg_engine.continuous.fast_call import FastCall
 from models.haif.obstacle_force import ObstaclePort, SegmentRepulsor
 from models.haif.obstacle_queries import along_segments, segment_samples, spheres_within
 from models.obstacles import SphereObstacles

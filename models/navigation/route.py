@@ -18,8 +18,8 @@ import numpy as np
 
 from fg_engine.angles import wrap_float
 from models.navigation.astar import GridPlanner, NoPathError
-from models.planar import planar_distance
 from models.navigation.waypoints import plan_waypoints
+from models.planar import planar_distance
 
 
 @dataclass(frozen=True)

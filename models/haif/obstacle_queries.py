@@ -99,30 +99,11 @@ def segment_samples(X, own, other, fractions):
 
 @numba.njit(cache=True)
 def spheres_within(X, own, other, fractions, centres, radii, reach):
-    """Whether np.min(sphere_nearest(segment_samples(X, own, other, fractions), centres,
-    radii)[0]) < reach, with the same distances and without the arrays (the obstacle switch asks
-    this every tick): False when there is no sphere, or when a sample's distance is NaN (as
-    np.min then returns NaN)."""
-    S, m = fractions.shape[0], centres.shape[0]
-    if m == 0:
-        return False
-    within = False
-    for k in range(own.shape[0]):
-        for j in range(S):
-            p0 = X[own[k]] + fractions[j] * (X[other[k]] - X[own[k]])
-            p1 = X[own[k] + 1] + fractions[j] * (X[other[k] + 1] - X[own[k] + 1])
-            p2 = X[own[k] + 2] + fractions[j] * (X[other[k] + 2] - X[own[k] + 2])
-            best_surface = np.inf
-            for i in range(m):
-                d0, d1, d2 = p0 - centres[i, 0], p1 - centres[i, 1], p2 - centres[i, 2]
-                surface = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - radii[i]
-                if surface < best_surface or i == 0:
-                    best_surface = surface
-            if np.isnan(best_surface):
-                return False
-            if max(best_surface, 0.0) < reach:
-                within = True
-    return within
+    """np.min(sphere_nearest(segment_samples(X, own, other, fractions), centres, radii)[0]) < reach
+    in one compiled call (the obstacle switch asks it every tick; the Python calls around the
+    kernels were most of its cost). NaN distances make it False, as np.min's NaN does."""
+    distance, _ = sphere_nearest(segment_samples(X, own, other, fractions), centres, radii)
+    return distance.min() < reach
 
 
 @numba.njit(cache=True)

@@ -25,7 +25,7 @@ from fg_engine.lowering import Lowering
 from fg_engine.variables import Variable
 from fg_engine.continuous.fast_call import FastCall
 from fg_engine.continuous.layout import LevelLayout, implicit_update
-from fg_engine.continuous.sparse_lu import mark_block, symbolic_lu
+from fg_engine.continuous.sparse_lu import elimination_order, mark_block, symbolic_lu
 from fg_engine.continuous.variables import Constrained
 
 Column = tuple[Variable, int]        # a Jacobian block's (variable, row of its mean)
@@ -62,6 +62,11 @@ class TermGroup(ABC):
     @abstractmethod
     def columns(self, factor: Factor) -> list[Column]:
         """The (variable, row) blocks `factor`'s Jacobian can have (for slots and sparsity)."""
+
+    def coupled(self, factor: Factor) -> list[list[Column]]:
+        """The sets of `factor`'s columns whose blocks of H can be nonzero together (each set's
+        blocks pairwise), for the order of the slots; by default all its columns together."""
+        return [self.columns(factor)]
 
     @abstractmethod
     def finish(self, slots: Slots) -> list[tuple]:
@@ -114,12 +119,10 @@ class FusedGaussNewton(UpdateRule):
         self.flow, self.layout, self.groups, self.general = flow, layout, groups, general
         touched = {(id(v), row) for grp in groups for f in grp.factors for v, row in grp.columns(f)}
         touched |= {(id(v), row) for f in general for v in f.variables for row in range(getattr(v, "order", 1))}
-        slots, rows = Slots(), []
-        for v in variables:
-            for row in range(v.order):
-                if row < v.order - 1 or (id(v), row) in touched:
-                    slots.add(v, row)
-                    rows.append((v, row))
+        rows = [(v, row) for v in variables for row in range(v.order) if row < v.order - 1 or (id(v), row) in touched]
+        slots = Slots()
+        for k in elimination_order(self._linked(rows, groups, general), [v.dim for v, _ in rows]):
+            slots.add(*rows[k])
         self.slots = slots
         self.var_rows = np.array([[layout.offset(v, row), v.dim, slots(v, row), slots(v, row + 1),
                                    int(row + 1 < v.order)] for v, row in rows], np.int64).reshape(-1, 5)
@@ -154,6 +157,22 @@ class FusedGaussNewton(UpdateRule):
             wrapped += [layout.offset(v) + i for i in compiled[1]]
         self.unit_blocks = np.array(unit, np.int64).reshape(-1, 2)
         self.wrapped = np.array(wrapped, np.int64)
+
+    @staticmethod
+    def _linked(rows: list[tuple[Variable, int]], groups: list[TermGroup], general: list) -> np.ndarray:
+        """(R, R) bool: which updated (variable, row)s a factor (`TermGroup.coupled`; a general
+        factor's columns all together) or the drift D couples, for the order of the slots:
+        eliminated in minimum degree order, the sparse LU has little fill-in."""
+        index = {(id(v), row): k for k, (v, row) in enumerate(rows)}
+        linked = np.zeros((len(rows), len(rows)), bool)
+        cliques = [[(id(v), row) for v, row in columns] for grp in groups for f in grp.factors
+                   for columns in grp.coupled(f)]
+        cliques += [[(id(v), row) for v in f.variables for row in range(getattr(v, "order", 1))] for f in general]
+        cliques += [[(id(v), row), (id(v), row + 1)] for v, row in rows]
+        for clique in cliques:
+            members = [index[key] for key in clique if key in index]
+            linked[np.ix_(members, members)] = True
+        return linked
 
     def _select(self, signature: tuple) -> None:
         """The symbolic LU of the pattern with the switched blocks that are on (cached)."""

@@ -43,18 +43,13 @@ class SlotIndex:
 
 
 class GaussNewtonFlow(UpdateRule):
-    """`iterations` linearly implicit steps of size `step` (h), Levenberg damping `damping` (lambda).
+    """`iterations` linearly implicit steps of size `step` (h), Levenberg damping `damping` (lambda)."""
 
-    order: optional variables listed first, in this order, in a fused plan's system (e.g. along a
-    kinematic chain, for little fill-in in its sparse LU); the general path does not use it.
-    """
-
-    def __init__(self, step: float = 1.0, iterations: int = 1, damping: float = 1e-6, order=None) -> None:
+    def __init__(self, step: float = 1.0, iterations: int = 1, damping: float = 1e-6) -> None:
         if step <= 0 or iterations < 1 or damping < 0:
             raise ModelError(f"GaussNewtonFlow needs step > 0, iterations >= 1, damping >= 0; "
                              f"got {step}, {iterations}, {damping}")
         self.step_size, self.iterations, self.damping = float(step), int(iterations), float(damping)
-        self.order = list(order or [])
 
     def sweep(self, graph: Graph, level: Level, variables: list[Variable]) -> None:
         key = ("gauss_newton_factors", level.name, tuple(id(v) for v in variables))
@@ -71,9 +66,7 @@ class GaussNewtonFlow(UpdateRule):
         factors, _ = graph.cached(key, lambda: self._prepare(graph, variables))
         layout = LevelLayout.of_level(graph, level)
         groups, general = split_gauss_newton(factors, layout, lowerings)
-        first = [v for v in self.order if any(v is u for u in variables)]
-        ordered = first + [v for v in variables if all(v is not u for u in first)]
-        return FusedGaussNewton(self, layout, ordered, groups, general) if groups else self
+        return FusedGaussNewton(self, layout, variables, groups, general) if groups else self
 
     @staticmethod
     def _prepare(graph: Graph, variables: list[Variable]):

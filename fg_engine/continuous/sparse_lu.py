@@ -2,7 +2,9 @@
 
 The matrix A = I/h + H - D + lambda I of the implicit step has a sparsity pattern fixed by the
 level's factors: a factor couples the slots its Jacobian's columns share rows in (`mark_block`),
-D couples a row to its next row, and the proprioceptive factors only touch the diagonal. `symbolic_lu` runs the
+D couples a row to its next row, and the proprioceptive factors only touch the diagonal. The plan
+numbers its slots in the order `elimination_order` gives its variables' blocks (minimum degree:
+little fill-in, and each block's slots stay contiguous for the kernels). `symbolic_lu` runs the
 elimination (no pivoting, in slot order) once on that pattern at lowering time and returns the
 fill-in and, per pivot k, the rows below it and the columns right of it that are structurally
 nonzero. `sparse_lu_solve` then does exactly the arithmetic of a dense Gaussian elimination
@@ -70,6 +72,26 @@ def factor_symbolically(pattern: np.ndarray, gap: int = 2) -> dict:
     return dict(lower_ptr=ptr(lower), lower_idx=np.concatenate(lower).astype(np.int64), upper_ptr=ptr(upper),
                 upper_runs=np.concatenate(upper).astype(np.int64).reshape(-1, 2),
                 flat=np.flatnonzero(written.ravel()).astype(np.int64))
+
+
+def elimination_order(linked: np.ndarray, sizes: np.ndarray) -> np.ndarray:
+    """An order of B blocks (B,) for eliminating them with little fill-in: greedy minimum degree,
+    a block's degree being the summed size of its neighbours not eliminated yet; eliminating a
+    block joins its neighbours (their fill-in); ties go to the earlier block. linked (B, B) bool:
+    which blocks share entries of the matrix (symmetric); sizes (B,): each block's length."""
+    linked = np.array(linked, bool)
+    np.fill_diagonal(linked, False)
+    sizes = np.asarray(sizes, np.int64)
+    alive, order = np.ones(len(sizes), bool), []
+    for _ in range(len(sizes)):
+        degree = np.where(alive, (linked & alive) @ sizes, np.iinfo(np.int64).max)
+        block = int(np.argmin(degree))
+        neighbours = np.flatnonzero(linked[block] & alive)
+        linked[np.ix_(neighbours, neighbours)] = True
+        linked[neighbours, neighbours] = False
+        alive[block] = False
+        order.append(block)
+    return np.array(order, np.int64)
 
 
 def mark_block(pattern: np.ndarray, slots, lo=None, hi=None) -> None:

@@ -95,8 +95,7 @@ def declare_arm(graph: Graph, level: str, prefix: str, chain: KinematicChain, *,
     box = JointVelocityBox(chain, speed, flow.limit_margin, dt)
     model = build_arm(graph, chain, level, arm, prefix=prefix, dt=dt, observe_root=True, action_box=box)
     model.root.mean[0] = np.concatenate([chain.root_pos, chain.root_quat])
-    order = [model.root] + [v for pair in zip(model.thetas, model.links) for v in pair] + [model.ee]
-    flow.install(lv, order, model.obstacle_port, model.segment_points)
+    flow.install(lv, model.obstacle_port, model.segment_points)
     gripper = graph.add_variable(Clamped(f"{prefix}.gripper", dim=1, order=1, level=level))
     target = GoalTarget(model.ee_goal, model.joint_goals, None, gripper, model.ee)
     holding, holding_port = holding_flag(graph, level, prefix)

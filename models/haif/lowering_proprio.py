@@ -82,6 +82,9 @@ class ProprioGroup(TermGroup):
     def columns(self, factor):
         return [(b, row) for b in factor.beliefs for row in (0, 1)]
 
+    def coupled(self, factor):
+        return [[column] for column in self.columns(factor)]      # a diagonal block: no column meets another
+
     def finish(self, slots):
         self.slots = slots
         self.comps = [_components(f, self.layout, slots) for f in self.factors]

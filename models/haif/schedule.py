@@ -44,12 +44,11 @@ class FlowParams:
     obstacle_step: float = 1.0    # h while an obstacle is within range
     obstacle_range: float = 1.0   # m: the general rules run while an obstacle is this close to an arm segment
 
-    def install(self, level: Level, order: list, port: ObstaclePort, segment_points: list, **_) -> None:
-        """Set `level`'s rules. order: the Gaussian beliefs in chain order (the fused system's slot
-        order: little fill-in along a chain); segment_points: the pose beliefs whose consecutive
-        positions span the arm's segments."""
-        far = GaussNewtonFlow(step=self.step, iterations=self.iterations, order=order)
-        near = GaussNewtonFlow(step=self.obstacle_step, iterations=self.iterations, order=order)
+    def install(self, level: Level, port: ObstaclePort, segment_points: list, **_) -> None:
+        """Set `level`'s rules. segment_points: the pose beliefs whose consecutive positions span
+        the arm's segments."""
+        far = GaussNewtonFlow(step=self.step, iterations=self.iterations)
+        near = GaussNewtonFlow(step=self.obstacle_step, iterations=self.iterations)
         level.rules[Gaussian] = ObstacleSwitch(port, segment_points, self.obstacle_range, far, near, fused=self.fused)
         level.rules[Action] = LevelActionFlow(fused=self.fused)
 

@@ -191,9 +191,7 @@ def declare_whole_body(graph: Graph, level: str, prefix: str, chain: KinematicCh
     base_goal = HeadingGoal()
     base_goal.anchor = sensed_pose
     add_f(DynamicsFactor(f"{prefix}.base_dynamics", pose, [(base_goal, ())], base.base_dynamics_precision, level=level))
-    arm_order = [v for pair in zip(arm_model.thetas, arm_model.links) for v in pair]
-    order = [pose, wheels, arm_model.root] + arm_order + [arm_model.ee]
-    flow.install(lv, order, arm_model.obstacle_port, arm_model.segment_points, drive=drive, to_root=to_root)
+    flow.install(lv, arm_model.obstacle_port, arm_model.segment_points, drive=drive, to_root=to_root)
     target = GoalTarget(arm_model.ee_goal, arm_model.joint_goals, base_goal, gripper, arm_model.ee)
     holding, _ = holding_flag(g, level, prefix)
     actions = ActionVariables(arm=arm_model.action.name, base=wheel_action.name, base_form="wheels",

@@ -37,6 +37,37 @@ def _size(force, dim: int, total: int) -> int:
     return {ATTRACTOR: 2 + 2 * dim + dim * total, LIMIT: 2 + 2 * dim, REST: 0, HEADING: 7, SEGMENT: 10}[code]
 
 
+def _row_ranges(factor, dim: int, columns: int, zcols: dict) -> tuple[np.ndarray, np.ndarray]:
+    """lo, hi (columns,): the rows lo:hi outside which each column of the factor's J = [I | -Jz]
+    (dynamics_kernels._accumulate_dynamics; columns x', then z = [x, sources] at `zcols`) is
+    zero, from the Jz entries each force's kernel writes: an attractor all rows for x and its
+    sources (its saturation mixes the rows), a limit or heading x's diagonal, a segment
+    repulsor the position rows for the positions of x and of its other end, rest none. A
+    column no force writes has the empty range 0:0."""
+    lo, hi = np.full(columns, dim), np.zeros(columns, np.int64)
+    lo[:dim], hi[:dim] = np.arange(dim), np.arange(1, dim + 1)          # x': the identity
+
+    def widen(column: int, start: int, stop: int) -> None:
+        lo[dim + column], hi[dim + column] = min(lo[dim + column], start), max(hi[dim + column], stop)
+
+    for force, srcs, _ in factor.forces:
+        code = CODES[type(force)]
+        if code == ATTRACTOR:
+            for u in (factor.variable, *srcs):
+                for c in range(u.dim):
+                    widen(zcols[id(u)] + c, 0, dim)
+        elif code in (LIMIT, HEADING):
+            for i in range(dim if code == LIMIT else 3):
+                widen(i, i, i + 1)
+        elif code == SEGMENT:
+            for c in range(3):
+                widen(c, 0, 3)
+                widen(zcols[id(srcs[0])] + c, 0, 3)
+    lo[lo > hi] = 0
+    hi[hi < lo] = 0
+    return lo, hi
+
+
 class DynamicsGroup(TermGroup):
     def columns(self, factor):
         return [(factor.variable, 1), (factor.variable, 0)] + [(v, 0) for v in factor.variables[1:]]
@@ -53,7 +84,7 @@ class DynamicsGroup(TermGroup):
         self.scalars: dict[str, list] = {}
         self.refreshed, self.segments = [], []
         offset, pi_offset, j = 0, 0, 0
-        blocks = []
+        blocks, dense = [], []
         for f in self.factors:
             v, dim = f.variable, f.variable.dim
             zcols = {id(v): 0}
@@ -77,12 +108,15 @@ class DynamicsGroup(TermGroup):
                 elif code == SEGMENT:
                     self.segments.append((j, force, L.offset(v), L.offset(srcs[0])))
                 offset, j = offset + _size(force, dim, sum(u.dim for u in (v, *srcs))), j + 1
-            blocks.append((slot_list,))
+            blocks.append((slot_list, *_row_ranges(f, dim, len(slot_list), zcols)))
+            dense.append((slot_list,))
         # factors with a force that always exists (limits, rest) are in the static pattern; the
         # others (goals that may be off, repulsors with nothing near) only while they exist
         always = [any(CODES[type(force)] in (LIMIT, REST) for force, _, _ in f.forces) for f in self.factors]
-        self._switched = [None if a else b for b, a in zip(blocks, always)]
-        self.active = np.zeros(len(self.factors), np.bool_)
+        # and each factor's dense block while it linearises itself (a full precision matrix)
+        self._switched = [None if a else b for b, a in zip(blocks, always)] + dense
+        self.written = np.zeros(2 * len(self.factors), np.bool_)      # [active factors, fallbacks]
+        self.active = self.written[:len(self.factors)]
         blocks = [b for b, a in zip(blocks, always) if a]
         self.fac, self.cols = np.array(fac, np.int64).reshape(-1, 8), np.array(cols, np.int64)
         self.frc, self.sources = np.array(frc, np.int64).reshape(-1, 4), np.array(sources, np.int64).reshape(-1, 3)
@@ -160,12 +194,13 @@ class DynamicsGroup(TermGroup):
             self.enabled[k] = precision.diagonal and precision.value is self.bound.views[self.precision_index[k]] \
                 and not any(id(force) in unfit for force, _, _ in f.forces)
         self.all_enabled = bool(self.enabled.all())
+        self.written[len(self.factors):] = ~self.enabled
 
     def switched(self):
         return self._switched
 
     def switches(self):
-        return self.active
+        return self.written
 
     def _refresh_segments(self, query, fractions, index, par_at, forces, own0, other0, changed) -> None:
         """SegmentRepulsor.refresh for every force of one query, with one call of the query."""

@@ -1,7 +1,8 @@
 """Each lowered kind writes into the Gauss-Newton system exactly what its factor's own
 `linearize` (checked against finite differences by tests/fg_engine/jacobian_harness.py) gives,
-placed as GaussNewtonFlow places it: per factor, at random beliefs, goals with coupling and
-saturation, joint limits in range and obstacle repulsors acting. And the compiled sphere query
+placed as GaussNewtonFlow places it, and nothing outside the entries the plan declares to its
+sparse LU: per factor, at random beliefs, goals with coupling and saturation, joint limits in
+range and obstacle repulsors acting. And the compiled sphere query
 returns SphereObstacles.nearest's numbers bit for bit, the compiled box query BoxObstacles.nearest's
 to 1e-12 (points inside boxes included), and the obstacle switch's one-call sphere range check the
 answer of the sampled segments' nearest distances."""
@@ -13,6 +14,7 @@ from hypothesis import given, settings, strategies as st
 from arms import compiled
 from fg_engine import Gaussian
 from fg_engine.continuous.fused_flow import place_linearization
+from fg_engine.continuous.sparse_lu import mark_block
 from models.goals import GoalSet
 from models.haif.obstacle_queries import box_nearest, segment_samples, sphere_nearest, spheres_within
 from models.haif.standalone import standalone_whole_body
@@ -78,7 +80,8 @@ def test_every_lowered_factor_writes_its_own_linearization(seed):
     obs = {"joint": q, "joint_vel": rng.normal(size=7) * 0.2, "wheel_pos": rng.normal(size=2),
            "base_pose": rng.normal(size=3), "is_holding": np.zeros(1)}
     controller.reset(obs)
-    controller.write_goal(GoalSet(ee_position=rng.normal(size=3), base_position=rng.normal(size=2), face_goal=True))
+    controller.write_goal(GoalSet(ee_position=rng.normal(size=3), ee_orientation=rng.normal(size=4),
+                                  base_position=rng.normal(size=2), face_goal=True))
     arm = controller.handles.arm
     arm.ee_goal.max_speed = 0.05                                            # saturated
     arm.ee_goal.coupling[:3, :3] = rng.normal(scale=0.1, size=(3, 3))
@@ -97,7 +100,7 @@ def test_every_lowered_factor_writes_its_own_linearization(seed):
         group.refresh()
     for factor in (f for group in plan.groups for f in group.factors):
         factor.refresh()                                                    # the general path's refresh
-    acting = 0
+    acting, pattern = 0, _declared_pattern(plan)
     for group in plan.groups:
         for k, factor in enumerate(group.factors):
             n = plan.slots.size
@@ -108,8 +111,22 @@ def test_every_lowered_factor_writes_its_own_linearization(seed):
             scale = max(1.0, np.abs(own[0]).max())
             np.testing.assert_allclose(packed[0], own[0], rtol=0, atol=1e-12 * scale, err_msg=factor.name)
             np.testing.assert_allclose(packed[1], own[1], rtol=0, atol=1e-12 * scale, err_msg=factor.name)
+            # the sparse LU reads only the declared entries: none of the factor's may lie outside
+            assert not (own[0] != 0)[~pattern].any(), factor.name
             acting += any(getattr(force, "point", None) is not None for force, _, _ in getattr(factor, "forces", ()))
     assert acting >= 2                                                      # repulsors were compared acting
+
+
+def _declared_pattern(plan) -> np.ndarray:
+    """The entries of H the plan's sparse LU takes this tick: its static pattern and the
+    switched blocks that are on (as FusedGaussNewton._select marks them), the diagonal."""
+    pattern = plan.pattern.copy()
+    for group in plan.switched:
+        for block, on in zip(group.switched(), group.switches()):
+            if on and block is not None:
+                mark_block(pattern, *block)
+    np.fill_diagonal(pattern, True)
+    return pattern
 
 
 def _assemble_only(group, only, H, g) -> None:

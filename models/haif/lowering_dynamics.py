@@ -63,8 +63,7 @@ def _row_ranges(factor, dim: int, columns: int, zcols: dict) -> tuple[np.ndarray
             for c in range(3):
                 widen(c, 0, 3)
                 widen(zcols[id(srcs[0])] + c, 0, 3)
-    lo[lo > hi] = 0
-    hi[hi < lo] = 0
+    lo[lo > hi] = 0                                  # no force: the empty range 0:0
     return lo, hi
 
 

@@ -118,7 +118,7 @@ class FusedGaussNewton(UpdateRule):
                  general: list) -> None:
         self.flow, self.layout, self.groups, self.general = flow, layout, groups, general
         touched = {(id(v), row) for grp in groups for f in grp.factors for v, row in grp.columns(f)}
-        touched |= {(id(v), row) for f in general for v in f.variables for row in range(getattr(v, "order", 1))}
+        touched |= {(id(v), row) for f in general for v, row in _general_columns(f)}
         rows = [(v, row) for v in variables for row in range(v.order) if row < v.order - 1 or (id(v), row) in touched]
         slots = Slots()
         for k in elimination_order(self._linked(rows, groups, general), [v.dim for v, _ in rows]):
@@ -132,11 +132,9 @@ class FusedGaussNewton(UpdateRule):
                 mark_block(pattern, *block)
         self.switched = [grp for grp in groups if grp.switched()]
         self.groups = [grp for grp in groups if grp.writes]
-        self._general_slots = []
         for f in general:
-            cols = [s for v in f.variables for row in range(getattr(v, "order", 1))
-                    for s in range(slots(v, row), slots(v, row) + v.dim) if slots(v, row) >= 0]
-            mark_block(pattern, cols)
+            mark_block(pattern, [s for v, row in _general_columns(f) if slots(v, row) >= 0
+                                 for s in range(slots(v, row), slots(v, row) + v.dim)])
         for v, row in rows:
             if slots(v, row + 1) >= 0:
                 pattern[np.arange(slots(v, row), slots(v, row) + v.dim),
@@ -167,7 +165,7 @@ class FusedGaussNewton(UpdateRule):
         linked = np.zeros((len(rows), len(rows)), bool)
         cliques = [[(id(v), row) for v, row in columns] for grp in groups for f in grp.factors
                    for columns in grp.coupled(f)]
-        cliques += [[(id(v), row) for v in f.variables for row in range(getattr(v, "order", 1))] for f in general]
+        cliques += [[(id(v), row) for v, row in _general_columns(f)] for f in general]
         cliques += [[(id(v), row), (id(v), row + 1)] for v, row in rows]
         for clique in cliques:
             members = [index[key] for key in clique if key in index]
@@ -216,6 +214,11 @@ class FusedGaussNewton(UpdateRule):
     def _add_general(self, H: np.ndarray, g: np.ndarray) -> None:
         for factor in self.general:
             place_linearization(H, g, self.slots, factor)
+
+
+def _general_columns(factor) -> list[Column]:
+    """Every (variable, row) a factor on the general path may place a Jacobian block at."""
+    return [(v, row) for v in factor.variables for row in range(getattr(v, "order", 1))]
 
 
 def add_linearisation(H: np.ndarray, g: np.ndarray, lin, placed: list[tuple[int, np.ndarray]]) -> None:

@@ -56,8 +56,8 @@ def _row_ranges(factor, dim: int, columns: int, zcols: dict) -> tuple[np.ndarray
             for u in (factor.variable, *srcs):
                 for c in range(u.dim):
                     widen(zcols[id(u)] + c, 0, dim)
-        elif code in (LIMIT, HEADING):
-            for i in range(dim if code == LIMIT else 3):
+        elif code in (LIMIT, HEADING):                # a heading's factor has dim 3 (accepts)
+            for i in range(dim):
                 widen(i, i, i + 1)
         elif code == SEGMENT:
             for c in range(3):

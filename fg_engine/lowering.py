@@ -42,6 +42,7 @@ class Lowerings:
 
     def __init__(self) -> None:
         self._entries: dict[type, list[tuple[tuple[type, ...], Lowering]]] = {}
+        self.version = 0                  # registrations so far (a scheduler's plans follow it)
 
     def register(self, factor_type: type, lowering: Lowering, parts: tuple[type, ...] = ()) -> "Lowerings":
         """Lower factors of `factor_type` (whose parts are instances of `parts`, position by
@@ -54,6 +55,7 @@ class Lowerings:
         entries.append((tuple(parts), lowering))
         entries.sort(key=lambda e: -len(e[0]))          # the most refined kind first
         self._entries[factor_type] = entries
+        self.version += 1
         return self
 
     @property

@@ -17,6 +17,7 @@ class RuleRegistry:
 
     def __init__(self) -> None:
         self._rules: dict[type, UpdateRule] = {}
+        self.version = 0                  # registrations so far (a scheduler's plans follow it)
 
     def register(self, variable_type: type, rule: UpdateRule) -> "RuleRegistry":
         """Add (or replace) the rule of a family; returns the registry, so calls chain."""
@@ -25,6 +26,7 @@ class RuleRegistry:
         if not isinstance(rule, UpdateRule):
             raise TypeError(f"the rule for {variable_type.__name__} must be an UpdateRule, got {rule!r}")
         self._rules[variable_type] = rule
+        self.version += 1
         return self
 
     def family(self, variable: Variable, overrides: dict[type, UpdateRule]) -> type | None:

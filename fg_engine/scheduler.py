@@ -102,8 +102,8 @@ class Scheduler:
         return {family: rule for family, rule, _ in self._planned(self.graph.level(name))}
 
     def _planned(self, level: Level) -> list[tuple[type, UpdateRule, list[Variable]]]:
-        # Rules can be swapped on a level at any time, so the key includes them.
-        key = ("families", level.name, id(self.rules), id(self.lowerings), tuple(self.rules.order()),
+        # Rules can be swapped on a level or registered at any time, so the key includes them.
+        key = ("families", level.name, id(self.rules), self.rules.version, id(self.lowerings), self.lowerings.version,
                tuple(level.rules), tuple(map(id, level.rules.values())))
         return self.graph.cached(key, lambda: self._families(level))
 

@@ -24,6 +24,7 @@ from models.obstacles import ObstacleSource
 ACTION_DIM = 10                   # the benchmark's action layout (robots.action holds its bounds)
 ARM_SLICE = slice(2, 9)
 GRIPPER_INDEX = 9
+_NO_ARM = [0.0] * (ARM_SLICE.stop - ARM_SLICE.start)
 GRIPPER_STATES = {"release": -1.0, "keep": 0.0, "grasp": 1.0}
 BASE_FORMS = ("unicycle", "wheels")
 
@@ -202,13 +203,10 @@ class ActionReader:
 
     def read(self) -> np.ndarray:
         """The (10,) action in physical units, unclipped (the robot clips to its bounds)."""
-        action = np.zeros(ACTION_DIM)
+        first = second = 0.0
         if self._base is not None:
             first, second = self._base.value.tolist()
             if self.variables.base_form == "wheels":
                 first, second = unicycle(first, second, self._radius, self._separation)
-            action[0], action[1] = first, second
-        if self._arm is not None:
-            action[ARM_SLICE] = self._arm.value
-        action[GRIPPER_INDEX] = self._gripper_command()
-        return action
+        arm = self._arm.value.tolist() if self._arm is not None else _NO_ARM
+        return np.array([first, second, *arm, self._gripper_command()])      # ARM_SLICE, GRIPPER_INDEX

@@ -4,7 +4,9 @@ A fused plan calls its kernels several times per control tick with arguments who
 change (its own packed arrays). The dispatcher resolves the argument types on every call (about
 0.15 us per argument); `FastCall` lets the first call go through the dispatcher (which compiles
 or loads the overload from the cache), then calls that overload's entry point directly. The
-entry point still checks each argument while unboxing it (a different type raises TypeError).
+entry point does NOT check its arguments: an array of another dtype or layout (a strided view
+where the first call passed a contiguous one) is read as if it had the first call's type, so
+every call must pass exactly the types of the first (callers convert what they do not own).
 """
 from __future__ import annotations
 

@@ -9,13 +9,56 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from models.haif.compiled_ops import _accumulate_ranges, _qmul_t
+from models.haif.compiled_ops import _qmul_t
 
 # Nonzero rows lo:hi of each column of a pose factor's J (7, 15): out (identity), prev position
 # (-identity on the position rows), prev quaternion (all rows), theta (quaternion rows). They
-# also give the sparsity of the factor's block of H (models.haif.compiled_sparse.mark_block).
+# give the sparsity of the factor's block of H (fg_engine.continuous.sparse_lu.mark_block), and
+# _accumulate_pose sums over exactly these rows.
 POSE_LO = np.array([0, 1, 2, 3, 4, 5, 6, 0, 1, 2, 0, 0, 0, 0, 3], np.int64)
 POSE_HI = np.array([1, 2, 3, 4, 5, 6, 7, 1, 2, 3, 7, 7, 7, 7, 7], np.int64)
+
+
+@numba.njit(cache=True, inline="always")
+def _mirrored(H, sa, sb, value):
+    H[sa, sb] += value
+    H[sb, sa] += value
+
+
+@numba.njit(cache=True)
+def _accumulate_pose(H, g, J, slots, pi, eps):
+    """g += J^T Pi eps, H += J^T Pi J (Pi = diag pi (7,)) for a pose factor's J (7, 15), over the
+    rows POSE_LO:POSE_HI of each column (slots (15,), -1: not updated). Every entry is the sum
+    over those rows in increasing order, (J[i, a] pi[i]) J[i, b] from 0.0; a column of one row
+    (out, prev position) pairs by one product with the columns that reach that row."""
+    for a in range(15):
+        sa = slots[a]
+        if sa < 0:
+            continue
+        acc = 0.0
+        for i in range(POSE_LO[a], POSE_HI[a]):
+            acc += J[i, a] * pi[i] * eps[i]
+        g[sa] += acc
+        if a < 10:                              # one row r: out (r = a) or prev position (r = a - 7)
+            r = a if a < 7 else a - 7
+            weighted = J[r, a] * pi[r]
+            H[sa, sa] += 0.0 + weighted * J[r, a]
+            if a < 3 and slots[7 + a] >= 0:
+                _mirrored(H, sa, slots[7 + a], 0.0 + weighted * J[r, 7 + a])
+            for b in range(10, 14 if r < 3 else 15):
+                if slots[b] >= 0:
+                    _mirrored(H, sa, slots[b], 0.0 + weighted * J[r, b])
+            continue
+        for b in range(a, 15):                  # prev quaternion and theta: their shared rows
+            sb = slots[b]
+            if sb < 0:
+                continue
+            acc = 0.0
+            for i in range(POSE_LO[b], 7):
+                acc += J[i, a] * pi[i] * J[i, b]
+            H[sa, sb] += acc
+            if b != a:
+                H[sb, sa] += acc
 
 
 @numba.njit(cache=True)
@@ -79,7 +122,7 @@ def _pose_factor(H, g, X, out_off, prev_off, theta_off, slot_out, slot_prev, slo
         slots[i] = slot_out + i if slot_out >= 0 else -1
         slots[7 + i] = slot_prev + i if slot_prev >= 0 else -1
     slots[14] = slot_theta
-    _accumulate_ranges(H, g, J, slots, par[10:17], eps, POSE_LO, POSE_HI)
+    _accumulate_pose(H, g, J, slots, par[10:17], eps)
 
 
 @numba.njit(cache=True)

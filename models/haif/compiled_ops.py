@@ -1,6 +1,5 @@
-"""Shared numba primitives of the fused plan: the Gauss-Newton accumulation of one factor's
-linearisation into (H, g) (dense, or with each Jacobian column's nonzero rows known), and the
-Hamilton product on scalars (no heap arrays)."""
+"""Shared numba primitives of the fused plan: the Gauss-Newton accumulation of one factor's dense
+linearisation into (H, g), and the Hamilton product on scalars (no heap arrays)."""
 from __future__ import annotations
 
 import numba
@@ -25,32 +24,6 @@ def _accumulate(H, g, J, slots, pdiag, eps):
             for i in range(m):
                 acc += J[i, a] * pdiag[i] * J[i, b]
             H[sa, sb] += acc
-
-
-@numba.njit(cache=True)
-def _accumulate_ranges(H, g, J, slots, pdiag, eps, lo, hi):
-    """As _accumulate, for a J (m, K) whose column a is zero outside rows lo[a]:hi[a]; H gets
-    J^T Pi J by its upper triangle, mirrored (the same sums, without the products by zero)."""
-    K = J.shape[1]
-    for a in range(K):
-        sa = slots[a]
-        if sa < 0:
-            continue
-        acc = 0.0
-        for i in range(lo[a], hi[a]):
-            acc += J[i, a] * pdiag[i] * eps[i]
-        g[sa] += acc
-        for b in range(a, K):
-            sb = slots[b]
-            start, stop = max(lo[a], lo[b]), min(hi[a], hi[b])
-            if sb < 0 or start >= stop:
-                continue
-            acc = 0.0
-            for i in range(start, stop):
-                acc += J[i, a] * pdiag[i] * J[i, b]
-            H[sa, sb] += acc
-            if b != a:
-                H[sb, sa] += acc
 
 
 @numba.njit(cache=True)

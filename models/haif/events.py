@@ -98,6 +98,7 @@ class GoalCheck:
         self.fixed = list(zip(fixed, goal.joints[fixed].tolist())) if fixed else None    # (joint, goal angle)
         self.base_goal = None if goal.base_position is None else tuple(goal.base_position.tolist())
         self.unit_goal = None if goal.ee_orientation is None else quaternion.normalize(goal.ee_orientation).tolist()
+        self.ee_goal = None if goal.ee_position is None else goal.ee_position.tolist()
 
     def _angle_to_goal(self, q: np.ndarray) -> float:
         """quaternion.angle_between(q, goal orientation) on Python floats, the same operations in
@@ -111,11 +112,12 @@ class GoalCheck:
     def __call__(self, sensed: SensedState) -> float:
         goal, params = self.goal, self.params
         ratios = []
-        if goal.ee_position is not None:
-            # np.linalg.norm's sqrt(x . x) without its checks; ndarray.dot is the same BLAS dot as
-            # `@` (the same bits), at a third of the call cost for a 3-vector
-            offset = sensed.ee_position - goal.ee_position
-            ratios.append(math.sqrt(offset.dot(offset)) / params.ee_tolerance)
+        if self.ee_goal is not None:
+            # np.linalg.norm(p - goal) on Python floats: for 3 entries BLAS's dot sums x*x + y*y + z*z
+            # in that order (the test below checks the bits against numpy's)
+            (x, y, z), (gx, gy, gz) = sensed.ee_position.tolist(), self.ee_goal
+            dx, dy, dz = x - gx, y - gy, z - gz
+            ratios.append(math.sqrt(dx * dx + dy * dy + dz * dz) / params.ee_tolerance)
         if goal.ee_orientation is not None:
             ratios.append(self._angle_to_goal(sensed.ee_quaternion) / params.orientation_tolerance)
         if self.fixed is not None:           # on Python floats: the same numbers as numpy's, cheaper for 7

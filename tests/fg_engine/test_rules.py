@@ -49,6 +49,26 @@ def test_a_new_family_registers_on_a_registry_and_ticks() -> None:
     assert counter.count == 2
 
 
+class CountByTen(UpdateRule):
+    def sweep(self, graph, level, variables) -> None:
+        for variable in variables:
+            variable.count += 10
+
+
+def test_a_rule_registered_after_the_first_tick_runs_from_the_next() -> None:
+    """The scheduler plans each level once, and plans again when its registry changes (a family's
+    rule replaced: the order of the families stays the same)."""
+    graph = Graph("counting")
+    graph.add_level("only")
+    counter = graph.add_variable(Counter("c", level="only"))
+    rules = default_rules().register(Counter, CountUp())
+    scheduler = Scheduler(graph, rules)
+    scheduler.step()
+    rules.register(Counter, CountByTen())
+    scheduler.step()
+    assert counter.count == 11
+
+
 def test_without_a_rule_the_scheduler_names_the_variable() -> None:
     graph = Graph("counting")
     graph.add_level("only")

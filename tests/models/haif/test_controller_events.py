@@ -121,15 +121,17 @@ def test_the_goal_check_computes_goal_error_as_its_numpy_definition_bit_for_bit(
     for _ in range(200):
         joints = rng.normal(0.0, 3.0, 7)
         joints[rng.random(7) < 0.3] = np.nan
-        goal = GoalSet(ee_orientation=rng.normal(size=4), joints=joints, base_position=rng.normal(size=2),
-                       base_heading=rng.uniform(-3, 3))
+        goal = GoalSet(ee_position=rng.normal(size=3), ee_orientation=rng.normal(size=4), joints=joints,
+                       base_position=rng.normal(size=2), base_heading=rng.uniform(-3, 3))
         sensed = SensedState(rng.normal(size=3), rng.normal(size=4), rng.normal(0.0, 3.0, 7), rng.normal(size=3))
         fixed = ~np.isnan(goal.joints)
-        expected = max([quaternion.angle_between(sensed.ee_quaternion, goal.ee_orientation) / params.orientation_tolerance]
+        expected = max([np.linalg.norm(sensed.ee_position - goal.ee_position) / params.ee_tolerance,
+                        quaternion.angle_between(sensed.ee_quaternion, goal.ee_orientation) / params.orientation_tolerance]
                        + ([np.max(np.abs(wrap(sensed.joints[fixed] - goal.joints[fixed]))) / params.joint_tolerance]
                           if fixed.any() else [])
                        + [np.linalg.norm(sensed.base_pose[:2] - goal.base_position) / params.base_tolerance,
                           abs(float(wrap(sensed.base_pose[2] - goal.base_heading))) / params.heading_tolerance])
-        check = GoalCheck(goal, params)
-        assert not check.needs_ee or goal.ee_orientation is not None
-        assert check(sensed) == float(expected)
+        assert GoalCheck(goal, params)(sensed) == float(expected)
+        # each term alone too (the max above shows one of them)
+        position_only = GoalCheck(GoalSet(ee_position=goal.ee_position), params)(sensed)
+        assert position_only == float(np.linalg.norm(sensed.ee_position - goal.ee_position) / params.ee_tolerance)

@@ -155,3 +155,27 @@ def test_pose_factor_and_segment_repulsor_gradients():
     assert stiffness.max() <= 1e-12 and np.count_nonzero(np.abs(stiffness) > 1e-9) == 1   # along the normal only
     away = force(own, other)[:3]
     assert away[2] < 0                                                # pushes the segment away (down: the sphere is above)
+
+
+def test_pose_accumulation_equals_the_dense_gauss_newton_product():
+    """_accumulate_pose (the pose kernel's J^T Pi J and J^T Pi eps over its columns' rows) against
+    numpy's dense products, for Jacobians with the pose factor's sparsity (POSE_LO:POSE_HI), with
+    and without columns that are not updated (slot -1)."""
+    from models.haif.compiled_kernels import POSE_HI, POSE_LO, _accumulate_pose
+    rng = np.random.default_rng(5)
+    for trial in range(20):
+        J = rng.normal(size=(7, 15))
+        for column, (lo, hi) in enumerate(zip(POSE_LO, POSE_HI)):
+            J[:lo, column], J[hi:, column] = 0.0, 0.0
+        pi, eps = rng.uniform(0.1, 3.0, 7), rng.normal(size=7)
+        slots = rng.permutation(20)[:15]
+        if trial % 2:
+            slots[rng.random(15) < 0.3] = -1
+        H, g = np.zeros((20, 20)), np.zeros(20)
+        _accumulate_pose(H, g, J, slots, pi, eps)
+        kept = slots >= 0
+        expected_H, expected_g = np.zeros((20, 20)), np.zeros(20)
+        expected_H[np.ix_(slots[kept], slots[kept])] = (J.T @ np.diag(pi) @ J)[np.ix_(kept, kept)]
+        expected_g[slots[kept]] = (J.T @ (pi * eps))[kept]
+        np.testing.assert_allclose(H, expected_H, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(g, expected_g, rtol=0, atol=1e-12)

@@ -122,10 +122,27 @@ def _segment(X, o, par, x_off, other_off, other_col, f, Jz):
 
 
 @numba.njit(cache=True)
-def _accumulate_dynamics(H, g, Jz, cols, c0, pi, p0, eps, dim, nz):
+def _accumulate_dynamics(H, g, Jz, cols, c0, pi, p0, eps, dim, nz, live):
     """J = [I | -Jz[:dim, :nz]] over the slots cols[c0:] (x' first, then z = [x, sources]):
     H += J^T Pi J and g += J^T Pi eps (Pi = pi[p0:p0 + dim]), with the identity block written
-    out (the products by its zeros skipped)."""
+    out (the products by its zeros skipped). A column of Jz that is zero in every row adds only
+    zeros, which leave H and g as they are (neither ever holds -0.0): it is skipped while every
+    number involved is finite (a zero times an infinity would add NaN). live (>= nz,): scratch."""
+    finite = True
+    for i in range(dim):
+        if not (np.isfinite(eps[i]) and np.isfinite(pi[p0 + i])):
+            finite = False
+    for a in range(nz):
+        live[a] = False
+        for i in range(dim):
+            value = Jz[i, a]
+            if value != 0.0:
+                live[a] = True
+                if not np.isfinite(value):
+                    finite = False
+    if not finite:
+        for a in range(nz):
+            live[a] = True
     for i in range(dim):
         s = cols[c0 + i]
         if s >= 0:
@@ -133,7 +150,7 @@ def _accumulate_dynamics(H, g, Jz, cols, c0, pi, p0, eps, dim, nz):
             g[s] += pi[p0 + i] * eps[i]
     for a in range(nz):
         sa = cols[c0 + dim + a]
-        if sa < 0:
+        if sa < 0 or not live[a]:
             continue
         acc = 0.0
         for i in range(dim):
@@ -147,7 +164,7 @@ def _accumulate_dynamics(H, g, Jz, cols, c0, pi, p0, eps, dim, nz):
                 H[sa, s] += value
         for b in range(nz):
             sb = cols[c0 + dim + b]
-            if sb < 0:
+            if sb < 0 or not live[b]:
                 continue
             acc = 0.0
             for i in range(dim):
@@ -197,21 +214,23 @@ def dynamics_terms(H, g, X, fac, cols, pi, frc, par, mask, sources, force_on, en
         rows = max(rows, fac[k, 1])
     f_scratch, Jz_scratch, eps_scratch = np.empty(rows), np.empty((rows, width)), np.empty(rows)
     pull_scratch, d_pull_scratch, projected_scratch = np.empty(rows), np.empty((rows, width)), np.empty((rows, width))
+    live_scratch = np.empty(width, np.bool_)
     for k in range(fac.shape[0]):
         if not enabled[k]:
             continue
         x_off, dim, f0, nf, c0, nc, p0 = fac[k, 0], fac[k, 1], fac[k, 2], fac[k, 3], fac[k, 4], fac[k, 5], fac[k, 6]
         nz = nc - dim
         f, Jz = f_scratch, Jz_scratch
-        for i in range(dim):
-            f[i] = 0.0
-            for c in range(nz):
-                Jz[i, c] = 0.0
         active = False
         for j in range(f0, f0 + nf):
             code, o, s0, s1 = frc[j, 0], frc[j, 1], frc[j, 2], frc[j, 3]
             if not _force_exists(frc, par, force_on, j, dim):
                 continue
+            if not active:                    # cleared at the first force that exists (most do not)
+                for i in range(dim):
+                    f[i] = 0.0
+                    for c in range(nz):
+                        Jz[i, c] = 0.0
             if code == ATTRACTOR:
                 _attractor(X, o, par, mask, sources, s0, s1, x_off, dim, nz, f, Jz, pull_scratch, d_pull_scratch,
                            projected_scratch)
@@ -227,4 +246,4 @@ def dynamics_terms(H, g, X, fac, cols, pi, frc, par, mask, sources, force_on, en
         eps = eps_scratch
         for i in range(dim):
             eps[i] = X[x_off + dim + i] - f[i]
-        _accumulate_dynamics(H, g, Jz, cols, c0, pi, p0, eps, dim, nz)
+        _accumulate_dynamics(H, g, Jz, cols, c0, pi, p0, eps, dim, nz, live_scratch)

@@ -49,17 +49,30 @@ def planar_root(pose, offset_pos, offset_quat):
     return np.array([pose[0] + rx, pose[1] + ry, rz, qw, qx, qy, qz])
 
 
-class EEPose:
-    """chain -> callable (angles (n,), root (7,)) -> ee pose (7,)."""
+@numba.njit(cache=True)
+def base_chain_ee_pose(offset_pos, offset_quat, axis, ee_pos, ee_quat, angles, pose, root_pos, root_quat):
+    """chain_ee_pose from the root that planar_root gives a base at pose (3,) (one call)."""
+    return chain_ee_pose(offset_pos, offset_quat, axis, ee_pos, ee_quat, angles, planar_root(pose, root_pos, root_quat))
 
-    def __init__(self, chain: KinematicChain) -> None:
+
+class EEPose:
+    """chain -> callable (angles (n,), root (7,)) -> ee pose (7,); on_base: from a base pose.
+
+    base: whether the arm rides a base (`on_base` is then what is asked every tick). The kernel
+    that will be asked is loaded when the controller is declared: first called mid-episode (the
+    first goal with an ee term) it paused that tick by 10 ms or more; the other loads (or
+    compiles, on a fresh machine) at its first call."""
+
+    def __init__(self, chain: KinematicChain, base: bool = False) -> None:
         self.arrays = tuple(np.ascontiguousarray(a, dtype=float) for a in
                             (chain.offset_pos, chain.offset_quat, chain.axis, chain.ee_pos, chain.ee_quat))
         self._kernel = FastCall(chain_ee_pose)         # its arguments are always these float arrays
-        self._root = FastCall(planar_root)
-        # load both kernels now, when the controller is declared: first called mid-episode (the
-        # first goal with an ee term) they paused that tick by 10 ms or more
-        self.on_base(np.zeros(len(self.arrays[2])), np.zeros(3), np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))
+        self._on_base = FastCall(base_chain_ee_pose)
+        angles = np.zeros(len(self.arrays[2]))
+        if base:
+            self.on_base(angles, np.zeros(3), np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))
+        else:
+            self(angles, np.array([0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]))
 
     def __call__(self, angles: np.ndarray, root: np.ndarray) -> np.ndarray:
         return self._kernel(*self.arrays, np.ascontiguousarray(angles, dtype=float),
@@ -67,6 +80,6 @@ class EEPose:
 
     def on_base(self, angles: np.ndarray, pose: np.ndarray, offset_pos: np.ndarray, offset_quat: np.ndarray) -> np.ndarray:
         """The ee pose (7,) of an arm whose root sits at (offset_pos, offset_quat) on a base at pose (3,)."""
-        root = self._root(np.ascontiguousarray(pose, dtype=float), np.ascontiguousarray(offset_pos, dtype=float),
-                          np.ascontiguousarray(offset_quat, dtype=float))
-        return self._kernel(*self.arrays, np.ascontiguousarray(angles, dtype=float), root)
+        return self._on_base(*self.arrays, np.ascontiguousarray(angles, dtype=float),
+                             np.ascontiguousarray(pose, dtype=float), np.ascontiguousarray(offset_pos, dtype=float),
+                             np.ascontiguousarray(offset_quat, dtype=float))

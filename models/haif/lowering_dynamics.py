@@ -248,9 +248,11 @@ class DynamicsGroup(TermGroup):
         s, inside = (s.tolist(), inside.tolist()) if s is not None else (None, None)
         for k in changed.tolist():
             # straight into the instance dict: none of these is a counted parameter
-            # (SegmentRepulsor.parameters), and its counting __setattr__ was most of this loop
+            # (SegmentRepulsor.parameters), and its counting __setattr__ was most of this loop;
+            # point and normal are rows of this tick's fresh arrays (as the force's own refresh
+            # keeps a row of its query's answer)
             if near[k]:
-                vars(forces[k]).update(s=s[k], point=point[k].copy(), inside=inside[k], normal=normal[k].copy())
+                vars(forces[k]).update(s=s[k], point=point[k], inside=inside[k], normal=normal[k])
             else:
                 vars(forces[k])["point"] = None
 

@@ -11,6 +11,20 @@ import numpy as np
 
 
 @numba.njit(cache=True)
+def _nearest_sphere(points, i, centres, radii):
+    """(index, surface distance, centre distance) of the sphere whose surface is nearest to
+    points[i] (the first of equals; a NaN distance at the first sphere stays). m >= 1 spheres."""
+    best, best_surface, best_centre = 0, np.inf, 1.0
+    for k in range(centres.shape[0]):
+        d0, d1, d2 = points[i, 0] - centres[k, 0], points[i, 1] - centres[k, 1], points[i, 2] - centres[k, 2]
+        centre_distance = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+        surface = centre_distance - radii[k]
+        if surface < best_surface or k == 0:
+            best, best_surface, best_centre = k, surface, centre_distance
+    return best, best_surface, best_centre
+
+
+@numba.njit(cache=True)
 def sphere_nearest(points, centres, radii):
     """The numba twin of models.obstacles.SphereObstacles.nearest (the same operations in the same
     order, tested equal to it): distance (n,) to the nearest sphere surface and that point (n, 3)."""
@@ -19,13 +33,7 @@ def sphere_nearest(points, centres, radii):
     if m == 0:
         return distance, closest
     for i in range(n):
-        best, best_surface, best_centre = 0, np.inf, 1.0
-        for k in range(m):
-            d0, d1, d2 = points[i, 0] - centres[k, 0], points[i, 1] - centres[k, 1], points[i, 2] - centres[k, 2]
-            centre_distance = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
-            surface = centre_distance - radii[k]
-            if surface < best_surface or k == 0:
-                best, best_surface, best_centre = k, surface, centre_distance
+        best, best_surface, best_centre = _nearest_sphere(points, i, centres, radii)
         scale = max(best_centre, 1e-12)
         for c in range(3):
             closest[i, c] = centres[best, c] + (points[i, c] - centres[best, c]) / scale * radii[best]
@@ -98,12 +106,28 @@ def segment_samples(X, own, other, fractions):
 
 
 @numba.njit(cache=True)
+def _all_finite(values):
+    for v in values.ravel():
+        if not np.isfinite(v):
+            return False
+    return True
+
+
+@numba.njit(cache=True)
 def spheres_within(X, own, other, fractions, centres, radii, reach):
     """np.min(sphere_nearest(segment_samples(X, own, other, fractions), centres, radii)[0]) < reach
     in one compiled call (the obstacle switch asks it every tick; the Python calls around the
-    kernels were most of its cost). NaN distances make it False, as np.min's NaN does."""
-    distance, _ = sphere_nearest(segment_samples(X, own, other, fractions), centres, radii)
-    return distance.min() < reach
+    kernels were most of its cost). NaN distances make it False, as np.min's NaN does. With every
+    sample, centre and radius finite no distance is NaN, so the first sample within reach
+    answers (the same distances, without the others or any surface point)."""
+    points = segment_samples(X, own, other, fractions)
+    if centres.shape[0] == 0 or not (_all_finite(points) and _all_finite(centres) and _all_finite(radii)):
+        distance, _ = sphere_nearest(points, centres, radii)
+        return distance.min() < reach
+    for i in range(points.shape[0]):
+        if max(_nearest_sphere(points, i, centres, radii)[1], 0.0) < reach:
+            return True
+    return False
 
 
 @numba.njit(cache=True)

@@ -116,6 +116,9 @@ def test_one_call_root_and_ee_pose_equal_the_g_e_composition():
         for _ in range(5):
             angles, root_pose = RNG.uniform(-2, 2, 7), np.r_[RNG.normal(size=3), quat.normalize(RNG.normal(size=4))]
             np.testing.assert_allclose(fast(angles, root_pose), arm.predicted_poses(angles, root_pose)[-1], atol=1e-12)
+            base_pose = RNG.normal(size=3)
+            np.testing.assert_array_equal(fast.on_base(angles, base_pose, offset, offset_q),
+                                          fast(angles, planar_root(base_pose, offset, offset_q)))
 
 
 def test_face_the_goal_heading_is_kept_near_the_goal():

@@ -90,27 +90,28 @@ def targets(model, data, joints, rng, count):
     return out
 
 
-def time_haif(model, joints, goals, ticks) -> list[float]:
+def haif_runner(model, joints):
+    """run(goal, ticks) -> per-tick seconds of the HAIF arm driving from rest to `goal`."""
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
     chain = extract_chain(model, "ee", root="torso_lift_link", data=data)
     controller = standalone_arm(chain, arm=ArmParams(velocity_precision=1e-4))
-    qpos = model.jnt_qposadr[joints]
-    samples, per_goal = [], max(1, ticks // len(goals))
-    for goal in goals:
-        q, velocity = np.zeros(7), np.zeros(7)
+
+    def run(goal, ticks):
+        samples, q, velocity = [], np.zeros(7), np.zeros(7)
         controller.reset({"joint": q})
         controller.write_goal(GoalSet(ee_position=goal))
-        for _ in range(per_goal):
+        for _ in range(ticks):
             start = time.perf_counter()
             velocity = controller.step({"joint": q, "joint_vel": velocity})[2:9]
             samples.append(time.perf_counter() - start)
             q = q + velocity * DT
-    data.qpos[qpos] = q
-    return samples
+        return samples
+    return run
 
 
-def time_mink(model, joints, goals, ticks) -> list[float]:
+def mink_runner(model, joints):
+    """run(goal, ticks) -> per-step seconds of mink.solve_ik (+ integrate) from qpos0 to `goal`."""
     configuration = mink.Configuration(model)
     task = mink.FrameTask("ee", "site", position_cost=1.0, orientation_cost=0.0, gain=1.0)
     arm_dofs = set(int(model.jnt_dofadr[j]) for j in joints)
@@ -119,17 +120,33 @@ def time_mink(model, joints, goals, ticks) -> list[float]:
     velocity_limits = {model.joint(j).name: float(np.max(np.abs(model.actuator(f"{model.joint(j).name}_vel").ctrlrange)))
                        for j in joints}
     limits = [mink.ConfigurationLimit(model), mink.VelocityLimit(model, velocity_limits)]
-    samples, per_goal = [], max(1, ticks // len(goals))
-    for goal in goals:
+
+    def run(goal, ticks):
+        samples = []
         configuration.update(np.array(model.qpos0))
         task.set_target(mink.SE3.from_rotation_and_translation(mink.SO3.identity(), goal))
-        for _ in range(per_goal):
+        for _ in range(ticks):
             start = time.perf_counter()
             velocity = mink.solve_ik(configuration, [task], DT, solver="daqp", damping=1e-3, limits=limits,
                                      constraints=[freeze])
             configuration.integrate_inplace(velocity, DT)
             samples.append(time.perf_counter() - start)
-    return samples
+        return samples
+    return run
+
+
+def time_arm_and_mink(model, joints, goals, ticks) -> tuple[list[float], list[float]]:
+    """Per-tick seconds of HAIF and of mink on the same goals, goal by goal in turn (each goal's
+    HAIF ticks, then its mink steps), so that both see the same state of the machine; after one
+    untimed warm-up goal each (numba's kernels loaded, caches filled)."""
+    haif, peer = haif_runner(model, joints), mink_runner(model, joints)
+    haif(goals[0], 5)
+    peer(goals[0], 5)
+    haif_samples, mink_samples, per_goal = [], [], max(1, ticks // len(goals))
+    for goal in goals:
+        haif_samples += haif(goal, per_goal)
+        mink_samples += peer(goal, per_goal)
+    return haif_samples, mink_samples
 
 
 def far_boxes(count: int = 20, seed: int = 0) -> StaticObstacles:
@@ -194,10 +211,7 @@ def main(argv=None) -> dict:
     data = mujoco.MjData(model)
     joints = [model.joint(name).id for name in ARM_JOINTS]
     goals = targets(model, data, joints, np.random.default_rng(args.seed), 5)
-    time_haif(model, joints, goals[:1], 5)                   # warm-up (numba compilation, caches)
-    time_mink(model, joints, goals[:1], 5)
-    haif = time_haif(model, joints, goals, args.ticks)
-    peer = time_mink(model, joints, goals, args.ticks)
+    haif, peer = time_arm_and_mink(model, joints, goals, args.ticks)
     free: dict = {}
     whole = time_whole_body(min(args.ticks, 200), record=free)
     boxes = time_whole_body(min(args.ticks, 200), source=far_boxes())

@@ -24,8 +24,12 @@ import numpy as np
 _FACTORED: dict[tuple, dict] = {}
 _FACTORED_KEPT = 64
 
+#: runs of a pivot row closer than this many columns merge into one inner loop (the merged-in
+#: zeros cost a few products; at 8 rather than 2, the arm's implicit step took about 6 % less)
+RUN_GAP = 8
 
-def symbolic_lu(pattern: np.ndarray, gap: int = 2) -> dict:
+
+def symbolic_lu(pattern: np.ndarray, gap: int = RUN_GAP) -> dict:
     """`factor_symbolically(pattern, gap)`, computed once per pattern and process: the arrays
     returned are shared between callers (read them, never write them)."""
     pattern = np.asarray(pattern, bool)
@@ -38,7 +42,7 @@ def symbolic_lu(pattern: np.ndarray, gap: int = 2) -> dict:
     return entry
 
 
-def factor_symbolically(pattern: np.ndarray, gap: int = 2) -> dict:
+def factor_symbolically(pattern: np.ndarray, gap: int = RUN_GAP) -> dict:
     """pattern: (N, N) bool, the entries the assembly may write (the diagonal included).
 
     Returns int64 arrays: lower_ptr (N + 1,), lower_idx (rows i > k with A[i, k] != 0 after

@@ -40,8 +40,9 @@ def test_a_pattern_is_factored_once_per_process_and_equal_patterns_share_it():
 
 
 def _fill(pattern, order):
-    """Entries of the LU of `pattern` eliminated in `order` (indices)."""
-    return len(factor_symbolically(pattern[np.ix_(order, order)])["flat"])
+    """Entries of the LU of `pattern` eliminated in `order` (indices); runs not merged (gap 0), so
+    that only the fill-in is counted."""
+    return len(factor_symbolically(pattern[np.ix_(order, order)], gap=0)["flat"])
 
 
 def test_minimum_degree_eliminates_an_arrowheads_tips_before_its_hub():

@@ -162,8 +162,10 @@ class DynamicsGroup(TermGroup):
             index = np.array([e[0] for e in entries], np.int64)
             own, other = (np.array([e[k] for e in entries], np.int64) for k in (2, 3))   # X offsets of the ends
             par_at = np.array([self.frc[e[0], 1] for e in entries], np.int64)
+            n = len(entries)
+            answers = (np.zeros(n), np.zeros(n, np.bool_), np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(n, np.bool_))
             self.batches.append((entries[0][1].obstacles, entries[0][1].fractions, index, par_at,
-                                 [e[1] for e in entries], own, other, np.zeros(len(entries), np.bool_)))
+                                 [e[1] for e in entries], own, other, np.zeros(n, np.bool_), answers))
             self.force_on[index] = False
         self.segment_index = np.array([e[0] for e in self.segments], np.int64)
         self.any_near = False
@@ -201,15 +203,17 @@ class DynamicsGroup(TermGroup):
     def switches(self):
         return self.written
 
-    def _refresh_segments(self, query, fractions, index, par_at, forces, own0, other0, changed) -> None:
-        """SegmentRepulsor.refresh for every force of one query, with one call of the query."""
+    def _refresh_segments(self, query, fractions, index, par_at, forces, own0, other0, changed, answers) -> None:
+        """SegmentRepulsor.refresh for every force of one query, with one call of the query.
+        answers: the sphere kernel's buffers (s, inside, point, normal, near); a near force's point
+        and normal are rows of them, rewritten every tick it stays near."""
         latest = query.query if isinstance(query, ObstaclePort) else None
         if type(latest) is SphereObstacles:               # the port's own compiled answer, in one kernel call
             if not len(latest.radii) and not self.any_near:
                 return                                    # no sphere now, none near before: nothing changes
-            s, inside, point, normal, near = self.refresh_spheres(self.layout.X, own0, other0, fractions,
-                                                                  latest.centres, latest.radii, self.par, par_at,
-                                                                  self.force_on, index, changed)
+            self.refresh_spheres(self.layout.X, own0, other0, fractions, latest.centres, latest.radii, self.par,
+                                 par_at, self.force_on, index, changed, *answers)
+            s, inside, point, normal, near = answers
             self._note_near(near)
             self._segment_state(forces, changed.nonzero()[0], s, inside, point, normal, near)
             return

@@ -169,22 +169,22 @@ def segment_normals(X, own, other, s, inside, point, normal):
 
 
 @numba.njit(cache=True)
-def refresh_sphere_segments(X, own, other, fractions, centres, radii, par, par_at, force_on, index, changed):
+def refresh_sphere_segments(X, own, other, fractions, centres, radii, par, par_at, force_on, index, changed,
+                            s, inside, point, normal, near):
     """segment_samples, sphere_nearest and nearest_samples in one call, for n repulsors of one
     sphere query (the same operations, so the same numbers; one call instead of several numpy and
     numba calls per tick, most of a tick's cost with obstacles near): par at par_at[k] (gain,
     gamma, s, inside, point (3), normal (3)) gets each one's s, inside, point and normal,
     force_on[index[k]] whether it is near; changed (n,) <- whether it was near before or is now
-    (its own state to update). Returns (s (n,), inside (n,), point (n, 3), normal (n, 3), near (n,))."""
+    (its own state to update). Writes s (n,), inside (n,), point (n, 3), normal (n, 3), near (n,)
+    (the caller's buffers: five arrays returned to Python cost more than the queries)."""
     n = own.shape[0]
     points = segment_samples(X, own, other, fractions)
     distance, closest = sphere_nearest(points, centres, radii)
     gamma = np.empty(n)
     for k in range(n):
         gamma[k] = par[par_at[k] + 1]
-    s, inside, point, near = np.empty(n), np.empty(n, np.bool_), np.empty((n, 3)), np.empty(n, np.bool_)
     nearest_samples(distance, closest, fractions, gamma, s, inside, point, near)
-    normal = np.empty((n, 3))
     segment_normals(X, own, other, s, inside, point, normal)
     for k in range(n):
         o = par_at[k]
@@ -194,4 +194,3 @@ def refresh_sphere_segments(X, own, other, fractions, centres, radii, par, par_a
             par[o + 7 + c] = normal[k, c]
         changed[k] = near[k] or force_on[index[k]]
         force_on[index[k]] = near[k]
-    return s, inside, point, normal, near

@@ -10,18 +10,23 @@ import numba
 import numpy as np
 
 
-@numba.njit(cache=True)
-def _nearest_sphere(points, i, centres, radii):
+@numba.njit(cache=True, inline="always")
+def _nearest_sphere(points, i, columns, radii, centre_distance, surface):
     """(index, surface distance, centre distance) of the sphere whose surface is nearest to
-    points[i] (the first of equals; a NaN distance at the first sphere stays). m >= 1 spheres."""
-    best, best_surface, best_centre = 0, np.inf, 1.0
-    for k in range(centres.shape[0]):
-        d0, d1, d2 = points[i, 0] - centres[k, 0], points[i, 1] - centres[k, 1], points[i, 2] - centres[k, 2]
-        centre_distance = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
-        surface = centre_distance - radii[k]
-        if surface < best_surface or k == 0:
-            best, best_surface, best_centre = k, surface, centre_distance
-    return best, best_surface, best_centre
+    points[i] (the first of equals; a NaN distance at the first sphere stays), m >= 1 spheres.
+    columns (3, m): the centres' coordinates by axis; centre_distance, surface (m,): scratch.
+    Every distance first, in a loop without branches (it vectorises), then the choice: twice as
+    fast as one loop that chooses as it goes, and the same operations."""
+    px, py, pz = points[i, 0], points[i, 1], points[i, 2]
+    for k in range(radii.shape[0]):
+        d0, d1, d2 = px - columns[0, k], py - columns[1, k], pz - columns[2, k]
+        centre_distance[k] = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+        surface[k] = centre_distance[k] - radii[k]
+    best, best_surface = 0, np.inf
+    for k in range(radii.shape[0]):
+        if surface[k] < best_surface or k == 0:
+            best, best_surface = k, surface[k]
+    return best, best_surface, centre_distance[best]
 
 
 @numba.njit(cache=True)
@@ -32,8 +37,9 @@ def sphere_nearest(points, centres, radii):
     distance, closest = np.full(n, np.inf), np.full((n, 3), np.nan)
     if m == 0:
         return distance, closest
+    columns, centre_distance, surface = np.ascontiguousarray(centres.T), np.empty(m), np.empty(m)
     for i in range(n):
-        best, best_surface, best_centre = _nearest_sphere(points, i, centres, radii)
+        best, best_surface, best_centre = _nearest_sphere(points, i, columns, radii, centre_distance, surface)
         scale = max(best_centre, 1e-12)
         for c in range(3):
             closest[i, c] = centres[best, c] + (points[i, c] - centres[best, c]) / scale * radii[best]
@@ -124,8 +130,10 @@ def spheres_within(X, own, other, fractions, centres, radii, reach):
     if centres.shape[0] == 0 or not (_all_finite(points) and _all_finite(centres) and _all_finite(radii)):
         distance, _ = sphere_nearest(points, centres, radii)
         return distance.min() < reach
+    m = centres.shape[0]
+    columns, centre_distance, surface = np.ascontiguousarray(centres.T), np.empty(m), np.empty(m)
     for i in range(points.shape[0]):
-        if max(_nearest_sphere(points, i, centres, radii)[1], 0.0) < reach:
+        if max(_nearest_sphere(points, i, columns, radii, centre_distance, surface)[1], 0.0) < reach:
             return True
     return False
 

@@ -22,8 +22,9 @@ def _rotate(qw, qx, qy, qz, vx, vy, vz):
 
 
 @numba.njit(cache=True)
-def chain_ee_pose(offset_pos, offset_quat, axis, ee_pos, ee_quat, angles, root):
-    """Pose (7,) [t, q w-x-y-z] of the ee point: root (7,), angles (n,), chain arrays (n, 3|4)."""
+def chain_ee_pose(offset_pos, offset_quat, axis, ee_pos, ee_quat, angles, root, out):
+    """out (7,) <- the pose [t, q w-x-y-z] of the ee point: root (7,), angles (n,), chain arrays
+    (n, 3|4). (Into a buffer: a fresh array handed back to Python costs more than the chain.)"""
     tx, ty, tz = root[0], root[1], root[2]
     qw, qx, qy, qz = root[3], root[4], root[5], root[6]
     for j in range(angles.shape[0]):
@@ -36,7 +37,7 @@ def chain_ee_pose(offset_pos, offset_quat, axis, ee_pos, ee_quat, angles, root):
         qw, qx, qy, qz = _qmul_t(qw, qx, qy, qz, aw, ax, ay, az)
     rx, ry, rz = _rotate(qw, qx, qy, qz, ee_pos[0], ee_pos[1], ee_pos[2])
     qw, qx, qy, qz = _qmul_t(qw, qx, qy, qz, ee_quat[0], ee_quat[1], ee_quat[2], ee_quat[3])
-    return np.array([tx + rx, ty + ry, tz + rz, qw, qx, qy, qz])
+    out[0], out[1], out[2], out[3], out[4], out[5], out[6] = tx + rx, ty + ry, tz + rz, qw, qx, qy, qz
 
 
 @numba.njit(cache=True)
@@ -50,9 +51,9 @@ def planar_root(pose, offset_pos, offset_quat):
 
 
 @numba.njit(cache=True)
-def base_chain_ee_pose(offset_pos, offset_quat, axis, ee_pos, ee_quat, angles, pose, root_pos, root_quat):
+def base_chain_ee_pose(offset_pos, offset_quat, axis, ee_pos, ee_quat, angles, pose, root_pos, root_quat, out):
     """chain_ee_pose from the root that planar_root gives a base at pose (3,) (one call)."""
-    return chain_ee_pose(offset_pos, offset_quat, axis, ee_pos, ee_quat, angles, planar_root(pose, root_pos, root_quat))
+    chain_ee_pose(offset_pos, offset_quat, axis, ee_pos, ee_quat, angles, planar_root(pose, root_pos, root_quat), out)
 
 
 class EEPose:
@@ -68,6 +69,7 @@ class EEPose:
                             (chain.offset_pos, chain.offset_quat, chain.axis, chain.ee_pos, chain.ee_quat))
         self._kernel = FastCall(chain_ee_pose)         # its arguments are always these float arrays
         self._on_base = FastCall(base_chain_ee_pose)
+        self._out = np.empty(7)
         angles = np.zeros(len(self.arrays[2]))
         if base:
             self.on_base(angles, np.zeros(3), np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))
@@ -75,11 +77,13 @@ class EEPose:
             self(angles, np.array([0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]))
 
     def __call__(self, angles: np.ndarray, root: np.ndarray) -> np.ndarray:
-        return self._kernel(*self.arrays, np.ascontiguousarray(angles, dtype=float),
-                            np.ascontiguousarray(root, dtype=float))
+        self._kernel(*self.arrays, np.ascontiguousarray(angles, dtype=float), np.ascontiguousarray(root, dtype=float),
+                     self._out)
+        return self._out.copy()
 
     def on_base(self, angles: np.ndarray, pose: np.ndarray, offset_pos: np.ndarray, offset_quat: np.ndarray) -> np.ndarray:
         """The ee pose (7,) of an arm whose root sits at (offset_pos, offset_quat) on a base at pose (3,)."""
-        return self._on_base(*self.arrays, np.ascontiguousarray(angles, dtype=float),
-                             np.ascontiguousarray(pose, dtype=float), np.ascontiguousarray(offset_pos, dtype=float),
-                             np.ascontiguousarray(offset_quat, dtype=float))
+        self._on_base(*self.arrays, np.ascontiguousarray(angles, dtype=float), np.ascontiguousarray(pose, dtype=float),
+                      np.ascontiguousarray(offset_pos, dtype=float), np.ascontiguousarray(offset_quat, dtype=float),
+                      self._out)
+        return self._out.copy()

@@ -127,22 +127,22 @@ def _accumulate_dynamics(H, g, Jz, cols, c0, pi, p0, eps, dim, nz, live):
     H += J^T Pi J and g += J^T Pi eps (Pi = pi[p0:p0 + dim]), with the identity block written
     out (the products by its zeros skipped). A column of Jz that is zero in every row adds only
     zeros, which leave H and g as they are (neither ever holds -0.0): it is skipped while every
-    number involved is finite (a zero times an infinity would add NaN). live (>= nz,): scratch."""
+    number involved is finite (a zero times an infinity would add NaN). live (>= nz,): scratch (1.0: live)."""
     finite = True
     for i in range(dim):
         if not (np.isfinite(eps[i]) and np.isfinite(pi[p0 + i])):
             finite = False
     for a in range(nz):
-        live[a] = False
+        live[a] = 0.0
         for i in range(dim):
             value = Jz[i, a]
             if value != 0.0:
-                live[a] = True
+                live[a] = 1.0
                 if not np.isfinite(value):
                     finite = False
     if not finite:
         for a in range(nz):
-            live[a] = True
+            live[a] = 1.0
     for i in range(dim):
         s = cols[c0 + i]
         if s >= 0:
@@ -150,7 +150,7 @@ def _accumulate_dynamics(H, g, Jz, cols, c0, pi, p0, eps, dim, nz, live):
             g[s] += pi[p0 + i] * eps[i]
     for a in range(nz):
         sa = cols[c0 + dim + a]
-        if sa < 0 or not live[a]:
+        if sa < 0 or live[a] == 0.0:
             continue
         acc = 0.0
         for i in range(dim):
@@ -164,7 +164,7 @@ def _accumulate_dynamics(H, g, Jz, cols, c0, pi, p0, eps, dim, nz, live):
                 H[sa, s] += value
         for b in range(nz):
             sb = cols[c0 + dim + b]
-            if sb < 0 or not live[b]:
+            if sb < 0 or live[b] == 0.0:
                 continue
             acc = 0.0
             for i in range(dim):
@@ -214,7 +214,7 @@ def dynamics_terms(H, g, X, fac, cols, pi, frc, par, mask, sources, force_on, en
         rows = max(rows, fac[k, 1])
     f_scratch, Jz_scratch, eps_scratch = np.empty(rows), np.empty((rows, width)), np.empty(rows)
     pull_scratch, d_pull_scratch, projected_scratch = np.empty(rows), np.empty((rows, width)), np.empty((rows, width))
-    live_scratch = np.empty(width, np.bool_)
+    live_scratch = np.empty(width)             # 1.0: a live column (a float buffer: no other np.empty kind to compile)
     for k in range(fac.shape[0]):
         if not enabled[k]:
             continue

@@ -211,10 +211,10 @@ class DynamicsGroup(TermGroup):
         if type(latest) is SphereObstacles:               # the port's own compiled answer, in one kernel call
             if not len(latest.radii) and not self.any_near:
                 return                                    # no sphere now, none near before: nothing changes
-            self.refresh_spheres(self.layout.X, own0, other0, fractions, latest.centres, latest.radii, self.par,
-                                 par_at, self.force_on, index, changed, *answers)
+            any_near = self.refresh_spheres(self.layout.X, own0, other0, fractions, latest.centres, latest.radii,
+                                            self.par, par_at, self.force_on, index, changed, *answers)
             s, inside, point, normal, near = answers
-            self._note_near(near)
+            self._note_near(any_near)
             self._segment_state(forces, changed.nonzero()[0], s, inside, point, normal, near)
             return
         if getattr(query, "empty", False):
@@ -235,12 +235,13 @@ class DynamicsGroup(TermGroup):
             self.par[(par_at + 7)[:, None] + np.arange(3)] = normal
         before = self.force_on[index]
         self.force_on[index] = near
-        self._note_near(near)
+        self._note_near(bool(near.any()))
         self._segment_state(forces, (near | before).nonzero()[0], s, inside, point, normal, near)
 
-    def _note_near(self, near: np.ndarray) -> None:
-        """any_near after one query's refresh (`near`: its forces'; other queries' from force_on)."""
-        self.any_near = bool(self.force_on[self.segment_index].any()) if len(self.batches) > 1 else bool(near.any())
+    def _note_near(self, batch_near: bool) -> None:
+        """any_near after one query's refresh (batch_near: whether any of its forces is near; other
+        queries' from force_on)."""
+        self.any_near = bool(self.force_on[self.segment_index].any()) if len(self.batches) > 1 else batch_near
 
     @staticmethod
     def _segment_state(forces, changed, s, inside, point, normal, near) -> None:

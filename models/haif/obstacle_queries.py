@@ -185,7 +185,8 @@ def refresh_sphere_segments(X, own, other, fractions, centres, radii, par, par_a
     gamma, s, inside, point (3), normal (3)) gets each one's s, inside, point and normal,
     force_on[index[k]] whether it is near; changed (n,) <- whether it was near before or is now
     (its own state to update). Writes s (n,), inside (n,), point (n, 3), normal (n, 3), near (n,)
-    (the caller's buffers: five arrays returned to Python cost more than the queries)."""
+    (the caller's buffers: five arrays returned to Python cost more than the queries); returns
+    whether any is near."""
     n = own.shape[0]
     points = segment_samples(X, own, other, fractions)
     distance, closest = sphere_nearest(points, centres, radii)
@@ -194,6 +195,7 @@ def refresh_sphere_segments(X, own, other, fractions, centres, radii, par, par_a
         gamma[k] = par[par_at[k] + 1]
     nearest_samples(distance, closest, fractions, gamma, s, inside, point, near)
     segment_normals(X, own, other, s, inside, point, normal)
+    any_near = False
     for k in range(n):
         o = par_at[k]
         par[o + 2], par[o + 3] = s[k], 1.0 if inside[k] else 0.0
@@ -202,3 +204,5 @@ def refresh_sphere_segments(X, own, other, fractions, centres, radii, par, par_a
             par[o + 7 + c] = normal[k, c]
         changed[k] = near[k] or force_on[index[k]]
         force_on[index[k]] = near[k]
+        any_near = any_near or near[k]
+    return any_near

@@ -172,8 +172,10 @@ class Clamp(Observed, ContinuousFactor):
         self.port, self.variable, self._set = port, variable, False
 
     def observe(self, value) -> None:
-        value = np.asarray(value, dtype=float).reshape(-1)
-        if value.shape != (self.variable.dim,) or not all_finite(value):
+        value = np.asarray(value, dtype=float)
+        if value.ndim != 1:                  # (a reshape of a vector costs a third of this call)
+            value = value.reshape(-1)
+        if value.shape[0] != self.variable.dim or not all_finite(value):
             raise ObservationError(f"port {self.port!r}: expected {self.variable.dim} finite numbers")
         self.variable.mean[0] = value
         self._set = True

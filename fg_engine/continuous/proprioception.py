@@ -102,13 +102,15 @@ class Proprioception(Observed, ContinuousFactor):
             raise ObservationError(f"port {self.port!r}: expected {self.n} finite positions and velocities")
         self.sensed = sensed
         self.data_count += 1
+        action = self.action
         if self.action_box is not None:
-            self.action_box(sensed[:self.n], self.action.low, self.action.high)
+            self.action_box(sensed[:self.n], action.low, action.high)
+        command = action.mean[0]
         if self.sync_action:
             # The command's state restarts from the velocity the joints actually reached, so a
             # servo that lags its command does not make the action integrate the shortfall.
-            self.action.mean[0] = sensed[self.n:]
-        self.applied = self.action.mean[0].copy()
+            command[:] = sensed[self.n:]
+        self.applied = command.copy()
 
     @property
     def has_datum(self) -> bool:

@@ -164,6 +164,9 @@ class DynamicsGroup(TermGroup):
             par_at = np.array([self.frc[e[0], 1] for e in entries], np.int64)
             n = len(entries)
             answers = (np.zeros(n), np.zeros(n, np.bool_), np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(n, np.bool_))
+            # each force's point and normal rows of those buffers, made once (views: the kernel
+            # rewrites them in place)
+            answers += (list(answers[2]), list(answers[3]))
             self.batches.append((entries[0][1].obstacles, entries[0][1].fractions, index, par_at,
                                  [e[1] for e in entries], own, other, np.zeros(n, np.bool_), answers))
             self.force_on[index] = False
@@ -205,17 +208,18 @@ class DynamicsGroup(TermGroup):
 
     def _refresh_segments(self, query, fractions, index, par_at, forces, own0, other0, changed, answers) -> None:
         """SegmentRepulsor.refresh for every force of one query, with one call of the query.
-        answers: the sphere kernel's buffers (s, inside, point, normal, near); a near force's point
-        and normal are rows of them, rewritten every tick it stays near."""
+        answers: the sphere kernel's buffers (s, inside, point, normal, near), then the rows of
+        point and normal per force; a near force's point and normal are those rows, rewritten
+        every tick it stays near."""
         latest = query.query if isinstance(query, ObstaclePort) else None
         if type(latest) is SphereObstacles:               # the port's own compiled answer, in one kernel call
             if not len(latest.radii) and not self.any_near:
                 return                                    # no sphere now, none near before: nothing changes
             any_near = self.refresh_spheres(self.layout.X, own0, other0, fractions, latest.centres, latest.radii,
-                                            self.par, par_at, self.force_on, index, changed, *answers)
-            s, inside, point, normal, near = answers
+                                            self.par, par_at, self.force_on, index, changed, *answers[:5])
+            s, inside, _, _, near, points, normals = answers
             self._note_near(any_near)
-            self._segment_state(forces, changed.nonzero()[0], s, inside, point, normal, near)
+            self._segment_state(forces, changed.nonzero()[0], s, inside, points, normals, near)
             return
         if getattr(query, "empty", False):
             if not self.any_near:
@@ -246,7 +250,8 @@ class DynamicsGroup(TermGroup):
     @staticmethod
     def _segment_state(forces, changed, s, inside, point, normal, near) -> None:
         """The forces' own state (s, point, inside, normal) as their refresh leaves it, for those
-        that were or are near (`changed`: their indices)."""
+        that were or are near (`changed`: their indices); point[k], normal[k]: force k's rows (of
+        an (n, 3) array, or lists of the rows)."""
         if not len(changed):
             return
         near = near.tolist()                          # Python scalars: cheaper than numpy's, one by one
@@ -254,8 +259,8 @@ class DynamicsGroup(TermGroup):
         for k in changed.tolist():
             # straight into the instance dict: none of these is a counted parameter
             # (SegmentRepulsor.parameters), and its counting __setattr__ was most of this loop;
-            # point and normal are rows of this tick's fresh arrays (as the force's own refresh
-            # keeps a row of its query's answer)
+            # point and normal are rows of this tick's answers (as the force's own refresh keeps
+            # a row of its query's answer)
             if near[k]:
                 vars(forces[k]).update(s=s[k], point=point[k], inside=inside[k], normal=normal[k])
             else:

@@ -14,7 +14,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from fg_engine.errors import ModelError, ObservationError
+from fg_engine.errors import ModelError, ObservationError, ShapeError
 from fg_engine.finite import all_finite
 from fg_engine.observation import Observed
 from fg_engine.variables import Gaussian
@@ -59,9 +59,7 @@ class Proprioception(Observed, ContinuousFactor):
             raise ModelError(f"proprioception {name!r}: sensitivity must be ({2 * self.n}, {action.dim})")
         self.pi = np.concatenate([np.broadcast_to(np.asarray(position_precision, float), (self.n,)),
                                   np.broadcast_to(np.asarray(velocity_precision, float), (self.n,))])
-        self._precision = Precision(self.pi, 2 * self.n, name)
-        self.periodic = np.zeros(self.n, bool) if periodic is None else np.asarray(periodic, bool)
-        self._any_periodic = bool(self.periodic.any())
+        self.periodic = np.zeros(self.n, bool) if periodic is None else periodic
         self._splits = np.cumsum([b.dim for b in beliefs])[:-1]
         self.sensed: np.ndarray | None = None
         self.applied = np.zeros(action.dim)
@@ -73,6 +71,33 @@ class Proprioception(Observed, ContinuousFactor):
         self.differenced, self.dt, self.action_box = bool(differenced), dt, action_box
         self._previous: list[float] | None = None        # the last datum's positions
         self.data_count = 0                          # data received so far (readers cache per datum)
+
+    @property
+    def pi(self) -> np.ndarray:
+        """(2n,) the precisions of the position errors, then of the velocity errors. Edited in place
+        or replaced (`factor.pi = new`), every rule reads the new values: the linearisation's
+        Precision holds this very array."""
+        return self._pi
+
+    @pi.setter
+    def pi(self, value) -> None:
+        value = np.ascontiguousarray(value, dtype=float)
+        if value.shape != (2 * self.n,):
+            raise ShapeError(f"proprioception {self.name!r}: pi must have shape ({2 * self.n},), got {value.shape}")
+        self._precision = Precision(value, 2 * self.n, self.name)     # finite, non-negative
+        self._pi = self._precision.value
+
+    @property
+    def periodic(self) -> np.ndarray:
+        """(n,) bool: the components whose position error is wrapped (assign a new mask to change it)."""
+        return self._periodic
+
+    @periodic.setter
+    def periodic(self, value) -> None:
+        value = np.ascontiguousarray(value, dtype=bool)
+        if value.shape != (self.n,):
+            raise ShapeError(f"proprioception {self.name!r}: periodic must have shape ({self.n},), got {value.shape}")
+        self._periodic, self._any_periodic = value, bool(value.any())
 
     def forget(self) -> None:
         """Drop the previous datum (a new episode): the next differenced velocity is zero."""

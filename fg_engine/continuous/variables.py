@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from fg_engine.angles import wrap
-from fg_engine.errors import ModelError
+from fg_engine.errors import ModelError, ShapeError
 from fg_engine.variables import Gaussian
 
 
@@ -39,6 +39,14 @@ class Action(Constrained):
 
     low: np.ndarray | None = field(default=None, kw_only=True)
     high: np.ndarray | None = field(default=None, kw_only=True)
+
+    def __setattr__(self, name: str, value) -> None:
+        # bounds replaced after construction are checked here: compiled plans read them unchecked
+        if name in ("low", "high") and value is not None and "dim" in vars(self):
+            value = np.ascontiguousarray(value, dtype=float)
+            if value.shape != (self.dim,):
+                raise ShapeError(f"action {self.name!r}: {name} must have shape ({self.dim},), got {value.shape}")
+        super().__setattr__(name, value)
 
     def __post_init__(self) -> None:
         super().__post_init__()

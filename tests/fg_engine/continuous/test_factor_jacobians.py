@@ -104,3 +104,30 @@ def test_proprioception_gradients_with_wrapped_joint():
     factor.observe((rng.normal(size=3) + np.array([0, 0, 6.0]), rng.normal(size=3)))
     action.mean[0] += 0.2                    # away from the applied action: s_p(a) moves with it
     check_factor(factor)
+
+
+def test_replaced_proprioception_arrays_and_action_bounds_are_checked_and_read_by_every_rule():
+    from fg_engine.errors import InvalidEntryError, ShapeError
+    rng = np.random.default_rng(4)
+    a, b = gaussians(rng, 2, 1)
+    action = Action("a", dim=3, mean=rng.normal(size=3))
+    factor = Proprioception("p", "joints", (a, b), action, position_precision=1.0, velocity_precision=0.5, dt=0.1)
+    factor.observe((rng.normal(size=3), rng.normal(size=3)))
+    factor.pi = [4.0, 4.0, 4.0, 2.0, 2.0, 2.0]
+    eps = factor.error()
+    assert factor.linearize().precision.value is factor.pi
+    assert factor.energy() == pytest.approx(0.5 * float(eps @ (np.array([4.0, 4, 4, 2, 2, 2]) * eps)))
+    with pytest.raises(ShapeError, match="'p'.*shape \\(6,\\)"):
+        factor.pi = np.ones(3)
+    with pytest.raises(InvalidEntryError, match="'p'"):
+        factor.pi = -np.ones(6)
+    np.testing.assert_array_equal(factor.pi, [4.0, 4.0, 4.0, 2.0, 2.0, 2.0])      # a refused value changes nothing
+    # the other arrays compiled plans read as they are: checked when replaced too
+    with pytest.raises(ShapeError, match="'p'.*periodic"):
+        factor.periodic = [True, False]
+    factor.periodic = [False, False, True]
+    assert factor.periodic.dtype == bool and factor._any_periodic
+    with pytest.raises(ShapeError, match="'a'.*low"):
+        action.low = np.zeros(2)
+    action.high = [1, 2, 3]
+    assert action.high.dtype == float and action.high.flags.c_contiguous

@@ -38,7 +38,7 @@ scale = st.sampled_from([0.3, 0.5, 2.0, 10.0])     # times the declared value
 change = st.one_of(
     st.tuples(st.just("precision"), st.sampled_from(["g_e0", "g_e3", "g_ee", "ee_dynamics", "joint_dynamics2",
                                                       "link_dynamics4"]), scale, st.booleans()),
-    st.tuples(st.just("proprio"), scale),
+    st.tuples(st.just("proprio"), scale, st.booleans()),
     st.tuples(st.just("joint_gain"), st.integers(0, 6), st.sampled_from([0.0, 0.3, 2.0])),
     st.tuples(st.just("ee_gain"), st.sampled_from([0.5, 1.0, 3.0])),
     st.tuples(st.just("max_speed"), st.sampled_from([0.02, 0.1, np.inf])),
@@ -66,7 +66,11 @@ def apply(controller, spheres, item, root: str) -> None:
             factor.precision = Precision(value, value.size, factor.name)
     elif kind == "proprio":
         factor = arm.proprioception
-        factor.pi[:factor.n] = declared.setdefault(factor.name, factor.pi[:factor.n].copy()) * args[0]
+        positions = declared.setdefault(factor.name, factor.pi[:factor.n].copy()) * args[0]
+        if args[1]:
+            factor.pi[:factor.n] = positions                                   # in place
+        else:
+            factor.pi = np.concatenate([positions, factor.pi[factor.n:]])      # replaced
     elif kind == "joint_gain":
         arm.joint_goals[args[0]].gain = args[1]
         arm.joint_goals[args[0]].setpoint[0] = 0.3
@@ -188,3 +192,12 @@ def test_fused_whole_body_equals_general_under_random_changes(changes):
     geometry = BaseGeometry(WHEEL_RADIUS, WHEEL_SEPARATION, tuple(chain.root_pos), tuple(chain.root_quat))
     build = lambda flow, spheres: standalone_whole_body(chain, geometry, obstacles=spheres, flow=flow)  # noqa: E731
     run(build, "wb.arm", changes, whole_body=True)
+
+
+def test_a_replaced_proprioceptive_precision_reaches_both_paths():
+    """`factor.pi = new` (not an edit in place) between ticks: the general path's linearisation
+    and the fused kernels read the same new precisions."""
+    chain = chain_of("fetch")
+    build = lambda flow, spheres: standalone_arm(chain, obstacles=spheres, flow=flow,   # noqa: E731
+                                                 arm=ArmParams(velocity_precision=1e-4))
+    run(build, "arm", [(20, ("proprio", 10.0, False)), (150, ("proprio", 0.3, False))], whole_body=False)

@@ -232,6 +232,8 @@ class DynamicsGroup(TermGroup):
             near, s, inside, point = np.empty(n, np.bool_), np.empty(n), np.empty(n, np.bool_), np.empty((n, 3))
             nearest_samples(np.asarray(distance, float), np.asarray(closest, float), fractions,
                             self.par[par_at + 1], s, inside, point, near)
+            if not self.any_near and not near.any():
+                return                                    # none near now or before: nothing changes
             normal = np.empty((n, 3))
             segment_normals(self.layout.X, own0, other0, s, inside, point, normal)
             self.par[par_at + 2], self.par[par_at + 3] = s, inside

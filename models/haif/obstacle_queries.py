@@ -47,6 +47,9 @@ def sphere_nearest(points, centres, radii):
     return distance, closest
 
 
+SKIP_MARGIN = 1e-6     # m: far above the rounding of a distance bound, so a skipped box is never the nearest
+
+
 @numba.njit(cache=True)
 def box_nearest(points, centres, halves, rotations):
     """The numba twin of models.obstacles.BoxObstacles.nearest (tested equal to it to 1e-12): the
@@ -55,10 +58,18 @@ def box_nearest(points, centres, halves, rotations):
     distance, closest = np.full(n, np.inf), np.full((n, 3), np.nan)
     if m == 0:
         return distance, closest
-    local, clamped = np.empty(3), np.empty(3)
+    local, clamped, reach = np.empty(3), np.empty(3), np.empty(m)
+    for k in range(m):                      # the radius of each box's bounding sphere
+        reach[k] = np.sqrt(halves[k, 0] ** 2 + halves[k, 1] ** 2 + halves[k, 2] ** 2)
     for i in range(n):
         best, best_gap = 0, np.inf
         for k in range(m):
+            if k > 0:                       # |p - c| - reach <= gap: a box whose bound is clearly
+                d2 = 0.0                    # beyond the best gap cannot be chosen (same answer)
+                for j in range(3):
+                    d2 += (points[i, j] - centres[k, j]) ** 2
+                if (best_gap + SKIP_MARGIN + reach[k]) ** 2 < d2:
+                    continue
             gap2 = 0.0
             for c in range(3):
                 value = 0.0

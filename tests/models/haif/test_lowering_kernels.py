@@ -51,12 +51,17 @@ def test_sphere_range_check_equals_the_minimum_of_the_sampled_distances(seed, co
 
 
 @settings(max_examples=30, deadline=None)
-@given(seed=st.integers(0, 2 ** 32 - 1), count=st.integers(0, 25))
-def test_compiled_box_query_equals_box_obstacles(seed, count):
+@given(seed=st.integers(0, 2 ** 32 - 1), count=st.integers(0, 25), spread=st.sampled_from([1.0, 10.0]))
+def test_compiled_box_query_equals_box_obstacles(seed, count, spread):
+    """spread 10: boxes far apart, so most are passed over by their bounding sphere; a copy of
+    the first box ties with it (the first of equals is chosen, as numpy's argmin does)."""
     rng = np.random.default_rng(seed)
     rotations = np.array([np.linalg.qr(rng.normal(size=(3, 3)))[0] for _ in range(count)]).reshape(-1, 3, 3)
-    boxes = BoxObstacles(rng.normal(size=(count, 3)), rng.uniform(0.05, 0.6, (count, 3)), rotations)
-    points = rng.normal(size=(60, 3)) * 0.8
+    centres, halves = rng.normal(size=(count, 3)) * spread, rng.uniform(0.05, 0.6, (count, 3))
+    if count > 1:
+        centres[-1], halves[-1], rotations[-1] = centres[0], halves[0], rotations[0]
+    boxes = BoxObstacles(centres, halves, rotations)
+    points = rng.normal(size=(60, 3)) * 0.8 * spread
     expected, got = boxes.nearest(points), box_nearest(points, boxes.centres, boxes.halves, boxes.rotations)
     np.testing.assert_allclose(got[0], expected[0], rtol=0, atol=1e-12)
     np.testing.assert_allclose(got[1], expected[1], rtol=0, atol=1e-12)

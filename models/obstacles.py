@@ -52,9 +52,10 @@ class BoxObstacles:
     is at distance 0 and its closest point is the nearest point of the box's surface."""
 
     def __init__(self, centres: np.ndarray, halves: np.ndarray, rotations: np.ndarray) -> None:
-        self.centres = np.asarray(centres, dtype=float).reshape(-1, 3)
-        self.halves = np.asarray(halves, dtype=float).reshape(-1, 3)
-        self.rotations = np.asarray(rotations, dtype=float).reshape(-1, 3, 3)
+        # contiguous float arrays: the compiled queries take them as they are (one signature)
+        self.centres = np.ascontiguousarray(centres, dtype=float).reshape(-1, 3)
+        self.halves = np.ascontiguousarray(halves, dtype=float).reshape(-1, 3)
+        self.rotations = np.ascontiguousarray(rotations, dtype=float).reshape(-1, 3, 3)
         if not (len(self.centres) == len(self.halves) == len(self.rotations)):
             raise ValueError(f"BoxObstacles: {len(self.centres)} centres, {len(self.halves)} half extents and "
                              f"{len(self.rotations)} rotations")

@@ -22,8 +22,9 @@ from fg_engine.continuous.fused_flow import GaussNewtonLowering, TermGroup, plac
 from models.haif.base import HeadingGoal
 from models.haif.dynamics_kernels import ATTRACTOR, HEADING, LIMIT, REST, SEGMENT, dynamics_terms, factor_activity
 from models.haif.obstacle_force import ObstaclePort, SegmentRepulsor
-from models.haif.obstacle_queries import nearest_samples, refresh_sphere_segments, segment_normals, segment_samples
-from models.obstacles import SphereObstacles
+from models.haif.obstacle_queries import (nearest_samples, refresh_box_segments, refresh_sphere_segments, segment_normals,
+                                          segment_samples)
+from models.obstacles import BoxObstacles, SphereObstacles
 
 CODES = {Attractor: ATTRACTOR, LimitRepulsor: LIMIT, Rest: REST, HeadingGoal: HEADING, SegmentRepulsor: SEGMENT}
 #: per code: the scalar attributes read every tick, at parameter offsets 0, 1, ...
@@ -129,7 +130,7 @@ class DynamicsGroup(TermGroup):
         self.scalars_read: list | None = None
         self._segment_batches()
         self.terms, self.activity = FastCall(dynamics_terms), FastCall(factor_activity)
-        self.refresh_spheres = FastCall(refresh_sphere_segments)
+        self.refresh_spheres, self.refresh_boxes = FastCall(refresh_sphere_segments), FastCall(refresh_box_segments)
         return blocks
 
     def _bind(self, force, code, o, dim, total) -> None:
@@ -212,11 +213,14 @@ class DynamicsGroup(TermGroup):
         point and normal per force; a near force's point and normal are those rows, rewritten
         every tick it stays near."""
         latest = query.query if isinstance(query, ObstaclePort) else None
-        if type(latest) is SphereObstacles:               # the port's own compiled answer, in one kernel call
-            if not len(latest.radii) and not self.any_near:
-                return                                    # no sphere now, none near before: nothing changes
-            any_near = self.refresh_spheres(self.layout.X, own0, other0, fractions, latest.centres, latest.radii,
-                                            self.par, par_at, self.force_on, index, changed, *answers[:5])
+        kind = type(latest)
+        if kind is SphereObstacles or kind is BoxObstacles:   # the port's own compiled answer, in one kernel call
+            if not len(latest.centres) and not self.any_near:
+                return                                    # no obstacle now, none near before: nothing changes
+            shape = (latest.radii,) if kind is SphereObstacles else (latest.halves, latest.rotations)
+            refresh = self.refresh_spheres if kind is SphereObstacles else self.refresh_boxes
+            any_near = refresh(self.layout.X, own0, other0, fractions, latest.centres, *shape, self.par, par_at,
+                               self.force_on, index, changed, *answers[:5])
             s, inside, _, _, near, points, normals = answers
             self._note_near(any_near)
             self._segment_state(forces, changed.nonzero()[0], s, inside, points, normals, near)

@@ -150,6 +150,14 @@ def spheres_within(X, own, other, fractions, centres, radii, reach):
 
 
 @numba.njit(cache=True)
+def boxes_within(X, own, other, fractions, centres, halves, rotations, reach):
+    """np.min(box_nearest(segment_samples(X, own, other, fractions), ...)[0]) < reach in one
+    compiled call (the switch's range check against boxes; NaN makes it False, as np.min's NaN)."""
+    distance, _ = box_nearest(segment_samples(X, own, other, fractions), centres, halves, rotations)
+    return distance.min() < reach
+
+
+@numba.njit(cache=True)
 def nearest_samples(distance, closest, fractions, gamma, s, inside, point, near):
     """SegmentRepulsor.refresh's choice per repulsor k from the answers for its S samples
     (distance (n * S,), closest (n * S, 3)): the nearest sample (np.argmin: the first minimum, or
@@ -190,17 +198,36 @@ def segment_normals(X, own, other, s, inside, point, normal):
 @numba.njit(cache=True)
 def refresh_sphere_segments(X, own, other, fractions, centres, radii, par, par_at, force_on, index, changed,
                             s, inside, point, normal, near):
-    """segment_samples, sphere_nearest and nearest_samples in one call, for n repulsors of one
-    sphere query (the same operations, so the same numbers; one call instead of several numpy and
-    numba calls per tick, most of a tick's cost with obstacles near): par at par_at[k] (gain,
-    gamma, s, inside, point (3), normal (3)) gets each one's s, inside, point and normal,
-    force_on[index[k]] whether it is near; changed (n,) <- whether it was near before or is now
-    (its own state to update). Writes s (n,), inside (n,), point (n, 3), normal (n, 3), near (n,)
-    (the caller's buffers: five arrays returned to Python cost more than the queries); returns
-    whether any is near."""
-    n = own.shape[0]
+    """segment_samples, sphere_nearest and the repulsors' choice (_refresh_from) in one call, for
+    n repulsors of one sphere query; returns whether any is near."""
     points = segment_samples(X, own, other, fractions)
     distance, closest = sphere_nearest(points, centres, radii)
+    return _refresh_from(X, own, other, fractions, distance, closest, par, par_at, force_on, index, changed,
+                         s, inside, point, normal, near)
+
+
+@numba.njit(cache=True)
+def refresh_box_segments(X, own, other, fractions, centres, halves, rotations, par, par_at, force_on, index, changed,
+                         s, inside, point, normal, near):
+    """refresh_sphere_segments for a box query (box_nearest)."""
+    points = segment_samples(X, own, other, fractions)
+    distance, closest = box_nearest(points, centres, halves, rotations)
+    return _refresh_from(X, own, other, fractions, distance, closest, par, par_at, force_on, index, changed,
+                         s, inside, point, normal, near)
+
+
+@numba.njit(cache=True)
+def _refresh_from(X, own, other, fractions, distance, closest, par, par_at, force_on, index, changed,
+                  s, inside, point, normal, near):
+    """nearest_samples and segment_normals for n repulsors from their samples' answers (distance
+    (n * S,), closest (n * S, 3)), the same operations as SegmentRepulsor.refresh (so the same
+    numbers; one call instead of several numpy and numba calls per tick, most of a tick's cost
+    with obstacles near): par at par_at[k] (gain, gamma, s, inside, point (3), normal (3)) gets
+    each one's s, inside, point and normal, force_on[index[k]] whether it is near; changed (n,)
+    <- whether it was near before or is now (its own state to update). Writes s (n,), inside
+    (n,), point (n, 3), normal (n, 3), near (n,) (the caller's buffers: five arrays returned to
+    Python cost more than the queries); returns whether any is near."""
+    n = own.shape[0]
     gamma = np.empty(n)
     for k in range(n):
         gamma[k] = par[par_at[k] + 1]

@@ -29,8 +29,8 @@ from fg_engine.continuous.fast_call import FastCall
 from fg_engine.continuous.layout import LevelLayout
 from models.haif.lowerings import haif_lowerings
 from models.haif.obstacle_force import ObstaclePort, SegmentRepulsor
-from models.haif.obstacle_queries import along_segments, segment_samples, spheres_within
-from models.obstacles import SphereObstacles
+from models.haif.obstacle_queries import along_segments, boxes_within, segment_samples, spheres_within
+from models.obstacles import BoxObstacles, SphereObstacles
 
 
 @dataclass(frozen=True)
@@ -85,7 +85,7 @@ class ObstacleSwitch(UpdateRule):
         self.last_near = False            # which path the last tick took (for reports and tests)
         self.layout: LevelLayout | None = None     # lowered: the segments' ends read from its X
         self._ends = (np.zeros(0, np.int64), np.zeros(0, np.int64))
-        self._spheres_within = FastCall(spheres_within)
+        self._spheres_within, self._boxes_within = FastCall(spheres_within), FastCall(boxes_within)
 
     def lowered(self, graph, level, variables, lowerings) -> UpdateRule:
         merged = _with_haif(lowerings, self.fused)
@@ -106,10 +106,13 @@ class ObstacleSwitch(UpdateRule):
             points = along_segments(self.points, self.fractions)
         else:                             # the same samples, compiled, from the level's current X
             self.layout.check()
-            if type(self.port.query) is SphereObstacles:          # the same answer in one kernel call
-                query = self.port.query
+            query = self.port.query
+            if type(query) is SphereObstacles:                    # the same answer in one kernel call
                 return self._spheres_within(self.layout.X, *self._ends, self.fractions, query.centres, query.radii,
                                             self.reach)
+            if type(query) is BoxObstacles:
+                return self._boxes_within(self.layout.X, *self._ends, self.fractions, query.centres, query.halves,
+                                          query.rotations, self.reach)
             points = segment_samples(self.layout.X, *self._ends, self.fractions)
         distance, _ = self.port.nearest(points)
         return bool(np.min(distance) < self.reach)

@@ -26,7 +26,8 @@ from models.haif.arm import ArmParams
 from models.haif.schedule import FlowParams
 from models.haif.standalone import standalone_arm, standalone_whole_body
 from models.haif.whole_body import BaseGeometry
-from models.obstacles import MovingSpheres
+from models.haif.obstacle_force import SegmentRepulsor
+from models.obstacles import BoxObstacles, MovingSpheres
 from robots.chain import extract_chain
 
 TICKS = 300
@@ -127,6 +128,26 @@ class SphereSchedule:
         return np.array(centres)
 
 
+class MovingBoxes:
+    """Cubes where the spheres would be, each inside its sphere's ball (half extent RADIUS / sqrt 3,
+    a fixed random orientation), so never nearer to the arm than the sphere: the box query's path."""
+
+    def __init__(self) -> None:
+        rotations = np.array([np.linalg.qr(np.random.default_rng(k).normal(size=(3, 3)))[0] for k in range(3)])
+        self.boxes = BoxObstacles(FAR, np.full((3, 3), RADIUS / np.sqrt(3.0)), rotations)
+
+    def move(self, centres: np.ndarray) -> None:
+        self.boxes = BoxObstacles(centres, self.boxes.halves, self.boxes.rotations)
+
+    def current(self) -> BoxObstacles:
+        return self.boxes
+
+
+def acting_repulsors(controller) -> int:
+    return sum(force.active for factor in controller.graph.factors.values()
+               for force, *_ in getattr(factor, "forces", ()) if isinstance(force, SegmentRepulsor))
+
+
 def assert_same(general, fused, out_general, out_fused) -> None:
     np.testing.assert_allclose(out_fused, out_general, rtol=0, atol=1e-9)
     g, f = general.handles.arm, fused.handles.arm
@@ -134,8 +155,9 @@ def assert_same(general, fused, out_general, out_fused) -> None:
         np.testing.assert_allclose(b.mean, a.mean, rtol=0, atol=1e-9)
 
 
-def run(build, root: str, changes, whole_body: bool) -> None:
-    sphere_sources = [MovingSpheres(FAR, np.full(3, RADIUS)) for _ in range(2)]
+def run(build, root: str, changes, whole_body: bool, boxes: bool = False) -> int:
+    """The two paths side by side for TICKS ticks; returns the ticks with a repulsor acting."""
+    sphere_sources = [MovingBoxes() if boxes else MovingSpheres(FAR, np.full(3, RADIUS)) for _ in range(2)]
     general, fused = (build(FlowParams(fused=f), source) for f, source in zip((False, True), sphere_sources))
     q, velocity, wheels, pose = np.zeros(7), np.zeros(7), np.zeros(2), np.zeros(3)
     observe = lambda: ({"joint": q, "joint_vel": velocity, "wheel_pos": wheels, "base_pose": pose,   # noqa: E731
@@ -147,7 +169,7 @@ def run(build, root: str, changes, whole_body: bool) -> None:
         by_tick.setdefault(tick, []).append(item)
     apply(general, sphere_sources[0], ("goal", 7), root)
     apply(fused, sphere_sources[1], ("goal", 7), root)
-    spheres = SphereSchedule()
+    spheres, acting = SphereSchedule(), 0
     for tick in range(TICKS):
         for item in by_tick.get(tick, []):
             if item[0] == "spheres":
@@ -160,6 +182,7 @@ def run(build, root: str, changes, whole_body: bool) -> None:
             source.move(centres)
         out_general, out_fused = general.step(observe()), fused.step(observe())
         assert_same(general, fused, out_general, out_fused)
+        acting += acting_repulsors(general) > 0
         command = out_general[2:9]
         if whole_body:
             from robots.base_drive import wheel_increments
@@ -168,6 +191,7 @@ def run(build, root: str, changes, whole_body: bool) -> None:
             wheels = wheels + np.array(wheel_increments(*pose, *new))
             pose = new
         q, velocity = q + command / 30.0, command
+    return acting
 
 
 def chain_of(name: str):
@@ -201,3 +225,21 @@ def test_a_replaced_proprioceptive_precision_reaches_both_paths():
     build = lambda flow, spheres: standalone_arm(chain, obstacles=spheres, flow=flow,   # noqa: E731
                                                  arm=ArmParams(velocity_precision=1e-4))
     run(build, "arm", [(20, ("proprio", 10.0, False)), (150, ("proprio", 0.3, False))], whole_body=False)
+
+
+BOX_CHANGES = [(10, ("spheres", 3, 0.08)), (60, ("max_speed", 0.1)), (110, ("spheres", 5, 0.11)),
+               (150, ("goal", 11)), (200, ("spheres", 8, 0.08)), (260, ("spheres", 0, None))]
+
+
+def test_fused_paths_equal_general_with_boxes_near_the_arm():
+    """Box obstacles take their own compiled query (models.haif.obstacle_queries.refresh_box_segments
+    and boxes_within): cubes appear beside the arm's segments, follow it, move and leave, for the
+    arm and the whole body; the repulsors act on a good share of the ticks."""
+    from robots.fetch import WHEEL_RADIUS, WHEEL_SEPARATION
+    chain = chain_of("fetch")
+    geometry = BaseGeometry(WHEEL_RADIUS, WHEEL_SEPARATION, tuple(chain.root_pos), tuple(chain.root_quat))
+    arm = lambda flow, source: standalone_arm(chain, obstacles=source, flow=flow,   # noqa: E731
+                                              arm=ArmParams(velocity_precision=1e-4))
+    whole = lambda flow, source: standalone_whole_body(chain, geometry, obstacles=source, flow=flow)  # noqa: E731
+    assert run(arm, "arm", BOX_CHANGES, whole_body=False, boxes=True) > 100
+    assert run(whole, "wb.arm", BOX_CHANGES, whole_body=True, boxes=True) > 100

@@ -16,7 +16,7 @@ from fg_engine import Gaussian
 from fg_engine.continuous.fused_flow import place_linearization
 from fg_engine.continuous.sparse_lu import mark_block
 from models.goals import GoalSet
-from models.haif.obstacle_queries import box_nearest, segment_samples, sphere_nearest, spheres_within
+from models.haif.obstacle_queries import box_nearest, boxes_within, segment_samples, sphere_nearest, spheres_within
 from models.haif.standalone import standalone_whole_body
 from models.haif.whole_body import BaseGeometry
 from models.obstacles import BoxObstacles, MovingSpheres, SphereObstacles
@@ -48,6 +48,25 @@ def test_sphere_range_check_equals_the_minimum_of_the_sampled_distances(seed, co
     distance, _ = sphere_nearest(segment_samples(X, own, other, fractions), spheres.centres, spheres.radii)
     expected = bool(np.min(distance) < reach)
     assert spheres_within(X, own, other, fractions, spheres.centres, spheres.radii, reach) is expected
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2 ** 32 - 1), count=st.integers(0, 25), reach=st.sampled_from([0.0, 0.05, 0.3, 1.0, 3.0]),
+       nan=st.booleans())
+def test_box_range_check_equals_numpy_on_the_segment_samples(seed, count, reach, nan):
+    """boxes_within against BoxObstacles.nearest (numpy) on the samples computed with numpy."""
+    rng = np.random.default_rng(seed)
+    X = rng.normal(size=7 * 8)
+    if nan:
+        X[rng.integers(0, X.size)] = np.nan
+    ends = np.arange(8) * 7
+    own, other, fractions = ends[:-1].copy(), ends[1:].copy(), np.linspace(0.0, 1.0, 9)
+    rotations = np.array([np.linalg.qr(rng.normal(size=(3, 3)))[0] for _ in range(count)]).reshape(-1, 3, 3)
+    boxes = BoxObstacles(rng.normal(size=(count, 3)) * 2.0, rng.uniform(0.05, 0.4, (count, 3)), rotations)
+    start, end = X[own[:, None] + np.arange(3)], X[other[:, None] + np.arange(3)]
+    samples = (start[:, None] + fractions[None, :, None] * (end - start)[:, None]).reshape(-1, 3)
+    expected = bool(np.min(boxes.nearest(samples)[0]) < reach)
+    assert boxes_within(X, own, other, fractions, boxes.centres, boxes.halves, boxes.rotations, reach) is expected
 
 
 @settings(max_examples=30, deadline=None)

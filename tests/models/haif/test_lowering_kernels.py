@@ -34,16 +34,26 @@ def test_compiled_sphere_query_equals_sphere_obstacles(seed, count):
     np.testing.assert_array_equal(got[1], expected[1])
 
 
-@settings(max_examples=60, deadline=None)
-@given(seed=st.integers(0, 2 ** 32 - 1), count=st.integers(0, 25), reach=st.sampled_from([0.0, 0.05, 0.3, 1.0, 3.0]),
-       nan=st.booleans())
-def test_sphere_range_check_equals_the_minimum_of_the_sampled_distances(seed, count, reach, nan):
-    rng = np.random.default_rng(seed)
+#: a range check's random case: obstacle count, reach, whether a pose entry is NaN
+RANGE_CASES = dict(seed=st.integers(0, 2 ** 32 - 1), count=st.integers(0, 25),
+                   reach=st.sampled_from([0.0, 0.05, 0.3, 1.0, 3.0]), nan=st.booleans())
+
+
+def _seven_segments(rng, nan: bool):
+    """X of 8 random 7-entry poses (one entry NaN if `nan`), the X offsets of the 7 segments'
+    ends and the 9 sample fractions the obstacle switch uses."""
     X = rng.normal(size=7 * 8)
     if nan:
         X[rng.integers(0, X.size)] = np.nan
     ends = np.arange(8) * 7
-    own, other, fractions = ends[:-1].copy(), ends[1:].copy(), np.linspace(0.0, 1.0, 9)
+    return X, ends[:-1].copy(), ends[1:].copy(), np.linspace(0.0, 1.0, 9)
+
+
+@settings(max_examples=60, deadline=None)
+@given(**RANGE_CASES)
+def test_sphere_range_check_equals_the_minimum_of_the_sampled_distances(seed, count, reach, nan):
+    rng = np.random.default_rng(seed)
+    X, own, other, fractions = _seven_segments(rng, nan)
     spheres = SphereObstacles(rng.normal(size=(count, 3)), rng.uniform(0.0, 0.3, count))
     distance, _ = sphere_nearest(segment_samples(X, own, other, fractions), spheres.centres, spheres.radii)
     expected = bool(np.min(distance) < reach)
@@ -51,16 +61,11 @@ def test_sphere_range_check_equals_the_minimum_of_the_sampled_distances(seed, co
 
 
 @settings(max_examples=60, deadline=None)
-@given(seed=st.integers(0, 2 ** 32 - 1), count=st.integers(0, 25), reach=st.sampled_from([0.0, 0.05, 0.3, 1.0, 3.0]),
-       nan=st.booleans())
+@given(**RANGE_CASES)
 def test_box_range_check_equals_numpy_on_the_segment_samples(seed, count, reach, nan):
     """boxes_within against BoxObstacles.nearest (numpy) on the samples computed with numpy."""
     rng = np.random.default_rng(seed)
-    X = rng.normal(size=7 * 8)
-    if nan:
-        X[rng.integers(0, X.size)] = np.nan
-    ends = np.arange(8) * 7
-    own, other, fractions = ends[:-1].copy(), ends[1:].copy(), np.linspace(0.0, 1.0, 9)
+    X, own, other, fractions = _seven_segments(rng, nan)
     rotations = np.array([np.linalg.qr(rng.normal(size=(3, 3)))[0] for _ in range(count)]).reshape(-1, 3, 3)
     boxes = BoxObstacles(rng.normal(size=(count, 3)) * 2.0, rng.uniform(0.05, 0.4, (count, 3)), rotations)
     start, end = X[own[:, None] + np.arange(3)], X[other[:, None] + np.arange(3)]

@@ -10,15 +10,16 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
+
+from fg_engine.compiled import kernel
 
 
 def _wrapped(angle):
     return np.pi - np.mod(np.pi - angle, 2.0 * np.pi)
 
 
-wrap_compiled = numba.njit(cache=True, inline="always")(_wrapped)
+wrap_compiled = kernel(inline="always")(_wrapped)
 
 
 def wrap(angle):

@@ -14,10 +14,10 @@ from __future__ import annotations
 
 from operator import attrgetter, is_
 
-import numba
 import numpy as np
 
 from fg_engine.angles import wrap_compiled
+from fg_engine.compiled import kernel
 from fg_engine.continuous.sparse_lu import clear_pattern, sparse_lu_solve
 from fg_engine.replacements import replacements
 from fg_engine.variables import Gaussian, Variable
@@ -76,7 +76,7 @@ class LevelLayout:
         return self._offsets[id(variable)] + row * variable.dim
 
 
-@numba.njit(cache=True)
+@kernel
 def implicit_update(X, H, g, delta, h, damping, var_rows, lower_ptr, lower_idx, upper_ptr, upper_runs,
                     unit_blocks, wrapped, flat):
     """One linearly implicit step in place on X from the assembled (H (N, N), g (N,)).

@@ -6,11 +6,12 @@ solve is a compiled LU with partial pivoting (numba), which runs on the calling 
 """
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from fg_engine.compiled import kernel
 
-@numba.njit(cache=True)
+
+@kernel
 def _lu_solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     n = a.shape[0]
     a = a.copy()

@@ -22,15 +22,15 @@ compiles one more numba implementation on a fresh machine, about a second in all
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from fg_engine.compiled import kernel
 from fg_engine.discrete.fused_kernels import MINVAL, NONE, copy_into, joint_weights
 
 #: modalities whose other dependencies take more joint actions than this are not cached
 MAX_KEYS = 256
 
 
-@njit(cache=True, fastmath=True)
+@kernel(fastmath=True)
 def neg_efe(q0, policy_cols, t_target_start, t_target_size, t_par_start, t_par_len, t_npar, t_dstart,
             t_dsize, t_b_start, b_flat, t_ncols, a_start, a_tstride, a_nobs, a_len, a_ndeps, a_dstart, a_dsize,
             a_dtrans, h_start, h_tstride, h_flat, a_flat, c_flat, c_start, use_utility, use_info, fold, f_start,

@@ -11,7 +11,8 @@ numba implementation).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from fg_engine.compiled import helper, kernel
 
 MINVAL = float(np.finfo(float).eps)
 #: the index 0 as a plain int64: a literal 0 passed to a jitted helper types as Literal[int](0),
@@ -19,7 +20,7 @@ MINVAL = float(np.finfo(float).eps)
 NONE = np.int64(0)
 
 
-@njit(cache=True)
+@helper
 def joint_weights(q, starts, sizes, first, count, w):
     """w[j] = prod_b q[starts[b] + i_b(j)] over the C-order configurations j of dependencies
     first .. first + count - 1, built by successive outer products (sequential memory access, no
@@ -36,7 +37,7 @@ def joint_weights(q, starts, sizes, first, count, w):
     return n
 
 
-@njit(cache=True)
+@kernel
 def add_messages(q, ll, mod_start, mod_len, mod_ndeps, dstart, dsize, out, target, factor_of, wpre, wpost):
     """out[i] += sum over tables m of E_{q(other deps)}[ln T_m] at each belief entry i of each
     dependency (target >= 0: only the entries of that factor). mod_len[m] = 0 skips table m.
@@ -65,7 +66,7 @@ def add_messages(q, ll, mod_start, mod_len, mod_ndeps, dstart, dsize, out, targe
                     out[start_a + i] += w * acc
 
 
-@njit(cache=True)
+@helper
 def softmax_block(x, q, start, size):
     top = x[start]
     for i in range(start, start + size):
@@ -78,14 +79,14 @@ def softmax_block(x, q, start, size):
         q[i] /= total
 
 
-@njit(cache=True)
+@helper
 def copy_into(src, dst):
     """dst[:] = src as a loop (array expressions cost seconds of compile time)."""
     for i in range(src.shape[0]):
         dst[i] = src[i]
 
 
-@njit(cache=True)
+@kernel
 def parallel_fixed_point(log_prior, ll, mod_start, mod_len, mod_ndeps, dstart, dsize, f_start, f_size, factor_of,
                          num_iter, q, wpre, wpost, msg):
     """pymdp's schedule: q uniform, then num_iter simultaneous updates q = softmax(ln D + messages)
@@ -100,7 +101,7 @@ def parallel_fixed_point(log_prior, ll, mod_start, mod_len, mod_ndeps, dstart, d
             softmax_block(msg, q, f_start[f], f_size[f])
 
 
-@njit(cache=True)
+@kernel
 def coordinate_ascent(log_prior, ll, mod_start, mod_len, mod_ndeps, dstart, dsize, f_start, f_size, factor_of,
                       max_sweeps, tol, q, wpre, wpost, msg, old):
     """Sequential mean-field updates from the current q until the largest change is below tol
@@ -120,7 +121,7 @@ def coordinate_ascent(log_prior, ll, mod_start, mod_len, mod_ndeps, dstart, dsiz
     return max_sweeps
 
 
-@njit(cache=True, fastmath=True)
+@kernel(fastmath=True)
 def reduce_free(q0, free_r, t_target_start, t_target_size, t_par_len, t_npar, t_dstart, t_dsize, t_b_start,
                 b_flat, r_mod, r_nobs, r_table_start, r_table_flat, r_h_start, r_h_flat, r_map_start, r_len,
                 config_of, r_fdstart, r_fdsize, r_nfree, a_start, a_tstride, a_len, h_start, h_tstride,

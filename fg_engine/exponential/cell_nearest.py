@@ -17,20 +17,20 @@ search redoes those rows with it. Every bound carries a slack `tol` far above ro
 """
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from fg_engine.compiled import helper, kernel
 from fg_engine.exponential.nearest import centre_grid
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def _squared(a0, a1, a2, b0, b1, b2):
     """|a - b|^2, summed x, y, z in that order (as cKDTree, so that its distances are matched bit for bit)."""
     d0, d1, d2 = a0 - b0, a1 - b1, a2 - b2
     return d0 * d0 + d1 * d1 + d2 * d2
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def _insert(best, index, found, size, d, c):
     """Insert distance d of centre c into the sorted (best, index) of `found` entries, at most `size`."""
     slot = min(found, size - 1)
@@ -43,7 +43,7 @@ def _insert(best, index, found, size, d, c):
     return min(found + 1, size)
 
 
-@numba.njit(cache=True)
+@helper
 def _gather(centres, q, spread, bound, k, grid, cand, cand_d, cand_xyz, top, top_i):
     """The centres within kth(q) + 2 spread of q (3,) into cand / cand_d (their distances to q), sorted
     nearest first (their positions into cand_xyz); returns (how many, kth(q)). bound: an upper bound of kth(q) (inf when none is known:
@@ -107,7 +107,7 @@ def _gather(centres, q, spread, bound, k, grid, cand, cand_d, cand_xyz, top, top
     return kept, top[k - 1]
 
 
-@numba.njit(cache=True)
+@helper
 def _runs(queries, cell):
     """Queries grouped by cubic cell of side `cell`: (order (n,), run starts (runs + 1,))."""
     n = queries.shape[0]
@@ -132,7 +132,7 @@ def _runs(queries, cell):
     return order, starts[:runs + 1]
 
 
-@numba.njit(cache=True)
+@kernel
 def _cell_k_nearest(centres, queries, k, cell, grid, out, tied):
     m = centres.shape[0]
     tol = grid[5]
@@ -169,7 +169,7 @@ def _cell_k_nearest(centres, queries, k, cell, grid, out, tied):
                     tied[i] = True
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def _nearest(p, q, tol, cand, cand_d, cand_xyz, kept, size, best, best_i):
     """The `size` nearest to p (3,) of the `kept` candidates (sorted by their distance cand_d to q) into
     the sorted (best, best_i) (squared distances, centre indices); returns how many were found."""

@@ -7,17 +7,18 @@ is shared by all points).
 """
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from fg_engine.compiled import kernel
 
-@numba.njit(cache=True, inline="always")
+
+@kernel(inline="always")
 def _quadratic(p, c, d0, d1, d2):
     return (p[c, 0, 0] * d0 * d0 + p[c, 1, 1] * d1 * d1 + p[c, 2, 2] * d2 * d2
             + 2.0 * (p[c, 0, 1] * d0 * d1 + p[c, 0, 2] * d0 * d2 + p[c, 1, 2] * d1 * d2))
 
 
-@numba.njit(cache=True)
+@kernel
 def assign_and_accumulate(points, candidates, means, precisions, log_consts, colour_means, colour_precision,
                           counts, sum_x, sum_xx, sum_c, sum_cc, sum_r_log_r, best_mahalanobis, weight=1.0):
     """E-step: r_nk = softmax_k(rho_nk) over each point's candidates, added into the statistics
@@ -80,7 +81,7 @@ def assign_and_accumulate(points, candidates, means, precisions, log_consts, col
         sum_xx[c, 2, 1] = sum_xx[c, 1, 2]
 
 
-@numba.njit(cache=True)
+@kernel
 def choose_seeds(xyz, order, best_mahalanobis, threshold, seed_precision, max_seeds):
     """Indices of the points to seed new components on: walk `order` (a random permutation of
     candidate points), seed on every point still farther than `threshold` (squared Mahalanobis)
@@ -106,7 +107,7 @@ def choose_seeds(xyz, order, best_mahalanobis, threshold, seed_precision, max_se
     return seeds[:count]
 
 
-@numba.njit(cache=True)
+@kernel
 def log_mixture_density(points, means, precisions, log_consts, colour_means, colour_precision, use_colour):
     """ln sum_k exp(log_consts_k - 1/2 quadratic_k(x) [- tau/2 |c - a_k|^2]) per point, (n,).
     With plug-in parameters and log_consts = ln w_k - 1/2 ln|2 pi Sigma_k| [+ colour normaliser]

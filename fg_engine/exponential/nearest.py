@@ -7,11 +7,12 @@ Same answer as a KD-tree query, a few times faster for one frame of points (one 
 """
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from fg_engine.compiled import kernel
 
-@numba.njit(cache=True)
+
+@kernel
 def _k_nearest(centres, queries, k, origin, h, dims, cell_start, order):
     n = queries.shape[0]
     out = np.full((n, k), -1, dtype=np.int64)
@@ -75,7 +76,7 @@ def k_nearest(centres: np.ndarray, queries: np.ndarray, k: int) -> np.ndarray:
     return _k_nearest(centres, queries, int(k), *centre_grid(centres))
 
 
-@numba.njit(cache=True)
+@kernel
 def within_reach(centres, queries, reach):
     """Bool (n,): whether some centre (m, 3), sorted by x, lies closer than `reach` to each query
     (n, 3): |c - q|^2 < reach^2, squares summed x, y, z; only the centres within reach in x (and a

@@ -17,10 +17,10 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
 from fg_engine.angles import wrap_float
+from fg_engine.compiled import kernel
 from fg_engine.continuous import Force, GaussianFactor, GenerativeFunction, wrap
 from fg_engine.continuous.fast_call import FastCall
 from models import quaternion as quat
@@ -93,7 +93,7 @@ class BasePoseFactor(GaussianFactor):
 REVERSE_COS = np.cos(np.deg2rad(30.0))
 
 
-@numba.njit(cache=True)
+@kernel
 def _hypot_compiled(a, b):
     return np.hypot(a, b)
 

@@ -3,14 +3,14 @@ prediction from the wheels and the arm-root prediction through it (models.haif.b
 equations)."""
 from __future__ import annotations
 
-import numba
 import numpy as np
 
 from fg_engine.angles import wrap_compiled
+from fg_engine.compiled import helper, kernel
 from models.haif.compiled_ops import _accumulate, _qmul_t
 
 
-@numba.njit(cache=True)
+@kernel
 def _drive(X, wheels_off, par):
     """Next base pose (3,) and d pose / d wheels (3, 2); par: prev pose 3, prev wheels 2, r, l.
     The numba twin of models.haif.base.DiffDrive (the unicycle conversion models.binding.unicycle),
@@ -24,7 +24,7 @@ def _drive(X, wheels_off, par):
     return pose, jac
 
 
-@numba.njit(cache=True)
+@helper
 def _base_pose_factor(H, g, X, idx, par):
     """pose ~ N(g_base(wheels)), heading error wrapped, kappa_base on the wheels' block.
     idx: pose X offset, wheels X offset, pose slot, wheels slot; par: drive 7, pi 3, kappa."""
@@ -42,7 +42,7 @@ def _base_pose_factor(H, g, X, idx, par):
     _accumulate(H, g, J, slots, par[7:10], eps)
 
 
-@numba.njit(cache=True)
+@kernel
 def _root_factor(H, g, X, idx, par):
     """root ~ N(g_root(g_base(wheels))) up to quaternion sign, kappa_arm on the wheels' block.
     idx: root X offset, wheels X offset, root slot, wheels slot; par: drive 7, offset pos 3,
@@ -76,7 +76,7 @@ def _root_factor(H, g, X, idx, par):
     _accumulate(H, g, J, slots, par[14:21], y - pred)
 
 
-@numba.njit(cache=True)
+@kernel
 def drive_terms(H, g, X, base_idx, base_par, root_idx, root_par, sensed, enabled):
     """Every packed base pose factor (base_idx (K, 4), base_par (K, 11)) and arm-root factor
     (root_idx (M, 4), root_par (M, 22)); sensed (K + M, 2): X offsets of each one's sensed previous

@@ -6,9 +6,9 @@ own `linearize` gives, accumulated into H and g over the nonzero rows of each co
 """
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from fg_engine.compiled import kernel
 from models.haif.compiled_ops import _qmul_t
 
 # Nonzero rows lo:hi of each column of a pose factor's J (7, 15): out (identity), prev position
@@ -19,13 +19,13 @@ POSE_LO = np.array([0, 1, 2, 3, 4, 5, 6, 0, 1, 2, 0, 0, 0, 0, 3], np.int64)
 POSE_HI = np.array([1, 2, 3, 4, 5, 6, 7, 1, 2, 3, 7, 7, 7, 7, 7], np.int64)
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def _mirrored(H, sa, sb, value):
     H[sa, sb] += value
     H[sb, sa] += value
 
 
-@numba.njit(cache=True)
+@kernel
 def _accumulate_pose(H, g, J, slots, pi, eps):
     """g += J^T Pi eps, H += J^T Pi J (Pi = diag pi (7,)) for a pose factor's J (7, 15), over the
     rows POSE_LO:POSE_HI of each column (slots (15,), -1: not updated). Every entry is the sum
@@ -61,7 +61,7 @@ def _accumulate_pose(H, g, J, slots, pi, eps):
                 H[sb, sa] += acc
 
 
-@numba.njit(cache=True)
+@kernel
 def _pose_factor(H, g, X, out_off, prev_off, theta_off, slot_out, slot_prev, slot_theta, par, J, slots, eps):
     """g_e: OffsetJoint (theta_off >= 0) or FixedOffset (theta_off < 0); par: pos 3, quat 4, axis 3, pi 7.
     Scratch: J (7, 15), slots (15,), eps (7,). Columns of J: out (7), prev (7), theta (1)."""
@@ -125,7 +125,7 @@ def _pose_factor(H, g, X, out_off, prev_off, theta_off, slot_out, slot_prev, slo
     _accumulate_pose(H, g, J, slots, par[10:17], eps)
 
 
-@numba.njit(cache=True)
+@kernel
 def pose_terms(H, g, X, idx, par, enabled):
     """Every packed pose factor (idx (K, 6) as _pose_factor's offsets and slots, par (K, 19):
     pos 3, quat 4, axis 3, pi 7, input weights prev and theta) whose `enabled` flag is set."""

@@ -2,10 +2,10 @@
 linearisation into (H, g), and the Hamilton product on scalars (no heap arrays)."""
 from __future__ import annotations
 
-import numba
+from fg_engine.compiled import helper, kernel
 
 
-@numba.njit(cache=True)
+@helper
 def _accumulate(H, g, J, slots, pdiag, eps):
     m, K = J.shape
     for a in range(K):
@@ -26,7 +26,7 @@ def _accumulate(H, g, J, slots, pdiag, eps):
             H[sa, sb] += acc
 
 
-@numba.njit(cache=True)
+@kernel
 def _qmul_t(pw, px, py, pz, qw, qx, qy, qz):
     """Hamilton product p * q on scalars: the numba twin of models.quaternion.multiply, tested equal to
     it in tests/models/test_quaternion.py."""

@@ -10,16 +10,16 @@ models.haif.base.HeadingGoal and models.haif.obstacle_force.SegmentRepulsor.
 """
 from __future__ import annotations
 
-import numba
 import numpy as np
 
 from fg_engine.angles import wrap_compiled
+from fg_engine.compiled import helper, kernel
 from models.haif.obstacle_force import FLOOR
 
 ATTRACTOR, LIMIT, REST, HEADING, SEGMENT = 0, 1, 2, 3, 4
 
 
-@numba.njit(cache=True)
+@helper
 def _attractor(X, o, par, mask, sources, s0, s1, x_off, dim, nz, f, Jz, pull, d_pull, projected):
     """Adds into f[:dim], Jz[:dim, :nz]; pull, d_pull and projected: scratch (whole arrays are
     passed and indexed: a slice per call costs reference counting)."""
@@ -75,7 +75,7 @@ def _attractor(X, o, par, mask, sources, s0, s1, x_off, dim, nz, f, Jz, pull, d_
                 Jz[i, c] += d_pull[i, c]
 
 
-@numba.njit(cache=True)
+@helper
 def _limit(X, o, par, x_off, dim, f, Jz):
     gain, gamma = par[o], par[o + 1]
     for i in range(dim):
@@ -88,7 +88,7 @@ def _limit(X, o, par, x_off, dim, f, Jz):
                 Jz[i, i] += gain * zeta * (-np.sign(limit - x)) / d ** 2
 
 
-@numba.njit(cache=True)
+@helper
 def _heading(X, o, par, x_off, f, Jz):
     gain = par[o]
     for i in range(3):
@@ -99,7 +99,7 @@ def _heading(X, o, par, x_off, f, Jz):
         Jz[i, i] += -gain * par[o + 4 + i]
 
 
-@numba.njit(cache=True)
+@helper
 def _segment(X, o, par, x_off, other_off, other_col, f, Jz):
     gain, gamma, s, inside = par[o], par[o + 1], par[o + 2], par[o + 3]
     sign = -1.0 if inside != 0.0 else 1.0
@@ -121,7 +121,7 @@ def _segment(X, o, par, x_off, other_off, other_col, f, Jz):
             Jz[i, other_col + k] += -sign * d_force * s
 
 
-@numba.njit(cache=True)
+@helper
 def _accumulate_dynamics(H, g, Jz, cols, c0, pi, p0, eps, dim, nz, live):
     """J = [I | -Jz[:dim, :nz]] over the slots cols[c0:] (x' first, then z = [x, sources]):
     H += J^T Pi J and g += J^T Pi eps (Pi = pi[p0:p0 + dim]), with the identity block written
@@ -172,7 +172,7 @@ def _accumulate_dynamics(H, g, Jz, cols, c0, pi, p0, eps, dim, nz, live):
             H[sa, sb] += acc
 
 
-@numba.njit(cache=True)
+@helper
 def _force_exists(frc, par, force_on, j, dim):
     if not force_on[j]:
         return False
@@ -187,7 +187,7 @@ def _force_exists(frc, par, force_on, j, dim):
     return False
 
 
-@numba.njit(cache=True)
+@kernel
 def factor_activity(fac, frc, par, force_on, active):
     """active (K,) <- whether each factor has a force that exists this tick (DynamicsFactor.active)."""
     for k in range(fac.shape[0]):
@@ -198,7 +198,7 @@ def factor_activity(fac, frc, par, force_on, active):
                 break
 
 
-@numba.njit(cache=True)
+@kernel
 def dynamics_terms(H, g, X, fac, cols, pi, frc, par, mask, sources, force_on, enabled):
     """fac (K, 8) per factor: X offset of x, dim, first force, force count, first column slot in
     `cols`, column count (x', x, sources), offset of its precision in pi, -; cols: the slot of

@@ -4,15 +4,15 @@ per link. The events judge goals on it every tick (the numpy composition cost mo
 tests compare it with the g_e chain (and so with MuJoCo)."""
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from fg_engine.compiled import kernel
 from fg_engine.continuous.fast_call import FastCall
 from models.haif.compiled_ops import _qmul_t
 from models.kinematics import KinematicChain
 
 
-@numba.njit(cache=True)
+@kernel
 def _rotate(qw, qx, qy, qz, vx, vy, vz):
     """v + 2 w (u x v) + 2 u x (u x v) on scalars: the numba twin of models.quaternion.rotate, tested
     equal to it in tests/models/test_quaternion.py."""
@@ -21,7 +21,7 @@ def _rotate(qw, qx, qy, qz, vx, vy, vz):
     return vx + 2.0 * (qw * cx + dx), vy + 2.0 * (qw * cy + dy), vz + 2.0 * (qw * cz + dz)
 
 
-@numba.njit(cache=True)
+@kernel
 def chain_ee_pose(offset_pos, offset_quat, axis, ee_pos, ee_quat, angles, root, out):
     """out (7,) <- the pose [t, q w-x-y-z] of the ee point: root (7,), angles (n,), chain arrays
     (n, 3|4). (Into a buffer: a fresh array handed back to Python costs more than the chain.)"""
@@ -40,7 +40,7 @@ def chain_ee_pose(offset_pos, offset_quat, axis, ee_pos, ee_quat, angles, root, 
     out[0], out[1], out[2], out[3], out[4], out[5], out[6] = tx + rx, ty + ry, tz + rz, qw, qx, qy, qz
 
 
-@numba.njit(cache=True)
+@kernel
 def planar_root(pose, offset_pos, offset_quat):
     """The arm root pose (7,) of a base at pose (3,) [x, y, yaw] (models.haif.base.BaseToRoot)."""
     half = 0.5 * pose[2]
@@ -50,7 +50,7 @@ def planar_root(pose, offset_pos, offset_quat):
     return np.array([pose[0] + rx, pose[1] + ry, rz, qw, qx, qy, qz])
 
 
-@numba.njit(cache=True)
+@kernel
 def base_chain_ee_pose(offset_pos, offset_quat, axis, ee_pos, ee_quat, angles, pose, root_pos, root_quat, out):
     """chain_ee_pose from the root that planar_root gives a base at pose (3,) (one call)."""
     chain_ee_pose(offset_pos, offset_quat, axis, ee_pos, ee_quat, angles, planar_root(pose, root_pos, root_quat), out)

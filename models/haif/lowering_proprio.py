@@ -10,17 +10,17 @@ general Newton step).
 """
 from __future__ import annotations
 
-import numba
 import numpy as np
 
 from fg_engine.angles import wrap_compiled
+from fg_engine.compiled import kernel
 from fg_engine.continuous import Proprioception
 from fg_engine.continuous.fast_call import FastCall
 from fg_engine.continuous.fused_flow import ActionNewtonLowering, GaussNewtonLowering, TermGroup, \
     place_linearization
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def _errors(X, comp, sensed, applied, dt, periodic, j, n):
     da = X[comp[j, 2]] - applied[j]
     position = sensed[j] + dt * da - X[comp[j, 0]]
@@ -29,7 +29,7 @@ def _errors(X, comp, sensed, applied, dt, periodic, j, n):
     return position, sensed[n + j] + da - X[comp[j, 1]]
 
 
-@numba.njit(cache=True)
+@kernel
 def proprio_terms(H, g, X, comp, sensed, applied, pi, dt, periodic):
     """comp (n, 5) per component: X offsets of its value, velocity and action, its value and
     velocity slots; sensed (2n,), applied (n,), pi (2n,) as Proprioception holds them."""
@@ -45,7 +45,7 @@ def proprio_terms(H, g, X, comp, sensed, applied, pi, dt, periodic):
             g[s1] -= pi[n + j] * velocity
 
 
-@numba.njit(cache=True)
+@kernel
 def proprio_action(X, comp, sensed, applied, pi, dt, periodic, gain, damping, low, high, clip):
     """The Newton step on the action's components; then clipped to [low, high] if `clip`."""
     n = comp.shape[0]

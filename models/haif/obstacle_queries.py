@@ -6,11 +6,12 @@ models.haif.obstacle_force (ObstaclePort, SegmentRepulsor) and its lowering
 (models.haif.lowering_dynamics)."""
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from fg_engine.compiled import helper, kernel
 
-@numba.njit(cache=True, inline="always")
+
+@kernel(inline="always")
 def _nearest_sphere(points, i, columns, radii, centre_distance, surface):
     """(index, surface distance, centre distance) of the sphere whose surface is nearest to
     points[i] (the first of equals; a NaN distance at the first sphere stays), m >= 1 spheres.
@@ -29,7 +30,7 @@ def _nearest_sphere(points, i, columns, radii, centre_distance, surface):
     return best, best_surface, centre_distance[best]
 
 
-@numba.njit(cache=True)
+@kernel
 def sphere_nearest(points, centres, radii):
     """The numba twin of models.obstacles.SphereObstacles.nearest (the same operations in the same
     order, tested equal to it): distance (n,) to the nearest sphere surface and that point (n, 3)."""
@@ -50,7 +51,7 @@ def sphere_nearest(points, centres, radii):
 SKIP_MARGIN = 1e-6     # m: far above the rounding of a distance bound, so a skipped box is never the nearest
 
 
-@numba.njit(cache=True)
+@kernel
 def box_nearest(points, centres, halves, rotations):
     """The numba twin of models.obstacles.BoxObstacles.nearest (tested equal to it to 1e-12): the
     distance (n,) to the nearest box surface (0 inside) and that surface point (n, 3)."""
@@ -108,7 +109,7 @@ def along_segments(beliefs: list, fractions: np.ndarray) -> np.ndarray:
     return (ends[:-1, None, :] + fractions * (ends[1:] - ends[:-1])[:, None, :]).reshape(-1, 3)
 
 
-@numba.njit(cache=True)
+@kernel
 def segment_samples(X, own, other, fractions):
     """The points SegmentRepulsor.refresh asks for, for n repulsors at once (the same operations):
     own, other (n,): X offsets of the two ends' positions; returns (n * S, 3), S = fractions.size."""
@@ -122,7 +123,7 @@ def segment_samples(X, own, other, fractions):
     return points
 
 
-@numba.njit(cache=True)
+@helper
 def _all_finite(values):
     for v in values.ravel():
         if not np.isfinite(v):
@@ -130,7 +131,7 @@ def _all_finite(values):
     return True
 
 
-@numba.njit(cache=True)
+@kernel
 def spheres_within(X, own, other, fractions, centres, radii, reach):
     """np.min(sphere_nearest(segment_samples(X, own, other, fractions), centres, radii)[0]) < reach
     in one compiled call (the obstacle switch asks it every tick; the Python calls around the
@@ -149,7 +150,7 @@ def spheres_within(X, own, other, fractions, centres, radii, reach):
     return False
 
 
-@numba.njit(cache=True)
+@kernel
 def boxes_within(X, own, other, fractions, centres, halves, rotations, reach):
     """np.min(box_nearest(segment_samples(X, own, other, fractions), ...)[0]) < reach in one
     compiled call (the switch's range check against boxes; NaN makes it False, as np.min's NaN)."""
@@ -157,7 +158,7 @@ def boxes_within(X, own, other, fractions, centres, halves, rotations, reach):
     return distance.min() < reach
 
 
-@numba.njit(cache=True)
+@kernel
 def nearest_samples(distance, closest, fractions, gamma, s, inside, point, near):
     """SegmentRepulsor.refresh's choice per repulsor k from the answers for its S samples
     (distance (n * S,), closest (n * S, 3)): the nearest sample (np.argmin: the first minimum, or
@@ -179,7 +180,7 @@ def nearest_samples(distance, closest, fractions, gamma, s, inside, point, near)
             point[k, c] = closest[k * S + best, c]
 
 
-@numba.njit(cache=True)
+@kernel
 def segment_normals(X, own, other, s, inside, point, normal):
     """SegmentRepulsor.refresh's normal for n repulsors (the same operations): e0 = sign (c - p0)
     at p0 = own + s (other - own), sign -1 inside; normal (n, 3) <- e0 / |e0| (0 where |e0| = 0)."""
@@ -195,7 +196,7 @@ def segment_normals(X, own, other, s, inside, point, normal):
             normal[k, c] = normal[k, c] / norm if norm > 0.0 else 0.0
 
 
-@numba.njit(cache=True)
+@kernel
 def refresh_sphere_segments(X, own, other, fractions, centres, radii, par, par_at, force_on, index, changed,
                             s, inside, point, normal, near):
     """segment_samples, sphere_nearest and the repulsors' choice (_refresh_from) in one call, for
@@ -206,7 +207,7 @@ def refresh_sphere_segments(X, own, other, fractions, centres, radii, par, par_a
                          s, inside, point, normal, near)
 
 
-@numba.njit(cache=True)
+@kernel
 def refresh_box_segments(X, own, other, fractions, centres, halves, rotations, par, par_at, force_on, index, changed,
                          s, inside, point, normal, near):
     """refresh_sphere_segments for a box query (box_nearest)."""
@@ -216,7 +217,7 @@ def refresh_box_segments(X, own, other, fractions, centres, halves, rotations, p
                          s, inside, point, normal, near)
 
 
-@numba.njit(cache=True)
+@helper
 def _refresh_from(X, own, other, fractions, distance, closest, par, par_at, force_on, index, changed,
                   s, inside, point, normal, near):
     """nearest_samples and segment_normals for n repulsors from their samples' answers (distance

@@ -8,14 +8,14 @@ in place: it runs every tick, and as Python floats it was 7 to 12 us of the arm'
 """
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from fg_engine.compiled import kernel
 from fg_engine.continuous.fast_call import FastCall
 from models.kinematics import KinematicChain
 
 
-@numba.njit(cache=True)
+@kernel
 def _write_box(angles, lower, upper, speed, dt, low, high):
     # each min / max as Python's builtins do it: the first argument unless the second is
     # strictly beyond it (so equal values, signed zeros included, keep the first)

@@ -8,10 +8,10 @@ validation in `tasks`.
 """
 from __future__ import annotations
 
-import numba
 import numpy as np
 from scipy import ndimage
 
+from fg_engine.compiled import kernel
 from models.occupancy import GridError, OccupancyGrid
 
 #: the Fetch's footprint radius (m), HAB_REFERENCE.md
@@ -95,7 +95,7 @@ class FreeSpace:
         return bool(la > 0 and la == lb)
 
 
-@numba.njit(cache=True)
+@kernel
 def segment_clear(clearance, x0, y0, resolution, limit, ax, ay, bx, by, least):
     """Whether every sample of the segment (ax, ay) -> (bx, by), one every quarter cell with both
     ends (numpy's linspace of the fractions), lies on a cell of `clearance` (ny, nx) above `limit`

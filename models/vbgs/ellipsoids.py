@@ -9,9 +9,9 @@ semi-axis), so the nearest one is found without testing all of them.
 """
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from fg_engine.compiled import helper, kernel
 from fg_engine.exponential import PlugInMixture
 
 
@@ -19,7 +19,7 @@ class ObstacleMapError(ValueError):
     """Malformed ellipsoids or factor."""
 
 
-@numba.njit(cache=True)
+@helper
 def _closest_local(y0, y1, y2, a0, a1, a2):
     """Closest point (x0, x1, x2) on the ellipsoid sum (x_i / a_i)^2 = 1 to y, both in the
     ellipsoid's axes, and whether y is inside (scalars: no array is allocated per call)."""
@@ -47,7 +47,7 @@ def _closest_local(y0, y1, y2, a0, a1, a2):
     return (x0 if y0 >= 0.0 else -x0), (x1 if y1 >= 0.0 else -x1), (x2 if y2 >= 0.0 else -x2), inside
 
 
-@numba.njit(cache=True)
+@helper
 def _surface_gap(point, centre, rotation, axes):
     """(distance to the ellipsoid's surface (0 inside), that surface point's coordinates)."""
     d0, d1, d2 = point[0] - centre[0], point[1] - centre[1], point[2] - centre[2]
@@ -62,7 +62,7 @@ def _surface_gap(point, centre, rotation, axes):
     return gap, c0, c1, c2
 
 
-@numba.njit(cache=True)
+@kernel
 def _nearest(points, centres, rotations, axes, reach):
     n, m = points.shape[0], centres.shape[0]
     distance = np.full(n, np.inf)
@@ -92,7 +92,7 @@ def _nearest(points, centres, rotations, axes, reach):
     return distance, closest
 
 
-@numba.njit(cache=True)
+@kernel
 def _within(points, centres, rotations, axes, reach, clearance):
     """(m,) whether each ellipsoid's surface is within `clearance` of any point (or holds one)."""
     m = centres.shape[0]

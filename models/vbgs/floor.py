@@ -14,14 +14,14 @@ the former per-piece `np.linalg.solve` (same cells).
 """
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from fg_engine.compiled import kernel
 from fg_engine.exponential import PlugInMixture
 from models.occupancy import GridError, OccupancyGrid
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def _quadratic(precision, d0, d1, d2):
     """d^T precision d, as (d @ precision) @ d."""
     v0 = d0 * precision[0, 0] + d1 * precision[1, 0] + d2 * precision[2, 0]
@@ -30,7 +30,7 @@ def _quadratic(precision, d0, d1, d2):
     return v0 * d0 + v1 * d1 + v2 * d2
 
 
-@numba.njit(cache=True)
+@kernel
 def _box_minimum(mean, precision, lo, hi, stop):
     """min over the box lo <= p <= hi (3,) of (p - mean)^T precision (p - mean); returns early, with
     a value <= stop, as soon as one piece of the box reaches `stop` (stop = -inf: the exact minimum)."""
@@ -84,13 +84,13 @@ def _box_minimum(mean, precision, lo, hi, stop):
     return best
 
 
-@numba.njit(cache=True)
+@kernel
 def box_minimum(mean, precision, lo, hi):
     """min over the box lo <= p <= hi (3,) of (p - mean)^T precision (p - mean)."""
     return _box_minimum(mean, precision, lo, hi, -np.inf)
 
 
-@numba.njit(cache=True)
+@kernel
 def _rasterise(means, covariances, factor, low, high, x0, y0, resolution, occupied):
     ny, nx = occupied.shape
     limit = factor * factor

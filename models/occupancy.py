@@ -10,6 +10,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from fg_engine.compiled import kernel
+
+
+def _cell_index(coordinate, origin, resolution):
+    """floor((coordinate - origin) / resolution): the cell along one axis (a float; numpy arrays or
+    scalars). Written once: `OccupancyGrid.to_cell` calls it, compiled kernels `cell_index`."""
+    return np.floor((coordinate - origin) / resolution)
+
+
+#: _cell_index compiled (inlined) for numba kernels that walk a grid (navigation, the VBGS floor map)
+cell_index = kernel(inline="always")(_cell_index)
+
 
 class GridError(ValueError):
     """A malformed occupancy grid or a query outside it."""
@@ -45,8 +57,8 @@ class OccupancyGrid:
     def to_cell(self, xy: np.ndarray) -> np.ndarray:
         """World points (..., 2) -> integer cells (..., 2) as (iy, ix)."""
         xy = np.asarray(xy, dtype=float)
-        ix = np.floor((xy[..., 0] - self.origin[0]) / self.resolution).astype(int)
-        iy = np.floor((xy[..., 1] - self.origin[1]) / self.resolution).astype(int)
+        ix = _cell_index(xy[..., 0], self.origin[0], self.resolution).astype(int)
+        iy = _cell_index(xy[..., 1], self.origin[1], self.resolution).astype(int)
         return np.stack([iy, ix], axis=-1)
 
     def to_world(self, cells: np.ndarray) -> np.ndarray:

@@ -12,7 +12,7 @@ import numpy as np
 from scipy import ndimage
 
 from fg_engine.compiled import kernel
-from models.occupancy import GridError, OccupancyGrid
+from models.occupancy import GridError, OccupancyGrid, cell_index
 
 #: the Fetch's footprint radius (m), HAB_REFERENCE.md
 FOOTPRINT = 0.30
@@ -106,8 +106,8 @@ def segment_clear(clearance, x0, y0, resolution, limit, ax, ay, bx, by, least):
     ny, nx = clearance.shape
     for k in range(samples):
         t = 1.0 if k == samples - 1 else k * step
-        ix = int(np.floor((ax + t * dx - x0) / resolution))
-        iy = int(np.floor((ay + t * dy - y0) / resolution))
+        ix = int(cell_index(ax + t * dx, x0, resolution))
+        iy = int(cell_index(ay + t * dy, y0, resolution))
         found = clearance[iy, ix] if 0 <= iy < ny and 0 <= ix < nx else 0.0
         if not (found > limit and found >= least):
             return False

@@ -18,7 +18,7 @@ import numpy as np
 
 from fg_engine.compiled import kernel
 from fg_engine.exponential import PlugInMixture
-from models.occupancy import GridError, OccupancyGrid
+from models.occupancy import GridError, OccupancyGrid, cell_index
 
 
 @kernel(inline="always")
@@ -101,10 +101,10 @@ def _rasterise(means, covariances, factor, low, high, x0, y0, resolution, occupi
         if means[k, 2] - reach[2] > high or means[k, 2] + reach[2] < low:
             continue
         precision = np.linalg.inv(covariances[k])
-        ix0 = max(int(np.floor((means[k, 0] - reach[0] - x0) / resolution)), 0)
-        ix1 = min(int(np.floor((means[k, 0] + reach[0] - x0) / resolution)), nx - 1)
-        iy0 = max(int(np.floor((means[k, 1] - reach[1] - y0) / resolution)), 0)
-        iy1 = min(int(np.floor((means[k, 1] + reach[1] - y0) / resolution)), ny - 1)
+        ix0 = max(int(cell_index(means[k, 0] - reach[0], x0, resolution)), 0)
+        ix1 = min(int(cell_index(means[k, 0] + reach[0], x0, resolution)), nx - 1)
+        iy0 = max(int(cell_index(means[k, 1] - reach[1], y0, resolution)), 0)
+        iy1 = min(int(cell_index(means[k, 1] + reach[1], y0, resolution)), ny - 1)
         for iy in range(iy0, iy1 + 1):
             for ix in range(ix0, ix1 + 1):
                 if occupied[iy, ix]:

@@ -38,3 +38,24 @@ def test_centres_and_lookup_agree_with_to_world_and_to_cell():
     points = np.array([centres[1, 2], centres[4, 0] + [0.1, -0.1], [-1.4, 0.8], [0.5, 3.0]])
     np.testing.assert_array_equal(grid.lookup(values, points, np.nan)[:2], [values[1, 2], values[4, 0]])
     assert np.isnan(grid.lookup(values, points, np.nan)[2:]).all()              # off the grid
+
+
+def test_the_compiled_cell_index_is_to_cell_on_every_axis():
+    """cell_index (what the navigation and floor-map kernels call) gives to_cell's cells, on cell
+    borders too (points on multiples of the resolution, where floor decides)."""
+    from fg_engine.compiled import kernel
+    from models.occupancy import cell_index
+
+    @kernel
+    def cells(points, x0, y0, resolution):
+        out = np.empty((points.shape[0], 2), np.int64)
+        for k in range(points.shape[0]):
+            out[k, 0] = int(cell_index(points[k, 1], y0, resolution))
+            out[k, 1] = int(cell_index(points[k, 0], x0, resolution))
+        return out
+
+    grid = OccupancyGrid((-1.3, 0.7), 0.05, np.zeros((40, 60), bool))
+    rng = np.random.default_rng(4)
+    points = np.concatenate([rng.uniform(-2.0, 3.0, (500, 2)),
+                             np.array(grid.origin) + rng.integers(-5, 60, (200, 2)) * grid.resolution])
+    np.testing.assert_array_equal(cells(points, *grid.origin, grid.resolution), grid.to_cell(points))

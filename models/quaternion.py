@@ -2,32 +2,47 @@
 
 Every function takes arrays of shape (..., 4) (and (..., 3) for vectors) and broadcasts, so the
 same code serves one link or a whole chain at once (the closed-form derivatives at the end take
-single quaternions). This is the project's one quaternion module;
-the numba kernels of the fused plan keep scalar twins of `multiply` and `rotate`
-(models.haif.compiled_ops._qmul_t, models.haif.fast_kinematics._rotate), tested equal to these
-in tests/models/test_quaternion.py.
+single quaternions). This is the project's one quaternion module: the product and the rotation
+are each written once, by components (`_product`, `_rotated`), and serve numpy (`multiply`,
+`rotate`) and, compiled on scalars, the fused plan's numba kernels (`multiply_compiled`,
+`rotate_compiled`), as fg_engine.angles serves both with one wrap.
 """
 from __future__ import annotations
 
 import numpy as np
 
+from fg_engine.compiled import kernel
+
 IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
 Z_AXIS = np.array([0.0, 0.0, 1.0])
 
 
+def _product(pw, px, py, pz, qw, qx, qy, qz):
+    """The Hamilton product p * q by components (numpy arrays or scalars)."""
+    return (pw * qw - px * qx - py * qy - pz * qz, pw * qx + px * qw + py * qz - pz * qy,
+            pw * qy - px * qz + py * qw + pz * qx, pw * qz + px * qy - py * qx + pz * qw)
+
+
+def _rotated(qw, qx, qy, qz, vx, vy, vz):
+    """v rotated by the unit q = [w, u], by components: v + 2 w (u x v) + 2 u x (u x v) (the expanded
+    sandwich product, without building [0, v])."""
+    cx, cy, cz = qy * vz - qz * vy, qz * vx - qx * vz, qx * vy - qy * vx
+    dx, dy, dz = qy * cz - qz * cy, qz * cx - qx * cz, qx * cy - qy * cx
+    return vx + 2.0 * (qw * cx + dx), vy + 2.0 * (qw * cy + dy), vz + 2.0 * (qw * cz + dz)
+
+
+#: the same two functions compiled, on scalars (tuples in and out: no heap arrays in a kernel)
+multiply_compiled = kernel(_product)
+rotate_compiled = kernel(_rotated)
+
+
+def _components(x: np.ndarray) -> np.ndarray:
+    return np.moveaxis(np.asarray(x, float), -1, 0)
+
+
 def multiply(p: np.ndarray, q: np.ndarray) -> np.ndarray:
     """Hamilton product p * q, shapes (..., 4)."""
-    pw, px, py, pz = np.moveaxis(np.asarray(p, float), -1, 0)
-    qw, qx, qy, qz = np.moveaxis(np.asarray(q, float), -1, 0)
-    return np.stack(
-        [
-            pw * qw - px * qx - py * qy - pz * qz,
-            pw * qx + px * qw + py * qz - pz * qy,
-            pw * qy - px * qz + py * qw + pz * qx,
-            pw * qz + px * qy - py * qx + pz * qw,
-        ],
-        axis=-1,
-    )
+    return np.stack(_product(*_components(p), *_components(q)), axis=-1)
 
 
 def conjugate(q: np.ndarray) -> np.ndarray:
@@ -38,12 +53,7 @@ def conjugate(q: np.ndarray) -> np.ndarray:
 
 def rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Im(q * [0, v] * conj(q)) for a unit q, shapes (..., 4) and (..., 3) -> (..., 3)."""
-    q = np.asarray(q, float)
-    v = np.asarray(v, float)
-    w, u = q[..., :1], q[..., 1:]
-    # v + 2 w (u x v) + 2 u x (u x v): the expanded sandwich product, without building [0, v].
-    uv = np.cross(u, v)
-    return v + 2.0 * (w * uv + np.cross(u, uv))
+    return np.stack(_rotated(*_components(q), *_components(v)), axis=-1)
 
 
 def from_axis_angle(axis: np.ndarray, angle: np.ndarray | float) -> np.ndarray:

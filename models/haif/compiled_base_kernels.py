@@ -7,7 +7,8 @@ import numpy as np
 
 from fg_engine.angles import wrap_compiled
 from fg_engine.compiled import helper, kernel
-from models.haif.compiled_ops import _accumulate, _qmul_t
+from models.haif.compiled_ops import _accumulate
+from models.quaternion import multiply_compiled
 
 
 @kernel
@@ -51,13 +52,13 @@ def _root_factor(H, g, X, idx, par):
     px, py, pz = par[7], par[8], par[9]
     c, s_ = np.cos(pose[2]), np.sin(pose[2])
     half_c, half_s = np.cos(0.5 * pose[2]), np.sin(0.5 * pose[2])
-    qw, qx, qy, qz = _qmul_t(half_c, 0.0, 0.0, half_s, par[10], par[11], par[12], par[13])
+    qw, qx, qy, qz = multiply_compiled(half_c, 0.0, 0.0, half_s, par[10], par[11], par[12], par[13])
     pred = np.array([pose[0] + c * px - s_ * py, pose[1] + s_ * px + c * py, pz, qw, qx, qy, qz])
     jac_pose = np.zeros((7, 3))
     jac_pose[0, 0] = 1.0
     jac_pose[1, 1] = 1.0
     jac_pose[0, 2], jac_pose[1, 2] = -s_ * px - c * py, c * px - s_ * py
-    dw, dx, dy, dz = _qmul_t(-0.5 * half_s, 0.0, 0.0, 0.5 * half_c, par[10], par[11], par[12], par[13])
+    dw, dx, dy, dz = multiply_compiled(-0.5 * half_s, 0.0, 0.0, 0.5 * half_c, par[10], par[11], par[12], par[13])
     jac_pose[3, 2], jac_pose[4, 2], jac_pose[5, 2], jac_pose[6, 2] = dw, dx, dy, dz
     jac = jac_pose @ jac_drive
     y = X[idx[0]:idx[0] + 7]

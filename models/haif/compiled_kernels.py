@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from fg_engine.compiled import kernel
-from models.haif.compiled_ops import _qmul_t
+from models.quaternion import multiply_compiled
 
 # Nonzero rows lo:hi of each column of a pose factor's J (7, 15): out (identity), prev position
 # (-identity on the position rows), prev quaternion (all rows), theta (quaternion rows). They
@@ -72,9 +72,9 @@ def _pose_factor(H, g, X, out_off, prev_off, theta_off, slot_out, slot_prev, slo
     if theta_off >= 0:
         half = 0.5 * X[theta_off]
         c, s_ = np.cos(half), np.sin(half)
-        lw, lx, ly, lz = _qmul_t(ow, ox, oy, oz, c, s_ * par[7], s_ * par[8], s_ * par[9])
-        dw, dx, dy, dz = _qmul_t(ow, ox, oy, oz, -0.5 * s_, 0.5 * c * par[7], 0.5 * c * par[8], 0.5 * c * par[9])
-        dw, dx, dy, dz = _qmul_t(w, x, y, z, dw, dx, dy, dz)
+        lw, lx, ly, lz = multiply_compiled(ow, ox, oy, oz, c, s_ * par[7], s_ * par[8], s_ * par[9])
+        dw, dx, dy, dz = multiply_compiled(ow, ox, oy, oz, -0.5 * s_, 0.5 * c * par[7], 0.5 * c * par[8], 0.5 * c * par[9])
+        dw, dx, dy, dz = multiply_compiled(w, x, y, z, dw, dx, dy, dz)
     else:
         lw, lx, ly, lz = ow, ox, oy, oz
         dw = dx = dy = dz = 0.0
@@ -82,7 +82,7 @@ def _pose_factor(H, g, X, out_off, prev_off, theta_off, slot_out, slot_prev, slo
     cx, cy, cz = y * vz - z * vy, z * vx - x * vz, x * vy - y * vx
     ccx, ccy, ccz = y * cz - z * cy, z * cx - x * cz, x * cy - y * cx
     px_, py_, pz_ = tx + vx + 2.0 * (w * cx + ccx), ty + vy + 2.0 * (w * cy + ccy), tz + vz + 2.0 * (w * cz + ccz)
-    qw_, qx_, qy_, qz_ = _qmul_t(w, x, y, z, lw, lx, ly, lz)
+    qw_, qx_, qy_, qz_ = multiply_compiled(w, x, y, z, lw, lx, ly, lz)
     J[:, :] = 0.0
     for i in range(7):
         J[i, i] = 1.0

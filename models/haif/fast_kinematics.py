@@ -8,17 +8,8 @@ import numpy as np
 
 from fg_engine.compiled import kernel
 from fg_engine.continuous.fast_call import FastCall
-from models.haif.compiled_ops import _qmul_t
 from models.kinematics import KinematicChain
-
-
-@kernel
-def _rotate(qw, qx, qy, qz, vx, vy, vz):
-    """v + 2 w (u x v) + 2 u x (u x v) on scalars: the numba twin of models.quaternion.rotate, tested
-    equal to it in tests/models/test_quaternion.py."""
-    cx, cy, cz = qy * vz - qz * vy, qz * vx - qx * vz, qx * vy - qy * vx
-    dx, dy, dz = qy * cz - qz * cy, qz * cx - qx * cz, qx * cy - qy * cx
-    return vx + 2.0 * (qw * cx + dx), vy + 2.0 * (qw * cy + dy), vz + 2.0 * (qw * cz + dz)
+from models.quaternion import multiply_compiled, rotate_compiled
 
 
 @kernel
@@ -28,15 +19,15 @@ def chain_ee_pose(offset_pos, offset_quat, axis, ee_pos, ee_quat, angles, root, 
     tx, ty, tz = root[0], root[1], root[2]
     qw, qx, qy, qz = root[3], root[4], root[5], root[6]
     for j in range(angles.shape[0]):
-        rx, ry, rz = _rotate(qw, qx, qy, qz, offset_pos[j, 0], offset_pos[j, 1], offset_pos[j, 2])
+        rx, ry, rz = rotate_compiled(qw, qx, qy, qz, offset_pos[j, 0], offset_pos[j, 1], offset_pos[j, 2])
         tx, ty, tz = tx + rx, ty + ry, tz + rz
         half = 0.5 * angles[j]
         s = np.sin(half)
-        aw, ax, ay, az = _qmul_t(offset_quat[j, 0], offset_quat[j, 1], offset_quat[j, 2], offset_quat[j, 3],
+        aw, ax, ay, az = multiply_compiled(offset_quat[j, 0], offset_quat[j, 1], offset_quat[j, 2], offset_quat[j, 3],
                                  np.cos(half), s * axis[j, 0], s * axis[j, 1], s * axis[j, 2])
-        qw, qx, qy, qz = _qmul_t(qw, qx, qy, qz, aw, ax, ay, az)
-    rx, ry, rz = _rotate(qw, qx, qy, qz, ee_pos[0], ee_pos[1], ee_pos[2])
-    qw, qx, qy, qz = _qmul_t(qw, qx, qy, qz, ee_quat[0], ee_quat[1], ee_quat[2], ee_quat[3])
+        qw, qx, qy, qz = multiply_compiled(qw, qx, qy, qz, aw, ax, ay, az)
+    rx, ry, rz = rotate_compiled(qw, qx, qy, qz, ee_pos[0], ee_pos[1], ee_pos[2])
+    qw, qx, qy, qz = multiply_compiled(qw, qx, qy, qz, ee_quat[0], ee_quat[1], ee_quat[2], ee_quat[3])
     out[0], out[1], out[2], out[3], out[4], out[5], out[6] = tx + rx, ty + ry, tz + rz, qw, qx, qy, qz
 
 
@@ -45,8 +36,8 @@ def planar_root(pose, offset_pos, offset_quat):
     """The arm root pose (7,) of a base at pose (3,) [x, y, yaw] (models.haif.base.BaseToRoot)."""
     half = 0.5 * pose[2]
     zw, zz = np.cos(half), np.sin(half)
-    rx, ry, rz = _rotate(zw, 0.0, 0.0, zz, offset_pos[0], offset_pos[1], offset_pos[2])
-    qw, qx, qy, qz = _qmul_t(zw, 0.0, 0.0, zz, offset_quat[0], offset_quat[1], offset_quat[2], offset_quat[3])
+    rx, ry, rz = rotate_compiled(zw, 0.0, 0.0, zz, offset_pos[0], offset_pos[1], offset_pos[2])
+    qw, qx, qy, qz = multiply_compiled(zw, 0.0, 0.0, zz, offset_quat[0], offset_quat[1], offset_quat[2], offset_quat[3])
     return np.array([pose[0] + rx, pose[1] + ry, rz, qw, qx, qy, qz])
 
 

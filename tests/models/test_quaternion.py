@@ -52,14 +52,12 @@ def test_from_yaw_is_the_rotation_about_world_z():
     assert same_rotation(quat.from_yaw(yaws), from_scipy(Rotation.from_euler("z", yaws[:, None]))).max() < 1e-12
 
 
-def test_numba_twins_of_multiply_and_rotate_equal_this_module():
-    """The fused kernels' scalar forms (models.haif.compiled_ops._qmul_t,
-    models.haif.fast_kinematics._rotate) give this module's products and rotations."""
-    from models.haif.compiled_ops import _qmul_t
-    from models.haif.fast_kinematics import _rotate
+def test_the_compiled_product_and_rotation_equal_the_numpy_forms():
+    """multiply_compiled and rotate_compiled (the fused kernels' scalar forms: the same functions
+    through numba) give multiply's and rotate's numbers, which the tests above check against scipy."""
     for p, q, v in zip(P, Q, V):
-        np.testing.assert_allclose(_qmul_t(*p, *q), quat.multiply(p, q), rtol=0, atol=1e-15)
-        np.testing.assert_allclose(_rotate(*p, *v), quat.rotate(p, v), rtol=0, atol=1e-14)
+        np.testing.assert_array_equal(quat.multiply_compiled(*p, *q), quat.multiply(p, q))
+        np.testing.assert_array_equal(quat.rotate_compiled(*p, *v), quat.rotate(p, v))
 
 
 def test_product_matrices_and_derivatives():

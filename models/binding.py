@@ -19,6 +19,7 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 
 from fg_engine import Categorical, Control, Gaussian, Graph
+from fg_engine.compiled import kernel
 from models.obstacles import ObstacleSource
 
 ACTION_DIM = 10                   # the benchmark's action layout (robots.action holds its bounds)
@@ -43,9 +44,14 @@ def unicycle(right: float, left: float, radius: float, separation: float) -> tup
 
     The one unicycle conversion (DESIGN.md section 9): wheel turns over a tick (rad) give the
     forward displacement and the heading change of that tick the same way (models.haif.base.DiffDrive);
-    the fused base kernel (models.haif.compiled_base_kernels._drive) is tested equal to it.
+    the fused base kernel (models.haif.compiled_base_kernels._drive) calls it compiled
+    (`unicycle_compiled`).
     """
     return 0.5 * radius * (right + left), radius / separation * (right - left)
+
+
+#: `unicycle` through numba, for kernels
+unicycle_compiled = kernel(unicycle)
 
 
 @dataclass(frozen=True)

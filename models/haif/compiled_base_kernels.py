@@ -7,6 +7,7 @@ import numpy as np
 
 from fg_engine.angles import wrap_compiled
 from fg_engine.compiled import helper, kernel
+from models.binding import unicycle_compiled
 from models.haif.compiled_ops import _accumulate
 from models.quaternion import multiply_compiled
 
@@ -14,13 +15,13 @@ from models.quaternion import multiply_compiled
 @kernel
 def _drive(X, wheels_off, par):
     """Next base pose (3,) and d pose / d wheels (3, 2); par: prev pose 3, prev wheels 2, r, l.
-    The numba twin of models.haif.base.DiffDrive (the unicycle conversion models.binding.unicycle),
-    tested equal to both in tests/models/haif/test_base_model.py."""
+    The numba twin of models.haif.base.DiffDrive through the one unicycle conversion
+    (models.binding.unicycle, compiled), tested equal to both in tests/models/haif/test_base_model.py."""
     d_right, d_left = X[wheels_off] - par[3], X[wheels_off + 1] - par[4]
     theta, r, sep = par[2], par[5], par[6]
     c, s_ = np.cos(theta), np.sin(theta)
-    forward = 0.5 * r * (d_right + d_left)
-    pose = np.array([par[0] + forward * c, par[1] + forward * s_, theta + r / sep * (d_right - d_left)])
+    forward, turn = unicycle_compiled(d_right, d_left, r, sep)
+    pose = np.array([par[0] + forward * c, par[1] + forward * s_, theta + turn])
     jac = np.array([[0.5 * r * c, 0.5 * r * c], [0.5 * r * s_, 0.5 * r * s_], [r / sep, -r / sep]])
     return pose, jac
 

@@ -13,7 +13,12 @@ from 1e-15 to 1e-12 in 40 ticks and to 1e-3 in 160 (measured, whole body); not c
 A base coupling kappa above 1 amplifies rounding too, in the transient after a new goal: on the
 general path alone, a 1e-13 nudge of the ee belief grew to 1.5e-9 (kappa 2) and 1.7e-8 (kappa 4)
 within 50 ticks, and stayed 1e-13 at kappa 0.5 and 1 (a falsifying example with kappa 4 had the
-two paths 8.5e-9 apart); the sampled kappas stay at or below 1."""
+two paths 8.5e-9 apart); the sampled kappas stay at or below 1. The whole body's hand gain 3 with
+a coupling N amplifies rounding too, while its commands reach 2 to 4 in norm: on the general
+path alone, a 1e-13 nudge of the ee belief when N is set grew to 8e-8 (N from seed 0) and 2e-4
+(seed 1) within 40 ticks (the two paths were 1e-8 and 3e-4 apart); with gain 2 or 1 the two
+paths stay 1e-12 apart for the same N (seeds 0 to 5), and the arm alone at gain 3 within 1e-12,
+so the whole body's sampled hand gains stop at 2."""
 from __future__ import annotations
 
 import numpy as np
@@ -36,21 +41,29 @@ RADIUS = 0.05
 DECLARED: dict[int, dict] = {}              # controller -> factor name -> its declared precision
 
 scale = st.sampled_from([0.3, 0.5, 2.0, 10.0])     # times the declared value
-change = st.one_of(
-    st.tuples(st.just("precision"), st.sampled_from(["g_e0", "g_e3", "g_ee", "ee_dynamics", "joint_dynamics2",
-                                                      "link_dynamics4"]), scale, st.booleans()),
-    st.tuples(st.just("proprio"), scale, st.booleans()),
-    st.tuples(st.just("joint_gain"), st.integers(0, 6), st.sampled_from([0.0, 0.3, 2.0])),
-    st.tuples(st.just("ee_gain"), st.sampled_from([0.5, 1.0, 3.0])),
-    st.tuples(st.just("max_speed"), st.sampled_from([0.02, 0.1, np.inf])),
-    st.tuples(st.just("joint_speed"), st.integers(0, 6), st.sampled_from([0.05, 0.5, np.inf])),
-    st.tuples(st.just("coupling"), st.integers(0, 2 ** 16)),
-    st.tuples(st.just("limits"), st.integers(0, 6), st.sampled_from([0.0, 0.002, 0.05]), st.sampled_from([0.05, 0.3])),
-    st.tuples(st.just("spheres"), st.integers(0, 2 ** 16), st.sampled_from([0.08, 0.11, None])),
-    st.tuples(st.just("goal"), st.integers(0, 2 ** 16)),
-    st.tuples(st.just("kappa"), st.sampled_from([0.2, 0.5, 1.0])),
-)
-schedule = st.lists(st.tuples(st.integers(0, TICKS - 1), change), min_size=4, max_size=14)
+ARM_EE_GAINS, WHOLE_BODY_EE_GAINS = (0.5, 1.0, 3.0), (0.5, 1.0, 2.0)      # see the module docstring
+
+
+def schedules(ee_gains) -> st.SearchStrategy:
+    """Lists of (tick, change), the hand's goal gain drawn from `ee_gains`."""
+    return st.lists(st.tuples(st.integers(0, TICKS - 1), change(ee_gains)), min_size=4, max_size=14)
+
+
+def change(ee_gains) -> st.SearchStrategy:
+    return st.one_of(
+        st.tuples(st.just("precision"), st.sampled_from(["g_e0", "g_e3", "g_ee", "ee_dynamics", "joint_dynamics2",
+                                                          "link_dynamics4"]), scale, st.booleans()),
+        st.tuples(st.just("proprio"), scale, st.booleans()),
+        st.tuples(st.just("joint_gain"), st.integers(0, 6), st.sampled_from([0.0, 0.3, 2.0])),
+        st.tuples(st.just("ee_gain"), st.sampled_from(ee_gains)),
+        st.tuples(st.just("max_speed"), st.sampled_from([0.02, 0.1, np.inf])),
+        st.tuples(st.just("joint_speed"), st.integers(0, 6), st.sampled_from([0.05, 0.5, np.inf])),
+        st.tuples(st.just("coupling"), st.integers(0, 2 ** 16)),
+        st.tuples(st.just("limits"), st.integers(0, 6), st.sampled_from([0.0, 0.002, 0.05]), st.sampled_from([0.05, 0.3])),
+        st.tuples(st.just("spheres"), st.integers(0, 2 ** 16), st.sampled_from([0.08, 0.11, None])),
+        st.tuples(st.just("goal"), st.integers(0, 2 ** 16)),
+        st.tuples(st.just("kappa"), st.sampled_from([0.2, 0.5, 1.0])),
+    )
 
 
 def apply(controller, spheres, item, root: str) -> None:
@@ -200,7 +213,7 @@ def chain_of(name: str):
 
 
 @settings(max_examples=3, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(changes=schedule)
+@given(changes=schedules(ARM_EE_GAINS))
 def test_fused_arm_equals_general_under_random_changes(changes):
     chain = chain_of("fetch")
     build = lambda flow, spheres: standalone_arm(chain, obstacles=spheres, flow=flow,   # noqa: E731
@@ -209,7 +222,7 @@ def test_fused_arm_equals_general_under_random_changes(changes):
 
 
 @settings(max_examples=2, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(changes=schedule)
+@given(changes=schedules(WHOLE_BODY_EE_GAINS))
 def test_fused_whole_body_equals_general_under_random_changes(changes):
     from robots.fetch import WHEEL_RADIUS, WHEEL_SEPARATION
     chain = chain_of("fetch")

@@ -21,11 +21,22 @@ class FastCall:
         self.entry = None
 
     def __call__(self, *args):
-        if self.entry is None:
-            result = self.kernel(*args)
-            signature = tuple(numba.typeof(a) for a in args)
-            overload = self.kernel.overloads.get(signature)
-            if overload is not None:
-                self.entry = overload.entry_point
-            return result
-        return self.entry(*args)
+        result = self.kernel(*args)
+        signature = tuple(numba.typeof(a) for a in args)
+        overload = self.kernel.overloads.get(signature)
+        if overload is not None:
+            self.entry = overload.entry_point
+            self.__class__ = _resolved(self.entry)
+        return result
+
+
+_RESOLVED: dict = {}
+
+
+def _resolved(entry) -> type:
+    """A FastCall subclass whose __call__ IS `entry`: a built-in function is not bound as a method,
+    so calling the instance calls entry(*args) with no Python frame in between (0.2 to 0.4 us of
+    the 1 us a call with eight arrays takes; a control tick makes a dozen)."""
+    if entry not in _RESOLVED:
+        _RESOLVED[entry] = type("ResolvedFastCall", (FastCall,), {"__call__": entry, "__slots__": ()})
+    return _RESOLVED[entry]

@@ -4,7 +4,8 @@ plan) are fed the same observations for 300 ticks while random changes hit both 
 dynamics and proprioceptive precisions (in place and replaced), goal gains, the hand's and the
 joint attractors' max speeds, the attractor coupling N, joint-limit repulsors, the base coupling
 kappa, new goals, and spheres appearing next to the arm, kept 8 or 11 cm from its segments
-(inside the repulsors' 12 cm range) as it moves, and leaving. Commands and beliefs agree to 1e-9 every tick.
+(inside the repulsors' 12 cm range) as it moves, and leaving (cubes in the spheres' places in a
+fixed schedule, for the box query). Commands and beliefs agree to 1e-9 every tick.
 
 Closer, the repulsors' 1/d^5 curvature makes the comparison meaningless: at 3 cm the implicit
 step's system has condition numbers 1e14 to 1e20 (measured on the general path), and at 5 cm the
@@ -13,12 +14,13 @@ from 1e-15 to 1e-12 in 40 ticks and to 1e-3 in 160 (measured, whole body); not c
 A base coupling kappa above 1 amplifies rounding too, in the transient after a new goal: on the
 general path alone, a 1e-13 nudge of the ee belief grew to 1.5e-9 (kappa 2) and 1.7e-8 (kappa 4)
 within 50 ticks, and stayed 1e-13 at kappa 0.5 and 1 (a falsifying example with kappa 4 had the
-two paths 8.5e-9 apart); the sampled kappas stay at or below 1. The whole body's hand gain 3 with
-a coupling N amplifies rounding too, while its commands reach 2 to 4 in norm: on the general
-path alone, a 1e-13 nudge of the ee belief when N is set grew to 8e-8 (N from seed 0) and 2e-4
-(seed 1) within 40 ticks (the two paths were 1e-8 and 3e-4 apart); with gain 2 or 1 the two
-paths stay 1e-12 apart for the same N (seeds 0 to 5), and the arm alone at gain 3 within 1e-12,
-so the whole body's sampled hand gains stop at 2."""
+two paths 8.5e-9 apart); the sampled kappas stay at or below 1. A hand-goal coupling N of
+entries N(0, 0.05^2) makes the whole body chaotic in some schedules: on the general path alone, a
+1e-13 nudge of the ee belief when N is set grew to 8e-8 (hand gain 3, N from seed 0), 2e-4 (seed
+1) and 3e-2 (gain 2, seed 446, with a g_e precision change) (the two paths were 1e-8, 3e-4 and
+5e-4 apart). With entries N(0, 0.02^2) those schedules keep the paths within 1e-13, and such an
+N still moves the commands by 0.13 to 0.78 rad/s (so a coupling that failed to reach a path
+would show): the sampled couplings are of that size."""
 from __future__ import annotations
 
 import numpy as np
@@ -41,29 +43,23 @@ RADIUS = 0.05
 DECLARED: dict[int, dict] = {}              # controller -> factor name -> its declared precision
 
 scale = st.sampled_from([0.3, 0.5, 2.0, 10.0])     # times the declared value
-ARM_EE_GAINS, WHOLE_BODY_EE_GAINS = (0.5, 1.0, 3.0), (0.5, 1.0, 2.0)      # see the module docstring
 
 
-def schedules(ee_gains) -> st.SearchStrategy:
-    """Lists of (tick, change), the hand's goal gain drawn from `ee_gains`."""
-    return st.lists(st.tuples(st.integers(0, TICKS - 1), change(ee_gains)), min_size=4, max_size=14)
-
-
-def change(ee_gains) -> st.SearchStrategy:
-    return st.one_of(
-        st.tuples(st.just("precision"), st.sampled_from(["g_e0", "g_e3", "g_ee", "ee_dynamics", "joint_dynamics2",
-                                                          "link_dynamics4"]), scale, st.booleans()),
-        st.tuples(st.just("proprio"), scale, st.booleans()),
-        st.tuples(st.just("joint_gain"), st.integers(0, 6), st.sampled_from([0.0, 0.3, 2.0])),
-        st.tuples(st.just("ee_gain"), st.sampled_from(ee_gains)),
-        st.tuples(st.just("max_speed"), st.sampled_from([0.02, 0.1, np.inf])),
-        st.tuples(st.just("joint_speed"), st.integers(0, 6), st.sampled_from([0.05, 0.5, np.inf])),
-        st.tuples(st.just("coupling"), st.integers(0, 2 ** 16)),
-        st.tuples(st.just("limits"), st.integers(0, 6), st.sampled_from([0.0, 0.002, 0.05]), st.sampled_from([0.05, 0.3])),
-        st.tuples(st.just("spheres"), st.integers(0, 2 ** 16), st.sampled_from([0.08, 0.11, None])),
-        st.tuples(st.just("goal"), st.integers(0, 2 ** 16)),
-        st.tuples(st.just("kappa"), st.sampled_from([0.2, 0.5, 1.0])),
-    )
+change = st.one_of(
+    st.tuples(st.just("precision"), st.sampled_from(["g_e0", "g_e3", "g_ee", "ee_dynamics", "joint_dynamics2",
+                                                      "link_dynamics4"]), scale, st.booleans()),
+    st.tuples(st.just("proprio"), scale, st.booleans()),
+    st.tuples(st.just("joint_gain"), st.integers(0, 6), st.sampled_from([0.0, 0.3, 2.0])),
+    st.tuples(st.just("ee_gain"), st.sampled_from([0.5, 1.0, 3.0])),
+    st.tuples(st.just("max_speed"), st.sampled_from([0.02, 0.1, np.inf])),
+    st.tuples(st.just("joint_speed"), st.integers(0, 6), st.sampled_from([0.05, 0.5, np.inf])),
+    st.tuples(st.just("coupling"), st.integers(0, 2 ** 16)),
+    st.tuples(st.just("limits"), st.integers(0, 6), st.sampled_from([0.0, 0.002, 0.05]), st.sampled_from([0.05, 0.3])),
+    st.tuples(st.just("spheres"), st.integers(0, 2 ** 16), st.sampled_from([0.08, 0.11, None])),
+    st.tuples(st.just("goal"), st.integers(0, 2 ** 16)),
+    st.tuples(st.just("kappa"), st.sampled_from([0.2, 0.5, 1.0])),
+)
+schedule = st.lists(st.tuples(st.integers(0, TICKS - 1), change), min_size=4, max_size=14)
 
 
 def apply(controller, spheres, item, root: str) -> None:
@@ -97,7 +93,7 @@ def apply(controller, spheres, item, root: str) -> None:
     elif kind == "coupling":
         rng = np.random.default_rng(args[0])
         coupling = np.zeros((7, 7))
-        coupling[:3, :3] = rng.normal(scale=0.05, size=(3, 3))
+        coupling[:3, :3] = rng.normal(scale=0.02, size=(3, 3))    # see the module docstring
         if args[0] % 2:
             arm.ee_goal.coupling = coupling                     # replaced
         else:
@@ -170,8 +166,8 @@ def assert_same(general, fused, out_general, out_fused) -> None:
 
 def run(build, root: str, changes, whole_body: bool, boxes: bool = False) -> int:
     """The two paths side by side for TICKS ticks; returns the ticks with a repulsor acting."""
-    sphere_sources = [MovingBoxes() if boxes else MovingSpheres(FAR, np.full(3, RADIUS)) for _ in range(2)]
-    general, fused = (build(FlowParams(fused=f), source) for f, source in zip((False, True), sphere_sources))
+    sources = [MovingBoxes() if boxes else MovingSpheres(FAR, np.full(3, RADIUS)) for _ in range(2)]
+    general, fused = (build(FlowParams(fused=f), source) for f, source in zip((False, True), sources))
     q, velocity, wheels, pose = np.zeros(7), np.zeros(7), np.zeros(2), np.zeros(3)
     observe = lambda: ({"joint": q, "joint_vel": velocity, "wheel_pos": wheels, "base_pose": pose,   # noqa: E731
                         "is_holding": np.zeros(1)} if whole_body else {"joint": q, "joint_vel": velocity})
@@ -180,18 +176,18 @@ def run(build, root: str, changes, whole_body: bool, boxes: bool = False) -> int
     by_tick: dict[int, list] = {}
     for tick, item in changes:
         by_tick.setdefault(tick, []).append(item)
-    apply(general, sphere_sources[0], ("goal", 7), root)
-    apply(fused, sphere_sources[1], ("goal", 7), root)
+    apply(general, sources[0], ("goal", 7), root)
+    apply(fused, sources[1], ("goal", 7), root)
     spheres, acting = SphereSchedule(), 0
     for tick in range(TICKS):
         for item in by_tick.get(tick, []):
             if item[0] == "spheres":
                 spheres.set(*item[1:])
                 continue
-            for controller, source in zip((general, fused), sphere_sources):
+            for controller, source in zip((general, fused), sources):
                 apply(controller, source, item, root)
         centres = spheres.centres(general.handles.arm)
-        for source in sphere_sources:
+        for source in sources:
             source.move(centres)
         out_general, out_fused = general.step(observe()), fused.step(observe())
         assert_same(general, fused, out_general, out_fused)
@@ -213,7 +209,7 @@ def chain_of(name: str):
 
 
 @settings(max_examples=3, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(changes=schedules(ARM_EE_GAINS))
+@given(changes=schedule)
 def test_fused_arm_equals_general_under_random_changes(changes):
     chain = chain_of("fetch")
     build = lambda flow, spheres: standalone_arm(chain, obstacles=spheres, flow=flow,   # noqa: E731
@@ -222,7 +218,7 @@ def test_fused_arm_equals_general_under_random_changes(changes):
 
 
 @settings(max_examples=2, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(changes=schedules(WHOLE_BODY_EE_GAINS))
+@given(changes=schedule)
 def test_fused_whole_body_equals_general_under_random_changes(changes):
     from robots.fetch import WHEEL_RADIUS, WHEEL_SEPARATION
     chain = chain_of("fetch")

@@ -22,8 +22,7 @@ from fg_engine.continuous.fused_flow import GaussNewtonLowering, TermGroup, plac
 from models.haif.base import HeadingGoal
 from models.haif.dynamics_kernels import ATTRACTOR, HEADING, LIMIT, REST, SEGMENT, dynamics_terms, factor_activity
 from models.haif.obstacle_force import ObstaclePort, SegmentRepulsor
-from models.haif.obstacle_queries import (nearest_samples, refresh_box_segments, refresh_sphere_segments, segment_normals,
-                                          segment_samples)
+from models.haif.obstacle_queries import refresh_box_segments, refresh_from, refresh_sphere_segments, segment_samples
 from models.obstacles import BoxObstacles, SphereObstacles
 
 CODES = {Attractor: ATTRACTOR, LimitRepulsor: LIMIT, Rest: REST, HeadingGoal: HEADING, SegmentRepulsor: SEGMENT}
@@ -131,6 +130,7 @@ class DynamicsGroup(TermGroup):
         self._segment_batches()
         self.terms, self.activity = FastCall(dynamics_terms), FastCall(factor_activity)
         self.refresh_spheres, self.refresh_boxes = FastCall(refresh_sphere_segments), FastCall(refresh_box_segments)
+        self.refresh_from = FastCall(refresh_from)
         return blocks
 
     def _bind(self, force, code, o, dim, total) -> None:
@@ -209,9 +209,10 @@ class DynamicsGroup(TermGroup):
 
     def _refresh_segments(self, query, fractions, index, par_at, forces, own0, other0, changed, answers) -> None:
         """SegmentRepulsor.refresh for every force of one query, with one call of the query.
-        answers: the sphere kernel's buffers (s, inside, point, normal, near), then the rows of
+        answers: the refresh kernels' buffers (s, inside, point, normal, near), then the rows of
         point and normal per force; a near force's point and normal are those rows, rewritten
         every tick it stays near."""
+        X, shared = self.layout.X, (self.par, par_at, self.force_on, index, changed, *answers[:5])
         latest = query.query if isinstance(query, ObstaclePort) else None
         kind = type(latest)
         if kind is SphereObstacles or kind is BoxObstacles:   # the port's own compiled answer, in one kernel call
@@ -219,34 +220,21 @@ class DynamicsGroup(TermGroup):
                 return                                    # no obstacle now, none near before: nothing changes
             shape = (latest.radii,) if kind is SphereObstacles else (latest.halves, latest.rotations)
             refresh = self.refresh_spheres if kind is SphereObstacles else self.refresh_boxes
-            any_near = refresh(self.layout.X, own0, other0, fractions, latest.centres, *shape, self.par, par_at,
-                               self.force_on, index, changed, *answers[:5])
-            s, inside, _, _, near, points, normals = answers
-            self._note_near(any_near)
-            self._segment_state(forces, changed.nonzero()[0], s, inside, points, normals, near)
-            return
-        if getattr(query, "empty", False):
+            any_near = refresh(X, own0, other0, fractions, latest.centres, *shape, *shared)
+        elif getattr(query, "empty", False):
             if not self.any_near:
                 return                                    # nothing near before, nothing now
-            near, s, inside, point, normal = np.zeros(len(forces), np.bool_), None, None, None, None  # none near
-        else:
-            points = segment_samples(self.layout.X, own0, other0, fractions)
-            distance, closest = query.nearest(points)
-            n = len(forces)
-            near, s, inside, point = np.empty(n, np.bool_), np.empty(n), np.empty(n, np.bool_), np.empty((n, 3))
-            nearest_samples(np.asarray(distance, float), np.asarray(closest, float), fractions,
-                            self.par[par_at + 1], s, inside, point, near)
-            if not self.any_near and not near.any():
-                return                                    # none near now or before: nothing changes
-            normal = np.empty((n, 3))
-            segment_normals(self.layout.X, own0, other0, s, inside, point, normal)
-            self.par[par_at + 2], self.par[par_at + 3] = s, inside
-            self.par[(par_at + 4)[:, None] + np.arange(3)] = point
-            self.par[(par_at + 7)[:, None] + np.arange(3)] = normal
-        before = self.force_on[index]
-        self.force_on[index] = near
-        self._note_near(bool(near.any()))
-        self._segment_state(forces, (near | before).nonzero()[0], s, inside, point, normal, near)
+            changed[:] = self.force_on[index]             # those near before let go
+            self.force_on[index] = False
+            answers[4][:] = False                         # near: none
+            any_near = False
+        else:                                             # any other query: its answer, then the same choice
+            distance, closest = query.nearest(segment_samples(X, own0, other0, fractions))
+            any_near = self.refresh_from(X, own0, other0, fractions, np.ascontiguousarray(distance, dtype=float),
+                                         np.ascontiguousarray(closest, dtype=float).reshape(-1, 3), *shared)
+        s, inside, _, _, near, points, normals = answers
+        self._note_near(any_near)
+        self._segment_state(forces, changed.nonzero()[0], s, inside, points, normals, near)
 
     def _note_near(self, batch_near: bool) -> None:
         """any_near after one query's refresh (batch_near: whether any of its forces is near; other

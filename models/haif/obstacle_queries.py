@@ -158,7 +158,7 @@ def boxes_within(X, own, other, fractions, centres, halves, rotations, reach):
     return distance.min() < reach
 
 
-@kernel
+@helper
 def nearest_samples(distance, closest, fractions, gamma, s, inside, point, near):
     """SegmentRepulsor.refresh's choice per repulsor k from the answers for its S samples
     (distance (n * S,), closest (n * S, 3)): the nearest sample (np.argmin: the first minimum, or
@@ -180,7 +180,7 @@ def nearest_samples(distance, closest, fractions, gamma, s, inside, point, near)
             point[k, c] = closest[k * S + best, c]
 
 
-@kernel
+@helper
 def segment_normals(X, own, other, s, inside, point, normal):
     """SegmentRepulsor.refresh's normal for n repulsors (the same operations): e0 = sign (c - p0)
     at p0 = own + s (other - own), sign -1 inside; normal (n, 3) <- e0 / |e0| (0 where |e0| = 0)."""
@@ -199,12 +199,12 @@ def segment_normals(X, own, other, s, inside, point, normal):
 @kernel
 def refresh_sphere_segments(X, own, other, fractions, centres, radii, par, par_at, force_on, index, changed,
                             s, inside, point, normal, near):
-    """segment_samples, sphere_nearest and the repulsors' choice (_refresh_from) in one call, for
+    """segment_samples, sphere_nearest and the repulsors' choice (refresh_from) in one call, for
     n repulsors of one sphere query; returns whether any is near."""
     points = segment_samples(X, own, other, fractions)
     distance, closest = sphere_nearest(points, centres, radii)
-    return _refresh_from(X, own, other, fractions, distance, closest, par, par_at, force_on, index, changed,
-                         s, inside, point, normal, near)
+    return refresh_from(X, own, other, fractions, distance, closest, par, par_at, force_on, index, changed,
+                        s, inside, point, normal, near)
 
 
 @kernel
@@ -213,13 +213,13 @@ def refresh_box_segments(X, own, other, fractions, centres, halves, rotations, p
     """refresh_sphere_segments for a box query (box_nearest)."""
     points = segment_samples(X, own, other, fractions)
     distance, closest = box_nearest(points, centres, halves, rotations)
-    return _refresh_from(X, own, other, fractions, distance, closest, par, par_at, force_on, index, changed,
-                         s, inside, point, normal, near)
+    return refresh_from(X, own, other, fractions, distance, closest, par, par_at, force_on, index, changed,
+                        s, inside, point, normal, near)
 
 
-@helper
-def _refresh_from(X, own, other, fractions, distance, closest, par, par_at, force_on, index, changed,
-                  s, inside, point, normal, near):
+@kernel
+def refresh_from(X, own, other, fractions, distance, closest, par, par_at, force_on, index, changed,
+                 s, inside, point, normal, near):
     """nearest_samples and segment_normals for n repulsors from their samples' answers (distance
     (n * S,), closest (n * S, 3)), the same operations as SegmentRepulsor.refresh (so the same
     numbers; one call instead of several numpy and numba calls per tick, most of a tick's cost

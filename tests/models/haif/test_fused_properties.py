@@ -4,8 +4,9 @@ plan) are fed the same observations for 300 ticks while random changes hit both 
 dynamics and proprioceptive precisions (in place and replaced), goal gains, the hand's and the
 joint attractors' max speeds, the attractor coupling N, joint-limit repulsors, the base coupling
 kappa, new goals, and spheres appearing next to the arm, kept 8 or 11 cm from its segments
-(inside the repulsors' 12 cm range) as it moves, and leaving (cubes in the spheres' places in a
-fixed schedule, for the box query). Commands and beliefs agree to 1e-9 every tick.
+(inside the repulsors' 12 cm range) as it moves, and leaving (in a fixed schedule, cubes in the
+spheres' places for the box query, and ellipsoids for a query without a compiled twin). Commands
+and beliefs agree to 1e-9 every tick.
 
 Closer, the repulsors' 1/d^5 curvature makes the comparison meaningless: at 3 cm the implicit
 step's system has condition numbers 1e14 to 1e20 (measured on the general path), and at 5 cm the
@@ -24,6 +25,7 @@ would show): the sampled couplings are of that size."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 from arms import compiled
@@ -35,6 +37,7 @@ from models.haif.standalone import standalone_arm, standalone_whole_body
 from models.haif.whole_body import BaseGeometry
 from models.haif.obstacle_force import SegmentRepulsor
 from models.obstacles import BoxObstacles, MovingSpheres
+from models.vbgs import EllipsoidObstacles
 from robots.chain import extract_chain
 
 TICKS = 300
@@ -152,6 +155,24 @@ class MovingBoxes:
         return self.boxes
 
 
+class MovingEllipsoids:
+    """Ellipsoids (the perception map's query, EllipsoidObstacles) where the spheres would be, semi-axes
+    RADIUS x (1, 0.7, 0.5) inside the sphere's ball: the path of a query with no compiled twin."""
+
+    FACTOR = 2.0
+
+    def __init__(self) -> None:
+        axes = (RADIUS / self.FACTOR * np.array([1.0, 0.7, 0.5])) ** 2
+        self.covariances = np.array([np.diag(np.roll(axes, k)) for k in range(3)])
+        self.move(FAR)
+
+    def move(self, centres: np.ndarray) -> None:
+        self.ellipsoids = EllipsoidObstacles(centres, self.covariances, self.FACTOR)
+
+    def current(self) -> EllipsoidObstacles:
+        return self.ellipsoids
+
+
 def acting_repulsors(controller) -> int:
     return sum(force.active for factor in controller.graph.factors.values()
                for force, *_ in getattr(factor, "forces", ()) if isinstance(force, SegmentRepulsor))
@@ -164,9 +185,10 @@ def assert_same(general, fused, out_general, out_fused) -> None:
         np.testing.assert_allclose(b.mean, a.mean, rtol=0, atol=1e-9)
 
 
-def run(build, root: str, changes, whole_body: bool, boxes: bool = False) -> int:
-    """The two paths side by side for TICKS ticks; returns the ticks with a repulsor acting."""
-    sources = [MovingBoxes() if boxes else MovingSpheres(FAR, np.full(3, RADIUS)) for _ in range(2)]
+def run(build, root: str, changes, whole_body: bool, source=None) -> int:
+    """The two paths side by side for TICKS ticks; returns the ticks with a repulsor acting.
+    source: the obstacle source's class (default spheres), one for each path."""
+    sources = [source() if source else MovingSpheres(FAR, np.full(3, RADIUS)) for _ in range(2)]
     general, fused = (build(FlowParams(fused=f), source) for f, source in zip((False, True), sources))
     q, velocity, wheels, pose = np.zeros(7), np.zeros(7), np.zeros(2), np.zeros(3)
     observe = lambda: ({"joint": q, "joint_vel": velocity, "wheel_pos": wheels, "base_pose": pose,   # noqa: E731
@@ -236,19 +258,21 @@ def test_a_replaced_proprioceptive_precision_reaches_both_paths():
     run(build, "arm", [(20, ("proprio", 10.0, False)), (150, ("proprio", 0.3, False))], whole_body=False)
 
 
-BOX_CHANGES = [(10, ("spheres", 3, 0.08)), (60, ("max_speed", 0.1)), (110, ("spheres", 5, 0.11)),
+SHAPE_CHANGES = [(10, ("spheres", 3, 0.08)), (60, ("max_speed", 0.1)), (110, ("spheres", 5, 0.11)),
                (150, ("goal", 11)), (200, ("spheres", 8, 0.08)), (260, ("spheres", 0, None))]
 
 
-def test_fused_paths_equal_general_with_boxes_near_the_arm():
-    """Box obstacles take their own compiled query (models.haif.obstacle_queries.refresh_box_segments
-    and boxes_within): cubes appear beside the arm's segments, follow it, move and leave, for the
-    arm and the whole body; the repulsors act on a good share of the ticks."""
+@pytest.mark.parametrize("source", [MovingBoxes, MovingEllipsoids])
+def test_fused_paths_equal_general_with_other_obstacle_shapes_near_the_arm(source):
+    """Boxes take their own compiled query (models.haif.obstacle_queries.refresh_box_segments and
+    boxes_within), ellipsoids the query's own `nearest` and then the compiled choice (refresh_from):
+    they appear beside the arm's segments, follow it, move and leave, for the arm and the whole
+    body; the repulsors act on a good share of the ticks."""
     from robots.fetch import WHEEL_RADIUS, WHEEL_SEPARATION
     chain = chain_of("fetch")
     geometry = BaseGeometry(WHEEL_RADIUS, WHEEL_SEPARATION, tuple(chain.root_pos), tuple(chain.root_quat))
-    arm = lambda flow, source: standalone_arm(chain, obstacles=source, flow=flow,   # noqa: E731
-                                              arm=ArmParams(velocity_precision=1e-4))
-    whole = lambda flow, source: standalone_whole_body(chain, geometry, obstacles=source, flow=flow)  # noqa: E731
-    assert run(arm, "arm", BOX_CHANGES, whole_body=False, boxes=True) > 100
-    assert run(whole, "wb.arm", BOX_CHANGES, whole_body=True, boxes=True) > 100
+    arm = lambda flow, obstacles: standalone_arm(chain, obstacles=obstacles, flow=flow,   # noqa: E731
+                                                 arm=ArmParams(velocity_precision=1e-4))
+    whole = lambda flow, obstacles: standalone_whole_body(chain, geometry, obstacles=obstacles, flow=flow)  # noqa: E731
+    assert run(arm, "arm", SHAPE_CHANGES, whole_body=False, source=source) > 100
+    assert run(whole, "wb.arm", SHAPE_CHANGES, whole_body=True, source=source) > 100

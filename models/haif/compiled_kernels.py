@@ -73,7 +73,8 @@ def _pose_factor(H, g, X, out_off, prev_off, theta_off, slot_out, slot_prev, slo
         half = 0.5 * X[theta_off]
         c, s_ = np.cos(half), np.sin(half)
         lw, lx, ly, lz = multiply_compiled(ow, ox, oy, oz, c, s_ * par[7], s_ * par[8], s_ * par[9])
-        dw, dx, dy, dz = multiply_compiled(ow, ox, oy, oz, -0.5 * s_, 0.5 * c * par[7], 0.5 * c * par[8], 0.5 * c * par[9])
+        dw, dx, dy, dz = multiply_compiled(ow, ox, oy, oz, -0.5 * s_, 0.5 * c * par[7], 0.5 * c * par[8],
+                                           0.5 * c * par[9])
         dw, dx, dy, dz = multiply_compiled(w, x, y, z, dw, dx, dy, dz)
     else:
         lw, lx, ly, lz = ow, ox, oy, oz

@@ -24,7 +24,7 @@ def chain_ee_pose(offset_pos, offset_quat, axis, ee_pos, ee_quat, angles, root, 
         half = 0.5 * angles[j]
         s = np.sin(half)
         aw, ax, ay, az = multiply_compiled(offset_quat[j, 0], offset_quat[j, 1], offset_quat[j, 2], offset_quat[j, 3],
-                                 np.cos(half), s * axis[j, 0], s * axis[j, 1], s * axis[j, 2])
+                                           np.cos(half), s * axis[j, 0], s * axis[j, 1], s * axis[j, 2])
         qw, qx, qy, qz = multiply_compiled(qw, qx, qy, qz, aw, ax, ay, az)
     rx, ry, rz = rotate_compiled(qw, qx, qy, qz, ee_pos[0], ee_pos[1], ee_pos[2])
     qw, qx, qy, qz = multiply_compiled(qw, qx, qy, qz, ee_quat[0], ee_quat[1], ee_quat[2], ee_quat[3])

@@ -42,6 +42,11 @@ class UpdateRule(ABC):
         for the others. The scheduler asks once per graph version. Default: this rule itself."""
         return self
 
+    def compiled_kernels(self) -> tuple:
+        """The numba kernels this rule's sweep calls: the scheduler compiles them together when it
+        plans (fg_engine.precompile, for those with a prototype). Default: none."""
+        return ()
+
 
 @dataclass(eq=False)
 class Level:

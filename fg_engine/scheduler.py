@@ -17,6 +17,7 @@ from fg_engine.events import Event
 from fg_engine.graph import Graph
 from fg_engine.level import Level, UpdateRule
 from fg_engine.lowering import Lowerings
+from fg_engine.precompile import precompile
 from fg_engine.rules import RuleRegistry
 from fg_engine.variables import Variable
 
@@ -75,7 +76,7 @@ class Scheduler:
         """
         return self._run(self.graph.level(name), only)
 
-    def _families(self, level: Level) -> list[tuple[type, UpdateRule, list[Variable]]]:
+    def _families(self, level: Level, compile_now: bool = True) -> list[tuple[type, UpdateRule, list[Variable]]]:
         """(family, the rule that runs it, its variables on `level`) in the order the families run;
         each rule lowered to a fused plan where its factors allow (decided here, once per graph
         version and rule set, before the level's first run)."""
@@ -87,25 +88,33 @@ class Scheduler:
                                  f"{type(variable).__name__} on level {level.name!r}")
             groups[family].append(variable)
         order = self.rules.order() + [t for t in level.rules if t not in self.rules.order()]
-        return [(family, self.rules.rule(family, level.rules).lowered(self.graph, level, groups[family], self.lowerings),
-                 groups[family]) for family in order if family in groups]
+        planned = [(family, self.rules.rule(family, level.rules).lowered(self.graph, level, groups[family],
+                                                                         self.lowerings), groups[family])
+                   for family in order if family in groups]
+        if compile_now:
+            precompile([kernel for _, rule, _ in planned for kernel in rule.compiled_kernels()])
+        return planned
 
     def plan(self) -> None:
         """Decide now, for every level, which rules run and lower them to fused plans (compiling
-        their kernels), so that a level first woken late does not pause or fail mid-run. `step`
-        calls it at its first tick; later declarations are planned again at the level's next run."""
-        for level in self.graph.levels_top_down():
-            self._planned(level)
+        their kernels, every level's together), so that a level first woken late does not pause
+        or fail mid-run. `step` calls it at its first tick; later declarations are planned again
+        at the level's next run."""
+        kernels = [kernel for level in self.graph.levels_top_down()
+                   for _, rule, _ in self._planned(level, compile_now=False) for kernel in rule.compiled_kernels()]
+        precompile(kernels)
 
     def running_rules(self, name: str) -> dict[type, UpdateRule]:
         """family -> the rule that runs it on level `name` (a fused plan where it lowered)."""
         return {family: rule for family, rule, _ in self._planned(self.graph.level(name))}
 
-    def _planned(self, level: Level) -> list[tuple[type, UpdateRule, list[Variable]]]:
+    def _planned(self, level: Level, compile_now: bool = True) -> list[tuple[type, UpdateRule, list[Variable]]]:
+        """The level's plan (cached); a new plan's kernels are compiled at once unless compile_now
+        is False (`plan` compiles every level's together)."""
         # Rules can be swapped on a level or registered at any time, so the key includes them.
         key = ("families", level.name, id(self.rules), self.rules.version, id(self.lowerings), self.lowerings.version,
                tuple(level.rules), tuple(map(id, level.rules.values())))
-        return self.graph.cached(key, lambda: self._families(level))
+        return self.graph.cached(key, lambda: self._families(level, compile_now))
 
     def _run(self, level: Level, only: type | None = None) -> list[Event]:
         self._pending.pop(level.name, None)

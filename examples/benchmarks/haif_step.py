@@ -18,8 +18,10 @@
 Prints one JSON line: {"haif_update_ms", "mink_step_ms", "whole_body_tick_ms",
 "whole_body_far_boxes_tick_ms", "whole_body_obstacle_tick_ms", "whole_body_obstacles_tick_ms",
 ...} (medians). With --first-tick, instead: two lines for the first arm tick of a fresh process
-(imports, the Fetch's chain, the declaration and one tick), numba's cache in a new folder emptied
-and then warm, wall and CPU seconds.
+numba's cache in a new folder emptied and then warm: wall and CPU seconds of the whole process
+(imports, the Fetch model, its chain, the declaration and one tick) and `part_s`, the arm's part:
+the declaration, its reset and goal, and the first tick (every compile the arm needs happens in it;
+with a second CPU, fg_engine.precompile compiles the plan's kernels side by side).
 
     python examples/benchmarks/haif_step.py [--ticks 300] [--seed 0] [--first-tick]
 """
@@ -64,11 +66,13 @@ from robots.fetch import fetch_spec
 model = fetch_spec().compile()
 data = mujoco.MjData(model)
 mujoco.mj_forward(model, data)
+tick = time.perf_counter()
 arm = standalone_arm(extract_chain(model, "ee", root="torso_lift_link", data=data), arm=ArmParams(velocity_precision=1e-4))
 arm.reset({"joint": np.zeros(7)})
 arm.write_goal(GoalSet(ee_position=np.array([0.6, 0.2, 1.0])))
 arm.step({"joint": np.zeros(7), "joint_vel": np.zeros(7)})
-print(json.dumps(dict(wall=time.perf_counter() - wall, cpu=time.process_time() - cpu)))
+print(json.dumps(dict(wall=time.perf_counter() - wall, cpu=time.process_time() - cpu,
+                      part=time.perf_counter() - tick)))
 """
 
 
@@ -166,10 +170,11 @@ def path_spheres(path: np.ndarray, count: int = 20, radius: float = 0.05, seed: 
     return StaticObstacles(SphereObstacles(centres, np.full(count, radius)))
 
 
-def time_whole_body(ticks, obstacle: bool = False, source=None, record=None) -> list[float]:
+def time_whole_body(ticks, obstacle: bool = False, source=None, record=None, plans=None) -> list[float]:
     """obstacle: a sphere kept 0.3 m beside the end effector, inside the obstacle range (so the
     level takes its short step every tick); source: another obstacle source to feed; record: a
-    dict that gets the hand path ("path") and the ticks with an acting repulsor ("repulsor_ticks")."""
+    dict that gets the hand path ("path") and the ticks with an acting repulsor ("repulsor_ticks");
+    plans: a list that gets the controller (tests read its plans)."""
     spec = fetch_spec()
     model = spec.compile()
     data = mujoco.MjData(model)
@@ -178,6 +183,8 @@ def time_whole_body(ticks, obstacle: bool = False, source=None, record=None) -> 
     sphere = MovingSpheres(np.zeros((1, 3)), np.array([0.05])) if obstacle else None
     controller = fetch_whole_body(robot, obstacles=sphere or source)
     controller.write_goal(GoalSet(ee_position=np.array([2.5, 0.5, 0.75])))
+    if plans is not None:
+        plans.append(controller)
     samples, path, acting = [], [], 0
     repulsors = [force for factor in controller.graph.factors.values() for force, _, _ in getattr(factor, "forces", ())
                  if isinstance(force, SegmentRepulsor)]

@@ -146,6 +146,9 @@ class FusedActionFlow(UpdateRule):
     def __init__(self, flow: ActionFlow, layout: LevelLayout, fused: dict) -> None:
         self.flow, self.layout, self.fused = flow, layout, fused
 
+    def compiled_kernels(self) -> tuple:
+        return tuple(kernel for _, lowering in self.fused.values() for kernel in lowering.kernels)
+
     def sweep(self, graph: Graph, level: Level, variables: list[Variable]) -> None:
         self.layout.check()
         flow = self.flow

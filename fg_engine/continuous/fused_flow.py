@@ -51,6 +51,8 @@ class TermGroup(ABC):
 
     #: False for groups of factors without energy: the plan neither refreshes nor assembles them
     writes = True
+    #: the numba kernels its refresh and assemble call (compiled together when the plan is built)
+    kernels: tuple = ()
 
     def __init__(self, layout: LevelLayout) -> None:
         self.layout = layout
@@ -104,6 +106,9 @@ class GaussNewtonLowering(Lowering):
 class ActionNewtonLowering(Lowering):
     """A factor kind whose action Newton step (fg_engine.continuous.flow.ActionFlow) is compiled."""
 
+    #: the numba kernels `newton_step` calls (compiled together when the plan is built)
+    kernels: tuple = ()
+
     @abstractmethod
     def newton_step(self, factor: Factor, layout: LevelLayout, gain: float, damping: float, bounds=None) -> bool:
         """a <- a - gain (S^T Pi S + damping I)^-1 S^T Pi eps for `factor`'s action, then clipped
@@ -132,6 +137,7 @@ class FusedGaussNewton(UpdateRule):
                 mark_block(pattern, *block)
         self.switched = [grp for grp in groups if grp.switched()]
         self.groups = [grp for grp in groups if grp.writes]
+        self._kernels = (implicit_update,) + tuple(kernel for grp in self.groups for kernel in grp.kernels)
         for f in general:
             mark_block(pattern, [s for v, row in _general_columns(f) if slots(v, row) >= 0
                                  for s in range(slots(v, row), slots(v, row) + v.dim)])
@@ -155,6 +161,9 @@ class FusedGaussNewton(UpdateRule):
             wrapped += [layout.offset(v) + i for i in compiled[1]]
         self.unit_blocks = np.array(unit, np.int64).reshape(-1, 2)
         self.wrapped = np.array(wrapped, np.int64)
+
+    def compiled_kernels(self) -> tuple:
+        return self._kernels
 
     @staticmethod
     def _linked(rows: list[tuple[Variable, int]], groups: list[TermGroup], general: list) -> np.ndarray:

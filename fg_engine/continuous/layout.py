@@ -76,7 +76,7 @@ class LevelLayout:
         return self._offsets[id(variable)] + row * variable.dim
 
 
-@kernel
+@kernel(prototype="F1 F2 F1 F1 f f I2 I1 I1 I1 I2 I2 I1 I1")
 def implicit_update(X, H, g, delta, h, damping, var_rows, lower_ptr, lower_idx, upper_ptr, upper_runs,
                     unit_blocks, wrapped, flat):
     """One linearly implicit step in place on X from the assembled (H (N, N), g (N,)).

@@ -30,7 +30,8 @@ from fg_engine.discrete.fused_kernels import MINVAL, NONE, copy_into, joint_weig
 MAX_KEYS = 256
 
 
-@kernel(fastmath=True)
+@kernel(fastmath=True, prototype=("F1 I3 I1 I1 I1 I1 I1 I2 I2 I1 F1 I1 I1 I1 I1 I1 I1 I2 I2 I2 I1 I1 F1 F1 F1 I1 "
+                                  "b b I2 I2 F1 F1 I1 F1 F1 F1 I1 F4 I3 F4 F4 I3 F2 F1 F2"))
 def neg_efe(q0, policy_cols, t_target_start, t_target_size, t_par_start, t_par_len, t_npar, t_dstart,
             t_dsize, t_b_start, b_flat, t_ncols, a_start, a_tstride, a_nobs, a_len, a_ndeps, a_dstart, a_dsize,
             a_dtrans, h_start, h_tstride, h_flat, a_flat, c_flat, c_start, use_utility, use_info, fold, f_start,

@@ -33,6 +33,10 @@ class FusedSchedule(ABC):
     def run_mixed(self, kernels, packed: PackedMessages, general: list[list[MessageFactor]]) -> None:
         """Update the states in place, adding general[f]'s messages to state f's packed ones."""
 
+    @abstractmethod
+    def kernel(self, kernels):
+        """The kernel of `kernels` (fg_engine.discrete.fused_kernels) that `run` calls."""
+
 
 def _lowered_message(kernels, packed: PackedMessages, q: np.ndarray, f: int, out: np.ndarray) -> np.ndarray:
     """ln prior + packed messages for state f (out: a scratch vector of q's length)."""
@@ -48,6 +52,9 @@ class FusedParallel(FusedSchedule):
 
     def __init__(self, num_iter: int = 16) -> None:
         self.num_iter = int(num_iter)
+
+    def kernel(self, kernels):
+        return kernels.parallel_fixed_point
 
     def run(self, kernels, packed: PackedMessages) -> np.ndarray:
         p, lay = packed, packed.layout
@@ -82,6 +89,9 @@ class FusedSequential(FusedSchedule):
 
     def __init__(self, max_sweeps: int = 64, tol: float = 1e-10) -> None:
         self.max_sweeps, self.tol = int(max_sweeps), float(tol)
+
+    def kernel(self, kernels):
+        return kernels.coordinate_ascent
 
     def run(self, kernels, packed: PackedMessages) -> np.ndarray:
         p, lay = packed, packed.layout
@@ -120,11 +130,9 @@ class FusedInference(UpdateRule):
         self.kernels = fused_kernels
         self.packed, self.schedule, self.time = packed, schedule, time
         self.general = general if general is not None else [[] for _ in packed.layout.states]
-        # Compile (or load) the kernels this plan uses now, at planning, not at a later tick.
-        if self.mixed:
-            _lowered_message(self.kernels, packed, packed.layout.beliefs(), 0, np.empty(packed.layout.length))
-        else:
-            self.schedule.run(self.kernels, packed)
+
+    def compiled_kernels(self) -> tuple:
+        return (self.kernels.add_messages,) if self.mixed else (self.schedule.kernel(self.kernels),)
 
     @property
     def mixed(self) -> bool:

@@ -37,7 +37,7 @@ def joint_weights(q, starts, sizes, first, count, w):
     return n
 
 
-@kernel
+@kernel(prototype="F1 F1 I1 I1 I1 I2 I2 F1 i I1 F1 F1")
 def add_messages(q, ll, mod_start, mod_len, mod_ndeps, dstart, dsize, out, target, factor_of, wpre, wpost):
     """out[i] += sum over tables m of E_{q(other deps)}[ln T_m] at each belief entry i of each
     dependency (target >= 0: only the entries of that factor). mod_len[m] = 0 skips table m.
@@ -86,7 +86,7 @@ def copy_into(src, dst):
         dst[i] = src[i]
 
 
-@kernel
+@kernel(prototype="F1 F1 I1 I1 I1 I2 I2 I1 I1 I1 i F1 F1 F1 F1")
 def parallel_fixed_point(log_prior, ll, mod_start, mod_len, mod_ndeps, dstart, dsize, f_start, f_size, factor_of,
                          num_iter, q, wpre, wpost, msg):
     """pymdp's schedule: q uniform, then num_iter simultaneous updates q = softmax(ln D + messages)
@@ -101,7 +101,7 @@ def parallel_fixed_point(log_prior, ll, mod_start, mod_len, mod_ndeps, dstart, d
             softmax_block(msg, q, f_start[f], f_size[f])
 
 
-@kernel
+@kernel(prototype="F1 F1 I1 I1 I1 I2 I2 I1 I1 I1 i f F1 F1 F1 F1 F1")
 def coordinate_ascent(log_prior, ll, mod_start, mod_len, mod_ndeps, dstart, dsize, f_start, f_size, factor_of,
                       max_sweeps, tol, q, wpre, wpost, msg, old):
     """Sequential mean-field updates from the current q until the largest change is below tol
@@ -121,7 +121,8 @@ def coordinate_ascent(log_prior, ll, mod_start, mod_len, mod_ndeps, dstart, dsiz
     return max_sweeps
 
 
-@kernel(fastmath=True)
+@kernel(fastmath=True, prototype=(
+    "F1 I1 I1 I1 I1 I1 I2 I2 I1 F1 I1 I1 I1 F1 I1 F1 I1 I1 I1 I2 I2 I1 I1 I1 I1 I1 I1 i F1 F1 F1 F1 F1"))
 def reduce_free(q0, free_r, t_target_start, t_target_size, t_par_len, t_npar, t_dstart, t_dsize, t_b_start,
                 b_flat, r_mod, r_nobs, r_table_start, r_table_flat, r_h_start, r_h_flat, r_map_start, r_len,
                 config_of, r_fdstart, r_fdsize, r_nfree, a_start, a_tstride, a_len, h_start, h_tstride,

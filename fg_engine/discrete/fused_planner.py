@@ -213,8 +213,9 @@ class FusedPlanning(UpdateRule):
     def __init__(self, planners: list[PackedPlanner], general: list[PolicyPlanner],
                  selection: ActionSelection | None) -> None:
         self.planners, self.general, self.selection = planners, general, selection
-        for packed in planners:                    # compile (or load) the kernels now, not at a later tick
-            packed.neg_efe()
+
+    def compiled_kernels(self) -> tuple:
+        return tuple(kernel for packed in self.planners for kernel in (packed.efe.neg_efe, packed.kernels.reduce_free))
 
     def sweep(self, graph: Graph, level: Level, variables: list) -> None:
         for packed in self.planners:

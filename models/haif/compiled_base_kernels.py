@@ -78,7 +78,7 @@ def _root_factor(H, g, X, idx, par):
     _accumulate(H, g, J, slots, par[14:21], y - pred)
 
 
-@kernel
+@kernel(prototype="F2 F1 F1 I2 F2 I2 F2 I2 B1")
 def drive_terms(H, g, X, base_idx, base_par, root_idx, root_par, sensed, enabled):
     """Every packed base pose factor (base_idx (K, 4), base_par (K, 11)) and arm-root factor
     (root_idx (M, 4), root_par (M, 22)); sensed (K + M, 2): X offsets of each one's sensed previous

@@ -126,7 +126,7 @@ def _pose_factor(H, g, X, out_off, prev_off, theta_off, slot_out, slot_prev, slo
     _accumulate_pose(H, g, J, slots, par[10:17], eps)
 
 
-@kernel
+@kernel(prototype="F2 F1 F1 I2 F2 B1")
 def pose_terms(H, g, X, idx, par, enabled):
     """Every packed pose factor (idx (K, 6) as _pose_factor's offsets and slots, par (K, 19):
     pos 3, quat 4, axis 3, pi 7, input weights prev and theta) whose `enabled` flag is set."""

@@ -187,7 +187,7 @@ def _force_exists(frc, par, force_on, j, dim):
     return False
 
 
-@kernel
+@kernel(prototype="I2 I2 F1 B1 B1")
 def factor_activity(fac, frc, par, force_on, active):
     """active (K,) <- whether each factor has a force that exists this tick (DynamicsFactor.active)."""
     for k in range(fac.shape[0]):
@@ -198,7 +198,7 @@ def factor_activity(fac, frc, par, force_on, active):
                 break
 
 
-@kernel
+@kernel(prototype="F2 F1 F1 I2 I1 F1 I2 F1 B1 I2 B1 B1")
 def dynamics_terms(H, g, X, fac, cols, pi, frc, par, mask, sources, force_on, enabled):
     """fac (K, 8) per factor: X offset of x, dim, first force, force count, first column slot in
     `cols`, column count (x', x, sources), offset of its precision in pi, -; cols: the slot of

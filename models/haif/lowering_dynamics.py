@@ -68,6 +68,8 @@ def _row_ranges(factor, dim: int, columns: int, zcols: dict) -> tuple[np.ndarray
 
 
 class DynamicsGroup(TermGroup):
+    kernels = (dynamics_terms, factor_activity)
+
     def columns(self, factor):
         return [(factor.variable, 1), (factor.variable, 0)] + [(v, 0) for v in factor.variables[1:]]
 

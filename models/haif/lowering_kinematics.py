@@ -92,6 +92,8 @@ class _PackedGroup(TermGroup):
 
 
 class PoseGroup(_PackedGroup):
+    kernels = (pose_terms,)
+
     def columns(self, factor):
         return [(factor.output, 0)] + [(v, 0) for v in factor.inputs]
 
@@ -127,6 +129,8 @@ class PoseGroup(_PackedGroup):
 
 class DriveGroup(_PackedGroup):
     """Base pose factors first, then arm-root factors (each list in the order added)."""
+
+    kernels = (drive_terms,)
 
     def add(self, factor):
         super().add(factor)

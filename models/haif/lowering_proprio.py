@@ -29,7 +29,7 @@ def _errors(X, comp, sensed, applied, dt, periodic, j, n):
     return position, sensed[n + j] + da - X[comp[j, 1]]
 
 
-@kernel
+@kernel(prototype="F2 F1 F1 I2 F1 F1 F1 f B1")
 def proprio_terms(H, g, X, comp, sensed, applied, pi, dt, periodic):
     """comp (n, 5) per component: X offsets of its value, velocity and action, its value and
     velocity slots; sensed (2n,), applied (n,), pi (2n,) as Proprioception holds them."""
@@ -45,7 +45,7 @@ def proprio_terms(H, g, X, comp, sensed, applied, pi, dt, periodic):
             g[s1] -= pi[n + j] * velocity
 
 
-@kernel
+@kernel(prototype="F1 I2 F1 F1 F1 f B1 f f F1 F1 b")
 def proprio_action(X, comp, sensed, applied, pi, dt, periodic, gain, damping, low, high, clip):
     """The Newton step on the action's components; then clipped to [low, high] if `clip`."""
     n = comp.shape[0]
@@ -79,6 +79,8 @@ def _components(factor: Proprioception, layout, slots=None) -> np.ndarray:
 
 
 class ProprioGroup(TermGroup):
+    kernels = (proprio_terms,)
+
     def columns(self, factor):
         return [(b, row) for b in factor.beliefs for row in (0, 1)]
 
@@ -113,6 +115,8 @@ class ProprioGroup(TermGroup):
 
 class ProprioLowering(GaussNewtonLowering, ActionNewtonLowering):
     """Velocity-control proprioception: belief terms and the action's Newton step."""
+
+    kernels = (proprio_action,)
 
     def __init__(self) -> None:
         self._packed: dict[int, tuple] = {}         # id(factor) -> (layout, components, dt, S, factor)

@@ -99,6 +99,9 @@ class ObstacleSwitch(UpdateRule):
             switch.layout, switch._ends = layout, (offsets[:-1].copy(), offsets[1:].copy())
         return switch
 
+    def compiled_kernels(self) -> tuple:
+        return self.far.compiled_kernels() + self.near.compiled_kernels()
+
     def obstacle_in_range(self) -> bool:
         if self.port.empty:
             return False

@@ -1,0 +1,129 @@
+"""Compiling a plan's kernels side by side on a fresh machine, before its first tick.
+
+numba compiles one function at a time, under a process-wide lock, and a fused plan's kernels are
+seconds each on an emptied cache (the arm level: about 10 s in all). `precompile(kernels)` takes
+the kernels declared with a prototype (`fg_engine.compiled.kernel(prototype=...)`), keeps those
+neither in memory nor in numba's on-disk cache, and compiles them in parallel: up to one worker
+process per spare CPU (`fg_engine.compile_worker`) writes its share into the cache while this
+process compiles the rest; this process then loads the workers' results from the cache. The
+compiled code is the same whichever process compiled it, so what the kernels compute does not
+change. Shares are balanced by the bytecode size of each kernel and the helpers it calls.
+
+A worker that fails (or a cache it cannot write) costs nothing but time: whatever the cache
+lacks afterwards is compiled here. `FG_ENGINE_COMPILE_WORKERS` caps the workers (0: compile
+everything in this process).
+"""
+from __future__ import annotations
+
+import os
+import pickle
+import subprocess
+import sys
+from typing import Iterable
+
+# What starting a worker costs (importing numba and the kernel's modules), in bytecode bytes of
+# compile work: about 0.5 s, against about 1 s per 1,500 bytes (measured on the arm's kernels).
+_WORKER_START = 800
+
+
+def precompile(kernels: Iterable) -> list:
+    """Compile (or load) every prototyped kernel in `kernels` now; returns the (kernel, argument
+    types) pairs that were missing from memory and cache (compiled here or by a worker)."""
+    pending = _missing(kernels)
+    if not pending:
+        return []
+    shares = _shares(pending, _workers(len(pending)))
+    workers = [_start(share) for share in shares[1:]]
+    for dispatcher, signature in shares[0]:
+        dispatcher.compile(signature)
+    for worker in workers:
+        _wait(worker)
+    for dispatcher, signature in pending:       # from the cache the workers wrote (or compiled here)
+        dispatcher.compile(signature)
+    return pending
+
+
+def _missing(kernels: Iterable) -> list:
+    pending, seen = [], set()
+    for dispatcher in kernels:
+        signature = getattr(dispatcher, "prototype", None)
+        if signature is None or id(dispatcher) in seen:
+            continue
+        seen.add(id(dispatcher))
+        if signature in dispatcher.overloads or _cached(dispatcher, signature):
+            if signature not in dispatcher.overloads:
+                dispatcher.compile(signature)   # a cache hit: load it now, as a first call would
+            continue
+        pending.append((dispatcher, signature))
+    return pending
+
+
+def _cached(dispatcher, signature) -> bool:
+    """Whether numba's on-disk cache holds this overload (its index for the function's current source)."""
+    cache = getattr(dispatcher, "_cache", None)
+    try:
+        key = cache._index_key(signature, dispatcher.targetctx.codegen())
+        return key in cache._cache_file._load_index()
+    except AttributeError:                      # no disk cache (numba's NullCache): compile here
+        return False
+
+
+def _workers(count: int) -> int:
+    cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    limit = os.environ.get("FG_ENGINE_COMPILE_WORKERS")
+    spare = cpus - 1 if limit is None else min(cpus - 1, int(limit))
+    return max(0, min(spare, count - 1))
+
+
+def _cost(dispatcher, seen: set | None = None) -> int:
+    """Bytecode bytes of the kernel and of every compiled function it calls (each counted once)."""
+    seen = set() if seen is None else seen
+    function = dispatcher.py_func
+    if id(function) in seen:
+        return 0
+    seen.add(id(function))
+    total = len(function.__code__.co_code)
+    for name in function.__code__.co_names:
+        callee = function.__globals__.get(name)
+        if hasattr(callee, "py_func") and hasattr(callee, "overloads"):
+            total += _cost(callee, seen)
+    return total
+
+
+def _shares(pending: list, workers: int) -> list[list]:
+    """pending split into 1 + workers shares (this process first), largest kernels first, each to
+    the share that would finish first (a worker's share starts with its start-up cost)."""
+    loads = [0] + [_WORKER_START] * workers
+    shares: list[list] = [[] for _ in loads]
+    for item in sorted(pending, key=lambda item: -_cost(item[0])):
+        k = loads.index(min(loads))
+        shares[k].append(item)
+        loads[k] += _cost(item[0])
+    return [shares[0]] + [share for share in shares[1:] if share]
+
+
+def _address(dispatcher) -> tuple[str, str]:
+    """(module, attribute) under which a worker finds the same dispatcher."""
+    module = sys.modules[dispatcher.py_func.__module__]
+    for name, value in vars(module).items():
+        if value is dispatcher:
+            return module.__name__, name
+    raise LookupError(f"{dispatcher.py_func.__qualname__} is not a module attribute of {module.__name__}")
+
+
+def _start(share: list):
+    try:
+        job = dict(path=sys.path, items=[(*_address(d), signature) for d, signature in share])
+    except LookupError:
+        return None                             # compiled here afterwards
+    worker = subprocess.Popen([sys.executable, "-m", "fg_engine.compile_worker"], stdin=subprocess.PIPE,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    worker.stdin.write(pickle.dumps(job))
+    worker.stdin.close()
+    return worker
+
+
+def _wait(worker) -> None:
+    if worker is None:
+        return
+    worker.wait()

@@ -70,8 +70,10 @@ def _cached(dispatcher, signature) -> bool:
 
 def _workers(count: int) -> int:
     cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
-    limit = os.environ.get("FG_ENGINE_COMPILE_WORKERS")
-    spare = cpus - 1 if limit is None else min(cpus - 1, int(limit))
+    limit = os.environ.get("FG_ENGINE_COMPILE_WORKERS", "").strip()     # unset or empty: no cap
+    if limit and not limit.isdigit():
+        raise ValueError(f"FG_ENGINE_COMPILE_WORKERS must be a whole number of workers (0: none), got {limit!r}")
+    spare = cpus - 1 if not limit else min(cpus - 1, int(limit))
     return max(0, min(spare, count - 1))
 
 
@@ -116,10 +118,13 @@ def _start(share: list):
         job = dict(path=sys.path, items=[(*_address(d), signature) for d, signature in share])
     except LookupError:
         return None                             # compiled here afterwards
-    worker = subprocess.Popen([sys.executable, "-m", "fg_engine.compile_worker"], stdin=subprocess.PIPE,
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    worker.stdin.write(pickle.dumps(job))
-    worker.stdin.close()
+    try:
+        worker = subprocess.Popen([sys.executable, "-m", "fg_engine.compile_worker"], stdin=subprocess.PIPE,
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        worker.stdin.write(pickle.dumps(job))
+        worker.stdin.close()
+    except OSError:                             # no interpreter to start (an embedded Python): compiled here
+        return None
     return worker
 
 

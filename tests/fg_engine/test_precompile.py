@@ -66,6 +66,17 @@ def test_without_workers_everything_compiles_here(tmp_path) -> None:
     assert alone["loaded"] == [0, 0] and alone["compiled"] == [1, 1] and alone["ready"] == [True, True]
 
 
+def test_a_worker_cap_that_is_not_a_number_is_refused_by_name(monkeypatch) -> None:
+    from fg_engine.precompile import _workers
+    monkeypatch.setenv("FG_ENGINE_COMPILE_WORKERS", "two")
+    with pytest.raises(ValueError, match="FG_ENGINE_COMPILE_WORKERS .* got 'two'"):
+        _workers(3)
+    monkeypatch.setenv("FG_ENGINE_COMPILE_WORKERS", "")
+    assert _workers(3) == min(len(os.sched_getaffinity(0)) - 1, 2)
+    monkeypatch.setenv("FG_ENGINE_COMPILE_WORKERS", "0")
+    assert _workers(3) == 0
+
+
 @pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason="a worker needs a second CPU")
 def test_a_failed_worker_leaves_its_share_to_this_process(tmp_path) -> None:
     patch = "precompile._address = lambda d: ('no_such_module', d.py_func.__name__)"

@@ -9,8 +9,9 @@ process compiles the rest; this process then loads the workers' results from the
 compiled code is the same whichever process compiled it, so what the kernels compute does not
 change. Shares are balanced by the bytecode size of each kernel and the helpers it calls.
 
-A worker that fails (or a cache it cannot write) costs nothing but time: whatever the cache
-lacks afterwards is compiled here. `FG_ENGINE_COMPILE_WORKERS` caps the workers (0: compile
+A worker that fails, hangs (stopped after _WORKER_TIMEOUT) or cannot write the cache costs
+nothing but time: whatever the cache lacks afterwards is compiled here. The main process's CPU
+time does not include its workers'. `FG_ENGINE_COMPILE_WORKERS` caps the workers (0: compile
 everything in this process).
 """
 from __future__ import annotations
@@ -24,6 +25,8 @@ from typing import Iterable
 # What starting a worker costs (importing numba and the kernel's modules), in bytecode bytes of
 # compile work: about 0.5 s, against about 1 s per 1,500 bytes (measured on the arm's kernels).
 _WORKER_START = 800
+# Seconds a worker may take (a share is seconds of work); past it, it is stopped.
+_WORKER_TIMEOUT = 600.0
 
 
 def precompile(kernels: Iterable) -> list:
@@ -131,4 +134,8 @@ def _start(share: list):
 def _wait(worker) -> None:
     if worker is None:
         return
-    worker.wait()
+    try:
+        worker.wait(timeout=_WORKER_TIMEOUT)
+    except subprocess.TimeoutExpired:           # a stuck worker: its share is compiled here
+        worker.kill()
+        worker.wait()

@@ -22,8 +22,9 @@ import subprocess
 import sys
 from typing import Iterable
 
-# What starting a worker costs (importing numba and the kernel's modules), in bytecode bytes of
-# compile work: about 0.5 s, against about 1 s per 1,500 bytes (measured on the arm's kernels).
+# What starting a worker costs (a new interpreter importing numba and the kernels' modules), in
+# bytecode bytes of compile work: about 0.5 s, at about 1 s per 1,400 bytes (the arm's kernels).
+# numba's own start-up at its first compile (about 0.5 s) is paid by every process alike.
 _WORKER_START = 800
 # Seconds a worker may take (a share is seconds of work); past it, it is stopped.
 _WORKER_TIMEOUT = 600.0

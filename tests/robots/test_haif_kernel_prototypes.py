@@ -18,9 +18,19 @@ SCRIPT = """
 import json, sys
 import numpy as np
 sys.path.insert(0, "examples/benchmarks")
+import mujoco
 import haif_step
-from haif_step import FIRST_TICK
-exec(FIRST_TICK.replace("print(json.dumps", "(lambda *a: None)("))
+from models.goals import GoalSet
+from models.haif.arm import ArmParams
+from models.haif.standalone import standalone_arm
+from robots.chain import extract_chain
+from robots.fetch import fetch_spec
+model = fetch_spec().compile()
+data = mujoco.MjData(model)
+mujoco.mj_forward(model, data)
+arm = standalone_arm(extract_chain(model, "ee", root="torso_lift_link", data=data), arm=ArmParams(velocity_precision=1e-4))
+arm.reset({"joint": np.zeros(7)})
+arm.write_goal(GoalSet(ee_position=np.array([0.6, 0.2, 1.0])))
 for _ in range(3):
     arm.step({"joint": np.zeros(7), "joint_vel": np.zeros(7)})
 plans = [arm]

@@ -137,7 +137,6 @@ class FusedGaussNewton(UpdateRule):
                 mark_block(pattern, *block)
         self.switched = [grp for grp in groups if grp.switched()]
         self.groups = [grp for grp in groups if grp.writes]
-        self._kernels = (implicit_update,) + tuple(kernel for grp in self.groups for kernel in grp.kernels)
         for f in general:
             mark_block(pattern, [s for v, row in _general_columns(f) if slots(v, row) >= 0
                                  for s in range(slots(v, row), slots(v, row) + v.dim)])
@@ -163,7 +162,7 @@ class FusedGaussNewton(UpdateRule):
         self.wrapped = np.array(wrapped, np.int64)
 
     def compiled_kernels(self) -> tuple:
-        return self._kernels
+        return (implicit_update,) + tuple(kernel for grp in self.groups for kernel in grp.kernels)
 
     @staticmethod
     def _linked(rows: list[tuple[Variable, int]], groups: list[TermGroup], general: list) -> np.ndarray:

@@ -215,7 +215,9 @@ class FusedPlanning(UpdateRule):
         self.planners, self.general, self.selection = planners, general, selection
 
     def compiled_kernels(self) -> tuple:
-        return tuple(kernel for packed in self.planners for kernel in (packed.efe.neg_efe, packed.kernels.reduce_free))
+        # reduce_free runs only for a planner with policy-independent reductions (PackedPlanner._reduce)
+        return tuple(kernel for packed in self.planners
+                     for kernel in (packed.efe.neg_efe,) + ((packed.kernels.reduce_free,) if packed.reductions else ()))
 
     def sweep(self, graph: Graph, level: Level, variables: list) -> None:
         for packed in self.planners:

@@ -101,10 +101,10 @@ def _shares(pending: list, workers: int) -> list[list]:
     the share that would finish first (a worker's share starts with its start-up cost)."""
     loads = [0] + [_WORKER_START] * workers
     shares: list[list] = [[] for _ in loads]
-    for item in sorted(pending, key=lambda item: -_cost(item[0])):
+    for cost, item in sorted(((_cost(item[0]), item) for item in pending), key=lambda entry: -entry[0]):
         k = loads.index(min(loads))
         shares[k].append(item)
-        loads[k] += _cost(item[0])
+        loads[k] += cost
     return [shares[0]] + [share for share in shares[1:] if share]
 
 

@@ -23,7 +23,7 @@ from fg_engine.factor import Factor
 from fg_engine.level import UpdateRule
 from fg_engine.lowering import Lowering
 from fg_engine.variables import Variable
-from fg_engine.continuous.fast_call import FastCall
+from fg_engine.fast_call import FastCall
 from fg_engine.continuous.layout import LevelLayout, implicit_update
 from fg_engine.continuous.sparse_lu import elimination_order, mark_block, symbolic_lu
 from fg_engine.continuous.variables import Constrained

@@ -216,8 +216,9 @@ class FusedPlanning(UpdateRule):
 
     def compiled_kernels(self) -> tuple:
         # reduce_free runs only for a planner with policy-independent reductions (PackedPlanner._reduce)
-        return tuple(kernel for packed in self.planners
-                     for kernel in (packed.efe.neg_efe,) + ((packed.kernels.reduce_free,) if packed.reductions else ()))
+        return PolicyPlanner.kernels + tuple(
+            kernel for packed in self.planners
+            for kernel in (packed.efe.neg_efe,) + ((packed.kernels.reduce_free,) if packed.reductions else ()))
 
     def sweep(self, graph: Graph, level: Level, variables: list) -> None:
         for packed in self.planners:

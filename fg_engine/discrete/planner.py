@@ -13,11 +13,14 @@ from typing import Sequence
 
 import numpy as np
 
+from fg_engine.fast_call import FastCall
+from fg_engine.errors import ModelError, NormalisationError, ShapeError
 from fg_engine.factor import Factor
 from fg_engine.discrete.efe import PolicyEvaluator
 from fg_engine.discrete.likelihood import Likelihood
 from fg_engine.discrete.policies import enumerate_policies
-from fg_engine.discrete.tensors import log_stable, softmax
+from fg_engine.discrete.posterior_kernels import draw_policy, policy_posterior
+from fg_engine.discrete.tensors import log_stable
 from fg_engine.discrete.transition import Transition
 from fg_engine.variables import Categorical, Control
 
@@ -30,6 +33,8 @@ class PolicyPlanner(Factor):
     """
 
     kind = "planner"
+    #: the compiled kernels of the posterior and of drawing from it (for the rules' plans)
+    kernels = (policy_posterior, draw_policy)
 
     def __init__(self, name: str, states: Sequence[Categorical], controls: Sequence[Control],
                  transitions: Sequence[Transition], likelihoods: Sequence[Likelihood],
@@ -51,6 +56,11 @@ class PolicyPlanner(Factor):
         self.neg_efe: np.ndarray | None = None
         self.q_pi: np.ndarray | None = None
         self._log_p_pi: np.ndarray | None = None
+        self._first_actions = np.ascontiguousarray(self.policies[:, 0, :], dtype=np.int64)
+        sizes = [c.size for c in self.controls]
+        self._marginal_starts = np.concatenate([[0], np.cumsum(sizes[:-1], dtype=np.int64)]).astype(np.int64)
+        self._marginal_size = int(sum(sizes))
+        self._posterior, self._draw = FastCall(policy_posterior), FastCall(draw_policy)
 
     @property
     def num_policies(self) -> int:
@@ -64,17 +74,31 @@ class PolicyPlanner(Factor):
 
     def set_policy_posterior(self, neg_efe: np.ndarray) -> None:
         """q(pi) from given neg_efe (shared by the fused plan), and the first-step marginals."""
-        logits = self.gamma * neg_efe + self.log_policy_prior
-        self.neg_efe = neg_efe
-        self.q_pi = softmax(logits)
-        self._log_p_pi = logits - np.log(np.exp(logits - logits.max()).sum()) - logits.max()
-        for column, control in enumerate(self.controls):
-            control.probs = self.action_marginal(column)
+        neg_efe = np.ascontiguousarray(neg_efe, dtype=np.float64)
+        if neg_efe.shape != (self.num_policies,):
+            raise ShapeError(f"planner {self.name!r}: neg_efe has shape {neg_efe.shape}, expected ({self.num_policies},)")
+        q_pi, log_p_pi, marginals = np.empty(self.num_policies), np.empty(self.num_policies), np.empty(self._marginal_size)
+        self._posterior(neg_efe, self.log_policy_prior, float(self.gamma), self._first_actions, self._marginal_starts,
+                        q_pi, log_p_pi, marginals)
+        self.neg_efe, self.q_pi, self._log_p_pi = neg_efe, q_pi, log_p_pi
+        for control, start in zip(self.controls, self._marginal_starts):
+            control.probs = marginals[start:start + control.size]
 
     def action_marginal(self, column: int) -> np.ndarray:
         """q(u_c = k) = sum of q(pi) over policies whose first action on control `column` is k."""
         control = self.controls[column]
         return np.bincount(self.policies[:, 0, column], weights=self.q_pi, minlength=control.size)
+
+    def draw(self, rng: np.random.Generator, alpha: float = 1.0) -> int:
+        """A policy index drawn from softmax(alpha ln q(pi)) with one uniform of `rng`: the policy
+        `rng.choice(num_policies, p=that softmax)` would draw, for a quarter of its cost."""
+        if self.q_pi is None:
+            raise ModelError(f"planner {self.name!r} has not planned yet: no q(pi) to draw a policy from")
+        index = self._draw(self.q_pi, float(alpha), rng.random())
+        if index < 0:
+            raise NormalisationError(f"planner {self.name!r}: q(pi) holds a NaN or no positive entry "
+                                     f"(alpha {alpha}): no policy can be drawn")
+        return int(index)
 
     def first_actions(self, policy: int) -> dict[str, int]:
         return {c.name: int(self.policies[policy, 0, i]) for i, c in enumerate(self.controls)}

@@ -35,6 +35,9 @@ class PlanActions(UpdateRule):
             planner.plan()
             self.act(planner)
 
+    def compiled_kernels(self) -> tuple:
+        return PolicyPlanner.kernels
+
     def act(self, planner: PolicyPlanner) -> None:
         act(self.selection, planner)
 

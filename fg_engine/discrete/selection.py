@@ -9,7 +9,6 @@ from abc import ABC, abstractmethod
 import numpy as np
 
 from fg_engine.discrete.planner import PolicyPlanner
-from fg_engine.discrete.tensors import log_stable, softmax
 
 
 class ActionSelection(ABC):
@@ -32,8 +31,7 @@ class SampledPolicy(ActionSelection):
         self.rng, self.alpha = rng, float(alpha)
 
     def select(self, planner: PolicyPlanner) -> dict[str, int]:
-        p = softmax(self.alpha * log_stable(planner.q_pi))
-        return planner.first_actions(int(self.rng.choice(len(p), p=p)))
+        return planner.first_actions(planner.draw(self.rng, self.alpha))
 
 
 class MostProbableActions(ActionSelection):

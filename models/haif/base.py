@@ -22,7 +22,7 @@ import numpy as np
 from fg_engine.angles import wrap_float
 from fg_engine.compiled import kernel
 from fg_engine.continuous import Force, GaussianFactor, GenerativeFunction, wrap
-from fg_engine.continuous.fast_call import FastCall
+from fg_engine.fast_call import FastCall
 from models import quaternion as quat
 from models.binding import unicycle
 from models.quaternion import axis_angle_derivative, right_matrix

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from fg_engine.compiled import kernel
-from fg_engine.continuous.fast_call import FastCall
+from fg_engine.fast_call import FastCall
 from models.kinematics import KinematicChain
 from models.quaternion import multiply_compiled, rotate_compiled
 

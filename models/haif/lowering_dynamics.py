@@ -17,7 +17,7 @@ import numpy as np
 from fg_engine.continuous import Attractor, DynamicsFactor, LimitRepulsor, Rest
 from fg_engine.continuous.bound_parameters import BoundParameters, require
 from fg_engine.replacements import replacements
-from fg_engine.continuous.fast_call import FastCall
+from fg_engine.fast_call import FastCall
 from fg_engine.continuous.fused_flow import GaussNewtonLowering, TermGroup, place_linearization
 from models.haif.base import HeadingGoal
 from models.haif.dynamics_kernels import ATTRACTOR, HEADING, LIMIT, REST, SEGMENT, dynamics_terms, factor_activity

@@ -15,7 +15,7 @@ import numpy as np
 from fg_engine.angles import wrap_compiled
 from fg_engine.compiled import kernel
 from fg_engine.continuous import Proprioception
-from fg_engine.continuous.fast_call import FastCall
+from fg_engine.fast_call import FastCall
 from fg_engine.continuous.fused_flow import ActionNewtonLowering, GaussNewtonLowering, TermGroup, \
     place_linearization
 

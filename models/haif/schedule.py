@@ -25,7 +25,7 @@ from fg_engine.graph import Graph
 from fg_engine.level import Level, UpdateRule
 from fg_engine.variables import Gaussian, Variable
 from fg_engine.continuous import Action, ActionFlow, GaussNewtonFlow
-from fg_engine.continuous.fast_call import FastCall
+from fg_engine.fast_call import FastCall
 from fg_engine.continuous.layout import LevelLayout
 from models.haif.lowerings import haif_lowerings
 from models.haif.obstacle_force import ObstaclePort, SegmentRepulsor

@@ -108,5 +108,6 @@ def test_the_discrete_plans_call_their_kernels_with_their_prototypes() -> None:
     no other (a call with other argument types would have compiled a second one)."""
     done = subprocess.run([sys.executable, "-c", DISCRETE_PLANS], capture_output=True, text=True, cwd=ROOT, check=True)
     rows = json.loads(done.stdout.strip().splitlines()[-1])
-    assert {name for name, _, _ in rows} == {"parallel_fixed_point", "neg_efe", "reduce_free"}
+    assert {name for name, _, _ in rows} == {"parallel_fixed_point", "neg_efe", "reduce_free", "policy_posterior",
+                                             "draw_policy"}
     assert all(has and count == 1 for _, has, count in rows), rows

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from fg_engine.compiled import kernel
-from fg_engine.continuous.fast_call import FastCall
+from fg_engine.fast_call import FastCall
 
 
 @kernel

@@ -61,6 +61,7 @@ class PolicyPlanner(Factor):
         self._marginal_starts = np.concatenate([[0], np.cumsum(sizes[:-1], dtype=np.int64)]).astype(np.int64)
         self._marginal_size = int(sum(sizes))
         self._posterior, self._draw = FastCall(policy_posterior), FastCall(draw_policy)
+        self._draw_scratch = np.empty(len(self.policies))
 
     @property
     def num_policies(self) -> int:
@@ -94,7 +95,7 @@ class PolicyPlanner(Factor):
         `rng.choice(num_policies, p=that softmax)` would draw, for a quarter of its cost."""
         if self.q_pi is None:
             raise ModelError(f"planner {self.name!r} has not planned yet: no q(pi) to draw a policy from")
-        index = self._draw(self.q_pi, float(alpha), rng.random())
+        index = self._draw(self.q_pi, float(alpha), rng.random(), self._draw_scratch)
         if index < 0:
             raise NormalisationError(f"planner {self.name!r}: q(pi) holds a NaN or no positive entry "
                                      f"(alpha {alpha}): no policy can be drawn")

@@ -42,12 +42,12 @@ def policy_posterior(neg_efe, log_prior, gamma, first, starts, q, log_p, margina
             marginals[starts[c] + first[i, c]] += q[i]
 
 
-@kernel(prototype="F1 f f")
-def draw_policy(q, alpha, u):
+@kernel(prototype="F1 f f F1")
+def draw_policy(q, alpha, u, p):
     """The index drawn for the uniform u in [0, 1) (see the module docstring); -1 when q holds a
-    NaN or nothing positive (no distribution to draw from)."""
+    NaN or nothing positive (no distribution to draw from). p: scratch of q's length (an
+    allocation here would compile numba's np.empty as well, a tenth of a second on a fresh machine)."""
     n = q.shape[0]
-    p = np.empty(n)
     top = -np.inf
     for i in range(n):
         value = q[i]

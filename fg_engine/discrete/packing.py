@@ -4,7 +4,10 @@
 [f_start[f], f_start[f] + f_size[f])). `PackedMessages`: the lowered message factors over those
 states: one-variable log-tables summed into `log_prior` (their message is the table itself), every
 other table flattened in C order over its joint configurations into `ll`, with `dstart[m, b]`,
-`dsize[m, b]` the block in q of its dependency b. Tables are re-read only when a factor's version
+`dsize[m, b]` the block in q of its dependency b. Tables over the same variables, in the same
+order, share one slot holding their sum (the expected log-likelihood is linear in the table, so one
+pass over the sum gives the sum of their messages; e.g. a pymdp model's modalities over the same
+factors: three passes per update become one). Tables are re-read only when a factor's version
 changes.
 """
 from __future__ import annotations
@@ -69,18 +72,21 @@ class PackedMessages:
         self.layout = layout
         self.unary = [(f, lw) for f, lw in lowered if len(f.variables) == 1]
         self.tables = [(f, lw) for f, lw in lowered if len(f.variables) > 1]
-        self.mod_len = np.asarray([int(np.prod([v.size for v in f.variables])) for f, _ in self.tables], dtype=INT)
-        self.mod_start = np.concatenate([[0], np.cumsum(self.mod_len)[:-1]]).astype(INT) if self.tables else np.zeros(0, INT)
-        self.mod_ndeps = np.asarray([len(f.variables) for f, _ in self.tables], dtype=INT)
-        self.dstart, self.dsize = dependency_table([[(layout.start(v), v.size) for v in f.variables]
-                                                    for f, _ in self.tables])
+        slots: dict[tuple, int] = {}
+        #: the slot of each table (tables over the same variables in the same order share one)
+        self.slot_of = [slots.setdefault(tuple(map(id, f.variables)), len(slots)) for f, _ in self.tables]
+        self.members = [[m for m, k in enumerate(self.slot_of) if k == slot] for slot in range(len(slots))]
+        heads = [self.tables[members[0]][0] for members in self.members]
+        self.mod_len = np.asarray([int(np.prod([v.size for v in f.variables])) for f in heads], dtype=INT)
+        self.mod_start = np.concatenate([[0], np.cumsum(self.mod_len)[:-1]]).astype(INT) if heads else np.zeros(0, INT)
+        self.mod_ndeps = np.asarray([len(f.variables) for f in heads], dtype=INT)
+        self.dstart, self.dsize = dependency_table([[(layout.start(v), v.size) for v in f.variables] for f in heads])
         self.ll = np.zeros(int(self.mod_len.sum()))
         #: scratch for the joint weights of the deps before and after a message's target
         self.wpre, self.wpost = np.empty(int(max(self.mod_len, default=1))), np.empty(int(max(self.mod_len, default=1)))
         #: scratch of the fused schedules' messages and previous beliefs (one entry per belief entry)
         self.msg, self.old = np.empty(layout.length), np.empty(layout.length)
-        self.active = np.zeros(len(self.tables), dtype=bool)
-        self.active_len = np.zeros(len(self.tables), dtype=INT)
+        self.active_len = np.zeros(len(self.members), dtype=INT)
         self.log_prior = np.zeros(layout.length)
         self._seen: dict[int, int] = {}
 
@@ -99,10 +105,16 @@ class PackedMessages:
                 table = lw.log_table(f)
                 if table is not None:
                     self.log_prior[self.layout.block(self.layout.position[id(f.variables[0])])] += table
-        for m, (f, lw) in enumerate(self.tables):
-            if self._changed(f, lw):
+        changed = {self.slot_of[m] for m, (f, lw) in enumerate(self.tables) if self._changed(f, lw)}
+        for slot in changed:
+            start, n = self.mod_start[slot], self.mod_len[slot]
+            summed = self.ll[start:start + n]
+            summed[:] = 0.0
+            read = False
+            for m in self.members[slot]:
+                f, lw = self.tables[m]
                 table = lw.log_table(f)
-                start, n = self.mod_start[m], self.mod_len[m]
-                self.ll[start:start + n] = 0.0 if table is None else table.ravel()
-                self.active[m] = table is not None
-                self.active_len[m] = n if table is not None else 0
+                if table is not None:
+                    summed += table.ravel()
+                    read = True
+            self.active_len[slot] = n if read else 0

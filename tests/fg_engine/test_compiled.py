@@ -248,3 +248,36 @@ def test_transitions_folded_into_their_modalities_at_the_last_step_still_agree(n
         structure = Structure((4, 3), num_obs, (3, 2), ((0,), (1,)), ((0,), (0, 1)), 3)
     for packed in plans_alike(structure, np.random.default_rng(12), trials=3):
         assert packed.fold[-1, :len(folded)].tolist() == folded and not packed.fold[:-1].any()
+
+
+def test_tables_over_the_same_variables_share_a_slot_and_give_the_general_messages() -> None:
+    """Two likelihoods over (s, t) share one summed slot, one over (t, s) (another order) and one
+    over (s, u) keep their own; with one of the sharing pair without datum at some steps, the
+    fused beliefs equal the general rules' (the oracle)."""
+    rng = np.random.default_rng(4)
+
+    def build():
+        m = Model("shared")
+        with m.level(LEVEL):
+            s, t, u = m.categorical("s", 3), m.categorical("t", 4), m.categorical("u", 2)
+            for name, of, shape in (("a", (s, t), (5, 3, 4)), ("b", (s, t), (2, 3, 4)), ("c", (t, s), (3, 4, 3)),
+                                    ("d", (s, u), (4, 3, 2))):
+                m.likelihood(name, of=of, table=tables[name])
+        return m.build()
+
+    tables = {name: rng.dirichlet(np.ones(shape[0]), size=shape[1:]).transpose(-1, *range(len(shape) - 1))
+              for name, shape in (("a", (5, 3, 4)), ("b", (2, 3, 4)), ("c", (3, 4, 3)), ("d", (4, 3, 2)))}
+    graphs = [build(), build()]
+    schedulers = [Scheduler(graphs[0], lowerings=Lowerings()), Scheduler(graphs[1])]
+    for step in range(6):
+        observed = {"a": step % 5, "c": (2 * step) % 3, "d": step % 4}
+        if step % 2 == 0:
+            observed["b"] = step % 2
+        for g, sch in zip(graphs, schedulers):
+            for port, value in observed.items():
+                g.observe(port, value)
+            sch.step()                          # b's datum is used, then forgotten: no datum at odd steps
+        for name in ("s", "t", "u"):
+            np.testing.assert_allclose(graphs[0].variables[name].probs, graphs[1].variables[name].probs, rtol=0, atol=TOL)
+    packed = schedulers[1].running_rules(LEVEL)[Categorical].packed
+    assert packed.members == [[0, 1], [2], [3]] and len(packed.mod_len) == 3

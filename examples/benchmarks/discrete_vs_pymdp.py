@@ -9,8 +9,8 @@ Both sides at their best, measured in this run on this machine, float64 everywhe
   pymdp_jit_sampled_ms  the same with action_selection="stochastic" (one key per batch row)
   ours_first_call_s     the first cycle of a fresh facade in this process (numba kernels loaded
                         from the on-disk cache, or compiled if the cache is empty)
-Medians over repetitions, the four timed in turns of half a second, the turns' order rotated
-each round.
+Medians over about 16 s per size, the four timed in turns of half a second, the turns' order
+rotated each round, after an untimed round.
 Then two lines for the first cycle in a fresh process (the size
 [10,8,6], numba's on-disk cache in a new temporary folder: emptied, then warm), wall and CPU
 seconds (CPU time tells what the compilation costs on a core of its own on a shared machine).
@@ -47,24 +47,31 @@ def model_for(size: dict, seed: int = 0):
     return random_pomdp(np.random.default_rng(seed), structure, steps=1)
 
 
-def medians_ms(fns: dict, repeats: int, budget_s: float = 16.0, turn_s: float = 0.5) -> dict:
+def medians_ms(fns: dict, budget_s: float = 16.0, turn_s: float = 0.5) -> dict:
     """Median ms per call of each callable in `fns`, timed in turns of about `turn_s` seconds each,
-    the order of the turns rotated every round: a shared machine's speed drifts by half within
-    seconds, and timed one after the other a side could get a slow stretch the other did not.
-    `repeats` calls each at most, within about `budget_s` seconds in all (at least 5 calls each)."""
+    the order of the turns rotated every round, for about `budget_s` seconds in all: a shared
+    machine's speed drifts by half within seconds, and timed one after the other a side could get
+    a slow stretch the other did not. One untimed round first: right after pymdp's tracing and
+    compiling, a cycle runs up to twice as long for about a tenth of a second (measured), which
+    fell on whichever side was timed first. Every side gets every round's turn (a cap on calls
+    would time a fast side in its first turn alone)."""
     names, times = list(fns), {name: [] for name in fns}
-    start, turn = time.perf_counter(), 0
-    while min(map(len, times.values())) < repeats:
-        for name in names[turn % len(names):] + names[:turn % len(names)]:
-            fn, samples = fns[name], times[name]
-            turn_start = time.perf_counter()
-            while time.perf_counter() - turn_start < turn_s and len(samples) < repeats:
-                t0 = time.perf_counter()
-                fn()
+
+    def turn(name: str, samples: list | None) -> None:
+        fn, turn_start = fns[name], time.perf_counter()
+        while time.perf_counter() - turn_start < turn_s:
+            t0 = time.perf_counter()
+            fn()
+            if samples is not None:
                 samples.append(time.perf_counter() - t0)
-        turn += 1
-        if time.perf_counter() - start > budget_s and min(map(len, times.values())) >= 5:
-            break
+
+    for name in names:
+        turn(name, None)
+    start, round_ = time.perf_counter(), 0
+    while round_ < 2 or time.perf_counter() - start < budget_s:
+        for name in names[round_ % len(names):] + names[:round_ % len(names)]:
+            turn(name, times[name])
+        round_ += 1
     return {name: 1e3 * float(np.median(samples)) for name, samples in times.items()}
 
 
@@ -144,7 +151,7 @@ def first_cycles(index: int = 1) -> list[dict]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=2000)
+    parser.add_argument("--budget", type=float, default=16.0, help="seconds of timing per size")
     parser.add_argument("--sizes", type=int, nargs="*", default=list(range(len(SIZES))), help="indices into SIZES")
     args = parser.parse_args()
     for index in args.sizes:
@@ -153,7 +160,7 @@ def main() -> None:
         cycle, sampled, first_s, agent = ours(model)
         theirs, theirs_sampled, q_pi = pymdp_cycles(model)
         medians = medians_ms(dict(ours_ms=cycle, ours_sampled_ms=sampled, pymdp_jit_ms=theirs,
-                                  pymdp_jit_sampled_ms=theirs_sampled), args.repeats)
+                                  pymdp_jit_sampled_ms=theirs_sampled), args.budget)
         row = dict(size, policies=int(agent.planner.num_policies),
                    **{name: round(value, 4) for name, value in medians.items()},
                    ours_first_call_s=round(first_s, 3),

@@ -9,8 +9,8 @@ Both sides at their best, measured in this run on this machine, float64 everywhe
   pymdp_jit_sampled_ms  the same with action_selection="stochastic" (one key per batch row)
   ours_first_call_s     the first cycle of a fresh facade in this process (numba kernels loaded
                         from the on-disk cache, or compiled if the cache is empty)
-Medians over about 16 s per size, the four timed in turns of half a second, the turns' order
-rotated each round, after an untimed round.
+Medians over about 16 s per size, the four timed in turns of a tenth of a second, the turns'
+order rotated each round, after an untimed round.
 Then two lines for the first cycle in a fresh process (the size
 [10,8,6], numba's on-disk cache in a new temporary folder: emptied, then warm), wall and CPU
 seconds (CPU time tells what the compilation costs on a core of its own on a shared machine).
@@ -47,11 +47,11 @@ def model_for(size: dict, seed: int = 0):
     return random_pomdp(np.random.default_rng(seed), structure, steps=1)
 
 
-def medians_ms(fns: dict, budget_s: float = 16.0, turn_s: float = 0.5) -> dict:
+def medians_ms(fns: dict, budget_s: float = 16.0, turn_s: float = 0.1) -> dict:
     """Median ms per call of each callable in `fns`, timed in turns of about `turn_s` seconds each,
     the order of the turns rotated every round, for about `budget_s` seconds in all: a shared
-    machine's speed drifts by half within seconds, and timed one after the other a side could get
-    a slow stretch the other did not. One untimed round first: right after pymdp's tracing and
+    machine runs a process at half speed for stretches of a tenth of a second to seconds, and
+    timed one after the other (or in long turns) a side could get a slow stretch the other did not. One untimed round first: right after pymdp's tracing and
     compiling, a cycle runs up to twice as long for about a tenth of a second (measured), which
     fell on whichever side was timed first. Every side gets every round's turn (a cap on calls
     would time a fast side in its first turn alone)."""

@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from fg_engine.compiled import kernel
+from fg_engine.discrete.fused_kernels import NONE, softmax_block
 from fg_engine.discrete.tensors import MINVAL
 
 
@@ -48,25 +49,19 @@ def draw_policy(q, alpha, u, p):
     NaN or nothing positive (no distribution to draw from). p: scratch of q's length (an
     allocation here would compile numba's np.empty as well, a tenth of a second on a fresh machine)."""
     n = q.shape[0]
-    top = -np.inf
     for i in range(n):
         value = q[i]
         if value != value:
             return -1
         p[i] = alpha * np.log(value if value > MINVAL else MINVAL)
-        if p[i] > top:
-            top = p[i]
-    total = 0.0
-    for i in range(n):
-        p[i] = np.exp(p[i] - top)
-        total += p[i]
-    if not (np.isfinite(total) and total > 0.0):
-        return -1
+    softmax_block(p, p, NONE, n)
     running = 0.0
     for i in range(n):
-        running += p[i] / total
+        running += p[i]
         p[i] = running
     last = p[n - 1]
+    if not (np.isfinite(last) and last > 0.0):
+        return -1
     for i in range(n):
         if p[i] / last > u:
             return i

@@ -68,6 +68,8 @@ def add_messages(q, ll, mod_start, mod_len, mod_ndeps, dstart, dsize, out, targe
 
 @helper
 def softmax_block(x, q, start, size):
+    """q[start:start + size] <- softmax(x[start:start + size]) (q may be x); returns (max x,
+    sum of exp(x - max)): ln sum exp(x) = ln(sum) + max."""
     top = x[start]
     for i in range(start, start + size):
         top = max(top, x[i])
@@ -77,6 +79,7 @@ def softmax_block(x, q, start, size):
         total += q[i]
     for i in range(start, start + size):
         q[i] /= total
+    return top, total
 
 
 @helper

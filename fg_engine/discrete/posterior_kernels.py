@@ -6,7 +6,7 @@ q(u_c = k) = sum of q(pi) over the policies whose first action on c is k.
 draw_policy: the policy numpy's `Generator.choice(len(p), p=p)` draws for its uniform u, with
 p = softmax(alpha ln max(q, eps)): the first index whose cumulative sum of p, divided by its last
 entry, exceeds u (numpy's searchsorted on the right).
-Each is one compiled call in place of a dozen numpy calls, which were a third of a small agent's
+Both normalise with `fused_kernels.softmax_block`, the one compiled softmax. Each is one compiled call in place of a dozen numpy calls, which were a third of a small agent's
 cycle (about 50 us of 150 us with four policies per control).
 """
 from __future__ import annotations
@@ -23,18 +23,11 @@ def policy_posterior(neg_efe, log_prior, gamma, first, starts, q, log_p, margina
     """neg_efe, log_prior (P,); first (P, C): each policy's first action per control; starts (C,):
     each control's offset in marginals (sum of control sizes,); out: q, log_p (P,), marginals."""
     n = neg_efe.shape[0]
-    top = -np.inf
     for i in range(n):
         log_p[i] = gamma * neg_efe[i] + log_prior[i]
-        if log_p[i] > top:
-            top = log_p[i]
-    total = 0.0
-    for i in range(n):
-        q[i] = np.exp(log_p[i] - top)
-        total += q[i]
+    top, total = softmax_block(log_p, q, NONE, n)
     log_total = np.log(total)
     for i in range(n):
-        q[i] /= total
         log_p[i] = log_p[i] - log_total - top
     for k in range(marginals.shape[0]):
         marginals[k] = 0.0

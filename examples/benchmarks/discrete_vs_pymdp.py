@@ -51,9 +51,10 @@ def medians_ms(fns: dict, budget_s: float = 16.0, turn_s: float = 0.1) -> dict:
     """Median ms per call of each callable in `fns`, timed in turns of about `turn_s` seconds each,
     the order of the turns rotated every round, for about `budget_s` seconds in all: a shared
     machine runs a process at half speed for stretches of a tenth of a second to seconds, and
-    timed one after the other (or in long turns) a side could get a slow stretch the other did not. One untimed round first: right after pymdp's tracing and
-    compiling, a cycle runs up to twice as long for about a tenth of a second (measured), which
-    fell on whichever side was timed first. Every side gets every round's turn (a cap on calls
+    timed one after the other (or in long turns) a side could get a slow stretch the other did
+    not. One untimed round first: right after pymdp's tracing and compiling, a cycle runs up to
+    twice as long for about a tenth of a second (measured), which fell on whichever side was
+    timed first. Every side gets every round's turn (a cap on calls
     would time a fast side in its first turn alone)."""
     names, times = list(fns), {name: [] for name in fns}
 

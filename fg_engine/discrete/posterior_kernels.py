@@ -6,8 +6,9 @@ q(u_c = k) = sum of q(pi) over the policies whose first action on c is k.
 draw_policy: the policy numpy's `Generator.choice(len(p), p=p)` draws for its uniform u, with
 p = softmax(alpha ln max(q, eps)): the first index whose cumulative sum of p, divided by its last
 entry, exceeds u (numpy's searchsorted on the right).
-Both normalise with `fused_kernels.softmax_block`, the one compiled softmax. Each is one compiled call in place of a dozen numpy calls, which were a third of a small agent's
-cycle (about 50 us of 150 us with four policies per control).
+Both normalise with `fused_kernels.softmax_block`, the one compiled softmax. Each is one compiled
+call in place of a dozen numpy calls, which were a third of a small agent's cycle (about 50 us of
+150 us with four policies per control).
 """
 from __future__ import annotations
 

@@ -77,8 +77,10 @@ class PolicyPlanner(Factor):
         """q(pi) from given neg_efe (shared by the fused plan), and the first-step marginals."""
         neg_efe = np.ascontiguousarray(neg_efe, dtype=np.float64)
         if neg_efe.shape != (self.num_policies,):
-            raise ShapeError(f"planner {self.name!r}: neg_efe has shape {neg_efe.shape}, expected ({self.num_policies},)")
-        q_pi, log_p_pi, marginals = np.empty(self.num_policies), np.empty(self.num_policies), np.empty(self._marginal_size)
+            raise ShapeError(f"planner {self.name!r}: neg_efe has shape {neg_efe.shape}, "
+                             f"expected ({self.num_policies},)")
+        n = self.num_policies
+        q_pi, log_p_pi, marginals = np.empty(n), np.empty(n), np.empty(self._marginal_size)
         self._posterior(neg_efe, self.log_policy_prior, float(self.gamma), self._first_actions, self._marginal_starts,
                         q_pi, log_p_pi, marginals)
         self.neg_efe, self.q_pi, self._log_p_pi = neg_efe, q_pi, log_p_pi

@@ -126,11 +126,12 @@ def _pose_factor(H, g, X, out_off, prev_off, theta_off, slot_out, slot_prev, slo
     _accumulate_pose(H, g, J, slots, par[10:17], eps)
 
 
-@kernel(prototype="F2 F1 F1 I2 F2 B1")
-def pose_terms(H, g, X, idx, par, enabled):
+@kernel(prototype="F2 F1 F1 I2 F2 B1 F2 I1 F1")
+def pose_terms(H, g, X, idx, par, enabled, J, slots, eps):
     """Every packed pose factor (idx (K, 6) as _pose_factor's offsets and slots, par (K, 19):
-    pos 3, quat 4, axis 3, pi 7, input weights prev and theta) whose `enabled` flag is set."""
-    J, slots, eps = np.empty((7, 15)), np.empty(15, np.int64), np.empty(7)
+    pos 3, quat 4, axis 3, pi 7, input weights prev and theta) whose `enabled` flag is set.
+    J (7, 15), slots (15,) int, eps (7,): the caller's scratch (an allocation here costs each
+    call, and compiles numba's np.empty on a fresh machine)."""
     for k in range(idx.shape[0]):
         if enabled[k]:
             p = idx[k]

@@ -172,6 +172,15 @@ def _accumulate_dynamics(H, g, Jz, cols, c0, pi, p0, eps, dim, nz, live):
             H[sa, sb] += acc
 
 
+def dynamics_scratch(fac: np.ndarray) -> tuple:
+    """dynamics_terms' scratch for the factors fac (K, 8): f, Jz, eps, pull, d_pull, projected
+    (rows = the largest dim, width = the largest column count) and live (width,)."""
+    rows = max([1] + fac[:, 1].tolist())
+    width = max([0] + fac[:, 5].tolist())
+    return (np.empty(rows), np.empty((rows, width)), np.empty(rows), np.empty(rows), np.empty((rows, width)),
+            np.empty((rows, width)), np.empty(width))
+
+
 @helper
 def _force_exists(frc, par, force_on, j, dim):
     if not force_on[j]:
@@ -198,23 +207,17 @@ def factor_activity(fac, frc, par, force_on, active):
                 break
 
 
-@kernel(prototype="F2 F1 F1 I2 I1 F1 I2 F1 B1 I2 B1 B1")
-def dynamics_terms(H, g, X, fac, cols, pi, frc, par, mask, sources, force_on, enabled):
+@kernel(prototype="F2 F1 F1 I2 I1 F1 I2 F1 B1 I2 B1 B1 F1 F2 F1 F1 F2 F2 F1")
+def dynamics_terms(H, g, X, fac, cols, pi, frc, par, mask, sources, force_on, enabled, f_scratch, Jz_scratch,
+                   eps_scratch, pull_scratch, d_pull_scratch, projected_scratch, live_scratch):
     """fac (K, 8) per factor: X offset of x, dim, first force, force count, first column slot in
     `cols`, column count (x', x, sources), offset of its precision in pi, -; cols: the slot of
     every column (-1: not updated); frc (F, 4) per force: code, parameter offset, first and last+1
     source row; sources (S, 3): X offset, dim, column in z (x is z's first block); force_on (F,):
     whether the force exists this tick (set by the caller for forces with per-tick state);
-    enabled (K,): factors the kernel takes."""
-    width = 0
-    for k in range(fac.shape[0]):
-        width = max(width, fac[k, 5])
-    rows = 1
-    for k in range(fac.shape[0]):
-        rows = max(rows, fac[k, 1])
-    f_scratch, Jz_scratch, eps_scratch = np.empty(rows), np.empty((rows, width)), np.empty(rows)
-    pull_scratch, d_pull_scratch, projected_scratch = np.empty(rows), np.empty((rows, width)), np.empty((rows, width))
-    live_scratch = np.empty(width)             # 1.0: a live column (a float buffer: no other np.empty kind to compile)
+    enabled (K,): factors the kernel takes. The scratch buffers (`dynamics_scratch(fac)`) come
+    from the caller: an allocation here costs each call, and compiles numba's np.empty on a
+    fresh machine."""
     for k in range(fac.shape[0]):
         if not enabled[k]:
             continue

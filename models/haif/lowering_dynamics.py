@@ -20,7 +20,8 @@ from fg_engine.replacements import replacements
 from fg_engine.fast_call import FastCall
 from fg_engine.continuous.fused_flow import GaussNewtonLowering, TermGroup, place_linearization
 from models.haif.base import HeadingGoal
-from models.haif.dynamics_kernels import ATTRACTOR, HEADING, LIMIT, REST, SEGMENT, dynamics_terms, factor_activity
+from models.haif.dynamics_kernels import (ATTRACTOR, HEADING, LIMIT, REST, SEGMENT, dynamics_scratch, dynamics_terms,
+                                         factor_activity)
 from models.haif.obstacle_force import ObstaclePort, SegmentRepulsor
 from models.haif.obstacle_queries import refresh_box_segments, refresh_from, refresh_sphere_segments, segment_samples
 from models.obstacles import BoxObstacles, SphereObstacles
@@ -131,6 +132,7 @@ class DynamicsGroup(TermGroup):
         self.scalars_read: list | None = None
         self._segment_batches()
         self.terms, self.activity = FastCall(dynamics_terms), FastCall(factor_activity)
+        self.scratch = dynamics_scratch(self.fac)
         self.refresh_spheres, self.refresh_boxes = FastCall(refresh_sphere_segments), FastCall(refresh_box_segments)
         self.refresh_from = FastCall(refresh_from)
         return blocks
@@ -264,7 +266,7 @@ class DynamicsGroup(TermGroup):
 
     def assemble(self, H, g):
         self.terms(H, g, self.layout.X, self.fac, self.cols, self.pi, self.frc, self.par, self.mask, self.sources,
-                       self.force_on, self.enabled)
+                   self.force_on, self.enabled, *self.scratch)
         if not self.all_enabled:
             for k in np.flatnonzero(~self.enabled):
                 place_linearization(H, g, self.slots, self.factors[k])

@@ -101,6 +101,7 @@ class PoseGroup(_PackedGroup):
         self.slots, X = slots, self.layout
         n = len(self.factors)
         self.idx, self.par = np.zeros((n, 6), np.int64), np.zeros((n, 19))
+        self.scratch = (np.empty((7, 15)), np.empty(15, np.int64), np.empty(7))     # pose_terms' J, slots, eps
         self.enabled = np.ones(n, np.bool_)
         blocks = []
         for k, f in enumerate(self.factors):
@@ -123,7 +124,7 @@ class PoseGroup(_PackedGroup):
         self.refresh_bound(self.enabled)
 
     def assemble(self, H, g):
-        self.pose_terms(H, g, self.layout.X, self.idx, self.par, self.enabled)
+        self.pose_terms(H, g, self.layout.X, self.idx, self.par, self.enabled, *self.scratch)
         self.fallback(H, g, self.enabled)
 
 

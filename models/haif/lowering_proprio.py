@@ -45,11 +45,11 @@ def proprio_terms(H, g, X, comp, sensed, applied, pi, dt, periodic):
             g[s1] -= pi[n + j] * velocity
 
 
-@kernel(prototype="F1 I2 F1 F1 F1 f B1 f f F1 F1 b")
-def proprio_action(X, comp, sensed, applied, pi, dt, periodic, gain, damping, low, high, clip):
-    """The Newton step on the action's components; then clipped to [low, high] if `clip`."""
+@kernel(prototype="F1 I2 F1 F1 F1 f B1 f f F1 F1 b F1")
+def proprio_action(X, comp, sensed, applied, pi, dt, periodic, gain, damping, low, high, clip, step):
+    """The Newton step on the action's components; then clipped to [low, high] if `clip`.
+    step (n,): the caller's scratch."""
     n = comp.shape[0]
-    step = np.empty(n)
     for j in range(n):
         position, velocity = _errors(X, comp, sensed, applied, dt, periodic, j, n)
         step[j] = gain * (dt * pi[j] * position + pi[n + j] * velocity) / (dt * dt * pi[j] + pi[n + j] + damping)
@@ -134,13 +134,14 @@ class ProprioLowering(GaussNewtonLowering, ActionNewtonLowering):
             dt = _velocity_control_dt(factor)
             if dt is None:
                 return False
-            packed = self._packed[id(factor)] = (layout, _components(factor, layout), dt, factor.sensitivity, factor,
-                                                 FastCall(proprio_action))
+            comp = _components(factor, layout)
+            packed = self._packed[id(factor)] = (layout, comp, dt, factor.sensitivity, factor, FastCall(proprio_action),
+                                                 np.empty(len(comp)))
         low, high = bounds if bounds is not None else (self._none, self._none)
         if factor.sensed is None:
             if bounds is not None:
                 factor.action.project()
             return True
         packed[5](layout.X, packed[1], factor.sensed, factor.applied, factor.pi, packed[2], factor.periodic,
-                       gain, damping, low, high, bounds is not None)
+                  gain, damping, low, high, bounds is not None, packed[6])
         return True

@@ -92,7 +92,7 @@ class Scheduler:
                                                                          self.lowerings), groups[family])
                    for family in order if family in groups]
         if compile_now:
-            precompile([kernel for _, rule, _ in planned for kernel in rule.compiled_kernels()])
+            precompile(_kernels(planned))
         return planned
 
     def plan(self) -> None:
@@ -100,9 +100,8 @@ class Scheduler:
         their kernels, every level's together), so that a level first woken late does not pause
         or fail mid-run. `step` calls it at its first tick; later declarations are planned again
         at the level's next run."""
-        kernels = [kernel for level in self.graph.levels_top_down()
-                   for _, rule, _ in self._planned(level, compile_now=False) for kernel in rule.compiled_kernels()]
-        precompile(kernels)
+        precompile([kernel for level in self.graph.levels_top_down()
+                    for kernel in _kernels(self._planned(level, compile_now=False))])
 
     def running_rules(self, name: str) -> dict[type, UpdateRule]:
         """family -> the rule that runs it on level `name` (a fused plan where it lowered)."""
@@ -136,3 +135,8 @@ class Scheduler:
     def free_energy_trace(self, level: str) -> np.ndarray:
         """(n, 2) array of (step, F) for one level."""
         return np.array(self.free_energy_history.get(level, []), dtype=float).reshape(-1, 2)
+
+
+def _kernels(planned: list) -> list:
+    """The compiled kernels the rules of a plan (`Scheduler._planned`'s triples) call."""
+    return [kernel for _, rule, _ in planned for kernel in rule.compiled_kernels()]

@@ -56,6 +56,7 @@ class PolicyPlanner(Factor):
         self.neg_efe: np.ndarray | None = None
         self.q_pi: np.ndarray | None = None
         self._log_p_pi: np.ndarray | None = None
+        self._marginals: np.ndarray | None = None       # every control's first-step marginal, end to end
         self._first_actions = np.ascontiguousarray(self.policies[:, 0, :], dtype=np.int64)
         sizes = [c.size for c in self.controls]
         self._marginal_starts = np.concatenate([[0], np.cumsum(sizes[:-1], dtype=np.int64)]).astype(np.int64)
@@ -83,14 +84,20 @@ class PolicyPlanner(Factor):
         q_pi, log_p_pi, marginals = np.empty(n), np.empty(n), np.empty(self._marginal_size)
         self._posterior(neg_efe, self.log_policy_prior, float(self.gamma), self._first_actions, self._marginal_starts,
                         q_pi, log_p_pi, marginals)
-        self.neg_efe, self.q_pi, self._log_p_pi = neg_efe, q_pi, log_p_pi
-        for control, start in zip(self.controls, self._marginal_starts):
-            control.probs = marginals[start:start + control.size]
+        self.neg_efe, self.q_pi, self._log_p_pi, self._marginals = neg_efe, q_pi, log_p_pi, marginals
+        for column, control in enumerate(self.controls):
+            control.probs = self._marginal(column)
+
+    def _marginal(self, column: int) -> np.ndarray:
+        start = self._marginal_starts[column]
+        return self._marginals[start:start + self.controls[column].size]
 
     def action_marginal(self, column: int) -> np.ndarray:
-        """q(u_c = k) = sum of q(pi) over policies whose first action on control `column` is k."""
-        control = self.controls[column]
-        return np.bincount(self.policies[:, 0, column], weights=self.q_pi, minlength=control.size)
+        """q(u_c = k) = sum of q(pi) over policies whose first action on control `column` is k
+        (computed with q(pi), by `policy_posterior`)."""
+        if self.q_pi is None:
+            raise ModelError(f"planner {self.name!r} has not planned yet: no q(pi) to take marginals of")
+        return self._marginal(column).copy()
 
     def draw(self, rng: np.random.Generator, alpha: float = 1.0) -> int:
         """A policy index drawn from softmax(alpha ln q(pi)) with one uniform of `rng`: the policy

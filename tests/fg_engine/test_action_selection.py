@@ -102,6 +102,8 @@ def test_drawing_without_a_distribution_is_refused_by_name() -> None:
     planner = m.build().factors["planner[l]"]
     with pytest.raises(ModelError, match="has not planned yet"):
         planner.draw(np.random.default_rng(0))
+    with pytest.raises(ModelError, match="has not planned yet"):
+        planner.action_marginal(0)
     planner.set_policy_posterior(np.array([0.0, np.nan]))
     with pytest.raises(NormalisationError, match="NaN"):
         SampledPolicy(np.random.default_rng(0)).select(planner)

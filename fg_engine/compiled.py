@@ -7,7 +7,8 @@ takes a kernel's address).
 `helper`: a function only compiled code calls; it has no Python wrapper either. The wrapper
 unboxes every argument, about a tenth of a second of compile per function with a dozen arrays,
 paid on a fresh machine by every helper of a kernel. Called from Python, a helper raises
-`TypeError` (numba's own call of a function without that wrapper would crash the interpreter).
+`TypeError` (numba's own call of a function without that wrapper would crash the interpreter);
+`python_entry(helper)` gives tests a compiled function that calls it.
 
 `kernel(prototype="F2 F1 i b")`: the argument types a plan calls the kernel with, one token per
 argument: `f`, `i`, `b` a float64, int64 or bool scalar; `F`, `I`, `B` then the number of
@@ -58,7 +59,8 @@ class _Helper(CPUDispatcher):
 
     def __call__(self, *args, **kwargs):
         raise TypeError(f"{self.py_func.__module__}.{self.py_func.__qualname__} is a compiled helper without a "
-                        f"Python entry point (fg_engine.compiled.helper): call it from compiled code")
+                        f"Python entry point (fg_engine.compiled.helper): call it from compiled code, or "
+                        f"through fg_engine.compiled.python_entry")
 
 
 def helper(function=None, **options):
@@ -71,3 +73,15 @@ def helper(function=None, **options):
         dispatcher.enable_caching()
         return dispatcher
     return build if function is None else build(function)
+
+
+def python_entry(compiled_helper):
+    """A compiled function that Python can call, passing its arguments to `compiled_helper` and
+    returning its result (for tests of a helper; compiled in the calling process, not cached)."""
+    if numba.config.DISABLE_JIT:
+        return compiled_helper
+
+    @numba.njit
+    def entry(*args):
+        return compiled_helper(*args)
+    return entry

@@ -54,6 +54,9 @@ class Level:
 
     rules: per-variable-type update rules that override the scheduler's registry on this level
     (e.g. a pymdp-compatible parallel fixed-point schedule instead of coordinate ascent).
+    kernels: compiled kernels (fg_engine.compiled.kernel) that the level's declaration calls
+    outside its rules (its event sources, the observation binding of its ports): `Scheduler.plan`
+    compiles them with the plan's own.
     """
 
     name: str
@@ -61,3 +64,4 @@ class Level:
     parent: str | None = None
     rules: dict[type, UpdateRule] = field(default_factory=dict)
     event_sources: list[EventSource] = field(default_factory=list)
+    kernels: list = field(default_factory=list)

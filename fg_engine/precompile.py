@@ -1,31 +1,42 @@
 """Compiling a plan's kernels side by side on a fresh machine, before its first tick.
 
 numba compiles one function at a time, under a process-wide lock, and a fused plan's kernels are
-seconds each on an emptied cache (the arm level: about 10 s in all). `precompile(kernels)` takes
+seconds each on an emptied cache (the arm level: about 8 s in all). `precompile(kernels)` takes
 the kernels declared with a prototype (`fg_engine.compiled.kernel(prototype=...)`), keeps those
 neither in memory nor in numba's on-disk cache, and compiles them in parallel: up to one worker
-process per spare CPU (`fg_engine.compile_worker`) writes its share into the cache while this
-process compiles the rest; this process then loads the workers' results from the cache. The
-compiled code is the same whichever process compiled it, so what the kernels compute does not
-change. Shares are balanced by the bytecode size of each kernel and the helpers it calls.
+process per spare CPU writes its share into the cache while this process compiles the rest; this
+process then loads the workers' results from the cache. The compiled code is the same whichever
+process compiled it, so what the kernels compute does not change. Shares are balanced by the
+bytecode size of each kernel and the helpers it calls.
 
-A worker that fails, hangs (stopped after _WORKER_TIMEOUT) or cannot write the cache costs
-nothing but time: whatever the cache lacks afterwards is compiled here. The main process's CPU
-time does not include its workers'. `FG_ENGINE_COMPILE_WORKERS` caps the workers (0: compile
-everything in this process).
+A worker is a fork of this process (it starts at once, with the kernels' modules imported and
+numba set up, which is done here first so that no worker pays it again) unless another Python
+thread runs (it may hold a lock the child needs) or jax is loaded (XLA's thread pools, and jax
+warns against forking); then a new interpreter (`fg_engine.compile_worker`). The child only
+compiles: native thread pools such as OpenBLAS's hold no lock it takes. A worker that fails, hangs (stopped after _WORKER_TIMEOUT) or
+cannot write the cache costs nothing but time: whatever the cache lacks afterwards is compiled
+here. The main process's CPU time does not include its workers'. `FG_ENGINE_COMPILE_WORKERS`
+caps the workers (0: compile everything in this process).
 """
 from __future__ import annotations
 
 import os
 import pickle
+import select
+import signal
 import subprocess
 import sys
+import threading
+import warnings
 from typing import Iterable
 
-# What starting a worker costs (a new interpreter importing numba and the kernels' modules), in
+from numba.core.registry import cpu_target
+
+# What starting a new interpreter as a worker costs (importing numba and the kernels' modules), in
 # bytecode bytes of compile work: about 0.5 s, at about 1 s per 1,400 bytes (the arm's kernels).
-# numba's own start-up at its first compile (about 0.5 s) is paid by every process alike.
-_WORKER_START = 800
+# numba's own set-up at the first compile (about 0.4 s) is then paid by every process alike. A
+# fork starts at once, its set-up done.
+_SPAWN_START = 800
 # Seconds a worker may take (a share is seconds of work); past it, it is stopped.
 _WORKER_TIMEOUT = 600.0
 
@@ -36,8 +47,12 @@ def precompile(kernels: Iterable) -> list:
     pending = _missing(kernels)
     if not pending:
         return []
-    shares = _shares(pending, _workers(len(pending)))
-    workers = [_start(share) for share in shares[1:]]
+    forking = _forkable()
+    if forking:                                 # numba's set-up (its first compile does it), inherited
+        cpu_target.typing_context.refresh()
+        cpu_target.target_context.refresh()
+    shares = _shares(pending, _workers(len(pending)), 0 if forking else _SPAWN_START)
+    workers = [(_fork if forking else _start)(share) for share in shares[1:]]
     for dispatcher, signature in shares[0]:
         dispatcher.compile(signature)
     for worker in workers:
@@ -96,10 +111,10 @@ def _cost(dispatcher, seen: set | None = None) -> int:
     return total
 
 
-def _shares(pending: list, workers: int) -> list[list]:
+def _shares(pending: list, workers: int, start: int) -> list[list]:
     """pending split into 1 + workers shares (this process first), largest kernels first, each to
-    the share that would finish first (a worker's share starts with its start-up cost)."""
-    loads = [0] + [_WORKER_START] * workers
+    the share that would finish first (a worker's share starts with its start-up cost `start`)."""
+    loads = [0] + [start] * workers
     shares: list[list] = [[] for _ in loads]
     for cost, item in sorted(((_cost(item[0]), item) for item in pending), key=lambda entry: -entry[0]):
         k = loads.index(min(loads))
@@ -132,11 +147,68 @@ def _start(share: list):
     return worker
 
 
+def _forkable() -> bool:
+    return hasattr(os, "fork") and threading.active_count() == 1 and "jax" not in sys.modules
+
+
+class _Forked:
+    """A forked worker: its pid, and the read end of a pipe whose write end only it holds (the
+    pipe reads end-of-file when it exits)."""
+
+    def __init__(self, pid: int, done: int) -> None:
+        self.pid, self.done = pid, done
+
+
+def _fork(share: list) -> _Forked | None:
+    """A fork of this process compiling `share` into the cache (its output discarded). os.fork,
+    not multiprocessing: a daemonic multiprocessing worker (the benchmark's) may not start one."""
+    for stream in (sys.stdout, sys.stderr):     # nothing buffered here is written twice
+        if stream is not None:
+            stream.flush()
+    done, held = os.pipe()
+    try:
+        with warnings.catch_warnings():         # Python 3.12+ warns of any native thread (see above)
+            warnings.filterwarnings("ignore", "This process .* is multi-threaded", DeprecationWarning)
+            pid = os.fork()
+    except OSError:                             # no process to spare: compiled here
+        os.close(done)
+        os.close(held)
+        return None
+    if pid == 0:                                # the worker: compile, then leave without any clean-up of the parent's
+        code = 1
+        try:
+            os.close(done)
+            _compile_quietly(share)
+            code = 0
+        finally:
+            os._exit(code)
+    os.close(held)
+    return _Forked(pid, done)
+
+
+def _compile_quietly(share: list) -> None:
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, 1)
+    os.dup2(devnull, 2)
+    for dispatcher, signature in share:
+        try:
+            dispatcher.compile(signature)
+        except Exception:                       # noqa: BLE001 (the parent compiles it instead)
+            pass
+
+
 def _wait(worker) -> None:
     if worker is None:
         return
+    if isinstance(worker, _Forked):
+        finished, _, _ = select.select([worker.done], [], [], _WORKER_TIMEOUT)
+        if not finished:                        # a stuck worker: its share is compiled here
+            os.kill(worker.pid, signal.SIGKILL)
+        os.waitpid(worker.pid, 0)
+        os.close(worker.done)
+        return
     try:
         worker.wait(timeout=_WORKER_TIMEOUT)
-    except subprocess.TimeoutExpired:           # a stuck worker: its share is compiled here
+    except subprocess.TimeoutExpired:
         worker.kill()
         worker.wait()

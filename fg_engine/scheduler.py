@@ -92,16 +92,17 @@ class Scheduler:
                                                                          self.lowerings), groups[family])
                    for family in order if family in groups]
         if compile_now:
-            precompile(_kernels(planned))
+            precompile(level.kernels + _kernels(planned))
         return planned
 
     def plan(self) -> None:
         """Decide now, for every level, which rules run and lower them to fused plans (compiling
-        their kernels, every level's together), so that a level first woken late does not pause
-        or fail mid-run. `step` calls it at its first tick; later declarations are planned again
-        at the level's next run."""
+        their kernels and the levels' own `kernels`, every level's together), so that a level
+        first woken late does not pause or fail mid-run. `step` calls it at its first tick (a tick
+        owner that feeds observations first calls it before, so that what the feeding calls
+        compiles in the same batch); later declarations are planned again at the level's next run."""
         precompile([kernel for level in self.graph.levels_top_down()
-                    for kernel in _kernels(self._planned(level, compile_now=False))])
+                    for kernel in level.kernels + _kernels(self._planned(level, compile_now=False))])
 
     def running_rules(self, name: str) -> dict[type, UpdateRule]:
         """family -> the rule that runs it on level `name` (a fused plan where it lowered)."""

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from fg_engine.compiled import kernel
+from fg_engine.compiled import helper
 
 IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
 Z_AXIS = np.array([0.0, 0.0, 1.0])
@@ -32,8 +32,8 @@ def _rotated(qw, qx, qy, qz, vx, vy, vz):
 
 
 #: the same two functions compiled, on scalars (tuples in and out: no heap arrays in a kernel)
-multiply_compiled = kernel(_product)
-rotate_compiled = kernel(_rotated)
+multiply_compiled = helper(_product)
+rotate_compiled = helper(_rotated)
 
 
 def _components(x: np.ndarray) -> np.ndarray:

@@ -17,7 +17,7 @@ import hashlib
 
 import numpy as np
 
-from fg_engine.compiled import kernel
+from fg_engine.compiled import helper
 
 
 #: symbolic factorisations by pattern, shared by every plan of the process (the same controller
@@ -114,7 +114,7 @@ def mark_block(pattern: np.ndarray, slots, lo=None, hi=None) -> None:
     pattern[slots[rows], slots[cols]] = True
 
 
-@kernel
+@helper
 def clear_pattern(A, flat):
     """Zero the entries of A (N, N) listed by flat index."""
     view = A.reshape(-1)
@@ -122,7 +122,7 @@ def clear_pattern(A, flat):
         view[p] = 0.0
 
 
-@kernel
+@helper
 def sparse_lu_solve(A, b, x, lower_ptr, lower_idx, upper_ptr, upper_runs):
     """Solve A x = b into x (A is overwritten by U, b by the forward sweep)."""
     n = A.shape[0]

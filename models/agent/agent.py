@@ -92,6 +92,8 @@ class ActiveInferenceAgent:
     def step(self, obs: dict) -> np.ndarray:
         if self.scheduler is None:
             raise AgentError("call reset(obs, info) before step(obs)")
+        if self.scheduler.step_count == 0:
+            self.scheduler.plan()                   # before the feeds: what they call compiles in the plan's batch
         if self.map is not None:
             self.map.feed(obs)
         self.binding.feed(obs)

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from fg_engine.compiled import kernel
+from fg_engine.compiled import helper, kernel
 from models.quaternion import multiply_compiled
 
 # Nonzero rows lo:hi of each column of a pose factor's J (7, 15): out (identity), prev position
@@ -25,7 +25,7 @@ def _mirrored(H, sa, sb, value):
     H[sb, sa] += value
 
 
-@kernel
+@helper
 def _accumulate_pose(H, g, J, slots, pi, eps):
     """g += J^T Pi eps, H += J^T Pi J (Pi = diag pi (7,)) for a pose factor's J (7, 15), over the
     rows POSE_LO:POSE_HI of each column (slots (15,), -1: not updated). Every entry is the sum
@@ -61,7 +61,7 @@ def _accumulate_pose(H, g, J, slots, pi, eps):
                 H[sb, sa] += acc
 
 
-@kernel
+@helper
 def _pose_factor(H, g, X, out_off, prev_off, theta_off, slot_out, slot_prev, slot_theta, par, J, slots, eps):
     """g_e: OffsetJoint (theta_off >= 0) or FixedOffset (theta_off < 0); par: pos 3, quat 4, axis 3, pi 7.
     Scratch: J (7, 15), slots (15,), eps (7,). Columns of J: out (7), prev (7), theta (1)."""

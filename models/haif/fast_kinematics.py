@@ -12,7 +12,7 @@ from models.kinematics import KinematicChain
 from models.quaternion import multiply_compiled, rotate_compiled
 
 
-@kernel
+@kernel(prototype="F2 F2 F2 F1 F1 F1 F1 F1")
 def chain_ee_pose(offset_pos, offset_quat, axis, ee_pos, ee_quat, angles, root, out):
     """out (7,) <- the pose [t, q w-x-y-z] of the ee point: root (7,), angles (n,), chain arrays
     (n, 3|4). (Into a buffer: a fresh array handed back to Python costs more than the chain.)"""
@@ -41,7 +41,7 @@ def planar_root(pose, offset_pos, offset_quat):
     return np.array([pose[0] + rx, pose[1] + ry, rz, qw, qx, qy, qz])
 
 
-@kernel
+@kernel(prototype="F2 F2 F2 F1 F1 F1 F1 F1 F1 F1")
 def base_chain_ee_pose(offset_pos, offset_quat, axis, ee_pos, ee_quat, angles, pose, root_pos, root_quat, out):
     """chain_ee_pose from the root that planar_root gives a base at pose (3,) (one call)."""
     chain_ee_pose(offset_pos, offset_quat, axis, ee_pos, ee_quat, angles, planar_root(pose, root_pos, root_quat), out)
@@ -50,22 +50,19 @@ def base_chain_ee_pose(offset_pos, offset_quat, axis, ee_pos, ee_quat, angles, p
 class EEPose:
     """chain -> callable (angles (n,), root (7,)) -> ee pose (7,); on_base: from a base pose.
 
-    base: whether the arm rides a base (`on_base` is then what is asked every tick). The kernel
-    that will be asked is loaded when the controller is declared: first called mid-episode (the
-    first goal with an ee term) it paused that tick by 10 ms or more; the other loads (or
-    compiles, on a fresh machine) at its first call."""
+    base: whether the arm rides a base (`on_base` is then what is asked every tick). `kernel`: the
+    compiled function that will be asked; a declaration adds it to its level's kernels, so that it
+    is loaded (or compiled) with the plan's at the first tick: first called mid-episode (the first
+    goal with an ee term) it paused that tick by 10 ms or more. The other compiles at its first call."""
 
     def __init__(self, chain: KinematicChain, base: bool = False) -> None:
-        self.arrays = tuple(np.ascontiguousarray(a, dtype=float) for a in
+        # own writable copies: the argument types of the kernels' prototypes, whatever the chain's flags
+        self.arrays = tuple(np.array(a, dtype=float, order="C") for a in
                             (chain.offset_pos, chain.offset_quat, chain.axis, chain.ee_pos, chain.ee_quat))
         self._kernel = FastCall(chain_ee_pose)         # its arguments are always these float arrays
         self._on_base = FastCall(base_chain_ee_pose)
         self._out = np.empty(7)
-        angles = np.zeros(len(self.arrays[2]))
-        if base:
-            self.on_base(angles, np.zeros(3), np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))
-        else:
-            self(angles, np.array([0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]))
+        self.kernel = base_chain_ee_pose if base else chain_ee_pose
 
     def __call__(self, angles: np.ndarray, root: np.ndarray) -> np.ndarray:
         self._kernel(*self.arrays, np.ascontiguousarray(angles, dtype=float), np.ascontiguousarray(root, dtype=float),

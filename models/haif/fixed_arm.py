@@ -102,6 +102,7 @@ def declare_arm(graph: Graph, level: str, prefix: str, chain: KinematicChain, *,
     ports = ArmPorts(model.joints_port, model.root_port, holding_port, model.obstacles_port)
     handles = ArmHandles(level, prefix, ports, target, ActionVariables(arm=model.action.name, gripper=gripper.name),
                          EventModalities.for_prefix(prefix), model, gripper, EEPose(chain))
+    lv.kernels += [box.kernel, handles.ee_pose.kernel]
     datum = lambda: (model.proprioception.data_count, model.root.mean[0].tobytes())        # noqa: E731
     progress = GoalProgress(target, datum, handles.sensed_state, events)
     declare_events(graph, level, prefix, target, progress, holding, events)

@@ -37,6 +37,8 @@ class Standalone:
 
     def step(self, observation: Mapping[str, np.ndarray]) -> np.ndarray:
         """One tick: ports <- observation, scheduler.step(), the (10,) action (unclipped)."""
+        if self.scheduler.step_count == 0:
+            self.scheduler.plan()                   # before the feed: what it calls compiles in the plan's batch
         self.binding.feed(observation)
         self.events = self.scheduler.step()
         return self.reader.read()

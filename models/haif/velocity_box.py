@@ -15,7 +15,7 @@ from fg_engine.fast_call import FastCall
 from models.kinematics import KinematicChain
 
 
-@kernel
+@kernel(prototype="F1 F1 F1 F1 f F1 F1")
 def _write_box(angles, lower, upper, speed, dt, low, high):
     # each min / max as Python's builtins do it: the first argument unless the second is
     # strictly beyond it (so equal values, signed zeros included, keep the first)
@@ -32,15 +32,18 @@ def _write_box(angles, lower, upper, speed, dt, low, high):
 
 class JointVelocityBox:
     """box(angles (n,), low (n,), high (n,)) writes the joint velocity bounds of `chain`'s joints
-    within +-speed (n,) that keep them `margin` (rad) inside their limits after one period dt (s)."""
+    within +-speed (n,) that keep them `margin` (rad) inside their limits after one period dt (s).
+    `kernel`: the compiled function it calls (a declaration adds it to its level's kernels)."""
+
+    kernel = _write_box
 
     def __init__(self, chain: KinematicChain, speed: np.ndarray, margin: float, dt: float) -> None:
+        # own writable arrays: the argument types of the kernel's prototype
         self.lower = np.ascontiguousarray(np.asarray(chain.lower, float) + margin)
         self.upper = np.ascontiguousarray(np.asarray(chain.upper, float) - margin)
-        self.speed = np.ascontiguousarray(np.broadcast_to(np.asarray(speed, float), self.lower.shape))
+        self.speed = np.array(np.broadcast_to(np.asarray(speed, float), self.lower.shape), order="C")
         self.dt = float(dt)
         self._write = FastCall(_write_box)
-        self.bounds(np.zeros_like(self.lower))            # loads the kernel now, not at the first reading
 
     def __call__(self, angles: np.ndarray, low: np.ndarray, high: np.ndarray) -> None:
         self._write(angles, self.lower, self.upper, self.speed, self.dt, low, high)

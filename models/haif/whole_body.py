@@ -199,6 +199,7 @@ def declare_whole_body(graph: Graph, level: str, prefix: str, chain: KinematicCh
     handles = WholeBodyHandles(level, prefix, ports, target, actions, EventModalities.for_prefix(prefix), geometry,
                                arm_model, wheels, pose, wheel_action, gripper, sensed_pose, sensed_wheels,
                                proprioception, to_root, EEPose(chain, base=True))
+    lv.kernels += [box.kernel, handles.ee_pose.kernel]
     datum = lambda: (arm_model.proprioception.data_count, sensed_pose.mean[0].tobytes())   # noqa: E731
     progress = GoalProgress(target, datum, handles.sensed_state, events)
     declare_events(g, level, prefix, target, progress, holding, events)

@@ -1,10 +1,11 @@
-"""fg_engine.compiled: a helper serves compiled callers and refuses Python callers by name."""
+"""fg_engine.compiled: a helper serves compiled callers and refuses Python callers by name; python_entry
+calls it for tests."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from fg_engine.compiled import helper, kernel
+from fg_engine.compiled import helper, kernel, python_entry
 
 
 @helper
@@ -40,3 +41,8 @@ def test_neither_keeps_a_c_callback_and_a_helper_keeps_no_python_wrapper() -> No
     assert _twice_scaled_sum.targetoptions["no_cfunc_wrapper"] is True
     assert _scaled_sum.targetoptions["no_cpython_wrapper"] is True
     assert "no_cpython_wrapper" not in _twice_scaled_sum.targetoptions
+
+
+def test_python_entry_passes_the_arguments_and_returns_the_result() -> None:
+    values = np.array([0.5, 1.25, -0.25])
+    assert python_entry(_scaled_sum)(values, 3.0) == 3.0 * 1.5

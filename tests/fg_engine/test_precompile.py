@@ -50,15 +50,49 @@ def test_a_prototype_spells_the_argument_types() -> None:
             parse_prototype(wrong)
 
 
+SPAWN = "precompile._forkable = lambda: False"          # a new interpreter instead of a fork
+
+
 @pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason="a worker needs a second CPU")
-def test_a_worker_compiles_its_share_into_the_cache_this_process_loads(tmp_path) -> None:
-    first = _run(TWO_KERNELS.format(patch=""), str(tmp_path))
+@pytest.mark.parametrize("patch", ["", SPAWN], ids=["forked", "spawned"])
+def test_a_worker_compiles_its_share_into_the_cache_this_process_loads(tmp_path, patch) -> None:
+    first = _run(TWO_KERNELS.format(patch=patch), str(tmp_path))
     assert sorted(first["pending"]) == ["add_messages", "reduce_free"]     # each once
     assert first["ready"] == [True, True]
     # one kernel compiled here, the other by the worker and loaded from the cache it wrote
     assert sorted(first["loaded"]) == [0, 1] and sorted(first["compiled"]) == [0, 1]
-    again = _run(TWO_KERNELS.format(patch=""), str(tmp_path))
+    again = _run(TWO_KERNELS.format(patch=patch), str(tmp_path))
     assert again == dict(pending=[], loaded=[1, 1], compiled=[0, 0], ready=[True, True])
+
+
+# The same inside a daemonic multiprocessing worker (the benchmark runner's episode workers are),
+# which multiprocessing does not let start processes of its own.
+IN_A_DAEMON = """
+import json, multiprocessing
+import fg_engine.precompile as precompile
+from fg_engine.discrete import fused_kernels as k
+
+
+def run(answers):
+    precompile.precompile([k.add_messages, k.reduce_free])
+    kernels = (k.add_messages, k.reduce_free)
+    answers.put(dict(loaded=[sum(d.stats.cache_hits.values()) for d in kernels],
+                     compiled=[sum(d.stats.cache_misses.values()) for d in kernels]))
+
+
+context = multiprocessing.get_context("fork")
+answers = context.SimpleQueue()
+daemon = context.Process(target=run, args=(answers,), daemon=True)
+daemon.start()
+daemon.join()
+print(json.dumps(answers.get() if daemon.exitcode == 0 else dict(exitcode=daemon.exitcode)))
+"""
+
+
+@pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason="a worker needs a second CPU")
+def test_a_daemonic_process_starts_its_worker_too(tmp_path) -> None:
+    inside = _run(IN_A_DAEMON, str(tmp_path))
+    assert sorted(inside["loaded"]) == [0, 1] and sorted(inside["compiled"]) == [0, 1]
 
 
 def test_without_workers_everything_compiles_here(tmp_path) -> None:
@@ -78,10 +112,33 @@ def test_a_worker_cap_that_is_not_a_number_is_refused_by_name(monkeypatch) -> No
 
 
 @pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason="a worker needs a second CPU")
-def test_a_failed_worker_leaves_its_share_to_this_process(tmp_path) -> None:
-    patch = "precompile._address = lambda d: ('no_such_module', d.py_func.__name__)"
+@pytest.mark.parametrize("patch", [
+    "import os; precompile._compile_quietly = lambda share: os._exit(1)",
+    SPAWN + "; precompile._address = lambda d: ('no_such_module', d.py_func.__name__)"],
+    ids=["forked", "spawned"])
+def test_a_failed_worker_leaves_its_share_to_this_process(tmp_path, patch) -> None:
     broken = _run(TWO_KERNELS.format(patch=patch), str(tmp_path))
     assert broken["ready"] == [True, True] and broken["compiled"] == [1, 1] and broken["loaded"] == [0, 0]
+
+
+FORKABLE = """
+import json, sys, threading, types
+from fg_engine.precompile import _forkable
+alone = _forkable()
+release = threading.Event()
+waiting = threading.Thread(target=release.wait)
+waiting.start()
+threaded = _forkable()
+release.set()
+waiting.join()
+sys.modules["jax"] = types.ModuleType("jax")
+print(json.dumps([alone, threaded, _forkable()]))
+"""
+
+
+def test_a_process_with_another_python_thread_or_jax_is_not_forked() -> None:
+    done = subprocess.run([sys.executable, "-c", FORKABLE], capture_output=True, text=True, cwd=ROOT, check=True)
+    assert json.loads(done.stdout.strip().splitlines()[-1]) == [True, False, False]
 
 
 DISCRETE_PLANS = """

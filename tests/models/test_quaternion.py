@@ -4,6 +4,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from fg_engine.compiled import python_entry
 from models import quaternion as quat
 
 
@@ -55,9 +56,10 @@ def test_from_yaw_is_the_rotation_about_world_z():
 def test_the_compiled_product_and_rotation_equal_the_numpy_forms():
     """multiply_compiled and rotate_compiled (the fused kernels' scalar forms: the same functions
     through numba) give multiply's and rotate's numbers, which the tests above check against scipy."""
+    multiply, rotate = python_entry(quat.multiply_compiled), python_entry(quat.rotate_compiled)
     for p, q, v in zip(P, Q, V):
-        np.testing.assert_array_equal(quat.multiply_compiled(*p, *q), quat.multiply(p, q))
-        np.testing.assert_array_equal(quat.rotate_compiled(*p, *v), quat.rotate(p, v))
+        np.testing.assert_array_equal(multiply(*p, *q), quat.multiply(p, q))
+        np.testing.assert_array_equal(rotate(*p, *v), quat.rotate(p, v))
 
 
 def test_product_matrices_and_derivatives():

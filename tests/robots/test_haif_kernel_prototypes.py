@@ -3,7 +3,8 @@
 In a fresh process: the arm level and the whole body (free, then with spheres near the arm's path,
 so the near and far plans both run) tick a few times; every prototyped kernel of their plans must
 then hold its prototype's overload and no other (a call with other argument types would have
-compiled a second one, and the parallel compile would have been wasted).
+compiled a second one, and the parallel compile would have been wasted); so must the kernels the
+declarations add to their levels (the velocity box, the ee pose).
 """
 from __future__ import annotations
 
@@ -40,9 +41,9 @@ haif_step.time_whole_body(5, source=haif_step.path_spheres(free["path"], seed=0)
 rows = []
 for controller in plans:
     for level in controller.graph.levels_top_down():
-        for rule in controller.scheduler.running_rules(level.name).values():
-            for kernel in rule.compiled_kernels():
-                rows.append([kernel.py_func.__name__, kernel.prototype in kernel.overloads, len(kernel.overloads)])
+        rules = controller.scheduler.running_rules(level.name).values()
+        for kernel in level.kernels + [kernel for rule in rules for kernel in rule.compiled_kernels()]:
+            rows.append([kernel.py_func.__name__, kernel.prototype in kernel.overloads, len(kernel.overloads)])
 print(json.dumps(rows))
 """
 
@@ -51,5 +52,6 @@ def test_the_arm_and_whole_body_plans_call_their_kernels_with_their_prototypes()
     done = subprocess.run([sys.executable, "-c", SCRIPT], capture_output=True, text=True, cwd=ROOT, check=True)
     rows = json.loads(done.stdout.strip().splitlines()[-1])
     assert {name for name, _, _ in rows} == {"implicit_update", "pose_terms", "drive_terms", "dynamics_terms",
-                                             "factor_activity", "proprio_terms", "proprio_action"}
+                                             "factor_activity", "proprio_terms", "proprio_action",
+                                             "_write_box", "chain_ee_pose", "base_chain_ee_pose"}
     assert all(has and count == 1 for _, has, count in rows), rows

@@ -1,6 +1,7 @@
 """The static sparse LU against numpy's dense solve, and its per-pattern cache."""
 import numpy as np
 
+from fg_engine.compiled import python_entry
 from fg_engine.continuous.sparse_lu import clear_pattern, elimination_order, factor_symbolically, mark_block, \
     sparse_lu_solve, symbolic_lu
 
@@ -16,14 +17,15 @@ def _system(rng, n=40, blocks=12):
 
 def test_the_sparse_solve_equals_a_dense_solve_on_random_patterns():
     rng = np.random.default_rng(0)
+    solve, clear = python_entry(sparse_lu_solve), python_entry(clear_pattern)
     for _ in range(20):
         pattern, A = _system(rng)
         b = rng.normal(size=len(A))
         lu = symbolic_lu(pattern)
         work, rhs, x = A.copy(), b.copy(), np.zeros(len(A))
-        sparse_lu_solve(work, rhs, x, lu["lower_ptr"], lu["lower_idx"], lu["upper_ptr"], lu["upper_runs"])
+        solve(work, rhs, x, lu["lower_ptr"], lu["lower_idx"], lu["upper_ptr"], lu["upper_runs"])
         np.testing.assert_allclose(x, np.linalg.solve(A, b), rtol=1e-12, atol=1e-14)
-        clear_pattern(work, lu["flat"])
+        clear(work, lu["flat"])
         assert not work.any()                               # every entry the solve wrote is cleared
 
 

@@ -15,6 +15,7 @@ from jacobian_harness import check_factor, check_function  # noqa: E402
 
 from arms import ARMS, compiled  # noqa: E402
 from fg_engine import Gaussian, Graph  # noqa: E402
+from fg_engine.compiled import python_entry  # noqa: E402
 from models import quaternion as quat  # noqa: E402
 from models.haif.arm import build_arm  # noqa: E402
 from models.haif.beliefs import PoseBelief, PoseFactor  # noqa: E402
@@ -78,6 +79,7 @@ def test_controller_g_e_events_pose_and_fused_kernel_use_the_one_forward_kinemat
     give its link and ee poses."""
     from models.haif.compiled_kernels import _pose_factor
     from models.haif.fast_kinematics import EEPose
+    pose_factor = python_entry(_pose_factor)
     from models.kinematics import forward_kinematics
     model, data, ee, root = compiled(name)
     chain = extract_chain(model, ee, root=root, data=data)
@@ -99,7 +101,7 @@ def test_controller_g_e_events_pose_and_fused_kernel_use_the_one_forward_kinemat
             X = np.concatenate([prev, np.zeros(7), [q[j] if joint else 0.0]])
             par = np.concatenate([*offset, np.ones(7)])
             eps = np.empty(7)
-            _pose_factor(np.zeros((15, 15)), np.zeros(15), X, 7, 0, 14 if joint else -1, 7, 0, 14 if joint else -1,
+            pose_factor(np.zeros((15, 15)), np.zeros(15), X, 7, 0, 14 if joint else -1, 7, 0, 14 if joint else -1,
                          par, np.empty((7, 15)), np.empty(15, np.int64), eps)
             np.testing.assert_allclose(-eps, home[j], rtol=0, atol=1e-12)
             prev = home[j]
@@ -162,6 +164,7 @@ def test_pose_accumulation_equals_the_dense_gauss_newton_product():
     numpy's dense products, for Jacobians with the pose factor's sparsity (POSE_LO:POSE_HI), with
     and without columns that are not updated (slot -1)."""
     from models.haif.compiled_kernels import POSE_HI, POSE_LO, _accumulate_pose
+    accumulate = python_entry(_accumulate_pose)
     rng = np.random.default_rng(5)
     for trial in range(20):
         J = rng.normal(size=(7, 15))
@@ -172,7 +175,7 @@ def test_pose_accumulation_equals_the_dense_gauss_newton_product():
         if trial % 2:
             slots[rng.random(15) < 0.3] = -1
         H, g = np.zeros((20, 20)), np.zeros(20)
-        _accumulate_pose(H, g, J, slots, pi, eps)
+        accumulate(H, g, J, slots, pi, eps)
         kept = slots >= 0
         expected_H, expected_g = np.zeros((20, 20)), np.zeros(20)
         expected_H[np.ix_(slots[kept], slots[kept])] = (J.T @ np.diag(pi) @ J)[np.ix_(kept, kept)]

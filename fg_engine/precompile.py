@@ -13,10 +13,10 @@ A worker is a fork of this process (it starts at once, with the kernels' modules
 numba set up, which is done here first so that no worker pays it again) unless another Python
 thread runs (it may hold a lock the child needs) or jax is loaded (XLA's thread pools, and jax
 warns against forking); then a new interpreter (`fg_engine.compile_worker`). The child only
-compiles: native thread pools such as OpenBLAS's hold no lock it takes. A worker that fails, hangs (stopped after _WORKER_TIMEOUT) or
-cannot write the cache costs nothing but time: whatever the cache lacks afterwards is compiled
-here. The main process's CPU time does not include its workers'. `FG_ENGINE_COMPILE_WORKERS`
-caps the workers (0: compile everything in this process).
+compiles: native thread pools such as OpenBLAS's hold no lock it takes. A worker that fails,
+hangs (stopped after _WORKER_TIMEOUT) or cannot write the cache costs nothing but time: whatever
+the cache lacks afterwards is compiled here. The main process's CPU time does not include its
+workers'. `FG_ENGINE_COMPILE_WORKERS` caps the workers (0: compile everything in this process).
 """
 from __future__ import annotations
 

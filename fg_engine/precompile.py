@@ -9,8 +9,8 @@ process then loads the workers' results from the cache. The compiled code is the
 process compiled it, so what the kernels compute does not change. Shares are balanced by the
 bytecode size of each kernel and the helpers it calls.
 
-A worker is a fork of this process (it starts at once, with the kernels' modules imported and
-numba set up, which is done here first so that no worker pays it again) unless another Python
+A worker is a fork of this process on Linux (it starts at once, with the kernels' modules imported
+and numba set up, which is done here first so that no worker pays it again) unless another Python
 thread runs (it may hold a lock the child needs) or jax is loaded (XLA's thread pools, and jax
 warns against forking); then a new interpreter (`fg_engine.compile_worker`). The child only
 compiles: native thread pools such as OpenBLAS's hold no lock it takes. A worker that fails,
@@ -148,7 +148,8 @@ def _start(share: list):
 
 
 def _forkable() -> bool:
-    return hasattr(os, "fork") and threading.active_count() == 1 and "jax" not in sys.modules
+    # Linux only: on macOS a fork without exec is unsafe once system frameworks are loaded
+    return sys.platform.startswith("linux") and threading.active_count() == 1 and "jax" not in sys.modules
 
 
 class _Forked:

@@ -17,13 +17,15 @@
    some obstacle repulsor acted).
 Prints one JSON line: {"haif_update_ms", "mink_step_ms", "whole_body_tick_ms",
 "whole_body_far_boxes_tick_ms", "whole_body_obstacle_tick_ms", "whole_body_obstacles_tick_ms",
-...} (medians). With --first-tick, instead: two lines for the first arm tick of a fresh process
+...}: medians over `--rounds` repetitions (10 by default) of every timed run, interleaved (HAIF and
+mink goal by goal, which first alternating; the four whole-body runs in turn): one run lasts
+milliseconds, the machine's slow stretches a tenth of a second or more. With --first-tick, instead: two lines for the first arm tick of a fresh process
 numba's cache in a new folder emptied and then warm: wall and CPU seconds of the whole process
 (imports, the Fetch model, its chain, the declaration and one tick) and `part_s`, the arm's part:
 the declaration, its reset and goal, and the first tick (every compile the arm needs happens in it;
 with a second CPU, fg_engine.precompile compiles the plan's kernels side by side).
 
-    python examples/benchmarks/haif_step.py [--ticks 300] [--seed 0] [--first-tick]
+    python examples/benchmarks/haif_step.py [--ticks 300] [--seed 0] [--rounds 10] [--first-tick]
 """
 from __future__ import annotations
 
@@ -139,17 +141,20 @@ def mink_runner(model, joints):
     return run
 
 
-def time_arm_and_mink(model, joints, goals, ticks) -> tuple[list[float], list[float]]:
+def time_arm_and_mink(model, joints, goals, ticks, rounds: int = 1) -> tuple[list[float], list[float]]:
     """Per-tick seconds of HAIF and of mink on the same goals, goal by goal in turn (each goal's
-    HAIF ticks, then its mink steps), so that both see the same state of the machine; after one
-    untimed warm-up goal each (numba's kernels loaded, caches filled)."""
+    HAIF ticks and its mink steps, which goes first alternating from round to round), `rounds`
+    times, so that both see the same states of the machine (a turn is milliseconds, a slow stretch
+    of the machine a tenth of a second or more); after one untimed warm-up goal each (numba's
+    kernels loaded, caches filled)."""
     haif, peer = haif_runner(model, joints), mink_runner(model, joints)
     haif(goals[0], 5)
     peer(goals[0], 5)
     haif_samples, mink_samples, per_goal = [], [], max(1, ticks // len(goals))
-    for goal in goals:
-        haif_samples += haif(goal, per_goal)
-        mink_samples += peer(goal, per_goal)
+    for turn in range(rounds):
+        for goal in goals:
+            for side in ((haif, peer) if turn % 2 == 0 else (peer, haif)):
+                (haif_samples if side is haif else mink_samples).extend(side(goal, per_goal))
     return haif_samples, mink_samples
 
 
@@ -207,6 +212,8 @@ def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--ticks", type=int, default=300)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--rounds", type=int, default=10,
+                        help="repetitions of the timed runs, interleaved (medians over all of them)")
     parser.add_argument("--first-tick", action="store_true", help="time the first arm tick of fresh processes")
     args = parser.parse_args(argv)
     if args.first_tick:
@@ -218,17 +225,22 @@ def main(argv=None) -> dict:
     data = mujoco.MjData(model)
     joints = [model.joint(name).id for name in ARM_JOINTS]
     goals = targets(model, data, joints, np.random.default_rng(args.seed), 5)
-    haif, peer = time_arm_and_mink(model, joints, goals, args.ticks)
-    free: dict = {}
-    whole = time_whole_body(min(args.ticks, 200), record=free)
-    boxes = time_whole_body(min(args.ticks, 200), source=far_boxes())
-    near = time_whole_body(min(args.ticks, 200), obstacle=True)
-    crowded: dict = {}
-    spheres = time_whole_body(min(args.ticks, 200), source=path_spheres(free["path"], seed=args.seed), record=crowded)
+    if args.rounds < 1:
+        parser.error(f"--rounds must be at least 1, got {args.rounds}")
+    haif, peer = time_arm_and_mink(model, joints, goals, args.ticks, args.rounds)
+    ticks, free, crowded = min(args.ticks, 200), {}, {}
+    whole, boxes, near, spheres = [], [], [], []
+    for turn in range(args.rounds):           # the four whole-body runs in turn, each round
+        whole += time_whole_body(ticks, record=free if turn == 0 else None)
+        boxes += time_whole_body(ticks, source=far_boxes())
+        near += time_whole_body(ticks, obstacle=True)
+        spheres += time_whole_body(ticks, source=path_spheres(free["path"], seed=args.seed),
+                                   record=crowded if turn == 0 else None)
     result = {"haif_update_ms": median_ms(haif), "mink_step_ms": median_ms(peer), "whole_body_tick_ms": median_ms(whole),
               "whole_body_far_boxes_tick_ms": median_ms(boxes), "whole_body_obstacle_tick_ms": median_ms(near),
               "whole_body_obstacles_tick_ms": median_ms(spheres), "repulsor_ticks": crowded["repulsor_ticks"],
-              "whole_body_ticks": len(spheres), "ticks": len(haif), "mink_version": metadata.version("mink")}
+              "whole_body_ticks": ticks, "ticks": args.ticks, "rounds": args.rounds,
+              "mink_version": metadata.version("mink")}
     print(json.dumps(result))
     return result
 

@@ -39,6 +39,7 @@ class Scheduler:
         #: level name -> list of (step, free energy after that level ran)
         self.free_energy_history: dict[str, list[tuple[int, float]]] = defaultdict(list)
         self._pending: dict[str, list[Event]] = defaultdict(list)
+        self._runs: dict[str, tuple] = {}     # level name -> (stamp, level rules, plan, links from it)
 
     def deliver(self, event: Event) -> None:
         """Feed an event to its modality's port and wake that port's level."""
@@ -116,16 +117,28 @@ class Scheduler:
                tuple(level.rules), tuple(map(id, level.rules.values())))
         return self.graph.cached(key, lambda: self._families(level, compile_now))
 
+    def _run_plan(self, level: Level) -> tuple[list, list]:
+        """(the level's plan, the links from it), kept while the graph, the registries and the
+        level's own rules are the ones they were made for (a tick's check: a few comparisons)."""
+        stamp = (self.graph.version, self.rules, self.rules.version, self.lowerings, self.lowerings.version)
+        kept = self._runs.get(level.name)
+        if kept is not None and kept[0] == stamp and _same_rules(kept[1], level.rules):
+            return kept[2], kept[3]
+        planned = self._planned(level)
+        links = [link for link in self.graph.links if link.source == level.name]
+        self._runs[level.name] = (stamp, dict(level.rules), planned, links)
+        return planned, links
+
     def _run(self, level: Level, only: type | None = None) -> list[Event]:
         self._pending.pop(level.name, None)
-        for family, rule, variables in self._planned(level):
+        planned, links = self._run_plan(level)
+        for family, rule, variables in planned:
             if only is not None and family is not only:
                 continue
             rule.sweep(self.graph, level, variables)
         if self.record_free_energy:
             self.free_energy_history[level.name].append((self.step_count, self.graph.free_energy(level.name)))
-        for link in self.graph.cached(("links_from", level.name),
-                                      lambda: [link for link in self.graph.links if link.source == level.name]):
+        for link in links:
             link.propagate(self.graph)
         emitted = [event for source in level.event_sources for event in source.poll(self.graph)]
         for event in emitted:
@@ -136,6 +149,13 @@ class Scheduler:
     def free_energy_trace(self, level: str) -> np.ndarray:
         """(n, 2) array of (step, F) for one level."""
         return np.array(self.free_energy_history.get(level, []), dtype=float).reshape(-1, 2)
+
+
+def _same_rules(kept: dict, rules: dict) -> bool:
+    """Whether a level's rules are those kept (the same rule objects for the same types)."""
+    if not kept and not rules:
+        return True
+    return len(kept) == len(rules) and all(kept.get(family) is rule for family, rule in rules.items())
 
 
 def _kernels(planned: list) -> list:

@@ -89,12 +89,12 @@ class ProprioGroup(TermGroup):
 
     def finish(self, slots):
         self.slots = slots
-        self.comps = [_components(f, self.layout, slots) for f in self.factors]
-        self.dts = [_velocity_control_dt(f) for f in self.factors]
-        self.sensitivities = [f.sensitivity for f in self.factors]
-        self.terms = [FastCall(proprio_terms) for _ in self.factors]
+        comps = [_components(f, self.layout, slots) for f in self.factors]
+        # per factor: its components, dt, the sensitivity packed and its kernel (read twice a tick)
+        self.packed = [(f, comp, _velocity_control_dt(f), f.sensitivity, FastCall(proprio_terms))
+                       for f, comp in zip(self.factors, comps)]
         blocks = []
-        for comp in self.comps:                    # the diagonal only: each column its own row range
+        for comp in comps:                    # the diagonal only: each column its own row range
             columns = comp[:, 3:5].ravel()
             blocks.append((columns, np.arange(len(columns)), np.arange(len(columns)) + 1))
         return blocks
@@ -104,7 +104,7 @@ class ProprioGroup(TermGroup):
 
     def assemble(self, H, g):
         X = self.layout.X
-        for f, comp, dt, S, terms in zip(self.factors, self.comps, self.dts, self.sensitivities, self.terms):
+        for f, comp, dt, S, terms in self.packed:
             if f.sensed is None:
                 continue
             if f.sensitivity is not S:

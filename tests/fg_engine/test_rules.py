@@ -69,6 +69,24 @@ def test_a_rule_registered_after_the_first_tick_runs_from_the_next() -> None:
     assert counter.count == 11
 
 
+def test_a_rule_set_on_a_level_after_the_first_tick_runs_from_the_next() -> None:
+    """A level's own rules, changed in place between ticks: set, replaced by another object of
+    the same kind, removed; each tick runs the rule the level has then."""
+    graph = Graph("counting")
+    graph.add_level("only")
+    counter = graph.add_variable(Counter("c", level="only"))
+    scheduler = Scheduler(graph, default_rules().register(Counter, CountUp()))
+    scheduler.step()                                        # the registry's rule: + 1
+    level = graph.level("only")
+    level.rules[Counter] = CountByTen()
+    scheduler.step()                                        # + 10
+    level.rules[Counter] = CountByTen()
+    scheduler.step()                                        # another rule object: + 10
+    del level.rules[Counter]
+    scheduler.step()                                        # the registry's again: + 1
+    assert counter.count == 22
+
+
 def test_without_a_rule_the_scheduler_names_the_variable() -> None:
     graph = Graph("counting")
     graph.add_level("only")

@@ -167,7 +167,7 @@ def _assemble_only(group, only, H, g) -> None:
         group.assemble(H, g)
         group.enabled[:] = saved
         return
-    saved = {a: getattr(group, a) for a in ("factors", "comps", "dts", "sensitivities", "terms") if hasattr(group, a)}
+    saved = {a: getattr(group, a) for a in ("factors", "packed") if hasattr(group, a)}
     for name, values in saved.items():
         setattr(group, name, [v for v, on in zip(values, only) if on])
     group.assemble(H, g)

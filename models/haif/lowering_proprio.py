@@ -94,7 +94,7 @@ class ProprioGroup(TermGroup):
         self.packed = [(f, comp, _velocity_control_dt(f), f.sensitivity, FastCall(proprio_terms))
                        for f, comp in zip(self.factors, comps)]
         blocks = []
-        for comp in comps:                    # the diagonal only: each column its own row range
+        for comp in comps:                         # the diagonal only: each column its own row range
             columns = comp[:, 3:5].ravel()
             blocks.append((columns, np.arange(len(columns)), np.arange(len(columns)) + 1))
         return blocks

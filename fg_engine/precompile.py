@@ -47,11 +47,12 @@ def precompile(kernels: Iterable) -> list:
     pending = _missing(kernels)
     if not pending:
         return []
-    forking = _forkable()
+    count = _workers(len(pending))
+    forking = count > 0 and _forkable()
     if forking:                                 # numba's set-up (its first compile does it), inherited
         cpu_target.typing_context.refresh()
         cpu_target.target_context.refresh()
-    shares = _shares(pending, _workers(len(pending)), 0 if forking else _SPAWN_START)
+    shares = _shares(pending, count, 0 if forking else _SPAWN_START)
     workers = [(_fork if forking else _start)(share) for share in shares[1:]]
     for dispatcher, signature in shares[0]:
         dispatcher.compile(signature)

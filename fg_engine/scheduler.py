@@ -39,7 +39,7 @@ class Scheduler:
         #: level name -> list of (step, free energy after that level ran)
         self.free_energy_history: dict[str, list[tuple[int, float]]] = defaultdict(list)
         self._pending: dict[str, list[Event]] = defaultdict(list)
-        self._runs: dict[str, tuple] = {}     # level name -> (stamp, level rules, plan, links from it)
+        self._plans: dict[str, tuple] = {}    # level name -> (stamp, its rules, (plan, links from it))
 
     def deliver(self, event: Event) -> None:
         """Feed an event to its modality's port and wake that port's level."""
@@ -110,24 +110,21 @@ class Scheduler:
         return {family: rule for family, rule, _ in self._planned(self.graph.level(name))}
 
     def _planned(self, level: Level, compile_now: bool = True) -> list[tuple[type, UpdateRule, list[Variable]]]:
-        """The level's plan (cached); a new plan's kernels are compiled at once unless compile_now
-        is False (`plan` compiles every level's together)."""
-        # Rules can be swapped on a level or registered at any time, so the key includes them.
-        key = ("families", level.name, id(self.rules), self.rules.version, id(self.lowerings), self.lowerings.version,
-               tuple(level.rules), tuple(map(id, level.rules.values())))
-        return self.graph.cached(key, lambda: self._families(level, compile_now))
+        """The level's plan (kept, see `_run_plan`); a new plan's kernels are compiled at once
+        unless compile_now is False (`plan` compiles every level's together)."""
+        return self._run_plan(level, compile_now)[0]
 
-    def _run_plan(self, level: Level) -> tuple[list, list]:
+    def _run_plan(self, level: Level, compile_now: bool = True) -> tuple[list, list]:
         """(the level's plan, the links from it), kept while the graph, the registries and the
-        level's own rules are the ones they were made for (a tick's check: a few comparisons)."""
+        level's own rules are the ones they were made for (rules can be swapped on a level or
+        registered at any time; a tick's check is a few comparisons)."""
         stamp = (self.graph.version, self.rules, self.rules.version, self.lowerings, self.lowerings.version)
-        kept = self._runs.get(level.name)
+        kept = self._plans.get(level.name)
         if kept is not None and kept[0] == stamp and _same_rules(kept[1], level.rules):
-            return kept[2], kept[3]
-        planned = self._planned(level)
-        links = [link for link in self.graph.links if link.source == level.name]
-        self._runs[level.name] = (stamp, dict(level.rules), planned, links)
-        return planned, links
+            return kept[2]
+        made = (self._families(level, compile_now), [link for link in self.graph.links if link.source == level.name])
+        self._plans[level.name] = (stamp, dict(level.rules), made)
+        return made
 
     def _run(self, level: Level, only: type | None = None) -> list[Event]:
         self._pending.pop(level.name, None)

@@ -24,7 +24,8 @@ from __future__ import annotations
 import numpy as np
 
 from fg_engine.compiled import kernel
-from fg_engine.discrete.fused_kernels import MINVAL, NONE, copy_into, joint_weights
+from fg_engine.discrete.fused_kernels import NONE, copy_into, joint_weights
+from fg_engine.discrete.tensors import MINVAL
 
 #: modalities whose other dependencies take more joint actions than this are not cached
 MAX_KEYS = 256

@@ -14,7 +14,6 @@ import numpy as np
 
 from fg_engine.compiled import helper, kernel
 
-MINVAL = float(np.finfo(float).eps)
 #: the index 0 as a plain int64: a literal 0 passed to a jitted helper types as Literal[int](0),
 #: and each literal value compiles the helper once more (seconds on a fresh machine)
 NONE = np.int64(0)

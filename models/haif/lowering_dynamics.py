@@ -218,10 +218,11 @@ class DynamicsGroup(TermGroup):
         every tick it stays near."""
         latest = query.query if isinstance(query, ObstaclePort) else None
         kind = type(latest)
-        if (kind is SphereObstacles or kind is BoxObstacles) and not len(latest.centres) and not self.any_near:
+        answered = kind is SphereObstacles or kind is BoxObstacles    # the port's own compiled answer
+        if answered and not len(latest.centres) and not self.any_near:
             return                                        # no obstacle now, none near before: nothing changes
         X, shared = self.layout.X, (self.par, par_at, self.force_on, index, changed, *answers[:5])
-        if kind is SphereObstacles or kind is BoxObstacles:   # the port's own compiled answer, in one kernel call
+        if answered:                                      # in one kernel call
             shape = (latest.radii,) if kind is SphereObstacles else (latest.halves, latest.rotations)
             refresh = self.refresh_spheres if kind is SphereObstacles else self.refresh_boxes
             any_near = refresh(X, own0, other0, fractions, latest.centres, *shape, *shared)
